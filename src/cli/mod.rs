@@ -1,0 +1,76 @@
+//! Command-line interface (clap): one file per command, all with `--json` where they print data.
+//!
+//! Touch this to add a command: a variant in [`Command`], a file beside this one with its `Args`
+//! struct and `run`, and one arm in [`run`]. `anyhow` is used here and nowhere in the library.
+//! Errors print as one line, `error: …`, and exit with status 1 (clap's usage errors: 2).
+
+mod models;
+mod pose;
+mod tour;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Pirouette turns music into dance.
+#[derive(Parser, Debug)]
+#[command(name = "pirouette", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do; without one, a short tour of the commands and a demo.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// The commands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// List the built-in models.
+    Models(models::ModelsArgs),
+    /// Print a model's skeleton (joints, parents, rest positions).
+    Skeleton(models::SkeletonArgs),
+    /// List a model's postures (presets and the user's own).
+    Postures(models::PosturesArgs),
+    /// Pose a model: apply postures, drag joints with the spring model, save the result.
+    Pose(pose::PoseArgs),
+}
+
+/// Parses the command line, runs the command, and turns errors into one line and exit status 1.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", one_line(&e));
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Runs one parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        None => tour::run(),
+        Some(Command::Models(args)) => models::run_models(&args),
+        Some(Command::Skeleton(args)) => models::run_skeleton(&args),
+        Some(Command::Postures(args)) => models::run_postures(&args),
+        Some(Command::Pose(args)) => pose::run(&args),
+    }
+}
+
+/// The error and its causes on one line (`outer: inner: cause`), without repeats.
+fn one_line(e: &anyhow::Error) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    for cause in e.chain() {
+        let s = cause.to_string();
+        if !parts.iter().any(|p| p.contains(&s)) {
+            parts.push(s);
+        }
+    }
+    parts.join(": ").replace('\n', " ")
+}
+
+/// Prints a value as JSON on one line.
+fn print_json(value: &impl serde::Serialize) -> anyhow::Result<()> {
+    println!("{}", serde_json::to_string(value)?);
+    Ok(())
+}

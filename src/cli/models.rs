@@ -1,0 +1,182 @@
+//! `pirouette models`, `skeleton MODEL` and `postures MODEL`: what the model pool holds.
+//!
+//! Touch this when those listings change shape; their `--json` output is a stable interface.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Args;
+use serde::Serialize;
+
+use pirouette::pose::user_pool;
+use pirouette::skeleton::builtin;
+use pirouette::skeleton::model_file::Model;
+
+/// Arguments of `pirouette models`.
+#[derive(Args, Debug)]
+pub struct ModelsArgs {
+    /// Print JSON: `[{"name": …, "joints": N}, …]`.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Where a command finds a model and the user's postures for it.
+#[derive(Args, Debug, Clone)]
+pub struct ModelArg {
+    /// A built-in model (`human`, `lily`, …) or the path of a model file.
+    pub model: String,
+    /// Folder of the user's posture pools (default: $PIROUETTE_USER_DIR/postures, else
+    /// $XDG_DATA_HOME/pirouette/postures).
+    #[arg(long, value_name = "DIR")]
+    pub user_dir: Option<PathBuf>,
+}
+
+impl ModelArg {
+    /// The folder of user pools in force.
+    pub fn user_dir(&self) -> PathBuf {
+        self.user_dir.clone().unwrap_or_else(user_pool::default_dir)
+    }
+
+    /// Loads the model and merges the user's postures over its presets.
+    pub fn load(&self) -> anyhow::Result<Model> {
+        let mut model = builtin::resolve(&self.model)?;
+        let path = user_pool::path_for(&self.user_dir(), model.skeleton.name());
+        let user = user_pool::load(&path, &model.skeleton)?;
+        for posture in user.postures() {
+            model.pool.insert(posture.clone());
+        }
+        Ok(model)
+    }
+}
+
+/// Arguments of `pirouette skeleton`.
+#[derive(Args, Debug)]
+pub struct SkeletonArgs {
+    #[command(flatten)]
+    model: ModelArg,
+    /// Print JSON: `{"name": …, "joints": [{"name", "parent", "rest_position"}, …]}`.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Arguments of `pirouette postures`.
+#[derive(Args, Debug)]
+pub struct PosturesArgs {
+    #[command(flatten)]
+    model: ModelArg,
+    /// Print JSON: `[{"name": …, "joints": [names moved]}, …]`.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct ModelRow<'a> {
+    name: &'a str,
+    joints: usize,
+}
+
+/// Runs `pirouette models`.
+pub fn run_models(args: &ModelsArgs) -> anyhow::Result<()> {
+    let models: Vec<Model> = builtin::names()
+        .map(|n| builtin::load(n).context("built-in model"))
+        .collect::<anyhow::Result<_>>()?;
+    if args.json {
+        let rows: Vec<ModelRow> = models
+            .iter()
+            .map(|m| ModelRow {
+                name: m.skeleton.name(),
+                joints: m.skeleton.len(),
+            })
+            .collect();
+        return super::print_json(&rows);
+    }
+    println!("{:<10} {:>6} {:>9}  description", "model", "joints", "postures");
+    for m in &models {
+        println!(
+            "{:<10} {:>6} {:>9}  {}",
+            m.skeleton.name(),
+            m.skeleton.len(),
+            m.pool.len(),
+            m.description
+        );
+    }
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct SkeletonJson<'a> {
+    name: &'a str,
+    joints: Vec<JointJson<'a>>,
+}
+
+#[derive(Serialize)]
+struct JointJson<'a> {
+    name: &'a str,
+    parent: Option<usize>,
+    rest_position: [f32; 3],
+}
+
+/// Runs `pirouette skeleton MODEL`.
+pub fn run_skeleton(args: &SkeletonArgs) -> anyhow::Result<()> {
+    let model = args.model.load()?;
+    let s = &model.skeleton;
+    let joints: Vec<JointJson> = s
+        .ids()
+        .map(|id| JointJson {
+            name: &s.joint(id).name,
+            parent: s.parent(id).map(|p| p.index()),
+            rest_position: s.rest_positions()[id.index()].to_array(),
+        })
+        .collect();
+    if args.json {
+        return super::print_json(&SkeletonJson {
+            name: s.name(),
+            joints,
+        });
+    }
+    println!("{} — {} joints (metres, Y up, facing +Z)", s.name(), s.len());
+    for (id, j) in s.ids().zip(&joints) {
+        let indent = "  ".repeat(s.depth(id));
+        let p = j.rest_position;
+        let limit = if s.joint(id).limit.is_some() { "  [limited]" } else { "" };
+        let contact = if s.joint(id).contact { "  [contact]" } else { "" };
+        println!(
+            "{:>3} {indent}{:<20} ({:+.3}, {:+.3}, {:+.3}){limit}{contact}",
+            id.index(),
+            j.name,
+            p[0],
+            p[1],
+            p[2]
+        );
+    }
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct PostureJson<'a> {
+    name: &'a str,
+    joints: Vec<&'a str>,
+}
+
+/// Runs `pirouette postures MODEL`.
+pub fn run_postures(args: &PosturesArgs) -> anyhow::Result<()> {
+    let model = args.model.load()?;
+    let s = &model.skeleton;
+    if args.json {
+        let rows: Vec<PostureJson> = model
+            .pool
+            .postures()
+            .iter()
+            .map(|p| PostureJson {
+                name: &p.name,
+                joints: p.joint_names(s),
+            })
+            .collect();
+        return super::print_json(&rows);
+    }
+    println!("{} postures of {}:", model.pool.len(), s.name());
+    for p in model.pool.postures() {
+        println!("  {:<18} {} ({} joints)", p.name, p.description, p.rotations.len());
+    }
+    Ok(())
+}

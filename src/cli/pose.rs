@@ -1,0 +1,190 @@
+//! `pirouette pose MODEL`: apply postures, drag a joint with the spring model (as if the mouse
+//! rested on the target), print joint positions, optionally save the result to the user pool.
+//!
+//! Touch this when posing from the command line gains options. Output with `--json`:
+//! `{"joints": [{"name", "position": [x, y, z]}, …], "max_elongation": f}`.
+
+use anyhow::{Context, bail};
+use clap::Args;
+use glam::Vec3;
+use serde::Serialize;
+
+use pirouette::fsutil::nearest;
+use pirouette::physics::spring::{SpringModel, SpringSettings, max_elongation, settle};
+use pirouette::pose::pool::MAX_EXTENT;
+use pirouette::pose::{Layer, Posture, user_pool};
+use pirouette::skeleton::{JointId, Skeleton};
+
+use super::models::ModelArg;
+
+/// Arguments of `pirouette pose`.
+#[derive(Args, Debug)]
+pub struct PoseArgs {
+    #[command(flatten)]
+    model: ModelArg,
+    /// A posture to apply, at an extent 0–2 (default 1); repeat to layer several, bottom first.
+    #[arg(long = "posture", value_name = "NAME[:EXTENT]")]
+    postures: Vec<String>,
+    /// Mirror the combined posture left/right.
+    #[arg(long)]
+    mirror: bool,
+    /// Drag a joint to a world position, metres.
+    #[arg(long, value_name = "JOINT=X,Y,Z")]
+    drag: Option<String>,
+    /// Fix a joint in place while dragging (repeatable).
+    #[arg(long = "fix", value_name = "JOINT")]
+    fix: Vec<String>,
+    /// Springs join joints up to this many bones apart.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(1..=3))]
+    hops: u8,
+    /// Ignore joint limits while dragging.
+    #[arg(long)]
+    no_limits: bool,
+    /// Most solver frames before giving up on settling.
+    #[arg(long, default_value_t = 500)]
+    max_frames: u32,
+    /// Save the result as a posture with this name in the user pool.
+    #[arg(long, value_name = "NAME")]
+    save: Option<String>,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct PoseJson<'a> {
+    joints: Vec<JointPosition<'a>>,
+    max_elongation: f32,
+}
+
+#[derive(Serialize)]
+struct JointPosition<'a> {
+    name: &'a str,
+    position: [f32; 3],
+}
+
+fn joint(skeleton: &Skeleton, name: &str) -> anyhow::Result<JointId> {
+    skeleton.find(name).with_context(|| {
+        let hint = nearest(name, skeleton.joints().iter().map(|j| j.name.as_str()))
+            .map(|s| format!(" (did you mean `{s}`?)"))
+            .unwrap_or_default();
+        format!("model `{}` has no joint `{name}`{hint}", skeleton.name())
+    })
+}
+
+fn parse_layer(arg: &str) -> anyhow::Result<Layer> {
+    let (name, extent) = match arg.rsplit_once(':') {
+        Some((name, e)) => {
+            let extent: f32 = e
+                .parse()
+                .with_context(|| format!("--posture {arg}: extent `{e}` is not a number"))?;
+            (name, extent)
+        }
+        None => (arg, 1.0),
+    };
+    if !(0.0..=MAX_EXTENT).contains(&extent) {
+        bail!("--posture {arg}: extent must be between 0 and {MAX_EXTENT}");
+    }
+    Ok(Layer {
+        posture: name.to_owned(),
+        extent,
+    })
+}
+
+fn parse_drag(skeleton: &Skeleton, arg: &str) -> anyhow::Result<(JointId, Vec3)> {
+    let (name, xyz) = arg
+        .split_once('=')
+        .with_context(|| format!("--drag {arg}: expected JOINT=X,Y,Z"))?;
+    let v: Vec<f32> = xyz
+        .split(',')
+        .map(|c| c.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("--drag {arg}: expected three numbers X,Y,Z"))?;
+    let [x, y, z] = v[..] else {
+        bail!("--drag {arg}: expected three numbers X,Y,Z");
+    };
+    let target = Vec3::new(x, y, z);
+    if !target.is_finite() {
+        bail!("--drag {arg}: the target must be finite");
+    }
+    Ok((joint(skeleton, name)?, target))
+}
+
+/// Runs `pirouette pose`.
+pub fn run(args: &PoseArgs) -> anyhow::Result<()> {
+    let model = args.model.load()?;
+    let skeleton = &model.skeleton;
+    let layers: Vec<Layer> = args
+        .postures
+        .iter()
+        .map(|a| parse_layer(a))
+        .collect::<anyhow::Result<_>>()?;
+    let mut pose = model.pool.mix(skeleton, &layers)?;
+    if args.mirror {
+        pose = pose.mirrored(skeleton);
+    }
+    let drag = args.drag.as_deref().map(|d| parse_drag(skeleton, d)).transpose()?;
+    let fixed: Vec<JointId> = args
+        .fix
+        .iter()
+        .map(|f| joint(skeleton, f))
+        .collect::<anyhow::Result<_>>()?;
+    let settings = SpringSettings {
+        hops: args.hops,
+        limits: !args.no_limits,
+        ..SpringSettings::default()
+    };
+    let mut springs = SpringModel::new(skeleton, &pose, settings);
+    let mut frames = 0;
+    // Without a drag the positions are the posture's; with one, the spring model's solution (the
+    // saved rotations reproduce it up to the springs' residual stretch).
+    let mut positions = skeleton.positions(&pose);
+    if let Some(pin) = drag {
+        for &f in &fixed {
+            springs.set_fixed(f, true);
+        }
+        (frames, _) = settle(&mut springs, skeleton, &[pin], args.max_frames);
+        pose = springs.to_pose(skeleton);
+        positions = springs.positions().to_vec();
+    }
+    let elongation = max_elongation(springs.springs(), &positions);
+    if let Some(name) = &args.save {
+        let mut posture = Posture::from_pose(name.clone(), &pose, 1e-4);
+        posture.description = format!("saved by `pirouette pose` ({} layers)", layers.len());
+        let path = user_pool::path_for(&args.model.user_dir(), skeleton.name());
+        user_pool::save_posture(&path, skeleton, posture)?;
+        if !args.json {
+            println!("saved posture `{name}` to {}", path.display());
+        }
+    }
+    if args.json {
+        let joints = skeleton
+            .ids()
+            .map(|id| JointPosition {
+                name: &skeleton.joint(id).name,
+                position: positions[id.index()].to_array(),
+            })
+            .collect();
+        return super::print_json(&PoseJson {
+            joints,
+            max_elongation: elongation,
+        });
+    }
+    if let Some((j, target)) = drag {
+        let at = positions[j.index()];
+        println!(
+            "dragged {} to ({:+.3}, {:+.3}, {:+.3}) in {frames} frames; it is {:.1} mm from the target",
+            skeleton.joint(j).name,
+            at.x,
+            at.y,
+            at.z,
+            at.distance(target) * 1000.0
+        );
+    }
+    println!("largest spring deviation: {:.2} %", elongation * 100.0);
+    for id in skeleton.ids() {
+        let p = positions[id.index()];
+        println!("  {:<20} ({:+.3}, {:+.3}, {:+.3})", skeleton.joint(id).name, p.x, p.y, p.z);
+    }
+    Ok(())
+}

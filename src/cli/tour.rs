@@ -1,0 +1,41 @@
+//! What `pirouette` (or `cargo run --release`) prints with no command: a short tour of the
+//! commands and a small live demo of the elastic model, until the studio window takes this over.
+
+use pirouette::physics::Body;
+use pirouette::skeleton::builtin;
+
+/// Prints the tour and runs the demo.
+pub fn run() -> anyhow::Result<()> {
+    println!("Pirouette — music into dance.\n");
+    println!("Commands (each has --help; data commands take --json):");
+    println!("  pirouette models                         the built-in models");
+    println!("  pirouette skeleton human                 joints, parents, rest positions");
+    println!("  pirouette postures human                 the posture pool");
+    println!("  pirouette pose human --posture raise_arms:0.5 --posture bend_knees");
+    println!("  pirouette pose human --drag left_hand=0.3,1.0,0.3 --fix left_shoulder --save reach");
+    println!();
+    let model = builtin::load("human").expect("the human is built in");
+    let skeleton = model.skeleton.clone();
+    let hand = skeleton.find("left_hand").expect("human has a left hand");
+    let mut body = Body::new(skeleton.clone(), model.joint_dynamics());
+    let sequence = ["raise_arms", "bend_knees", "clap", "bow"];
+    println!(
+        "Demo: the human dances {} (elastic model at 1 kHz, f = {:.2} Hz, damping ratio {:.2}).",
+        sequence.join(" → "),
+        model.dynamics.natural_frequency_hz(),
+        model.dynamics.damping_ratio()
+    );
+    println!("Left hand height every 0.1 s:");
+    for name in sequence {
+        let target = model.pool.require(name)?.to_pose(&skeleton, 1.0);
+        let mut line = format!("  {name:<11}");
+        for step in 1..=1000 {
+            body.step(1e-3, &target.rotations);
+            if step % 100 == 0 {
+                line.push_str(&format!(" {:.2}", body.positions()[hand.index()].y));
+            }
+        }
+        println!("{line} m");
+    }
+    Ok(())
+}

@@ -1,0 +1,1 @@
+//! MIDI input: files read with midly into an owned, tempo-resolved score.

@@ -1,0 +1,113 @@
+//! The physics core: the spring model for drag posing ([`spring`]), the elastic joint integrator
+//! ([`elastic`]), wind ([`wind`]), and [`Body`], which steps them together for one dancer.
+//!
+//! Everything here is a plain struct stepped by the caller — no threads, no clocks — so tests,
+//! export and the real-time engine drive the same code and get bit-identical results.
+
+pub mod elastic;
+pub mod spring;
+pub mod wind;
+
+use glam::{Quat, Vec3};
+
+use crate::pose::Pose;
+use crate::skeleton::Skeleton;
+use elastic::{ElasticModel, JointDynamics};
+use wind::{Wind, WindScratch};
+
+/// One dancer: skeleton, elastic state, wind, and the forward-kinematics buffers, sized once.
+#[derive(Clone, Debug)]
+pub struct Body {
+    skeleton: Skeleton,
+    /// The elastic joint model.
+    pub elastic: ElasticModel,
+    /// The wind blowing on the body (calm by default).
+    pub wind: Wind,
+    /// Root translation applied to the pose (metres).
+    pub root_translation: Vec3,
+    time_s: f64,
+    positions: Vec<Vec3>,
+    world: Vec<Quat>,
+    torques: Vec<Vec3>,
+    scratch: Vec<WindScratch>,
+}
+
+impl Body {
+    /// A body at rest with per-joint elastic parameters and the skeleton's limits.
+    pub fn new(skeleton: Skeleton, dynamics: Vec<JointDynamics>) -> Self {
+        let n = skeleton.len();
+        let elastic = ElasticModel::for_skeleton(&skeleton, dynamics);
+        let mut body = Self {
+            skeleton,
+            elastic,
+            wind: Wind::default(),
+            root_translation: Vec3::ZERO,
+            time_s: 0.0,
+            positions: vec![Vec3::ZERO; n],
+            world: vec![Quat::IDENTITY; n],
+            torques: vec![Vec3::ZERO; n],
+            scratch: vec![WindScratch::default(); n],
+        };
+        body.update_kinematics();
+        body
+    }
+
+    /// The skeleton.
+    pub fn skeleton(&self) -> &Skeleton {
+        &self.skeleton
+    }
+
+    /// Simulated time, seconds.
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// Recomputes joint positions and world rotations from the elastic state.
+    pub fn update_kinematics(&mut self) {
+        let elastic = &self.elastic;
+        self.skeleton.forward_kinematics_with(
+            |i| elastic.rotation(i),
+            self.root_translation,
+            &mut self.positions,
+            &mut self.world,
+        );
+    }
+
+    /// Advances the body by `dt_s` towards `targets` (rotation vectors per joint): wind torques from
+    /// the current pose, one exact elastic step, forward kinematics. Allocates nothing.
+    pub fn step(&mut self, dt_s: f64, targets: &[Vec3]) {
+        let external = if self.wind.is_calm() {
+            None
+        } else {
+            self.wind.torques(
+                &self.skeleton,
+                &self.positions,
+                &self.world,
+                self.time_s as f32,
+                &mut self.scratch,
+                &mut self.torques,
+            );
+            Some(&self.torques[..])
+        };
+        self.elastic.step(dt_s, targets, external);
+        self.time_s += dt_s;
+        self.update_kinematics();
+    }
+
+    /// World joint positions after the last step, metres.
+    pub fn positions(&self) -> &[Vec3] {
+        &self.positions
+    }
+
+    /// World joint rotations after the last step.
+    pub fn world_rotations(&self) -> &[Quat] {
+        &self.world
+    }
+
+    /// The current pose.
+    pub fn pose(&self) -> Pose {
+        let mut pose = self.elastic.pose(&self.skeleton);
+        pose.root_translation = self.root_translation;
+        pose
+    }
+}

@@ -1,0 +1,227 @@
+use super::*;
+use crate::skeleton::builtin;
+
+fn human() -> Skeleton {
+    builtin::load("human").unwrap().skeleton
+}
+
+fn id(s: &Skeleton, name: &str) -> JointId {
+    s.find(name).unwrap()
+}
+
+/// Sum over every pair of arm joints of how far their distance moved from rest: the arm's change
+/// of shape (a rigid arm scores 0).
+fn arm_deformation(s: &Skeleton, positions: &[Vec3]) -> f32 {
+    let arm: Vec<usize> = ["left_shoulder", "left_elbow", "left_wrist", "left_hand", "left_fingers"]
+        .iter()
+        .map(|n| id(s, n).index())
+        .collect();
+    let rest = s.rest_positions();
+    let mut total = 0.0;
+    for (k, &a) in arm.iter().enumerate() {
+        for &b in &arm[k + 1..] {
+            total += (positions[a].distance(positions[b]) - rest[a].distance(rest[b])).abs();
+        }
+    }
+    total
+}
+
+/// A 10 cm hand drag with the shoulder fixed keeps the shoulder bit-identical, puts the hand on
+/// the target and leaves no spring more than 5 % off.
+#[test]
+fn hand_drag_with_fixed_shoulder() {
+    let s = human();
+    for limits in [true, false] {
+        let settings = SpringSettings { limits, ..Default::default() };
+        let mut m = SpringModel::new(&s, &Pose::rest(s.len()), settings);
+        let (shoulder, hand) = (id(&s, "left_shoulder"), id(&s, "left_hand"));
+        m.set_fixed(shoulder, true);
+        let before = m.positions()[shoulder.index()];
+        let target = s.rest_positions()[hand.index()] + Vec3::new(0.0, 0.0, 0.1);
+        let (frames, report) = settle(&mut m, &s, &[(hand, target)], 500);
+        assert!(frames < 500, "settled (limits {limits}): {report:?}");
+        assert_eq!(m.positions()[shoulder.index()].to_array().map(f32::to_bits), before.to_array().map(f32::to_bits));
+        assert!(m.positions()[hand.index()].distance(target) < 1e-6);
+        assert!(m.max_elongation() <= 0.05, "{}", m.max_elongation());
+    }
+}
+
+/// With 1-hop springs the same drag bends the arm's shape more than with 3 (paper Figure 4).
+#[test]
+fn one_hop_is_floppier_than_three() {
+    let s = human();
+    let deform = |hops| {
+        let settings = SpringSettings { hops, limits: false, ..Default::default() };
+        let mut m = SpringModel::new(&s, &Pose::rest(s.len()), settings);
+        let hand = id(&s, "left_hand");
+        m.set_fixed(id(&s, "left_shoulder"), true);
+        let target = s.rest_positions()[hand.index()] + Vec3::new(0.0, 0.05, 0.15);
+        settle(&mut m, &s, &[(hand, target)], 500);
+        arm_deformation(&s, m.positions())
+    };
+    let (one, three) = (deform(1), deform(3));
+    assert!(one > 1.5 * three, "1 hop {one} vs 3 hops {three}");
+}
+
+/// Paper §4.1: with the Jacobi sum and 1-hop springs, h = 1 vibrates while h = 0.5 settles.
+#[test]
+fn h_one_vibrates_h_half_settles() {
+    let s = human();
+    // A 2 cm tug on the hand, then rounds with the hand held: count how often the forearm spring's
+    // stretch changes sign (vibration) and whether the stretch dies out.
+    let run = |h: f32| {
+        let settings = SpringSettings {
+            hops: 1,
+            step: h,
+            solver: SpringSolver::Jacobi,
+            limits: false,
+            elongation_rounds: 0,
+            reach_limit: false,
+            ..Default::default()
+        };
+        let mut m = SpringModel::new(&s, &Pose::rest(s.len()), settings);
+        let hand = id(&s, "left_hand");
+        m.set_fixed(id(&s, "left_shoulder"), true);
+        let target = s.rest_positions()[hand.index()] + Vec3::new(0.0, 0.0, 0.02);
+        let (w, e) = (id(&s, "left_wrist").index(), id(&s, "left_elbow").index());
+        let rest = s.rest_positions()[w].distance(s.rest_positions()[e]);
+        let mut sign_changes = 0;
+        let mut last = 0.0f32;
+        for _ in 0..200 {
+            m.drag(&s, hand, target);
+            let ext = m.positions()[w].distance(m.positions()[e]) - rest;
+            if ext * last < 0.0 && ext.abs() > 1e-5 || (ext.is_nan() && !last.is_nan()) {
+                sign_changes += 1;
+            }
+            last = ext;
+        }
+        (sign_changes, m.max_elongation())
+    };
+    let (flips_1, stretch_1) = run(1.0);
+    let (flips_half, stretch_half) = run(0.5);
+    println!("h = 1: {flips_1} sign changes, stretch {stretch_1}; h = 0.5: {flips_half}, {stretch_half}");
+    assert!(flips_1 >= 5, "h = 1 should vibrate: {flips_1} sign changes");
+    assert!(!(stretch_1 < 0.01), "h = 1 does not settle: {stretch_1}");
+    assert!(flips_half < 5, "h = 0.5 should not vibrate: {flips_half} sign changes");
+    assert!(stretch_half < 0.01, "h = 0.5 settles: {stretch_half}");
+}
+
+/// Why the default is Gauss–Seidel: the plain Jacobi sum with 3-hop springs does not settle a drag
+/// that the default settles.
+#[test]
+fn jacobi_sum_fails_with_three_hops_where_gauss_seidel_settles() {
+    let s = human();
+    let run = |solver| {
+        let settings = SpringSettings { solver, limits: false, reach_limit: false, ..Default::default() };
+        let mut m = SpringModel::new(&s, &Pose::rest(s.len()), settings);
+        let hand = id(&s, "left_hand");
+        m.set_fixed(id(&s, "hips"), true);
+        let target = s.rest_positions()[hand.index()] + Vec3::new(0.0, 0.0, 0.05);
+        for _ in 0..100 {
+            m.drag(&s, hand, target);
+        }
+        m.max_elongation()
+    };
+    let gs = run(SpringSolver::GaussSeidel);
+    let jacobi = run(SpringSolver::Jacobi);
+    assert!(gs <= 0.05, "Gauss–Seidel settles: {gs}");
+    assert!(!(jacobi <= 1.0), "the plain Jacobi sum diverges with 3-hop springs: {jacobi}");
+}
+
+/// A 20 cm hand drag on the free human settles within a few frames of N = 10 rounds.
+#[test]
+fn twenty_centimetre_drag_settles_quickly() {
+    let s = human();
+    let mut m = SpringModel::new(&s, &Pose::rest(s.len()), SpringSettings { limits: false, ..Default::default() });
+    let hand = id(&s, "left_hand");
+    let target = s.rest_positions()[hand.index()] + Vec3::new(0.0, 0.1, 0.173);
+    let mut rounds = 0;
+    let mut frames = 0;
+    while frames < 50 {
+        let r = m.drag(&s, hand, target);
+        rounds += r.rounds;
+        frames += 1;
+        if r.reached_fraction == 1.0 && r.max_elongation <= 0.05 {
+            break;
+        }
+    }
+    assert!(m.positions()[hand.index()].distance(target) < 1e-6);
+    assert!(rounds <= 40, "took {rounds} rounds in {frames} frames");
+}
+
+/// Moving every pinned joint by the same vector translates the whole body rigidly.
+#[test]
+fn translating_all_pins_translates_rigidly() {
+    let s = human();
+    let mut m = SpringModel::new(&s, &Pose::rest(s.len()), SpringSettings::default());
+    let shift = Vec3::new(0.04, 0.02, -0.03);
+    let pins: Vec<(JointId, Vec3)> = ["hips", "left_hand", "right_toe_end", "head_top"]
+        .iter()
+        .map(|n| {
+            let j = id(&s, n);
+            (j, s.rest_positions()[j.index()] + shift)
+        })
+        .collect();
+    settle(&mut m, &s, &pins, 500);
+    for (p, rest) in m.positions().iter().zip(s.rest_positions()) {
+        assert!((*p - (*rest + shift)).length() < 1e-3, "{p} vs {}", *rest + shift);
+    }
+}
+
+/// A target far out of reach stops the hand on the line towards it, without tearing the body.
+#[test]
+fn out_of_reach_target_does_not_tear() {
+    let s = human();
+    let mut m = SpringModel::new(&s, &Pose::rest(s.len()), SpringSettings::default());
+    let (hand, hips) = (id(&s, "left_hand"), id(&s, "hips"));
+    m.set_fixed(hips, true);
+    m.set_fixed(id(&s, "spine2"), true);
+    let start = s.rest_positions()[hand.index()];
+    let target = start + Vec3::new(2.0, 0.0, 0.0);
+    for f in 0..200 {
+        let r = m.drag(&s, hand, target);
+        assert!(r.max_elongation <= 0.05 + 1e-6, "{r:?}");
+    }
+    let at = m.positions()[hand.index()];
+    let along = (at - start).dot(Vec3::X);
+    let off_line = (at - start - along * Vec3::X).length();
+    assert!(along > 0.05, "the hand moved towards the mouse: {along}");
+    assert!(along < 1.0, "the hand did not follow the mouse 2 m away: {along}");
+    assert!(off_line < 1e-4, "the hand stays on the line towards the mouse: {off_line}");
+}
+
+/// With limits on, dragging the ankle forward (which would bend the knee the wrong way) leaves the
+/// knee within its range; with limits off the knee bends forward.
+#[test]
+fn limits_keep_the_knee_bending_one_way() {
+    let s = human();
+    let knee = id(&s, "left_knee");
+    let limit = s.joint(knee).limit.unwrap();
+    let bend = |limits: bool| {
+        let mut m = SpringModel::new(&s, &Pose::rest(s.len()), SpringSettings { limits, ..Default::default() });
+        m.set_fixed(id(&s, "left_hip"), true);
+        let ankle = id(&s, "left_ankle");
+        let target = s.rest_positions()[ankle.index()] + Vec3::new(0.0, 0.12, 0.3);
+        settle(&mut m, &s, &[(ankle, target)], 300);
+        m.to_pose(&s).rotations[knee.index()]
+    };
+    let free = bend(false);
+    assert!(!limit.allows(s.bone_axis(knee), free, 0.05), "without limits the knee hyperextends: {free}");
+    let limited = bend(true);
+    assert!(limit.allows(s.bone_axis(knee), limited, 0.02), "knee {limited} outside its range");
+}
+
+/// Reading rotations back off the positions reproduces a posture's positions (FK round trip).
+#[test]
+fn positions_to_rotations_round_trip() {
+    let model = builtin::load("human").unwrap();
+    let s = &model.skeleton;
+    for name in ["jump_ready", "bow", "twist_torso", "star"] {
+        let posture = model.pool.get(name).unwrap().to_pose(s, 1.0);
+        let mut m = SpringModel::new(s, &posture, SpringSettings::default());
+        let back = s.positions(&m.to_pose(s));
+        for (a, b) in back.iter().zip(s.positions(&posture).iter()) {
+            assert!(a.distance(*b) < 1e-5, "{name}: {a} vs {b}");
+        }
+    }
+}

@@ -1,0 +1,56 @@
+//! The model pool: the built-in models, each a file in `postures/` compiled into the binary.
+//!
+//! Touch this to add a built-in model (add its file to [`BUILTIN`]). A `--model` argument is either a
+//! built-in name or a path to a model file ([`resolve`]).
+
+use std::path::Path;
+
+use super::model_file::{Model, ModelFileError, load_model_file, parse_model};
+
+/// Name and file text of every built-in model, in the order the model pool lists them.
+pub const BUILTIN: [(&str, &str); 1] = [
+    ("human", include_str!("../../postures/human.toml")),
+];
+
+/// Names of the built-in models.
+pub fn names() -> impl Iterator<Item = &'static str> {
+    BUILTIN.iter().map(|(name, _)| *name)
+}
+
+/// Loads a built-in model by name (`None` if there is no such model).
+pub fn load(name: &str) -> Option<Model> {
+    let (name, text) = BUILTIN.iter().find(|(n, _)| *n == name)?;
+    let path = format!("postures/{name}.toml");
+    Some(parse_model(text, Path::new(&path)).unwrap_or_else(|e| panic!("built-in model is valid: {e}")))
+}
+
+/// Error for a `--model` argument that is neither a built-in name nor a readable model file.
+#[derive(Debug, thiserror::Error)]
+pub enum ResolveModelError {
+    /// Not a built-in name, and no such file.
+    #[error("unknown model `{name}`{}; built-in models: {}", suggestion.as_ref().map(|s| format!(" (did you mean `{s}`?)")).unwrap_or_default(), names().collect::<Vec<_>>().join(", "))]
+    Unknown {
+        /// What was asked for.
+        name: String,
+        /// The nearest built-in name.
+        suggestion: Option<String>,
+    },
+    /// A model file that failed to load.
+    #[error(transparent)]
+    File(#[from] ModelFileError),
+}
+
+/// Loads `name_or_path`: a built-in model's name, or the path of a model file (`.toml`).
+pub fn resolve(name_or_path: &str) -> Result<Model, ResolveModelError> {
+    if let Some(model) = load(name_or_path) {
+        return Ok(model);
+    }
+    let path = Path::new(name_or_path);
+    if path.extension().is_some() || path.exists() {
+        return Ok(load_model_file(path)?);
+    }
+    Err(ResolveModelError::Unknown {
+        name: name_or_path.to_owned(),
+        suggestion: crate::fsutil::nearest(name_or_path, names()),
+    })
+}
