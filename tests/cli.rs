@@ -1,0 +1,142 @@
+//! The command-line interface as a user types it: `models`, `skeleton`, `postures` and `pose`,
+//! their `--json` shapes, saving to the user pool, and one-line errors with the right exit status.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn pirouette(args: &[&str], user_dir: &PathBuf) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_pirouette"))
+        .args(args)
+        .env("PIROUETTE_USER_DIR", user_dir)
+        .output()
+        .expect("runs")
+}
+
+fn json(args: &[&str], user_dir: &PathBuf) -> Value {
+    let out = pirouette(args, user_dir);
+    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("valid JSON")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pirouette-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn position(pose: &Value, joint: &str) -> [f32; 3] {
+    let j = pose["joints"].as_array().unwrap().iter().find(|j| j["name"] == joint).unwrap();
+    let p = j["position"].as_array().unwrap();
+    [0, 1, 2].map(|i| p[i].as_f64().unwrap() as f32)
+}
+
+/// `models --json` lists every built-in model with its joint count, human first with 39.
+#[test]
+fn models_json() {
+    let dir = temp_dir("models");
+    let v = json(&["models", "--json"], &dir);
+    let rows = v.as_array().unwrap();
+    assert_eq!(rows[0], serde_json::json!({"name": "human", "joints": 39}));
+    for row in rows {
+        assert_eq!(row.as_object().unwrap().len(), 2);
+    }
+}
+
+/// `skeleton human --json` gives parents as indices (root null, parents before children) and rest
+/// positions in metres with the feet on the floor.
+#[test]
+fn skeleton_json() {
+    let dir = temp_dir("skeleton");
+    let v = json(&["skeleton", "human", "--json"], &dir);
+    assert_eq!(v["name"], "human");
+    let joints = v["joints"].as_array().unwrap();
+    assert_eq!(joints.len(), 39);
+    assert!(joints[0]["parent"].is_null());
+    for (i, j) in joints.iter().enumerate().skip(1) {
+        assert!((j["parent"].as_u64().unwrap() as usize) < i);
+        assert_eq!(j["rest_position"].as_array().unwrap().len(), 3);
+    }
+    let head = joints.iter().find(|j| j["name"] == "head_top").unwrap();
+    assert!(head["rest_position"][1].as_f64().unwrap() > 1.6);
+}
+
+/// `postures human --json` lists at least 12 presets with the joints each moves.
+#[test]
+fn postures_json() {
+    let dir = temp_dir("postures");
+    let v = json(&["postures", "human", "--json"], &dir);
+    let rows = v.as_array().unwrap();
+    assert!(rows.len() >= 12);
+    let knees = rows.iter().find(|r| r["name"] == "bend_knees").unwrap();
+    let moved: Vec<&str> = knees["joints"].as_array().unwrap().iter().map(|j| j.as_str().unwrap()).collect();
+    assert!(moved.contains(&"left_knee") && moved.contains(&"right_knee"));
+}
+
+/// `pose --drag` with `--fix`: the fixed shoulder is bit-identical, the hand lands on target, no
+/// spring is more than 5 % off; `--save` stores the pose and `postures` then lists it.
+#[test]
+fn pose_drag_fix_and_save() {
+    let dir = temp_dir("pose");
+    let rest = json(&["pose", "human", "--json"], &dir);
+    let shoulder = position(&rest, "left_shoulder");
+    let hand = position(&rest, "left_hand");
+    let target = [hand[0], hand[1], hand[2] + 0.1];
+    let drag = format!("left_hand={},{},{}", target[0], target[1], target[2]);
+    let posed = json(&["pose", "human", "--drag", &drag, "--fix", "left_shoulder", "--save", "reach", "--json"], &dir);
+    assert_eq!(position(&posed, "left_shoulder").map(f32::to_bits), shoulder.map(f32::to_bits));
+    let got = position(&posed, "left_hand");
+    let miss = (0..3).map(|i| (got[i] - target[i]).powi(2)).sum::<f32>().sqrt();
+    assert!(miss < 1e-5, "hand {miss} m off target");
+    assert!(posed["max_elongation"].as_f64().unwrap() <= 0.05);
+    assert_eq!(posed.as_object().unwrap().len(), 2);
+    let pool = json(&["postures", "human", "--json"], &dir);
+    let saved = pool.as_array().unwrap().iter().find(|r| r["name"] == "reach").expect("saved posture listed");
+    let moved: Vec<&str> = saved["joints"].as_array().unwrap().iter().map(|j| j.as_str().unwrap()).collect();
+    assert!(moved.contains(&"left_elbow"), "{moved:?}");
+    // The saved posture reproduces the dragged arm when applied again.
+    let again = json(&["pose", "human", "--posture", "reach", "--json"], &dir);
+    let back = position(&again, "left_hand");
+    let drift = (0..3).map(|i| (back[i] - target[i]).powi(2)).sum::<f32>().sqrt();
+    assert!(drift < 0.03, "saved posture puts the hand {drift} m from where it was dragged");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Postures layer with extents, and `--mirror` moves the other side.
+#[test]
+fn pose_layers_and_mirror() {
+    let dir = temp_dir("layers");
+    let one = json(&["pose", "human", "--posture", "raise_right_arm", "--json"], &dir);
+    let mirrored = json(&["pose", "human", "--posture", "raise_right_arm", "--mirror", "--json"], &dir);
+    assert!(position(&one, "right_hand")[1] > 1.9);
+    assert!(position(&mirrored, "left_hand")[1] > 1.9);
+    assert!(position(&mirrored, "right_hand")[1] < 1.0);
+    let half = json(&["pose", "human", "--posture", "raise_arms:0.5", "--posture", "bend_knees", "--json"], &dir);
+    assert!(position(&half, "left_hand")[1] < position(&one, "right_hand")[1]);
+}
+
+/// Bad arguments end in one line naming the problem, exit 1 (2 for usage errors), never a panic.
+#[test]
+fn bad_input_is_one_clear_line() {
+    let dir = temp_dir("bad");
+    let cases: [(&[&str], i32, &str); 7] = [
+        (&["skeleton", "humna"], 1, "did you mean `human`"),
+        (&["pose", "human", "--posture", "raise_armz"], 1, "did you mean `raise_arms`"),
+        (&["pose", "human", "--posture", "raise_arms:3"], 1, "between 0 and 2"),
+        (&["pose", "human", "--drag", "left_hand=1,2"], 1, "three numbers"),
+        (&["pose", "human", "--drag", "left_hnd=1,2,3"], 1, "did you mean `left_hand`"),
+        (&["pose", "human", "--hops", "4"], 2, "hops"),
+        (&["skeleton", "/nonexistent/model.toml"], 1, "/nonexistent/model.toml"),
+    ];
+    for (args, code, needle) in cases {
+        let out = pirouette(args, &dir);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        if code == 1 {
+            assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        }
+    }
+}
