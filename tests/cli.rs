@@ -16,7 +16,11 @@ fn pirouette(args: &[&str], user_dir: &PathBuf) -> Output {
 
 fn json(args: &[&str], user_dir: &PathBuf) -> Value {
     let out = pirouette(args, user_dir);
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).expect("valid JSON")
 }
 
@@ -27,7 +31,12 @@ fn temp_dir(name: &str) -> PathBuf {
 }
 
 fn position(pose: &Value, joint: &str) -> [f32; 3] {
-    let j = pose["joints"].as_array().unwrap().iter().find(|j| j["name"] == joint).unwrap();
+    let j = pose["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|j| j["name"] == joint)
+        .unwrap();
     let p = j["position"].as_array().unwrap();
     [0, 1, 2].map(|i| p[i].as_f64().unwrap() as f32)
 }
@@ -70,7 +79,12 @@ fn postures_json() {
     let rows = v.as_array().unwrap();
     assert!(rows.len() >= 12);
     let knees = rows.iter().find(|r| r["name"] == "bend_knees").unwrap();
-    let moved: Vec<&str> = knees["joints"].as_array().unwrap().iter().map(|j| j.as_str().unwrap()).collect();
+    let moved: Vec<&str> = knees["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|j| j.as_str().unwrap())
+        .collect();
     assert!(moved.contains(&"left_knee") && moved.contains(&"right_knee"));
 }
 
@@ -84,22 +98,57 @@ fn pose_drag_fix_and_save() {
     let hand = position(&rest, "left_hand");
     let target = [hand[0], hand[1], hand[2] + 0.1];
     let drag = format!("left_hand={},{},{}", target[0], target[1], target[2]);
-    let posed = json(&["pose", "human", "--drag", &drag, "--fix", "left_shoulder", "--save", "reach", "--json"], &dir);
-    assert_eq!(position(&posed, "left_shoulder").map(f32::to_bits), shoulder.map(f32::to_bits));
+    let posed = json(
+        &[
+            "pose",
+            "human",
+            "--drag",
+            &drag,
+            "--fix",
+            "left_shoulder",
+            "--save",
+            "reach",
+            "--json",
+        ],
+        &dir,
+    );
+    assert_eq!(
+        position(&posed, "left_shoulder").map(f32::to_bits),
+        shoulder.map(f32::to_bits)
+    );
     let got = position(&posed, "left_hand");
-    let miss = (0..3).map(|i| (got[i] - target[i]).powi(2)).sum::<f32>().sqrt();
+    let miss = (0..3)
+        .map(|i| (got[i] - target[i]).powi(2))
+        .sum::<f32>()
+        .sqrt();
     assert!(miss < 1e-5, "hand {miss} m off target");
     assert!(posed["max_elongation"].as_f64().unwrap() <= 0.05);
     assert_eq!(posed.as_object().unwrap().len(), 2);
     let pool = json(&["postures", "human", "--json"], &dir);
-    let saved = pool.as_array().unwrap().iter().find(|r| r["name"] == "reach").expect("saved posture listed");
-    let moved: Vec<&str> = saved["joints"].as_array().unwrap().iter().map(|j| j.as_str().unwrap()).collect();
+    let saved = pool
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["name"] == "reach")
+        .expect("saved posture listed");
+    let moved: Vec<&str> = saved["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|j| j.as_str().unwrap())
+        .collect();
     assert!(moved.contains(&"left_elbow"), "{moved:?}");
     // The saved posture reproduces the dragged arm when applied again.
     let again = json(&["pose", "human", "--posture", "reach", "--json"], &dir);
     let back = position(&again, "left_hand");
-    let drift = (0..3).map(|i| (back[i] - target[i]).powi(2)).sum::<f32>().sqrt();
-    assert!(drift < 0.03, "saved posture puts the hand {drift} m from where it was dragged");
+    let drift = (0..3)
+        .map(|i| (back[i] - target[i]).powi(2))
+        .sum::<f32>()
+        .sqrt();
+    assert!(
+        drift < 0.03,
+        "saved posture puts the hand {drift} m from where it was dragged"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -107,12 +156,36 @@ fn pose_drag_fix_and_save() {
 #[test]
 fn pose_layers_and_mirror() {
     let dir = temp_dir("layers");
-    let one = json(&["pose", "human", "--posture", "raise_right_arm", "--json"], &dir);
-    let mirrored = json(&["pose", "human", "--posture", "raise_right_arm", "--mirror", "--json"], &dir);
+    let one = json(
+        &["pose", "human", "--posture", "raise_right_arm", "--json"],
+        &dir,
+    );
+    let mirrored = json(
+        &[
+            "pose",
+            "human",
+            "--posture",
+            "raise_right_arm",
+            "--mirror",
+            "--json",
+        ],
+        &dir,
+    );
     assert!(position(&one, "right_hand")[1] > 1.9);
     assert!(position(&mirrored, "left_hand")[1] > 1.9);
     assert!(position(&mirrored, "right_hand")[1] < 1.0);
-    let half = json(&["pose", "human", "--posture", "raise_arms:0.5", "--posture", "bend_knees", "--json"], &dir);
+    let half = json(
+        &[
+            "pose",
+            "human",
+            "--posture",
+            "raise_arms:0.5",
+            "--posture",
+            "bend_knees",
+            "--json",
+        ],
+        &dir,
+    );
     assert!(position(&half, "left_hand")[1] < position(&one, "right_hand")[1]);
 }
 
@@ -122,12 +195,32 @@ fn bad_input_is_one_clear_line() {
     let dir = temp_dir("bad");
     let cases: [(&[&str], i32, &str); 7] = [
         (&["skeleton", "humna"], 1, "did you mean `human`"),
-        (&["pose", "human", "--posture", "raise_armz"], 1, "did you mean `raise_arms`"),
-        (&["pose", "human", "--posture", "raise_arms:3"], 1, "between 0 and 2"),
-        (&["pose", "human", "--drag", "left_hand=1,2"], 1, "three numbers"),
-        (&["pose", "human", "--drag", "left_hnd=1,2,3"], 1, "did you mean `left_hand`"),
+        (
+            &["pose", "human", "--posture", "raise_armz"],
+            1,
+            "did you mean `raise_arms`",
+        ),
+        (
+            &["pose", "human", "--posture", "raise_arms:3"],
+            1,
+            "between 0 and 2",
+        ),
+        (
+            &["pose", "human", "--drag", "left_hand=1,2"],
+            1,
+            "three numbers",
+        ),
+        (
+            &["pose", "human", "--drag", "left_hnd=1,2,3"],
+            1,
+            "did you mean `left_hand`",
+        ),
         (&["pose", "human", "--hops", "4"], 2, "hops"),
-        (&["skeleton", "/nonexistent/model.toml"], 1, "/nonexistent/model.toml"),
+        (
+            &["skeleton", "/nonexistent/model.toml"],
+            1,
+            "/nonexistent/model.toml",
+        ),
     ];
     for (args, code, needle) in cases {
         let out = pirouette(args, &dir);

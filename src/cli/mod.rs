@@ -4,6 +4,7 @@
 //! struct and `run`, and one arm in [`run`]. `anyhow` is used here and nowhere in the library.
 //! Errors print as one line, `error: …`, and exit with status 1 (clap's usage errors: 2).
 
+pub mod analyze;
 mod models;
 mod pose;
 mod tour;
@@ -32,6 +33,8 @@ pub enum Command {
     Postures(models::PosturesArgs),
     /// Pose a model: apply postures, drag joints with the spring model, save the result.
     Pose(pose::PoseArgs),
+    /// Analyse a MIDI file: tempo, meter, beats, bars, onsets, drums, repeated bars.
+    Analyze(analyze::AnalyzeArgs),
 }
 
 /// Parses the command line, runs the command, and turns errors into one line and exit status 1.
@@ -54,6 +57,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Skeleton(args)) => models::run_skeleton(&args),
         Some(Command::Postures(args)) => models::run_postures(&args),
         Some(Command::Pose(args)) => pose::run(&args),
+        Some(Command::Analyze(args)) => analyze::run(&args),
     }
 }
 

@@ -90,7 +90,10 @@ pub fn run_models(args: &ModelsArgs) -> anyhow::Result<()> {
             .collect();
         return super::print_json(&rows);
     }
-    println!("{:<10} {:>6} {:>9}  description", "model", "joints", "postures");
+    println!(
+        "{:<10} {:>6} {:>9}  description",
+        "model", "joints", "postures"
+    );
     for m in &models {
         println!(
             "{:<10} {:>6} {:>9}  {}",
@@ -134,12 +137,24 @@ pub fn run_skeleton(args: &SkeletonArgs) -> anyhow::Result<()> {
             joints,
         });
     }
-    println!("{} — {} joints (metres, Y up, facing +Z)", s.name(), s.len());
+    println!(
+        "{} — {} joints (metres, Y up, facing +Z)",
+        s.name(),
+        s.len()
+    );
     for (id, j) in s.ids().zip(&joints) {
         let indent = "  ".repeat(s.depth(id));
         let p = j.rest_position;
-        let limit = if s.joint(id).limit.is_some() { "  [limited]" } else { "" };
-        let contact = if s.joint(id).contact { "  [contact]" } else { "" };
+        let limit = if s.joint(id).limit.is_some() {
+            "  [limited]"
+        } else {
+            ""
+        };
+        let contact = if s.joint(id).contact {
+            "  [contact]"
+        } else {
+            ""
+        };
         println!(
             "{:>3} {indent}{:<20} ({:+.3}, {:+.3}, {:+.3}){limit}{contact}",
             id.index(),
@@ -176,7 +191,12 @@ pub fn run_postures(args: &PosturesArgs) -> anyhow::Result<()> {
     }
     println!("{} postures of {}:", model.pool.len(), s.name());
     for p in model.pool.postures() {
-        println!("  {:<18} {} ({} joints)", p.name, p.description, p.rotations.len());
+        println!(
+            "  {:<18} {} ({} joints)",
+            p.name,
+            p.description,
+            p.rotations.len()
+        );
     }
     Ok(())
 }

@@ -123,7 +123,11 @@ pub fn run(args: &PoseArgs) -> anyhow::Result<()> {
     if args.mirror {
         pose = pose.mirrored(skeleton);
     }
-    let drag = args.drag.as_deref().map(|d| parse_drag(skeleton, d)).transpose()?;
+    let drag = args
+        .drag
+        .as_deref()
+        .map(|d| parse_drag(skeleton, d))
+        .transpose()?;
     let fixed: Vec<JointId> = args
         .fix
         .iter()
@@ -184,7 +188,13 @@ pub fn run(args: &PoseArgs) -> anyhow::Result<()> {
     println!("largest spring deviation: {:.2} %", elongation * 100.0);
     for id in skeleton.ids() {
         let p = positions[id.index()];
-        println!("  {:<20} ({:+.3}, {:+.3}, {:+.3})", skeleton.joint(id).name, p.x, p.y, p.z);
+        println!(
+            "  {:<20} ({:+.3}, {:+.3}, {:+.3})",
+            skeleton.joint(id).name,
+            p.x,
+            p.y,
+            p.z
+        );
     }
     Ok(())
 }

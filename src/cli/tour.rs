@@ -12,7 +12,9 @@ pub fn run() -> anyhow::Result<()> {
     println!("  pirouette skeleton human                 joints, parents, rest positions");
     println!("  pirouette postures human                 the posture pool");
     println!("  pirouette pose human --posture raise_arms:0.5 --posture bend_knees");
-    println!("  pirouette pose human --drag left_hand=0.3,1.0,0.3 --fix left_shoulder --save reach");
+    println!(
+        "  pirouette pose human --drag left_hand=0.3,1.0,0.3 --fix left_shoulder --save reach"
+    );
     println!();
     let model = builtin::load("human").expect("the human is built in");
     let skeleton = model.skeleton.clone();

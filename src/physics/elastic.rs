@@ -67,7 +67,13 @@ pub enum Style {
 
 impl Style {
     /// Every style, for menus.
-    pub const ALL: [Style; 5] = [Self::Clumsy, Self::Brisk, Self::Crazy, Self::Rigid, Self::Soft];
+    pub const ALL: [Style; 5] = [
+        Self::Clumsy,
+        Self::Brisk,
+        Self::Crazy,
+        Self::Rigid,
+        Self::Soft,
+    ];
 }
 
 impl JointDynamics {
@@ -102,11 +108,31 @@ impl JointDynamics {
     pub fn styled(&self, style: Style) -> Self {
         let (m, c, k) = (self.inertia, self.damping, self.stiffness);
         match style {
-            Style::Clumsy => Self { inertia: 3.0 * m, damping: c * 3f64.sqrt(), stiffness: k },
-            Style::Brisk => Self { inertia: m / 3.0, damping: c / 3f64.sqrt(), stiffness: k },
-            Style::Crazy => Self { inertia: m, damping: c * 0.15, stiffness: k },
-            Style::Rigid => Self { inertia: m, damping: c * 2.0, stiffness: 4.0 * k },
-            Style::Soft => Self { inertia: m, damping: c * 0.5, stiffness: k * 0.25 },
+            Style::Clumsy => Self {
+                inertia: 3.0 * m,
+                damping: c * 3f64.sqrt(),
+                stiffness: k,
+            },
+            Style::Brisk => Self {
+                inertia: m / 3.0,
+                damping: c / 3f64.sqrt(),
+                stiffness: k,
+            },
+            Style::Crazy => Self {
+                inertia: m,
+                damping: c * 0.15,
+                stiffness: k,
+            },
+            Style::Rigid => Self {
+                inertia: m,
+                damping: c * 2.0,
+                stiffness: 4.0 * k,
+            },
+            Style::Soft => Self {
+                inertia: m,
+                damping: c * 0.5,
+                stiffness: k * 0.25,
+            },
         }
     }
 
@@ -271,11 +297,20 @@ impl ElasticModel {
     /// An integrator for `skeleton` with the given per-joint parameters and the skeleton's joint
     /// limits (enabled if any joint has one).
     pub fn for_skeleton(skeleton: &Skeleton, dynamics: Vec<JointDynamics>) -> Self {
-        assert_eq!(dynamics.len(), skeleton.len(), "one JointDynamics per joint");
+        assert_eq!(
+            dynamics.len(),
+            skeleton.len(),
+            "one JointDynamics per joint"
+        );
         let mut model = Self::with_dynamics(dynamics);
         model.limits = skeleton
             .ids()
-            .map(|id| skeleton.joint(id).limit.map(|l| (l, skeleton.bone_axis(id))))
+            .map(|id| {
+                skeleton
+                    .joint(id)
+                    .limit
+                    .map(|l| (l, skeleton.bone_axis(id)))
+            })
             .collect();
         model.limits_enabled = model.limits.iter().any(Option::is_some);
         model
@@ -353,7 +388,8 @@ impl ElasticModel {
             .map(|i| {
                 let d = &self.dynamics[i];
                 let x = self.phi[i] - targets[i].as_dvec3();
-                0.5 * d.inertia * self.velocity[i].length_squared() + 0.5 * d.stiffness * x.length_squared()
+                0.5 * d.inertia * self.velocity[i].length_squared()
+                    + 0.5 * d.stiffness * x.length_squared()
             })
             .sum()
     }
@@ -383,7 +419,11 @@ impl ElasticModel {
         for i in 0..self.len() {
             let d = self.dynamics[i];
             let mut target = targets[i];
-            let limit = if self.limits_enabled { self.limits[i] } else { None };
+            let limit = if self.limits_enabled {
+                self.limits[i]
+            } else {
+                None
+            };
             if let Some((limit, axis)) = limit {
                 target = limit.project(axis, target);
             }

@@ -5,8 +5,9 @@
 //! within [`SpringSettings::hops`] bones (the paper's "2, 4 and 6 neighbour joints"), their rest
 //! length the distance when the interaction starts. For a spring `D = P_b − P_a`,
 //! `ext = |D| − rest`, `ΔX = ext · D/|D|`; a free end moves `h·ΔX` towards the other (Hooke, k = 1).
-//! Dragged and fixed joints are pinned. Each frame relaxes once, then repeats while a spring is more
-//! than `d_max · rest` off (at most `N` more rounds, §4.1.3). A target the body cannot follow within
+//! Dragged and fixed joints are pinned. Each frame relaxes once, then repeats while a spring is
+//! stretched beyond `(1 + d_max) · rest` (at most `N` more rounds, §4.1.3). Compression is not
+//! limited: bending a joint shortens the 2- and 3-hop springs across it. A target the body cannot follow within
 //! `d_max` this frame is not forced: the dragged joint stops on the line towards it, as far as the
 //! body can follow.
 //!
@@ -19,6 +20,10 @@ use glam::{Quat, Vec3};
 use crate::pose::Pose;
 use crate::skeleton::limits::rotation_vector;
 use crate::skeleton::{JointId, Skeleton};
+
+/// How far outside its range (radians) a joint may read while the spring model still counts the
+/// pose as within limits.
+pub const LIMIT_TOLERANCE_RAD: f32 = 0.01;
 
 /// How springs are relaxed in one round.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -38,7 +43,7 @@ pub struct SpringSettings {
     pub hops: u8,
     /// Step coefficient `h` (0.5: above it the skeleton vibrates, below it stretches).
     pub step: f32,
-    /// `d_max`: a spring more than `d_max · rest` off its rest length is relaxed again.
+    /// `d_max`: a spring stretched beyond `(1 + d_max) · rest` is relaxed again.
     pub max_elongation: f32,
     /// `N`: extra rounds per frame at most while springs are over `d_max`.
     pub elongation_rounds: u32,
@@ -84,7 +89,7 @@ pub struct DragReport {
     /// Fraction of the way from the pinned joints' old positions to their targets that the body
     /// could follow this frame (1 = all the way).
     pub reached_fraction: f32,
-    /// Largest `|length − rest| / rest` over all springs after the frame.
+    /// Largest stretch `(length − rest) / rest` over all springs after the frame.
     pub max_elongation: f32,
     /// Largest distance any joint moved this frame, metres.
     pub max_move_m: f32,
@@ -175,9 +180,14 @@ impl SpringModel {
         self.fixed[joint.index()]
     }
 
-    /// Largest `|length − rest| / rest` over all springs.
+    /// The paper's elongation: the largest stretch `(length − rest) / rest` over all springs.
     pub fn max_elongation(&self) -> f32 {
         max_elongation(&self.springs, &self.positions)
+    }
+
+    /// The largest `|length − rest| / rest` over all springs, stretched or compressed.
+    pub fn max_deviation(&self) -> f32 {
+        max_deviation(&self.springs, &self.positions)
     }
 
     /// One frame of dragging `joint` towards `target` (world, metres).
@@ -193,17 +203,15 @@ impl SpringModel {
         for &(joint, target) in pins {
             if !self.fixed[joint.index()] {
                 self.pinned[joint.index()] = true;
-                self.pin_targets.push((joint, self.positions[joint.index()], target));
+                self.pin_targets
+                    .push((joint, self.positions[joint.index()], target));
             }
         }
         let d_max = self.settings.max_elongation;
         let start_elongation = max_elongation(&self.springs, &self.saved);
         let mut rounds = self.relax_toward(skeleton, 1.0);
         let mut reached = 1.0;
-        if self.settings.reach_limit
-            && self.max_elongation() > d_max * 1.0001
-            && !self.pin_targets.is_empty()
-        {
+        if self.settings.reach_limit && !self.pin_targets.is_empty() && !self.feasible(skeleton, d_max * 1.0001) {
             // Out of reach this frame: find how far along the line the body can follow.
             let (mut lo, mut hi) = (0.0f32, 1.0f32);
             let mut best_found = false;
@@ -211,7 +219,7 @@ impl SpringModel {
                 let mid = 0.5 * (lo + hi);
                 self.positions.copy_from_slice(&self.saved);
                 rounds += self.relax_toward(skeleton, mid);
-                if self.max_elongation() <= d_max {
+                if self.feasible(skeleton, d_max) {
                     lo = mid;
                     self.best.copy_from_slice(&self.positions);
                     best_found = true;
@@ -227,7 +235,7 @@ impl SpringModel {
                 // that too would stretch it further.
                 self.positions.copy_from_slice(&self.saved);
                 rounds += self.relax_toward(skeleton, 0.0);
-                if self.max_elongation() > start_elongation.max(d_max) {
+                if !self.feasible(skeleton, start_elongation.max(d_max)) {
                     self.positions.copy_from_slice(&self.saved);
                 }
                 reached = 0.0;
@@ -247,6 +255,27 @@ impl SpringModel {
         }
     }
 
+    /// Whether the body holds together: no spring stretched beyond `max_stretch`, and (with limits
+    /// on) no joint more than [`LIMIT_TOLERANCE_RAD`] outside its range — which happens when a pinned
+    /// joint sits where its parent cannot turn to.
+    fn feasible(&mut self, skeleton: &Skeleton, max_stretch: f32) -> bool {
+        if self.max_elongation() > max_stretch {
+            return false;
+        }
+        if !self.settings.limits {
+            return true;
+        }
+        self.solve_rotations(skeleton);
+        skeleton.ids().all(|id| match skeleton.joint(id).limit {
+            Some(limit) => limit.allows(
+                skeleton.bone_axis(id),
+                rotation_vector(self.local[id.index()]),
+                LIMIT_TOLERANCE_RAD,
+            ),
+            None => true,
+        })
+    }
+
     /// Places pins at `fraction` of the way to their targets and relaxes: one round, then more
     /// while a spring is over `d_max`, at most `N` more. Returns the rounds run.
     fn relax_toward(&mut self, skeleton: &Skeleton, fraction: f32) -> u32 {
@@ -261,7 +290,11 @@ impl SpringModel {
                 self.project_limits(skeleton);
             }
             rounds += 1;
-            let worst = if self.settings.limits { self.max_elongation() } else { worst };
+            let worst = if self.settings.limits {
+                self.max_elongation()
+            } else {
+                worst
+            };
             if worst <= self.settings.max_elongation || rounds > self.settings.elongation_rounds {
                 return rounds;
             }
@@ -308,7 +341,7 @@ impl SpringModel {
                         continue;
                     }
                     let ext = len - s.rest_m;
-                    worst = worst.max(ext.abs() / s.rest_m);
+                    worst = worst.max(ext / s.rest_m);
                     let dx = d * (ext / len);
                     match (free_a, free_b) {
                         (true, true) => {
@@ -331,7 +364,7 @@ impl SpringModel {
                         continue;
                     }
                     let ext = len - s.rest_m;
-                    worst = worst.max(ext.abs() / s.rest_m);
+                    worst = worst.max(ext / s.rest_m);
                     let dx = d * (ext / len);
                     self.sums[a] += h * dx;
                     self.sums[b] -= h * dx;
@@ -339,7 +372,11 @@ impl SpringModel {
                 let averaged = self.settings.solver == SpringSolver::JacobiAveraged;
                 for i in 0..self.positions.len() {
                     if !self.pinned[i] {
-                        let div = if averaged { self.counts[i].max(1) as f32 } else { 1.0 };
+                        let div = if averaged {
+                            self.counts[i].max(1) as f32
+                        } else {
+                            1.0
+                        };
                         self.positions[i] += self.sums[i] / div;
                     }
                 }
@@ -363,7 +400,9 @@ impl SpringModel {
             if allowed == r {
                 continue;
             }
-            let parent_world = skeleton.parent(id).map_or(Quat::IDENTITY, |p| self.world[p.index()]);
+            let parent_world = skeleton
+                .parent(id)
+                .map_or(Quat::IDENTITY, |p| self.world[p.index()]);
             let new_local = Quat::from_scaled_axis(allowed);
             let new_world = parent_world * new_local;
             let correction = new_world * self.world[i].inverse();
@@ -392,7 +431,9 @@ impl SpringModel {
     fn solve_rotations(&mut self, skeleton: &Skeleton) {
         for id in skeleton.ids() {
             let i = id.index();
-            let parent_world = skeleton.parent(id).map_or(Quat::IDENTITY, |p| self.world[p.index()]);
+            let parent_world = skeleton
+                .parent(id)
+                .map_or(Quat::IDENTITY, |p| self.world[p.index()]);
             let old_local = Quat::from_scaled_axis(self.base.rotations[i]);
             let mut world = parent_world * old_local;
             let children = skeleton.children(id);
@@ -461,14 +502,23 @@ fn twist_to_spread(
     Quat::from_axis_angle(axis, angle) * world
 }
 
-/// Largest `|length − rest| / rest` of `springs` at `positions` (NaN if any is NaN).
+/// The paper's elongation: the largest stretch `(length − rest) / rest` of `springs` at
+/// `positions`, 0 when none is stretched (compression is how joints bend, so it is not counted);
+/// NaN if any length is NaN.
 pub fn max_elongation(springs: &[Spring], positions: &[Vec3]) -> f32 {
+    max_over(springs, positions, |len, rest| (len - rest) / rest)
+}
+
+/// The largest `|length − rest| / rest` of `springs` at `positions`, stretched or compressed
+/// (NaN if any length is NaN).
+pub fn max_deviation(springs: &[Spring], positions: &[Vec3]) -> f32 {
+    max_over(springs, positions, |len, rest| (len - rest).abs() / rest)
+}
+
+fn max_over(springs: &[Spring], positions: &[Vec3], measure: impl Fn(f32, f32) -> f32) -> f32 {
     springs
         .iter()
-        .map(|s| {
-            let len = positions[s.a.index()].distance(positions[s.b.index()]);
-            (len - s.rest_m).abs() / s.rest_m
-        })
+        .map(|s| measure(positions[s.a.index()].distance(positions[s.b.index()]), s.rest_m))
         // NaN wins, so a diverged body never reads as relaxed.
         .fold(0.0, |worst, e| if e.is_nan() || e > worst { e } else { worst })
 }

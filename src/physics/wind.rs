@@ -70,7 +70,8 @@ impl Wind {
     pub fn velocity_at(&self, point: Vec3, t_s: f32) -> Vec3 {
         let dir = self.direction.try_normalize().unwrap_or(Vec3::X);
         let retarded = t_s - point.dot(dir) / GUST_SPEED_M_S;
-        let speed = self.strength_m_s * (1.0 + self.gustiness.clamp(0.0, 1.0) * self.gust(retarded));
+        let speed =
+            self.strength_m_s * (1.0 + self.gustiness.clamp(0.0, 1.0) * self.gust(retarded));
         dir * speed.max(0.0)
     }
 
@@ -103,7 +104,10 @@ impl Wind {
         }
         // Leaves up: a joint's descendants' pushes, about the origin.
         for i in (1..n).rev() {
-            let p = skeleton.parent(JointId(i as u16)).expect("non-root has a parent").index();
+            let p = skeleton
+                .parent(JointId(i as u16))
+                .expect("non-root has a parent")
+                .index();
             let s = scratch[i];
             scratch[p].force += s.own_force + s.force;
             scratch[p].moment += s.own_moment + s.moment;
@@ -113,7 +117,9 @@ impl Wind {
             let s = scratch[i];
             // Moment about P_i: Σ (m_k − P_i) × F_k = Σ m_k × F_k − P_i × Σ F_k.
             let tau_world = s.moment - positions[i].cross(s.force);
-            let parent_world = skeleton.parent(id).map_or(Quat::IDENTITY, |p| world[p.index()]);
+            let parent_world = skeleton
+                .parent(id)
+                .map_or(Quat::IDENTITY, |p| world[p.index()]);
             torques[i] = parent_world.inverse() * tau_world;
         }
     }

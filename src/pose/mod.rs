@@ -52,7 +52,8 @@ impl Pose {
     pub fn mirrored(&self, skeleton: &Skeleton) -> Pose {
         let mut rotations = vec![Vec3::ZERO; self.rotations.len()];
         for id in skeleton.ids() {
-            rotations[mirror_joint(skeleton, id).index()] = mirror_rotation(self.rotations[id.index()]);
+            rotations[mirror_joint(skeleton, id).index()] =
+                mirror_rotation(self.rotations[id.index()]);
         }
         let t = self.root_translation;
         Pose {

@@ -24,7 +24,19 @@ fn layers_combine() {
     let s = &model.skeleton;
     let mix = model
         .pool
-        .mix(s, &[Layer { posture: "raise_arms".into(), extent: 0.5 }, Layer { posture: "bend_knees".into(), extent: 1.0 }])
+        .mix(
+            s,
+            &[
+                Layer {
+                    posture: "raise_arms".into(),
+                    extent: 0.5,
+                },
+                Layer {
+                    posture: "bend_knees".into(),
+                    extent: 1.0,
+                },
+            ],
+        )
         .unwrap();
     let shoulder = s.find("left_shoulder").unwrap().index();
     let knee = s.find("left_knee").unwrap().index();
@@ -32,11 +44,33 @@ fn layers_combine() {
     assert!((mix.rotations[knee] - Vec3::new(1.2, 0.0, 0.0)).length() < 1e-6);
     let same = model
         .pool
-        .mix(s, &[Layer { posture: "arms_out".into(), extent: 1.0 }, Layer { posture: "arms_forward".into(), extent: 1.0 }])
+        .mix(
+            s,
+            &[
+                Layer {
+                    posture: "arms_out".into(),
+                    extent: 1.0,
+                },
+                Layer {
+                    posture: "arms_forward".into(),
+                    extent: 1.0,
+                },
+            ],
+        )
         .unwrap();
-    let expect = Quat::from_scaled_axis(Vec3::new(-1.5, 0.0, 0.0)) * Quat::from_scaled_axis(Vec3::new(0.0, 0.0, 1.5));
+    let expect = Quat::from_scaled_axis(Vec3::new(-1.5, 0.0, 0.0))
+        * Quat::from_scaled_axis(Vec3::new(0.0, 0.0, 1.5));
     assert!(angle_between(same.rotations[shoulder], rotation_vector(expect)) < 1e-5);
-    let err = model.pool.mix(s, &[Layer { posture: "raise_armz".into(), extent: 1.0 }]).unwrap_err();
+    let err = model
+        .pool
+        .mix(
+            s,
+            &[Layer {
+                posture: "raise_armz".into(),
+                extent: 1.0,
+            }],
+        )
+        .unwrap_err();
     assert_eq!(err.suggestion.as_deref(), Some("raise_arms"));
 }
 
@@ -65,7 +99,10 @@ fn mirror_swaps_sides() {
 #[test]
 fn mirror_names() {
     assert_eq!(mirror_name("left_elbow").as_deref(), Some("right_elbow"));
-    assert_eq!(mirror_name("mixamorig:RightArm").as_deref(), Some("mixamorig:LeftArm"));
+    assert_eq!(
+        mirror_name("mixamorig:RightArm").as_deref(),
+        Some("mixamorig:LeftArm")
+    );
     assert_eq!(mirror_name("upper_arm.L").as_deref(), Some("upper_arm.R"));
     assert_eq!(mirror_name("l_foot").as_deref(), Some("r_foot"));
     assert_eq!(mirror_name("thigh_R").as_deref(), Some("thigh_L"));
@@ -85,7 +122,11 @@ fn user_pool_round_trip() {
     user_pool::save_posture(&path, s, posture.clone()).unwrap();
     let pool = user_pool::load(&path, s).unwrap();
     assert_eq!(pool.get("my_bow").unwrap().rotations, posture.rotations);
-    let smaller = Posture::from_pose("my_bow", &model.pool.get("bow").unwrap().to_pose(s, 0.2), 1e-4);
+    let smaller = Posture::from_pose(
+        "my_bow",
+        &model.pool.get("bow").unwrap().to_pose(s, 0.2),
+        1e-4,
+    );
     user_pool::save_posture(&path, s, smaller.clone()).unwrap();
     let pool = user_pool::load(&path, s).unwrap();
     assert_eq!(pool.len(), 1);

@@ -8,8 +8,13 @@ use std::path::Path;
 use super::model_file::{Model, ModelFileError, load_model_file, parse_model};
 
 /// Name and file text of every built-in model, in the order the model pool lists them.
-pub const BUILTIN: [(&str, &str); 1] = [
+pub const BUILTIN: [(&str, &str); 6] = [
     ("human", include_str!("../../postures/human.toml")),
+    ("lily", include_str!("../../postures/lily.toml")),
+    ("rose", include_str!("../../postures/rose.toml")),
+    ("quadruped", include_str!("../../postures/quadruped.toml")),
+    ("myriapod", include_str!("../../postures/myriapod.toml")),
+    ("willow", include_str!("../../postures/willow.toml")),
 ];
 
 /// Names of the built-in models.
@@ -21,7 +26,10 @@ pub fn names() -> impl Iterator<Item = &'static str> {
 pub fn load(name: &str) -> Option<Model> {
     let (name, text) = BUILTIN.iter().find(|(n, _)| *n == name)?;
     let path = format!("postures/{name}.toml");
-    Some(parse_model(text, Path::new(&path)).unwrap_or_else(|e| panic!("built-in model is valid: {e}")))
+    Some(
+        parse_model(text, Path::new(&path))
+            .unwrap_or_else(|e| panic!("built-in model is valid: {e}")),
+    )
 }
 
 /// Error for a `--model` argument that is neither a built-in name nor a readable model file.

@@ -73,8 +73,10 @@ impl JointLimit {
     /// Whether `rotation` lies within the limit (to `tolerance_rad`).
     pub fn allows(&self, bone_axis: Vec3, rotation: Vec3, tolerance_rad: f32) -> bool {
         let projected = self.project(bone_axis, rotation);
-        rotation_vector(Quat::from_scaled_axis(projected).inverse() * Quat::from_scaled_axis(rotation))
-            .length()
+        rotation_vector(
+            Quat::from_scaled_axis(projected).inverse() * Quat::from_scaled_axis(rotation),
+        )
+        .length()
             <= tolerance_rad
     }
 }

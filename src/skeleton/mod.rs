@@ -304,7 +304,10 @@ impl Skeleton {
         }
         let bone_axes = (0..n)
             .map(|i| {
-                let sum: Vec3 = children[i].iter().map(|c| joints[c.index()].rest_offset).sum();
+                let sum: Vec3 = children[i]
+                    .iter()
+                    .map(|c| joints[c.index()].rest_offset)
+                    .sum();
                 let axis = if sum.length() > 1e-6 {
                     sum
                 } else if let Some(c) = children[i].first() {
@@ -448,7 +451,10 @@ impl Skeleton {
         world: &mut [Quat],
     ) {
         let n = self.joints.len();
-        assert!(positions.len() >= n && world.len() >= n, "FK buffers too small");
+        assert!(
+            positions.len() >= n && world.len() >= n,
+            "FK buffers too small"
+        );
         positions[0] = self.joints[0].rest_offset + root_translation;
         world[0] = local(0);
         for i in 1..n {

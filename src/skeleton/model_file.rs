@@ -180,9 +180,12 @@ impl PostureToml {
         let mut rotations = Vec::with_capacity(self.joints.len());
         for (joint, value) in self.joints {
             let Some(id) = skeleton.find(joint.get_ref()) else {
-                let hint = nearest(joint.get_ref(), skeleton.joints().iter().map(|j| j.name.as_str()))
-                    .map(|s| format!(" (did you mean `{s}`?)"))
-                    .unwrap_or_default();
+                let hint = nearest(
+                    joint.get_ref(),
+                    skeleton.joints().iter().map(|j| j.name.as_str()),
+                )
+                .map(|s| format!(" (did you mean `{s}`?)"))
+                .unwrap_or_default();
                 return Err(ModelFileError::at(
                     path,
                     text,
@@ -276,7 +279,11 @@ pub fn parse_model(text: &str, path: &Path) -> Result<Model, ModelFileError> {
                 ));
             }
         }
-        spans.push((span.start, j.offset.span().start, j.parent.as_ref().map(|p| p.span().start)));
+        spans.push((
+            span.start,
+            j.offset.span().start,
+            j.parent.as_ref().map(|p| p.span().start),
+        ));
         joints.push(Joint {
             name: j.name.into_inner(),
             parent: j.parent.map(Spanned::into_inner),
@@ -315,7 +322,9 @@ pub fn parse_model(text: &str, path: &Path) -> Result<Model, ModelFileError> {
             damping: d.damping,
             stiffness: d.stiffness,
         });
-        dynamics.validate().map_err(|m| ModelFileError::at(path, text, span.start, m))?;
+        dynamics
+            .validate()
+            .map_err(|m| ModelFileError::at(path, text, span.start, m))?;
     }
     for j in skeleton.joints() {
         dynamics
@@ -357,7 +366,10 @@ fn limit_from_toml(l: LimitToml) -> Result<JointLimit, String> {
     }
     let twist = l.twist.unwrap_or([-180.0, 180.0]);
     if twist[0] > twist[1] {
-        return Err(format!("limit twist [{}, {}] has min above max", twist[0], twist[1]));
+        return Err(format!(
+            "limit twist [{}, {}] has min above max",
+            twist[0], twist[1]
+        ));
     }
     let hinge = match (l.hinge, l.bend) {
         (Some(axis), Some(bend)) => {
@@ -365,7 +377,10 @@ fn limit_from_toml(l: LimitToml) -> Result<JointLimit, String> {
                 .try_normalize()
                 .ok_or("limit hinge axis is zero")?;
             if bend[0] > bend[1] {
-                return Err(format!("limit bend [{}, {}] has min above max", bend[0], bend[1]));
+                return Err(format!(
+                    "limit bend [{}, {}] has min above max",
+                    bend[0], bend[1]
+                ));
             }
             Some(Hinge {
                 axis,

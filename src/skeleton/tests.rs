@@ -22,7 +22,10 @@ fn orders_parents_first() {
     for id in s.ids().skip(1) {
         assert!(s.parent(id).unwrap() < id);
     }
-    assert_eq!(s.hops_between(s.find("b").unwrap(), s.find("c").unwrap()), 3);
+    assert_eq!(
+        s.hops_between(s.find("b").unwrap(), s.find("c").unwrap()),
+        3
+    );
 }
 
 /// FK composes rotations down the tree: turning `a` by 90° about Z swings `b` around it.
@@ -34,7 +37,11 @@ fn forward_kinematics_composes_rotations() {
     pose.root_translation = Vec3::new(1.0, 0.0, 0.0);
     let p = s.positions(&pose);
     assert!((p[1] - Vec3::new(1.0, 1.5, 0.0)).length() < 1e-6);
-    assert!((p[2] - Vec3::new(1.0, 2.0, 0.0)).length() < 1e-6, "{}", p[2]);
+    assert!(
+        (p[2] - Vec3::new(1.0, 2.0, 0.0)).length() < 1e-6,
+        "{}",
+        p[2]
+    );
 }
 
 /// Each kind of broken skeleton is rejected with the right error.
@@ -42,20 +49,38 @@ fn forward_kinematics_composes_rotations() {
 fn rejects_broken_skeletons() {
     let mut dup = chain();
     dup[2].name = "a".into();
-    assert!(matches!(Skeleton::new("t", dup), Err(SkeletonError::DuplicateName { .. })));
+    assert!(matches!(
+        Skeleton::new("t", dup),
+        Err(SkeletonError::DuplicateName { .. })
+    ));
     let mut orphan = chain();
     orphan[2].parent = Some("nope".into());
-    assert!(matches!(Skeleton::new("t", orphan), Err(SkeletonError::UnknownParent { .. })));
+    assert!(matches!(
+        Skeleton::new("t", orphan),
+        Err(SkeletonError::UnknownParent { .. })
+    ));
     let mut cycle = chain();
     cycle[1].parent = Some("b".into());
-    assert!(matches!(Skeleton::new("t", cycle), Err(SkeletonError::Cycle { .. })));
+    assert!(matches!(
+        Skeleton::new("t", cycle),
+        Err(SkeletonError::Cycle { .. })
+    ));
     let mut nan = chain();
     nan[1].rest_offset.y = f32::NAN;
-    assert!(matches!(Skeleton::new("t", nan), Err(SkeletonError::NonFinite { .. })));
+    assert!(matches!(
+        Skeleton::new("t", nan),
+        Err(SkeletonError::NonFinite { .. })
+    ));
     let mut two_roots = chain();
     two_roots[2].parent = None;
-    assert!(matches!(Skeleton::new("t", two_roots), Err(SkeletonError::SeveralRoots { .. })));
-    assert!(matches!(Skeleton::new("t", vec![]), Err(SkeletonError::Empty)));
+    assert!(matches!(
+        Skeleton::new("t", two_roots),
+        Err(SkeletonError::SeveralRoots { .. })
+    ));
+    assert!(matches!(
+        Skeleton::new("t", vec![]),
+        Err(SkeletonError::Empty)
+    ));
 }
 
 fn error_line(text: &str) -> (usize, String) {
@@ -81,14 +106,20 @@ fn model_file_errors_name_the_line() {
     assert!(parse_model(GOOD, Path::new("ok.toml")).is_ok());
     let (line, msg) = error_line(&GOOD.replace("parent = \"root\"", "parent = \"rot\""));
     assert_eq!(line, 7);
-    assert!(msg.contains("unknown parent `rot`") && msg.contains("did you mean `root`"), "{msg}");
+    assert!(
+        msg.contains("unknown parent `rot`") && msg.contains("did you mean `root`"),
+        "{msg}"
+    );
     let (line, msg) = error_line(&GOOD.replace("name = \"tip\"", "name = \"root\""));
     assert_eq!(line, 5, "{msg}");
     assert!(msg.contains("duplicate joint name"));
-    let (line, msg) = error_line(&GOOD.replace("offset = [0.0, 1.0, 0.0]", "offset = [0.0, nan, 0.0]"));
+    let (line, msg) =
+        error_line(&GOOD.replace("offset = [0.0, 1.0, 0.0]", "offset = [0.0, nan, 0.0]"));
     assert_eq!(line, 8, "{msg}");
     assert!(msg.contains("non-finite offset"));
-    let cyclic = format!("{GOOD}[[joints]]\nname = \"x\"\nparent = \"y\"\noffset = [1.0, 0.0, 0.0]\n[[joints]]\nname = \"y\"\nparent = \"x\"\noffset = [1.0, 0.0, 0.0]\n");
+    let cyclic = format!(
+        "{GOOD}[[joints]]\nname = \"x\"\nparent = \"y\"\noffset = [1.0, 0.0, 0.0]\n[[joints]]\nname = \"y\"\nparent = \"x\"\noffset = [1.0, 0.0, 0.0]\n"
+    );
     let (line, msg) = error_line(&cyclic);
     assert!(msg.contains("cycle"), "{msg}");
     assert!(line == 9 || line == 13, "{line}");
@@ -105,7 +136,10 @@ fn posture_with_unknown_joint() {
     let text = format!("{GOOD}[[postures]]\nname = \"p\"\njoints = {{ tipp = [0.1, 0.0, 0.0] }}\n");
     let (line, msg) = error_line(&text);
     assert_eq!(line, 11);
-    assert!(msg.contains("unknown joint `tipp`") && msg.contains("did you mean `tip`"), "{msg}");
+    assert!(
+        msg.contains("unknown joint `tipp`") && msg.contains("did you mean `tip`"),
+        "{msg}"
+    );
 }
 
 /// Limits: a hinge lets the knee bend back but not forward, a cone caps the swing, and twist is
@@ -116,16 +150,31 @@ fn limits_project_onto_their_range() {
         swing_max_rad: 0.0,
         twist_min_rad: -0.1,
         twist_max_rad: 0.1,
-        hinge: Some(Hinge { axis: Vec3::X, bend_min_rad: 0.0, bend_max_rad: 2.5 }),
+        hinge: Some(Hinge {
+            axis: Vec3::X,
+            bend_min_rad: 0.0,
+            bend_max_rad: 2.5,
+        }),
     };
     let axis = -Vec3::Y;
-    assert_eq!(knee.project(axis, Vec3::new(1.0, 0.0, 0.0)), Vec3::new(1.0, 0.0, 0.0));
+    assert_eq!(
+        knee.project(axis, Vec3::new(1.0, 0.0, 0.0)),
+        Vec3::new(1.0, 0.0, 0.0)
+    );
     assert!(knee.project(axis, Vec3::new(-1.0, 0.0, 0.0)).length() < 1e-6);
     assert!((knee.project(axis, Vec3::new(3.0, 0.0, 0.0)).x - 2.5).abs() < 1e-5);
     assert!(knee.project(axis, Vec3::new(0.0, 0.0, 0.5)).length() < 1e-6);
     let twisted = knee.project(axis, Vec3::new(0.0, -1.0, 0.0));
-    assert!((twisted - Vec3::new(0.0, -0.1, 0.0)).length() < 1e-5, "{twisted}");
-    let cone = JointLimit { swing_max_rad: 0.5, twist_min_rad: -3.2, twist_max_rad: 3.2, hinge: None };
+    assert!(
+        (twisted - Vec3::new(0.0, -0.1, 0.0)).length() < 1e-5,
+        "{twisted}"
+    );
+    let cone = JointLimit {
+        swing_max_rad: 0.5,
+        twist_min_rad: -3.2,
+        twist_max_rad: 3.2,
+        hinge: None,
+    };
     assert!((cone.project(Vec3::Y, Vec3::new(1.0, 0.0, 0.0)).length() - 0.5).abs() < 1e-5);
 }
 
@@ -135,13 +184,38 @@ fn human_is_rigged_as_promised() {
     let model = builtin::load("human").unwrap();
     let s = &model.skeleton;
     assert_eq!(s.len(), 39);
-    for name in ["hips", "spine", "neck", "head", "left_shoulder", "right_elbow", "left_wrist", "right_hand", "left_fingers", "right_hip", "left_knee", "right_ankle", "left_toe"] {
+    for name in [
+        "hips",
+        "spine",
+        "neck",
+        "head",
+        "left_shoulder",
+        "right_elbow",
+        "left_wrist",
+        "right_hand",
+        "left_fingers",
+        "right_hip",
+        "left_knee",
+        "right_ankle",
+        "left_toe",
+    ] {
         assert!(s.find(name).is_some(), "{name}");
     }
     for name in ["left_knee", "right_knee", "left_elbow", "right_elbow"] {
-        assert!(s.joint(s.find(name).unwrap()).limit.unwrap().hinge.is_some(), "{name}");
+        assert!(
+            s.joint(s.find(name).unwrap())
+                .limit
+                .unwrap()
+                .hinge
+                .is_some(),
+            "{name}"
+        );
     }
-    let lowest = s.rest_positions().iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+    let lowest = s
+        .rest_positions()
+        .iter()
+        .map(|p| p.y)
+        .fold(f32::INFINITY, f32::min);
     assert!(lowest.abs() < 1e-6);
     assert!(model.pool.len() >= 12);
 }

@@ -33,7 +33,11 @@ fn matches_analytic_step_response() {
                 m.step(dt, &target, None);
                 let expect = analytic_step(&d, i as f64 * dt);
                 let got = m.angle(0);
-                assert!((got.x - expect).abs() < 1e-6, "ζ {zeta} dt {dt} step {i}: {} vs {expect}", got.x);
+                assert!(
+                    (got.x - expect).abs() < 1e-6,
+                    "ζ {zeta} dt {dt} step {i}: {} vs {expect}",
+                    got.x
+                );
                 assert!((got.y + expect).abs() < 1e-6);
                 assert!((got.z - 0.5 * expect).abs() < 1e-6);
             }
@@ -57,7 +61,10 @@ fn frame_rate_independent() {
         for _ in 0..30 {
             slow.step(1.0 / 240.0, target, None);
         }
-        assert!((fast.angle(0) - slow.angle(0)).length() < 1e-9, "segment {segment}");
+        assert!(
+            (fast.angle(0) - slow.angle(0)).length() < 1e-9,
+            "segment {segment}"
+        );
         assert!((fast.angular_velocity(0) - slow.angular_velocity(0)).length() < 1e-8);
     }
 }
@@ -67,7 +74,11 @@ fn frame_rate_independent() {
 fn stable_for_stiff_joints_and_long_steps() {
     for (m, k) in [(1.0, 1e4), (0.001, 10.0), (0.01, 100.0), (10.0, 1e4)] {
         for c in [0.0, 0.01, 1.0, 50.0, DAMPING_RANGE.1] {
-            let d = JointDynamics { inertia: m, damping: c, stiffness: k };
+            let d = JointDynamics {
+                inertia: m,
+                damping: c,
+                stiffness: k,
+            };
             for dt in [1e-3, 1.0 / 60.0, 1.0 / 30.0] {
                 let mut e = single(d);
                 e.set_state(0, DVec3::new(1.0, 0.0, 0.0), DVec3::new(0.0, 50.0, 0.0));
@@ -75,7 +86,10 @@ fn stable_for_stiff_joints_and_long_steps() {
                 let start = e.energy(&target);
                 for _ in 0..3000 {
                     e.step(dt, &target, None);
-                    assert!(e.energy(&target) <= start * (1.0 + 1e-9) + 1e-12, "m {m} c {c} k {k} dt {dt}");
+                    assert!(
+                        e.energy(&target) <= start * (1.0 + 1e-9) + 1e-12,
+                        "m {m} c {c} k {k} dt {dt}"
+                    );
                 }
             }
         }
@@ -85,7 +99,11 @@ fn stable_for_stiff_joints_and_long_steps() {
 /// With no damping the energy stays bounded (the exact scheme conserves it to rounding).
 #[test]
 fn undamped_energy_is_conserved() {
-    let d = JointDynamics { inertia: 0.5, damping: 0.0, stiffness: 200.0 };
+    let d = JointDynamics {
+        inertia: 0.5,
+        damping: 0.0,
+        stiffness: 200.0,
+    };
     let mut e = single(d);
     let target = [Vec3::new(0.3, 0.0, 0.0)];
     let start = e.energy(&target);
@@ -110,7 +128,11 @@ fn derived_figures() {
 fn rise_time_of_critical_damping() {
     let d = JointDynamics::from_frequency(1.0, 1.5, 1.0);
     let expect = 3.3577 / d.natural_frequency_rad_s();
-    assert!((d.rise_time_s() - expect).abs() < 1e-3, "{} vs {expect}", d.rise_time_s());
+    assert!(
+        (d.rise_time_s() - expect).abs() < 1e-3,
+        "{} vs {expect}",
+        d.rise_time_s()
+    );
     let stiffer = JointDynamics::from_frequency(1.0, 3.0, 1.0);
     assert!(stiffer.rise_time_s() < d.rise_time_s());
 }
@@ -163,7 +185,10 @@ fn soft_limit_holds_the_knee() {
     for _ in 0..3000 {
         e.step(1e-3, &targets, Some(&tau));
     }
-    assert!(e.angle(knee).x < -0.8, "without limits the knee goes where it is pushed");
+    assert!(
+        e.angle(knee).x < -0.8,
+        "without limits the knee goes where it is pushed"
+    );
 }
 
 /// The same inputs give bit-identical states.
@@ -171,12 +196,18 @@ fn soft_limit_holds_the_knee() {
 fn deterministic_bits() {
     let run = || {
         let mut e = ElasticModel::new(3, JointDynamics::default().styled(Style::Crazy));
-        let t = [Vec3::new(0.3, -0.2, 0.1), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 0.5, 0.5)];
+        let t = [
+            Vec3::new(0.3, -0.2, 0.1),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, 0.5, 0.5),
+        ];
         for i in 0..5000 {
             let tau = [Vec3::splat((i as f32 * 0.01).sin()); 3];
             e.step(1e-3, &t, Some(&tau));
         }
-        (0..3).map(|j| e.angle(j).to_array().map(f64::to_bits)).collect::<Vec<_>>()
+        (0..3)
+            .map(|j| e.angle(j).to_array().map(f64::to_bits))
+            .collect::<Vec<_>>()
     };
     assert_eq!(run(), run());
 }

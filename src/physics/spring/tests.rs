@@ -12,10 +12,16 @@ fn id(s: &Skeleton, name: &str) -> JointId {
 /// Sum over every pair of arm joints of how far their distance moved from rest: the arm's change
 /// of shape (a rigid arm scores 0).
 fn arm_deformation(s: &Skeleton, positions: &[Vec3]) -> f32 {
-    let arm: Vec<usize> = ["left_shoulder", "left_elbow", "left_wrist", "left_hand", "left_fingers"]
-        .iter()
-        .map(|n| id(s, n).index())
-        .collect();
+    let arm: Vec<usize> = [
+        "left_shoulder",
+        "left_elbow",
+        "left_wrist",
+        "left_hand",
+        "left_fingers",
+    ]
+    .iter()
+    .map(|n| id(s, n).index())
+    .collect();
     let rest = s.rest_positions();
     let mut total = 0.0;
     for (k, &a) in arm.iter().enumerate() {
@@ -32,7 +38,10 @@ fn arm_deformation(s: &Skeleton, positions: &[Vec3]) -> f32 {
 fn hand_drag_with_fixed_shoulder() {
     let s = human();
     for limits in [true, false] {
-        let settings = SpringSettings { limits, ..Default::default() };
+        let settings = SpringSettings {
+            limits,
+            ..Default::default()
+        };
         let mut m = SpringModel::new(&s, &Pose::rest(s.len()), settings);
         let (shoulder, hand) = (id(&s, "left_shoulder"), id(&s, "left_hand"));
         m.set_fixed(shoulder, true);
@@ -40,9 +49,12 @@ fn hand_drag_with_fixed_shoulder() {
         let target = s.rest_positions()[hand.index()] + Vec3::new(0.0, 0.0, 0.1);
         let (frames, report) = settle(&mut m, &s, &[(hand, target)], 500);
         assert!(frames < 500, "settled (limits {limits}): {report:?}");
-        assert_eq!(m.positions()[shoulder.index()].to_array().map(f32::to_bits), before.to_array().map(f32::to_bits));
+        assert_eq!(
+            m.positions()[shoulder.index()].to_array().map(f32::to_bits),
+            before.to_array().map(f32::to_bits)
+        );
         assert!(m.positions()[hand.index()].distance(target) < 1e-6);
-        assert!(m.max_elongation() <= 0.05, "{}", m.max_elongation());
+        assert!(m.max_deviation() <= 0.05, "{}", m.max_deviation());
     }
 }
 
@@ -51,7 +63,11 @@ fn hand_drag_with_fixed_shoulder() {
 fn one_hop_is_floppier_than_three() {
     let s = human();
     let deform = |hops| {
-        let settings = SpringSettings { hops, limits: false, ..Default::default() };
+        let settings = SpringSettings {
+            hops,
+            limits: false,
+            ..Default::default()
+        };
         let mut m = SpringModel::new(&s, &Pose::rest(s.len()), settings);
         let hand = id(&s, "left_hand");
         m.set_fixed(id(&s, "left_shoulder"), true);
@@ -99,10 +115,15 @@ fn h_one_vibrates_h_half_settles() {
     };
     let (flips_1, stretch_1) = run(1.0);
     let (flips_half, stretch_half) = run(0.5);
-    println!("h = 1: {flips_1} sign changes, stretch {stretch_1}; h = 0.5: {flips_half}, {stretch_half}");
+    println!(
+        "h = 1: {flips_1} sign changes, stretch {stretch_1}; h = 0.5: {flips_half}, {stretch_half}"
+    );
     assert!(flips_1 >= 5, "h = 1 should vibrate: {flips_1} sign changes");
     assert!(!(stretch_1 < 0.01), "h = 1 does not settle: {stretch_1}");
-    assert!(flips_half < 5, "h = 0.5 should not vibrate: {flips_half} sign changes");
+    assert!(
+        flips_half < 5,
+        "h = 0.5 should not vibrate: {flips_half} sign changes"
+    );
     assert!(stretch_half < 0.01, "h = 0.5 settles: {stretch_half}");
 }
 
@@ -112,7 +133,12 @@ fn h_one_vibrates_h_half_settles() {
 fn jacobi_sum_fails_with_three_hops_where_gauss_seidel_settles() {
     let s = human();
     let run = |solver| {
-        let settings = SpringSettings { solver, limits: false, reach_limit: false, ..Default::default() };
+        let settings = SpringSettings {
+            solver,
+            limits: false,
+            reach_limit: false,
+            ..Default::default()
+        };
         let mut m = SpringModel::new(&s, &Pose::rest(s.len()), settings);
         let hand = id(&s, "left_hand");
         m.set_fixed(id(&s, "hips"), true);
@@ -125,14 +151,24 @@ fn jacobi_sum_fails_with_three_hops_where_gauss_seidel_settles() {
     let gs = run(SpringSolver::GaussSeidel);
     let jacobi = run(SpringSolver::Jacobi);
     assert!(gs <= 0.05, "Gauss–Seidel settles: {gs}");
-    assert!(!(jacobi <= 1.0), "the plain Jacobi sum diverges with 3-hop springs: {jacobi}");
+    assert!(
+        !(jacobi <= 1.0),
+        "the plain Jacobi sum diverges with 3-hop springs: {jacobi}"
+    );
 }
 
 /// A 20 cm hand drag on the free human settles within a few frames of N = 10 rounds.
 #[test]
 fn twenty_centimetre_drag_settles_quickly() {
     let s = human();
-    let mut m = SpringModel::new(&s, &Pose::rest(s.len()), SpringSettings { limits: false, ..Default::default() });
+    let mut m = SpringModel::new(
+        &s,
+        &Pose::rest(s.len()),
+        SpringSettings {
+            limits: false,
+            ..Default::default()
+        },
+    );
     let hand = id(&s, "left_hand");
     let target = s.rest_positions()[hand.index()] + Vec3::new(0.0, 0.1, 0.173);
     let mut rounds = 0;
@@ -164,7 +200,11 @@ fn translating_all_pins_translates_rigidly() {
         .collect();
     settle(&mut m, &s, &pins, 500);
     for (p, rest) in m.positions().iter().zip(s.rest_positions()) {
-        assert!((*p - (*rest + shift)).length() < 1e-3, "{p} vs {}", *rest + shift);
+        assert!(
+            (*p - (*rest + shift)).length() < 1e-3,
+            "{p} vs {}",
+            *rest + shift
+        );
     }
 }
 
@@ -186,8 +226,14 @@ fn out_of_reach_target_does_not_tear() {
     let along = (at - start).dot(Vec3::X);
     let off_line = (at - start - along * Vec3::X).length();
     assert!(along > 0.05, "the hand moved towards the mouse: {along}");
-    assert!(along < 1.0, "the hand did not follow the mouse 2 m away: {along}");
-    assert!(off_line < 1e-4, "the hand stays on the line towards the mouse: {off_line}");
+    assert!(
+        along < 1.0,
+        "the hand did not follow the mouse 2 m away: {along}"
+    );
+    assert!(
+        off_line < 1e-4,
+        "the hand stays on the line towards the mouse: {off_line}"
+    );
 }
 
 /// With limits on, dragging the ankle forward (which would bend the knee the wrong way) leaves the
@@ -198,7 +244,14 @@ fn limits_keep_the_knee_bending_one_way() {
     let knee = id(&s, "left_knee");
     let limit = s.joint(knee).limit.unwrap();
     let bend = |limits: bool| {
-        let mut m = SpringModel::new(&s, &Pose::rest(s.len()), SpringSettings { limits, ..Default::default() });
+        let mut m = SpringModel::new(
+            &s,
+            &Pose::rest(s.len()),
+            SpringSettings {
+                limits,
+                ..Default::default()
+            },
+        );
         m.set_fixed(id(&s, "left_hip"), true);
         let ankle = id(&s, "left_ankle");
         let target = s.rest_positions()[ankle.index()] + Vec3::new(0.0, 0.12, 0.3);
@@ -206,9 +259,15 @@ fn limits_keep_the_knee_bending_one_way() {
         m.to_pose(&s).rotations[knee.index()]
     };
     let free = bend(false);
-    assert!(!limit.allows(s.bone_axis(knee), free, 0.05), "without limits the knee hyperextends: {free}");
+    assert!(
+        !limit.allows(s.bone_axis(knee), free, 0.05),
+        "without limits the knee hyperextends: {free}"
+    );
     let limited = bend(true);
-    assert!(limit.allows(s.bone_axis(knee), limited, 0.02), "knee {limited} outside its range");
+    assert!(
+        limit.allows(s.bone_axis(knee), limited, 0.02),
+        "knee {limited} outside its range"
+    );
 }
 
 /// Reading rotations back off the positions reproduces a posture's positions (FK round trip).
