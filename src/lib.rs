@@ -8,6 +8,8 @@
 //! * [`pose`] — poses as local rotation vectors, posture pools (extent, layering, mirroring, files).
 //! * [`physics`] — the massless spring model for drag posing, the elastic joint integrator, wind.
 //! * [`midi`] — MIDI files read into an owned, tempo-resolved [`midi::Score`].
+//! * [`choreo`] — mapping rules, the auto-choreographer and scheduler, the keyframe timeline.
+//! * [`export`] — the dance taken elsewhere (BVH, joint positions).
 //!
 //! Conventions, fixed once for the whole crate: right-handed coordinates, **Y up**, characters face
 //! **+Z** (their left is +X), lengths in **metres**, angles in **radians**, time in **seconds**.
@@ -30,6 +32,8 @@
 //! assert!(pose.max_angle_to(&target) < 1e-3);
 //! ```
 
+pub mod choreo;
+pub mod export;
 pub mod fsutil;
 pub mod midi;
 pub mod physics;

@@ -1,0 +1,301 @@
+//! The keyframe timeline (`DANCE.toml`): what the dancer does when, as the scheduler writes it and
+//! as people edit it. Both the headless export and the real-time engine play it.
+//!
+//! Touch this when keyframes gain a field (keep old files loading: new fields get defaults). A
+//! keyframe says *when the pose lands* (`time_s`, usually a beat) and *when its target is sent*
+//! (`send_s`, earlier by the elastic response's rise time, so the body arrives on the beat). The
+//! format, by example:
+//!
+//! ```toml
+//! model = "human"
+//! song = "songs/waltz.mid"       # optional, for people and the studio
+//!
+//! [[keyframes]]
+//! time_s = 1.5                   # the pose lands here (seconds from the song's start)
+//! send_s = 1.28                  # its target is sent here (≤ time_s)
+//! postures = ["raise_arms:1.2", "bend_knees:0.5"]   # layered, bottom first; extent 0–2
+//! style = "brisk"                # optional: clumsy, brisk, crazy, rigid, soft (or "normal")
+//! source = "rule 3"              # optional: which rule or override made it
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use toml::Spanned;
+
+use crate::fsutil::{nearest, write_atomic};
+use crate::physics::elastic::Style;
+use crate::pose::pool::MAX_EXTENT;
+use crate::pose::{Layer, PosturePool};
+use crate::skeleton::model_file::ModelFileError;
+
+/// One keyframe: a posture mix that lands at `time_s`, its target sent at `send_s`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Keyframe {
+    /// When the pose should land (peak on the beat), seconds.
+    pub time_s: f64,
+    /// When its target is sent to the elastic model, seconds (`≤ time_s`).
+    pub send_s: f64,
+    /// The posture mix, bottom layer first.
+    pub layers: Vec<Layer>,
+    /// Physics style from this keyframe on (`None`: the model's own parameters).
+    pub style: Option<Style>,
+    /// What made it (`rule 3`, `override`, `auto: downbeat`, `live`), for people.
+    pub source: String,
+}
+
+/// A whole dance: keyframes sorted by `send_s`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Timeline {
+    /// The model it was made for (a built-in name or a model file path).
+    pub model: String,
+    /// The song it dances to, if any.
+    pub song: Option<PathBuf>,
+    /// Keyframes, sorted by `send_s`.
+    pub keyframes: Vec<Keyframe>,
+}
+
+impl Timeline {
+    /// Sorts keyframes by send time (stable, so equal times keep their order).
+    pub fn sort(&mut self) {
+        self.keyframes.sort_by(|a, b| a.send_s.total_cmp(&b.send_s));
+    }
+
+    /// Time of the last landing, seconds (0 for an empty timeline).
+    pub fn end_s(&self) -> f64 {
+        self.keyframes.iter().map(|k| k.time_s).fold(0.0, f64::max)
+    }
+
+    /// Checks every posture name against `pool`: the first unknown one, with a suggestion.
+    pub fn check_postures(&self, pool: &PosturePool) -> Result<(), String> {
+        for k in &self.keyframes {
+            for l in &k.layers {
+                if pool.get(&l.posture).is_none() {
+                    let hint = nearest(&l.posture, pool.postures().iter().map(|p| p.name.as_str()))
+                        .map(|s| format!(" (did you mean `{s}`?)"))
+                        .unwrap_or_default();
+                    return Err(format!(
+                        "keyframe at {:.3} s uses unknown posture `{}`{hint}",
+                        k.time_s, l.posture
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The timeline as TOML text.
+    pub fn to_toml(&self) -> String {
+        let file = TimelineToml {
+            model: Spanned::new(0..0, self.model.clone()),
+            song: self.song.as_ref().map(|p| p.display().to_string()),
+            keyframes: self
+                .keyframes
+                .iter()
+                .map(|k| {
+                    Spanned::new(
+                        0..0,
+                        KeyframeToml {
+                            time_s: k.time_s,
+                            send_s: Some(k.send_s),
+                            postures: k
+                                .layers
+                                .iter()
+                                .map(|l| Spanned::new(0..0, format_layer(l)))
+                                .collect(),
+                            style: k.style.map(style_name).map(str::to_owned),
+                            source: (!k.source.is_empty()).then(|| k.source.clone()),
+                        },
+                    )
+                })
+                .collect(),
+        };
+        toml::to_string(&file).expect("a timeline always serialises")
+    }
+
+    /// Writes the timeline atomically.
+    pub fn save(&self, path: &Path) -> std::io::Result<()> {
+        write_atomic(path, self.to_toml().as_bytes())
+    }
+
+    /// Reads a timeline file; errors name the file and line.
+    pub fn load(path: &Path) -> Result<Self, ModelFileError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ModelFileError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses timeline text; `path` is only for messages.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, ModelFileError> {
+        let file: TimelineToml =
+            toml::from_str(text).map_err(|e| ModelFileError::from_toml(path, text, &e))?;
+        let mut keyframes = Vec::with_capacity(file.keyframes.len());
+        for spanned in file.keyframes {
+            let at = spanned.span().start;
+            let k = spanned.into_inner();
+            let err = |offset: usize, m: String| ModelFileError::at(path, text, offset, m);
+            if !k.time_s.is_finite() || k.time_s < 0.0 {
+                return Err(err(at, format!("keyframe time_s {} must be a time ≥ 0", k.time_s)));
+            }
+            let send_s = k.send_s.unwrap_or(k.time_s);
+            if !send_s.is_finite() || send_s > k.time_s {
+                return Err(err(at, format!("keyframe send_s {send_s} must be finite and ≤ time_s {}", k.time_s)));
+            }
+            let mut layers = Vec::with_capacity(k.postures.len());
+            for p in &k.postures {
+                layers.push(parse_layer(p.get_ref()).map_err(|m| err(p.span().start, m))?);
+            }
+            let style = match k.style.as_deref() {
+                None | Some("normal") => None,
+                Some(name) => Some(parse_style(name).map_err(|m| err(at, m))?),
+            };
+            keyframes.push(Keyframe {
+                time_s: k.time_s,
+                send_s,
+                layers,
+                style,
+                source: k.source.unwrap_or_default(),
+            });
+        }
+        let mut timeline = Timeline {
+            model: file.model.into_inner(),
+            song: file.song.map(PathBuf::from),
+            keyframes,
+        };
+        timeline.sort();
+        Ok(timeline)
+    }
+}
+
+/// `name:extent` (extent omitted: 1).
+pub fn format_layer(layer: &Layer) -> String {
+    if layer.extent == 1.0 {
+        layer.posture.clone()
+    } else {
+        format!("{}:{}", layer.posture, layer.extent)
+    }
+}
+
+/// Parses `name` or `name:extent` (extent 0–2).
+pub fn parse_layer(text: &str) -> Result<Layer, String> {
+    let (name, extent) = match text.rsplit_once(':') {
+        Some((name, e)) => (
+            name,
+            e.trim()
+                .parse::<f32>()
+                .map_err(|_| format!("`{text}`: extent `{e}` is not a number"))?,
+        ),
+        None => (text, 1.0),
+    };
+    if name.trim().is_empty() {
+        return Err(format!("`{text}`: no posture name"));
+    }
+    if !(0.0..=MAX_EXTENT).contains(&extent) {
+        return Err(format!("`{text}`: extent must be between 0 and {MAX_EXTENT}"));
+    }
+    Ok(Layer {
+        posture: name.trim().to_owned(),
+        extent,
+    })
+}
+
+/// The file name of a style.
+pub fn style_name(style: Style) -> &'static str {
+    match style {
+        Style::Clumsy => "clumsy",
+        Style::Brisk => "brisk",
+        Style::Crazy => "crazy",
+        Style::Rigid => "rigid",
+        Style::Soft => "soft",
+    }
+}
+
+/// Parses a style name, with a suggestion for typos.
+pub fn parse_style(name: &str) -> Result<Style, String> {
+    Style::ALL
+        .into_iter()
+        .find(|s| style_name(*s) == name)
+        .ok_or_else(|| {
+            let names = Style::ALL.map(style_name);
+            let hint = nearest(name, names)
+                .map(|s| format!(" (did you mean `{s}`?)"))
+                .unwrap_or_default();
+            format!("unknown style `{name}`{hint}; styles: normal, {}", names.join(", "))
+        })
+}
+
+#[derive(Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct TimelineToml {
+    model: Spanned<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    song: Option<String>,
+    #[serde(default)]
+    keyframes: Vec<Spanned<KeyframeToml>>,
+}
+
+#[derive(Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct KeyframeToml {
+    time_s: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    send_s: Option<f64>,
+    postures: Vec<Spanned<String>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    style: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    source: Option<String>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A timeline survives a save/load round trip, sorted by send time.
+    #[test]
+    fn round_trip() {
+        let t = Timeline {
+            model: "human".into(),
+            song: Some(PathBuf::from("songs/a.mid")),
+            keyframes: vec![
+                Keyframe {
+                    time_s: 2.0,
+                    send_s: 1.8,
+                    layers: vec![Layer { posture: "bow".into(), extent: 0.5 }],
+                    style: Some(Style::Brisk),
+                    source: "override".into(),
+                },
+                Keyframe {
+                    time_s: 1.0,
+                    send_s: 0.75,
+                    layers: vec![
+                        Layer { posture: "raise_arms".into(), extent: 1.0 },
+                        Layer { posture: "bend_knees".into(), extent: 1.25 },
+                    ],
+                    style: None,
+                    source: String::new(),
+                },
+            ],
+        };
+        let back = Timeline::parse(&t.to_toml(), Path::new("t.toml")).unwrap();
+        let mut sorted = t.clone();
+        sorted.sort();
+        assert_eq!(back, sorted);
+    }
+
+    /// Bad keyframes are errors naming the line: extent out of range, send after landing, style typo.
+    #[test]
+    fn errors_name_the_line() {
+        let bad = "model = \"human\"\n[[keyframes]]\ntime_s = 1.0\npostures = [\"bow:3\"]\n";
+        let e = Timeline::parse(bad, Path::new("d.toml")).unwrap_err().to_string();
+        assert!(e.starts_with("d.toml:4:") && e.contains("between 0 and 2"), "{e}");
+        let late = "model = \"human\"\n\n[[keyframes]]\ntime_s = 1.0\nsend_s = 2.0\npostures = []\n";
+        let e = Timeline::parse(late, Path::new("d.toml")).unwrap_err().to_string();
+        assert!(e.contains("d.toml:") && e.contains("send_s"), "{e}");
+        let style = "model = \"human\"\n[[keyframes]]\ntime_s = 1.0\npostures = []\nstyle = \"brsk\"\n";
+        let e = Timeline::parse(style, Path::new("d.toml")).unwrap_err().to_string();
+        assert!(e.contains("did you mean `brisk`"), "{e}");
+    }
+}

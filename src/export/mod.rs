@@ -1,0 +1,1 @@
+//! Export: taking a dance elsewhere (BVH and joint positions; later video and glTF).
