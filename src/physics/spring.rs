@@ -54,6 +54,9 @@ pub struct SpringSettings {
     /// Whether a target the body cannot follow within `d_max` this frame stops the dragged joint
     /// short (on the line towards it). Off, pins jump to their targets whatever the stretch.
     pub reach_limit: bool,
+    /// A dragged joint moves at most this far in one frame, metres, so the springs can follow
+    /// (a mouse flick takes a few frames to catch up).
+    pub max_step_m: f32,
 }
 
 impl Default for SpringSettings {
@@ -66,6 +69,7 @@ impl Default for SpringSettings {
             solver: SpringSolver::GaussSeidel,
             limits: true,
             reach_limit: true,
+            max_step_m: 0.02,
         }
     }
 }
@@ -103,12 +107,16 @@ pub struct SpringModel {
     positions: Vec<Vec3>,
     fixed: Vec<bool>,
     pinned: Vec<bool>,
+    /// Whether a joint's subtree (itself included) holds a pinned joint, this frame.
+    pinned_below: Vec<bool>,
     // Scratch, sized once.
     saved: Vec<Vec3>,
-    best: Vec<Vec3>,
     sums: Vec<Vec3>,
     counts: Vec<u32>,
     pin_targets: Vec<(JointId, Vec3, Vec3)>,
+    /// Farthest two joints can be apart with no spring stretched beyond `d_max`: the shortest path
+    /// between them in the spring graph, each spring `(1 + d_max) · rest` long. Row-major `n × n`.
+    reach_m: Vec<f32>,
     // Rotation state for the conversion back to rotations and for limits.
     base: Pose,
     world: Vec<Quat>,
@@ -133,6 +141,8 @@ impl SpringModel {
                 }
             }
         }
+        // Half the allowed stretch along the path leaves room for the springs across it.
+        let reach_m = spring_reach(n, &springs, 0.5 * settings.max_elongation);
         let mut counts = vec![0u32; n];
         for s in &springs {
             counts[s.a.index()] += 1;
@@ -144,11 +154,12 @@ impl SpringModel {
             positions: positions.clone(),
             fixed: vec![false; n],
             pinned: vec![false; n],
+            pinned_below: vec![false; n],
             saved: positions.clone(),
-            best: positions,
             sums: vec![Vec3::ZERO; n],
             counts,
             pin_targets: Vec::with_capacity(n),
+            reach_m,
             base: pose.clone(),
             world: vec![Quat::IDENTITY; n],
             local: vec![Quat::IDENTITY; n],
@@ -203,41 +214,48 @@ impl SpringModel {
         for &(joint, target) in pins {
             if !self.fixed[joint.index()] {
                 self.pinned[joint.index()] = true;
-                self.pin_targets
-                    .push((joint, self.positions[joint.index()], target));
+                let from = self.positions[joint.index()];
+                let step = (target - from).clamp_length_max(self.settings.max_step_m);
+                self.pin_targets.push((joint, from, from + step));
             }
         }
+        self.pinned_below.copy_from_slice(&self.pinned);
+        for id in skeleton.ids().skip(1).rev() {
+            if self.pinned_below[id.index()] {
+                let p = skeleton.parent(id).expect("non-root has a parent");
+                self.pinned_below[p.index()] = true;
+            }
+        }
+        let mut reached = 1.0f32;
+        if self.settings.reach_limit {
+            reached = self.clamp_to_reach();
+        }
         let d_max = self.settings.max_elongation;
-        let start_elongation = max_elongation(&self.springs, &self.saved);
         let mut rounds = self.relax_toward(skeleton, 1.0);
-        let mut reached = 1.0;
-        if self.settings.reach_limit && !self.pin_targets.is_empty() && !self.feasible(skeleton, d_max * 1.0001) {
-            // Out of reach this frame: find how far along the line the body can follow.
-            let (mut lo, mut hi) = (0.0f32, 1.0f32);
-            let mut best_found = false;
-            for _ in 0..8 {
-                let mid = 0.5 * (lo + hi);
+        if self.settings.reach_limit && !self.pin_targets.is_empty() && self.max_elongation() > d_max {
+            // The body cannot follow this far this frame: try shorter steps along the same line.
+            let mut accepted = false;
+            for halving in 1..=3 {
+                let fraction = 0.5f32.powi(halving);
                 self.positions.copy_from_slice(&self.saved);
-                rounds += self.relax_toward(skeleton, mid);
-                if self.feasible(skeleton, d_max) {
-                    lo = mid;
-                    self.best.copy_from_slice(&self.positions);
-                    best_found = true;
-                } else {
-                    hi = mid;
+                rounds += self.relax_toward(skeleton, fraction);
+                if self.max_elongation() <= d_max {
+                    reached *= fraction;
+                    accepted = true;
+                    break;
                 }
             }
-            if best_found {
-                self.positions.copy_from_slice(&self.best);
-                reached = lo;
-            } else {
-                // No step is safe yet: hold the pins and let the body relax towards them, unless
-                // that too would stretch it further.
+            if !accepted {
+                // Over-reached: step back along the line, away from the target, and let the body
+                // catch up; frame by frame the joint settles where the body can follow.
                 self.positions.copy_from_slice(&self.saved);
-                rounds += self.relax_toward(skeleton, 0.0);
-                if !self.feasible(skeleton, start_elongation.max(d_max)) {
-                    self.positions.copy_from_slice(&self.saved);
+                let back = self.settings.max_step_m / 8.0;
+                for k in 0..self.pin_targets.len() {
+                    let (_, from, to) = self.pin_targets[k];
+                    let away = (from - to).try_normalize().unwrap_or(Vec3::ZERO);
+                    self.pin_targets[k].2 = from + away * back;
                 }
+                rounds += self.relax_toward(skeleton, 1.0);
                 reached = 0.0;
             }
         }
@@ -255,25 +273,50 @@ impl SpringModel {
         }
     }
 
-    /// Whether the body holds together: no spring stretched beyond `max_stretch`, and (with limits
-    /// on) no joint more than [`LIMIT_TOLERANCE_RAD`] outside its range — which happens when a pinned
-    /// joint sits where its parent cannot turn to.
-    fn feasible(&mut self, skeleton: &Skeleton, max_stretch: f32) -> bool {
-        if self.max_elongation() > max_stretch {
-            return false;
+    /// Shortens every drag so that no pinned pair ends farther apart than the springs can span:
+    /// the target moves along the line from where the joint is towards where it was asked to go,
+    /// stopping at the first sphere `|p − P_other| = reach(other, joint)` it would leave. Returns the
+    /// smallest fraction of the way any pin was allowed.
+    fn clamp_to_reach(&mut self) -> f32 {
+        let n = self.positions.len();
+        let mut smallest = 1.0f32;
+        for k in 0..self.pin_targets.len() {
+            let (joint, from, to) = self.pin_targets[k];
+            let j = joint.index();
+            let mut allowed = 1.0f32;
+            for other in 0..n {
+                let anchor = if self.fixed[other] {
+                    self.positions[other]
+                } else if let Some(&(_, _, t)) = self.pin_targets[..k].iter().find(|p| p.0.index() == other) {
+                    t
+                } else {
+                    continue;
+                };
+                let reach = self.reach_m[other * n + j];
+                allowed = allowed.min(segment_inside_sphere(from, to, anchor, reach));
+            }
+            if allowed < 1.0 {
+                self.pin_targets[k].2 = from.lerp(to, allowed);
+            }
+            smallest = smallest.min(allowed);
         }
-        if !self.settings.limits {
-            return true;
-        }
+        smallest
+    }
+
+    /// Every limited joint whose rotation (read off the current positions) lies outside its range,
+    /// with how far outside, radians.
+    pub fn limit_violations(&mut self, skeleton: &Skeleton) -> Vec<(JointId, f32)> {
         self.solve_rotations(skeleton);
-        skeleton.ids().all(|id| match skeleton.joint(id).limit {
-            Some(limit) => limit.allows(
-                skeleton.bone_axis(id),
-                rotation_vector(self.local[id.index()]),
-                LIMIT_TOLERANCE_RAD,
-            ),
-            None => true,
-        })
+        skeleton
+            .ids()
+            .filter_map(|id| {
+                let limit = skeleton.joint(id).limit?;
+                let r = rotation_vector(self.local[id.index()]);
+                let allowed = limit.project(skeleton.bone_axis(id), r);
+                let off = crate::pose::angle_between(r, allowed);
+                (off > 0.0).then_some((id, off))
+            })
+            .collect()
     }
 
     /// Places pins at `fraction` of the way to their targets and relaxes: one round, then more
@@ -285,16 +328,13 @@ impl SpringModel {
         }
         let mut rounds = 0;
         loop {
-            let worst = self.round();
+            self.round();
             if self.settings.limits {
                 self.project_limits(skeleton);
             }
             rounds += 1;
-            let worst = if self.settings.limits {
-                self.max_elongation()
-            } else {
-                worst
-            };
+            // Measured after the round: the stretch seen while sweeping lags the moves it made.
+            let worst = self.max_elongation();
             if worst <= self.settings.max_elongation || rounds > self.settings.elongation_rounds {
                 return rounds;
             }
@@ -394,6 +434,11 @@ impl SpringModel {
             let Some(limit) = skeleton.joint(id).limit else {
                 continue;
             };
+            // Turning a subtree that holds a pinned joint would tear it from the pin; such joints
+            // keep their range when the positions become rotations ([`SpringModel::to_pose`]).
+            if self.pinned_below[i] {
+                continue;
+            }
             let axis = skeleton.bone_axis(id);
             let r = rotation_vector(self.local[i]);
             let allowed = limit.project(axis, r);
@@ -454,6 +499,8 @@ impl SpringModel {
                     world = Quat::from_rotation_arc(u, v) * world;
                     if children.len() >= 2 {
                         world = twist_to_spread(skeleton, children, &self.positions, p, v, world);
+                    } else {
+                        world = twist_for_hinge(skeleton, children[0], &self.positions, v, world);
                     }
                 }
             }
@@ -464,13 +511,71 @@ impl SpringModel {
 
     /// The pose the current positions describe: local rotations read off the positions, and the
     /// root translated to where the root joint is.
+    /// With limits on, every rotation is projected onto its joint's range.
     pub fn to_pose(&mut self, skeleton: &Skeleton) -> Pose {
         self.solve_rotations(skeleton);
+        let rotations = skeleton
+            .ids()
+            .map(|id| {
+                let r = rotation_vector(self.local[id.index()]);
+                match skeleton.joint(id).limit {
+                    Some(limit) if self.settings.limits => limit.project(skeleton.bone_axis(id), r),
+                    _ => r,
+                }
+            })
+            .collect();
         Pose {
             root_translation: self.positions[0] - skeleton.joint(skeleton.root()).rest_offset,
-            rotations: self.local.iter().map(|q| rotation_vector(*q)).collect(),
+            rotations,
         }
     }
+}
+
+/// A joint with one child has no spread to read its twist from; when that child is a hinge (a
+/// knee under a thigh, an elbow under an upper arm), the twist that puts the child's bend in its
+/// hinge plane is the natural one, so the joint turns about its bone `axis` until the hinge axis
+/// (carried by `world`) is perpendicular to the child's unbent and actual bone directions. One-way hinges choose the side their range
+/// allows; two-way hinges the smaller turn. A straight child leaves the twist as it was.
+fn twist_for_hinge(
+    skeleton: &Skeleton,
+    child: JointId,
+    positions: &[Vec3],
+    axis: Vec3,
+    world: Quat,
+) -> Quat {
+    let Some(hinge) = skeleton.joint(child).limit.and_then(|l| l.hinge) else {
+        return world;
+    };
+    let grandchildren = skeleton.children(child);
+    if grandchildren.is_empty() {
+        return world;
+    }
+    let origin = positions[child.index()];
+    let bone: Vec3 = grandchildren.iter().map(|g| positions[g.index()] - origin).sum();
+    // The child's bone where it would point unbent, under this joint's rotation.
+    let unbent = world * skeleton.bone_axis(child);
+    let normal = unbent.cross(bone);
+    if normal.length() < 0.035 * bone.length() {
+        // Bent less than 2°: nothing to align.
+        return world;
+    }
+    let target = normal.normalize();
+    let current = world * hinge.axis;
+    let Some(current) = (current - axis * current.dot(axis)).try_normalize() else {
+        return world;
+    };
+    let mut angle = current.cross(target).dot(axis).atan2(current.dot(target));
+    let flip = if hinge.bend_max_rad <= 0.0 {
+        true
+    } else if hinge.bend_min_rad >= 0.0 {
+        false
+    } else {
+        angle.abs() > std::f32::consts::FRAC_PI_2
+    };
+    if flip {
+        angle -= std::f32::consts::PI.copysign(angle);
+    }
+    Quat::from_axis_angle(axis, angle) * world
 }
 
 /// Turns `world` about the bone direction `axis` so that its children's spread best matches their
@@ -500,6 +605,57 @@ fn twist_to_spread(
     };
     let angle = from.cross(to).dot(axis).atan2(from.dot(to));
     Quat::from_axis_angle(axis, angle) * world
+}
+
+/// All-pairs shortest paths (Floyd–Warshall) over the springs, each `(1 + d_max) · rest` long.
+fn spring_reach(n: usize, springs: &[Spring], d_max: f32) -> Vec<f32> {
+    let mut d = vec![f32::INFINITY; n * n];
+    for i in 0..n {
+        d[i * n + i] = 0.0;
+    }
+    for s in springs {
+        let (a, b) = (s.a.index(), s.b.index());
+        let len = (1.0 + d_max) * s.rest_m;
+        d[a * n + b] = d[a * n + b].min(len);
+        d[b * n + a] = d[b * n + a].min(len);
+    }
+    for k in 0..n {
+        for i in 0..n {
+            let dik = d[i * n + k];
+            if dik.is_infinite() {
+                continue;
+            }
+            for j in 0..n {
+                let via = dik + d[k * n + j];
+                if via < d[i * n + j] {
+                    d[i * n + j] = via;
+                }
+            }
+        }
+    }
+    d
+}
+
+/// The largest `s ∈ [0, 1]` with `from + s·(to − from)` inside the sphere of `radius` around
+/// `centre` for all of `[0, s]` (0 when `from` is already outside and moving further out).
+fn segment_inside_sphere(from: Vec3, to: Vec3, centre: Vec3, radius: f32) -> f32 {
+    if to.distance(centre) <= radius {
+        return 1.0;
+    }
+    let d = to - from;
+    let f = from - centre;
+    let a = d.dot(d);
+    if a < 1e-12 {
+        return 1.0;
+    }
+    let b = 2.0 * f.dot(d);
+    let c = f.dot(f) - radius * radius;
+    if c > 0.0 {
+        // Already outside: allow only moves that come back in.
+        return if b < 0.0 { 1.0 } else { 0.0 };
+    }
+    let disc = (b * b - 4.0 * a * c).max(0.0);
+    ((-b + disc.sqrt()) / (2.0 * a)).clamp(0.0, 1.0)
 }
 
 /// The paper's elongation: the largest stretch `(length − rest) / rest` of `springs` at

@@ -360,7 +360,7 @@ impl Skeleton {
     }
 
     /// Ids of all joints, parents first.
-    pub fn ids(&self) -> impl ExactSizeIterator<Item = JointId> + use<> {
+    pub fn ids(&self) -> impl DoubleEndedIterator<Item = JointId> + ExactSizeIterator + use<> {
         (0..self.joints.len() as u16).map(JointId)
     }
 
