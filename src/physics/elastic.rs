@@ -16,7 +16,8 @@ use glam::{DVec3, Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
 use crate::pose::Pose;
-use crate::skeleton::{JointDynamicsOverride, JointLimit, Skeleton};
+use crate::skeleton::limits::LimitTest;
+use crate::skeleton::{JointDynamicsOverride, Skeleton};
 
 /// Inertia the UI allows, kg·m².
 pub const INERTIA_RANGE: (f64, f64) = (0.001, 10.0);
@@ -264,7 +265,12 @@ pub struct ElasticModel {
     dynamics: Vec<JointDynamics>,
     phi: Vec<DVec3>,
     velocity: Vec<DVec3>,
-    limits: Vec<Option<(JointLimit, Vec3)>>,
+    limits: Vec<Option<LimitTest>>,
+    /// `φ` of every joint as a quaternion.
+    local: Vec<Quat>,
+    /// The last target each joint was given, and its projection onto the joint's limit.
+    target_seen: Vec<Vec3>,
+    target_allowed: Vec<Vec3>,
     limits_enabled: bool,
     cached_dt_s: f64,
     transitions: Vec<Transition>,
@@ -286,6 +292,9 @@ impl ElasticModel {
             phi: vec![DVec3::ZERO; n],
             velocity: vec![DVec3::ZERO; n],
             limits: vec![None; n],
+            local: vec![Quat::IDENTITY; n],
+            target_seen: vec![Vec3::ZERO; n],
+            target_allowed: vec![Vec3::ZERO; n],
             limits_enabled: false,
             cached_dt_s: f64::NAN,
             transitions: vec![Transition::new(&JointDynamics::default(), 0.0); n],
@@ -309,7 +318,7 @@ impl ElasticModel {
                 skeleton
                     .joint(id)
                     .limit
-                    .map(|l| (l, skeleton.bone_axis(id)))
+                    .map(|l| LimitTest::new(l, skeleton.bone_axis(id)))
             })
             .collect();
         model.limits_enabled = model.limits.iter().any(Option::is_some);
@@ -367,13 +376,13 @@ impl ElasticModel {
     pub fn set_state(&mut self, joint: usize, angle: DVec3, velocity: DVec3) {
         self.phi[joint] = angle;
         self.velocity[joint] = velocity;
+        self.local[joint] = Quat::from_scaled_axis(angle.as_vec3());
     }
 
     /// Puts every joint at `pose` with zero velocity.
     pub fn reset_to(&mut self, pose: &Pose) {
         for (i, r) in pose.rotations.iter().enumerate() {
-            self.phi[i] = r.as_dvec3();
-            self.velocity[i] = DVec3::ZERO;
+            self.set_state(i, r.as_dvec3(), DVec3::ZERO);
         }
     }
 
@@ -420,12 +429,17 @@ impl ElasticModel {
             let d = self.dynamics[i];
             let mut target = targets[i];
             let limit = if self.limits_enabled {
-                self.limits[i]
+                self.limits[i].as_ref()
             } else {
                 None
             };
-            if let Some((limit, axis)) = limit {
-                target = limit.project(axis, target);
+            if let Some(test) = limit {
+                // Targets change far less often than steps: project each one once.
+                if target != self.target_seen[i] {
+                    self.target_seen[i] = target;
+                    self.target_allowed[i] = test.project(target);
+                }
+                target = self.target_allowed[i];
             }
             // Equilibrium of the step: φ_eq = (k φ* + τ) / k.
             let mut drive = d.stiffness * target.as_dvec3();
@@ -434,9 +448,11 @@ impl ElasticModel {
             }
             let mut transition = self.transitions[i];
             let mut equilibrium = drive / d.stiffness;
-            if let Some((limit, axis)) = limit {
+            if let Some(test) = limit
+                && !test.contains_quat(self.local[i])
+            {
                 let phi32 = self.phi[i].as_vec3();
-                let allowed = limit.project(axis, phi32);
+                let allowed = test.project(phi32);
                 if allowed != phi32 {
                     // Soft limit: an extra spring towards the nearest allowed rotation for this step.
                     let k_lim = LIMIT_STIFFNESS_FACTOR * d.stiffness;
@@ -456,13 +472,15 @@ impl ElasticModel {
                 self.velocity[i] = DVec3::ZERO;
                 self.stats.nan_resets += 1;
             }
+            self.local[i] = Quat::from_scaled_axis(self.phi[i].as_vec3());
         }
     }
 
-    /// Local rotation of a joint as a quaternion.
+    /// Local rotation of a joint as a quaternion (kept in step with the state, so forward
+    /// kinematics and the limit test share one conversion per joint and step).
     #[inline]
     pub fn rotation(&self, joint: usize) -> Quat {
-        Quat::from_scaled_axis(self.phi[joint].as_vec3())
+        self.local[joint]
     }
 
     /// The current pose (allocates; see [`ElasticModel::write_pose`] for the real-time path).

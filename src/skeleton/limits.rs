@@ -70,6 +70,21 @@ impl JointLimit {
         rotation_vector(q)
     }
 
+    /// Radius of a ball of rotation vectors around rest that the limit surely allows (0 when rest
+    /// is on the boundary, as for a hinge that bends one way): a rotation by `θ` swings the bone by
+    /// at most `θ` and twists it by at most `θ`, so `|r| ≤ min(swing, twist range)` is allowed.
+    /// Lets the integrator skip the exact test for most joints most of the time.
+    pub fn inner_radius_rad(&self) -> f32 {
+        let twist = (-self.twist_min_rad).min(self.twist_max_rad).max(0.0);
+        match self.hinge {
+            Some(h) => {
+                let bend = (-h.bend_min_rad).min(h.bend_max_rad).max(0.0);
+                self.swing_max_rad.min(twist).min(bend)
+            }
+            None => self.swing_max_rad.min(twist),
+        }
+    }
+
     /// Whether `rotation` lies within the limit (to `tolerance_rad`).
     pub fn allows(&self, bone_axis: Vec3, rotation: Vec3, tolerance_rad: f32) -> bool {
         let projected = self.project(bone_axis, rotation);
@@ -78,6 +93,103 @@ impl JointLimit {
         )
         .length()
             <= tolerance_rad
+    }
+}
+
+/// A limit prepared for testing many rotations fast: the same answer as
+/// [`JointLimit::project`] leaving a rotation unchanged, without inverse trigonometry for cones and
+/// twist ranges. With `q = (w, v)` the rotation, `a = v·t` its part along the bone `t`:
+/// the twist half-angle is `atan2(a, w)`, compared through its sine and cosine, and the swing
+/// half-angle `β/2` has `cos(β/2) = √(w² + a²)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LimitTest {
+    limit: JointLimit,
+    axis: Vec3,
+    inner_sq: f32,
+    cos_half_swing_sq: f32,
+    twist_lo: (f32, f32),
+    twist_hi: (f32, f32),
+    /// The hinge axis made perpendicular to the bone (as [`JointLimit::project`] does).
+    hinge_axis: Vec3,
+}
+
+impl LimitTest {
+    /// Prepares `limit` about the unit `bone_axis`.
+    pub fn new(limit: JointLimit, bone_axis: Vec3) -> Self {
+        let half = |a: f32| (0.5 * a.clamp(-std::f32::consts::PI, std::f32::consts::PI)).sin_cos();
+        let inner = limit.inner_radius_rad();
+        let swing_half = (0.5 * limit.swing_max_rad).min(std::f32::consts::FRAC_PI_2);
+        Self {
+            limit,
+            axis: bone_axis,
+            inner_sq: inner * inner,
+            cos_half_swing_sq: swing_half.cos().powi(2),
+            twist_lo: half(limit.twist_min_rad),
+            twist_hi: half(limit.twist_max_rad),
+            hinge_axis: limit.hinge.map_or(Vec3::ZERO, |h| {
+                (h.axis - bone_axis * h.axis.dot(bone_axis))
+                    .try_normalize()
+                    .unwrap_or(h.axis)
+            }),
+        }
+    }
+
+    /// The limit itself.
+    pub fn limit(&self) -> &JointLimit {
+        &self.limit
+    }
+
+    /// Whether `rotation` is allowed (exactly as [`JointLimit::project`] would leave it).
+    #[inline]
+    pub fn contains(&self, rotation: Vec3) -> bool {
+        if rotation.length_squared() <= self.inner_sq {
+            return true;
+        }
+        self.contains_quat(Quat::from_scaled_axis(rotation))
+    }
+
+    /// [`LimitTest::contains`] for a rotation already turned into a quaternion.
+    #[inline]
+    pub fn contains_quat(&self, mut q: Quat) -> bool {
+        if q.w < 0.0 {
+            q = -q;
+        }
+        let along = Vec3::new(q.x, q.y, q.z).dot(self.axis);
+        // Twist half-angle α = atan2(along, w) ∈ (−π/2, π/2]; α ≤ hi ⇔ along·cos hi ≤ w·sin hi.
+        let (sin_hi, cos_hi) = self.twist_hi;
+        let (sin_lo, cos_lo) = self.twist_lo;
+        let twist_ok = along * cos_hi <= q.w * sin_hi && along * cos_lo >= q.w * sin_lo;
+        if !twist_ok {
+            return false;
+        }
+        let Some(hinge) = self.limit.hinge else {
+            // Swing β ≤ max ⇔ cos²(β/2) = w² + along² ≥ cos²(max/2).
+            return q.w * q.w + along * along >= self.cos_half_swing_sq;
+        };
+        // The swing part q·twist⁻¹ = (m, (w (v − a t) − a (v × t)) / m), m = √(w² + a²).
+        let v = Vec3::new(q.x, q.y, q.z);
+        let m = (q.w * q.w + along * along).sqrt();
+        let swing_v = (q.w * (v - along * self.axis) - along * v.cross(self.axis)) / m;
+        let sin_half = swing_v.length();
+        let (bend, off) = if sin_half < 1e-9 {
+            (0.0, 0.0)
+        } else {
+            let angle = 2.0 * sin_half.atan2(m);
+            let dir = swing_v / sin_half;
+            let along_hinge = dir.dot(self.hinge_axis);
+            (angle * along_hinge, angle * (dir - along_hinge * self.hinge_axis).length())
+        };
+        bend >= hinge.bend_min_rad && bend <= hinge.bend_max_rad && off <= self.limit.swing_max_rad
+    }
+
+    /// The nearest allowed rotation ([`JointLimit::project`]).
+    #[inline]
+    pub fn project(&self, rotation: Vec3) -> Vec3 {
+        if self.contains(rotation) {
+            rotation
+        } else {
+            self.limit.project(self.axis, rotation)
+        }
     }
 }
 

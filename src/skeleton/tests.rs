@@ -219,3 +219,33 @@ fn human_is_rigged_as_promised() {
     assert!(lowest.abs() < 1e-6);
     assert!(model.pool.len() >= 12);
 }
+
+/// The fast limit test agrees with projection on random rotations for every limited joint of the
+/// human and the quadruped.
+#[test]
+fn fast_limit_test_agrees_with_projection() {
+    use super::limits::LimitTest;
+    let mut seed = 12345u64;
+    let mut rand = move || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 33) as f32 / (1u64 << 31) as f32) * 2.0 - 1.0
+    };
+    for name in ["human", "quadruped"] {
+        let model = builtin::load(name).unwrap();
+        let s = &model.skeleton;
+        for id in s.ids() {
+            let Some(limit) = s.joint(id).limit else { continue };
+            let test = LimitTest::new(limit, s.bone_axis(id));
+            let mut disagreements = 0;
+            for _ in 0..2000 {
+                let r = Vec3::new(rand(), rand(), rand()) * 2.5;
+                let projected = limit.project(s.bone_axis(id), r);
+                let exact = crate::pose::angle_between(projected, r) < 1e-4;
+                if test.contains(r) != exact {
+                    disagreements += 1;
+                }
+            }
+            assert!(disagreements <= 2, "{name} {}: {disagreements} disagreements", s.joint(id).name);
+        }
+    }
+}
