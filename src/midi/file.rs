@@ -9,7 +9,7 @@
 //! a time signature with only 2 data bytes (as some sequencers write) is read from those 2 bytes.
 //! Track indices are 0-based everywhere (notes, warnings, errors).
 
-use std::collections::{HashMap, VecDeque};
+use std::collections::HashMap;
 use std::io;
 use std::path::{Path, PathBuf};
 
@@ -239,21 +239,54 @@ pub fn parse_score(bytes: &[u8], path: &Path) -> Result<Score, LoadScoreError> {
 
     let tempo_map = TempoMap::new(division, &raw.tempos);
     let time_signatures = tempo::merge_time_signatures(&raw.signatures);
-    let mut notes: Vec<Note> = raw
-        .notes
+    let mut raw_notes = raw.notes;
+    // Each track's notes are in start order already: order only the notes struck together
+    // (chords) by channel, key and end; then a stable sort on the start merges the tracks, whose
+    // runs are in track order, into (start, track, channel, key, end) order.
+    let mut group = 0;
+    while group < raw_notes.len() {
+        let (track, start) = (raw_notes[group].track, raw_notes[group].start_ticks);
+        let mut stop = group + 1;
+        while stop < raw_notes.len()
+            && raw_notes[stop].track == track
+            && raw_notes[stop].start_ticks == start
+        {
+            stop += 1;
+        }
+        if stop - group > 1 {
+            raw_notes[group..stop].sort_by_key(|n| (n.channel, n.key, n.end_ticks));
+        }
+        group = stop;
+    }
+    raw_notes.sort_by_key(|n| n.start_ticks);
+    let changes = tempo_map.changes();
+    let tpq = tempo_map.ticks_per_quarter();
+    let at = |c: &tempo::TempoChange, ticks: u64| {
+        c.time_s + (ticks as f64 - c.tick as f64) * f64::from(c.us_per_quarter) / (1e6 * tpq)
+    };
+    let mut cursor = 0;
+    let notes: Vec<Note> = raw_notes
         .iter()
-        .map(|n| Note {
-            track: n.track,
-            channel: n.channel,
-            key: n.key,
-            velocity: n.velocity,
-            start_ticks: n.start_ticks,
-            end_ticks: n.end_ticks,
-            start_s: tempo_map.seconds_at(n.start_ticks as f64),
-            end_s: tempo_map.seconds_at(n.end_ticks as f64),
+        .map(|n| {
+            while cursor + 1 < changes.len() && changes[cursor + 1].tick <= n.start_ticks {
+                cursor += 1;
+            }
+            let mut end = cursor;
+            while end + 1 < changes.len() && changes[end + 1].tick <= n.end_ticks {
+                end += 1;
+            }
+            Note {
+                track: n.track,
+                channel: n.channel,
+                key: n.key,
+                velocity: n.velocity,
+                start_ticks: n.start_ticks,
+                end_ticks: n.end_ticks,
+                start_s: at(&changes[cursor], n.start_ticks),
+                end_s: at(&changes[end], n.end_ticks),
+            }
         })
         .collect();
-    notes.sort_by_key(|n| (n.start_ticks, n.track, n.channel, n.key, n.end_ticks));
 
     let end_ticks = notes.iter().map(|n| n.end_ticks).max().unwrap_or(0);
     let end_time_s = tempo_map.seconds_at(end_ticks as f64);
@@ -269,12 +302,14 @@ pub fn parse_score(bytes: &[u8], path: &Path) -> Result<Score, LoadScoreError> {
         .filter(|b| b.is_downbeat())
         .map(|b| b.time_s)
         .collect();
-    let mut onset_ticks: Vec<u64> = notes.iter().map(|n| n.start_ticks).collect();
-    onset_ticks.dedup(); // notes are sorted by start
-    let onsets_s = onset_ticks
-        .iter()
-        .map(|&t| tempo_map.seconds_at(t as f64))
-        .collect();
+    let mut onsets_s: Vec<f64> = Vec::with_capacity(notes.len());
+    let mut last = None;
+    for n in &notes {
+        if last != Some(n.start_ticks) {
+            onsets_s.push(n.start_s);
+            last = Some(n.start_ticks);
+        }
+    }
 
     Ok(Score {
         format,
@@ -483,7 +518,12 @@ fn read_track(index: usize, data: &[u8], raw: &mut RawScore, warnings: &mut Vec<
     let mut name = None;
     let first_note = raw.notes.len();
     // Sounding notes per (channel, key), oldest first: indices into `raw.notes`.
-    let mut sounding: HashMap<(u8, u8), VecDeque<usize>> = HashMap::new();
+    // Sounding notes per channel*128+key, oldest first: a FIFO linked through `next`.
+    const NONE: u32 = u32::MAX;
+    let mut head = [NONE; 16 * 128];
+    let mut tail = [NONE; 16 * 128];
+    let mut next: Vec<u32> = Vec::with_capacity(data.len() / 6);
+    raw.notes.reserve(data.len() / 6);
     loop {
         let before = events.unread().len();
         let Some(event) = events.next() else {
@@ -512,9 +552,16 @@ fn read_track(index: usize, data: &[u8], raw: &mut RawScore, warnings: &mut Vec<
                     MidiMessage::NoteOff { key, .. } => (key.as_int(), 0),
                     _ => continue,
                 };
-                let slot = (channel.0, key);
+                let slot = usize::from(channel.0) * 128 + usize::from(key);
                 if on_velocity > 0 {
-                    sounding.entry(slot).or_default().push_back(raw.notes.len());
+                    let i = (raw.notes.len() - first_note) as u32;
+                    next.push(NONE);
+                    if tail[slot] == NONE {
+                        head[slot] = i;
+                    } else {
+                        next[tail[slot] as usize] = i;
+                    }
+                    tail[slot] = i;
                     raw.notes.push(RawNote {
                         track: index,
                         channel,
@@ -523,8 +570,13 @@ fn read_track(index: usize, data: &[u8], raw: &mut RawScore, warnings: &mut Vec<
                         start_ticks: tick,
                         end_ticks: tick,
                     });
-                } else if let Some(i) = sounding.get_mut(&slot).and_then(VecDeque::pop_front) {
-                    raw.notes[i].end_ticks = tick;
+                } else if head[slot] != NONE {
+                    let i = head[slot];
+                    head[slot] = next[i as usize];
+                    if head[slot] == NONE {
+                        tail[slot] = NONE;
+                    }
+                    raw.notes[first_note + i as usize].end_ticks = tick;
                 }
             }
             TrackEventKind::Meta(meta) => match meta {
@@ -572,9 +624,14 @@ fn read_track(index: usize, data: &[u8], raw: &mut RawScore, warnings: &mut Vec<
             TrackEventKind::SysEx(_) | TrackEventKind::Escape(_) => {}
         }
     }
-    let unended = sounding.values().map(VecDeque::len).sum::<usize>();
-    for i in sounding.into_values().flatten() {
-        raw.notes[i].end_ticks = tick;
+    let mut unended = 0;
+    for &first in &head {
+        let mut i = first;
+        while i != NONE {
+            raw.notes[first_note + i as usize].end_ticks = tick;
+            unended += 1;
+            i = next[i as usize];
+        }
     }
     if unended > 0 {
         warnings.push(format!(
