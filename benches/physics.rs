@@ -53,7 +53,7 @@ fn elastic_step(c: &mut Criterion) {
         b.iter(|| {
             i = i.wrapping_add(1);
             // Switch targets every half second so the joints keep moving.
-            let t = if (i / 500) % 2 == 0 { &targets } else { &rest };
+            let t = if (i / 500).is_multiple_of(2) { &targets } else { &rest };
             body.step(1e-3, black_box(&t.rotations));
         })
     });

@@ -119,7 +119,7 @@ fn h_one_vibrates_h_half_settles() {
         "h = 1: {flips_1} sign changes, stretch {stretch_1}; h = 0.5: {flips_half}, {stretch_half}"
     );
     assert!(flips_1 >= 5, "h = 1 should vibrate: {flips_1} sign changes");
-    assert!(!(stretch_1 < 0.01), "h = 1 does not settle: {stretch_1}");
+    assert!(stretch_1.is_nan() || stretch_1 >= 0.01, "h = 1 does not settle: {stretch_1}");
     assert!(
         flips_half < 5,
         "h = 0.5 should not vibrate: {flips_half} sign changes"
@@ -152,7 +152,7 @@ fn jacobi_sum_fails_with_three_hops_where_gauss_seidel_settles() {
     let jacobi = run(SpringSolver::Jacobi);
     assert!(gs <= 0.05, "Gauss–Seidel settles: {gs}");
     assert!(
-        !(jacobi <= 1.0),
+        jacobi.is_nan() || jacobi > 1.0,
         "the plain Jacobi sum diverges with 3-hop springs: {jacobi}"
     );
 }
