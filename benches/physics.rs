@@ -7,17 +7,17 @@ use glam::Vec3;
 use std::hint::black_box;
 
 use pirouette::physics::Body;
-use pirouette::physics::spring::{SpringModel, SpringSettings};
+use pirouette::physics::spring::{SpringModel, SpringSettings, settle};
 use pirouette::pose::Pose;
 use pirouette::skeleton::builtin;
 
-/// One frame of dragging the human's hand around a 10 cm circle (3 mm per frame, hips fixed),
-/// as a studio user does: the solve the viewport runs every frame.
+/// One frame of dragging the human's hand around a 5 cm circle in front of the chest (3 mm per
+/// frame, hips fixed), as a studio user does: the solve the viewport runs every frame.
 fn spring_drag(c: &mut Criterion) {
     let model = builtin::load("human").unwrap();
     let s = &model.skeleton;
     let hand = s.find("left_hand").unwrap();
-    let start = s.rest_positions()[hand.index()];
+    let centre = s.rest_positions()[hand.index()] + Vec3::new(0.0, 0.05, 0.15);
     let mut group = c.benchmark_group("spring_drag");
     for (label, limits) in [("human_update", false), ("human_update_with_limits", true)] {
         let settings = SpringSettings {
@@ -26,11 +26,17 @@ fn spring_drag(c: &mut Criterion) {
         };
         let mut springs = SpringModel::new(s, &Pose::rest(s.len()), settings);
         springs.set_fixed(s.find("hips").unwrap(), true);
+        settle(
+            &mut springs,
+            s,
+            &[(hand, centre + Vec3::new(0.05, 0.0, 0.0))],
+            500,
+        );
         let mut angle = 0.0f32;
         group.bench_function(label, |b| {
             b.iter(|| {
-                angle += 0.03;
-                let target = start + 0.1 * Vec3::new(angle.cos() - 1.0, 0.0, angle.sin());
+                angle += 0.06;
+                let target = centre + 0.05 * Vec3::new(angle.cos(), angle.sin(), 0.0);
                 black_box(springs.drag(s, hand, target))
             })
         });
@@ -53,7 +59,11 @@ fn elastic_step(c: &mut Criterion) {
         b.iter(|| {
             i = i.wrapping_add(1);
             // Switch targets every half second so the joints keep moving.
-            let t = if (i / 500).is_multiple_of(2) { &targets } else { &rest };
+            let t = if (i / 500).is_multiple_of(2) {
+                &targets
+            } else {
+                &rest
+            };
             body.step(1e-3, black_box(&t.rotations));
         })
     });

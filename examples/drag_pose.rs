@@ -15,7 +15,11 @@ fn main() {
         skeleton.find("left_shoulder").unwrap(),
         skeleton.find("left_hand").unwrap(),
     );
-    let mut springs = SpringModel::new(skeleton, &Pose::rest(skeleton.len()), SpringSettings::default());
+    let mut springs = SpringModel::new(
+        skeleton,
+        &Pose::rest(skeleton.len()),
+        SpringSettings::default(),
+    );
     springs.set_fixed(shoulder, true);
     springs.set_fixed(skeleton.root(), true);
     let target = skeleton.rest_positions()[hand.index()] + Vec3::new(0.0, 0.05, 0.15);
@@ -28,5 +32,9 @@ fn main() {
     );
     let pose = springs.to_pose(skeleton);
     let posture = Posture::from_pose("reach_forward", &pose, 1e-3);
-    println!("posture `{}` moves {:?}", posture.name, posture.joint_names(skeleton));
+    println!(
+        "posture `{}` moves {:?}",
+        posture.name,
+        posture.joint_names(skeleton)
+    );
 }

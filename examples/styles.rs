@@ -10,7 +10,11 @@ use pirouette::skeleton::builtin;
 fn main() {
     let model = builtin::load("human").expect("the human is built in");
     let skeleton = model.skeleton.clone();
-    let target = model.pool.get("raise_arms").unwrap().to_pose(&skeleton, 1.0);
+    let target = model
+        .pool
+        .get("raise_arms")
+        .unwrap()
+        .to_pose(&skeleton, 1.0);
     let shoulder = skeleton.find("left_shoulder").unwrap().index();
     let goal = target.rotations[shoulder].length() as f64;
     println!("style    f (Hz)  zeta   overshoot  reaches 90 % at");

@@ -45,7 +45,11 @@ fn lily_tips_sway_more_than_the_stem_and_settle_after_the_wind() {
     let base_sway = sway(&base_track);
     for (track, &j) in tip_tracks.iter().zip(&tips) {
         let tip_sway = sway(track);
-        assert!(tip_sway > 3.0 * base_sway, "{}: tip sways {tip_sway} m, stem base {base_sway} m", s.joint(pirouette::skeleton::JointId(j as u16)).name);
+        assert!(
+            tip_sway > 3.0 * base_sway,
+            "{}: tip sways {tip_sway} m, stem base {base_sway} m",
+            s.joint(pirouette::skeleton::JointId(j as u16)).name
+        );
     }
     // The wind stops: measure how far the flower is from rest in each second that follows.
     body.wind = Wind::default();
@@ -54,12 +58,26 @@ fn lily_tips_sway_more_than_the_stem_and_settle_after_the_wind() {
         let mut worst = 0.0f32;
         for _ in 0..1000 {
             body.step(1e-3, &rest.rotations);
-            let off = body.positions().iter().zip(s.rest_positions()).map(|(p, r)| p.distance(*r)).fold(0.0, f32::max);
+            let off = body
+                .positions()
+                .iter()
+                .zip(s.rest_positions())
+                .map(|(p, r)| p.distance(*r))
+                .fold(0.0, f32::max);
             worst = worst.max(off);
         }
         per_second.push(worst);
     }
-    assert!(per_second[0] > 0.01, "the wind moved the flower: {per_second:?}");
-    assert!(per_second[5] < 0.1 * per_second[0], "motion decays after the wind: {per_second:?}");
-    assert!(per_second.windows(2).all(|w| w[1] <= w[0] * 1.05), "decay is steady: {per_second:?}");
+    assert!(
+        per_second[0] > 0.01,
+        "the wind moved the flower: {per_second:?}"
+    );
+    assert!(
+        per_second[5] < 0.1 * per_second[0],
+        "motion decays after the wind: {per_second:?}"
+    );
+    assert!(
+        per_second.windows(2).all(|w| w[1] <= w[0] * 1.05),
+        "decay is steady: {per_second:?}"
+    );
 }

@@ -4,6 +4,11 @@
 //! Touch this to add a stage of choreography. Nothing here knows about threads or devices: the
 //! same code serves the headless export, the studio and the real-time engine.
 
+pub mod auto;
+pub mod mapping;
+pub mod metrics;
+pub mod perform;
+pub mod schedule;
 pub mod timeline;
 
 use crate::physics::elastic::JointDynamics;

@@ -137,11 +137,20 @@ impl Timeline {
             let k = spanned.into_inner();
             let err = |offset: usize, m: String| ModelFileError::at(path, text, offset, m);
             if !k.time_s.is_finite() || k.time_s < 0.0 {
-                return Err(err(at, format!("keyframe time_s {} must be a time ≥ 0", k.time_s)));
+                return Err(err(
+                    at,
+                    format!("keyframe time_s {} must be a time ≥ 0", k.time_s),
+                ));
             }
             let send_s = k.send_s.unwrap_or(k.time_s);
             if !send_s.is_finite() || send_s > k.time_s {
-                return Err(err(at, format!("keyframe send_s {send_s} must be finite and ≤ time_s {}", k.time_s)));
+                return Err(err(
+                    at,
+                    format!(
+                        "keyframe send_s {send_s} must be finite and ≤ time_s {}",
+                        k.time_s
+                    ),
+                ));
             }
             let mut layers = Vec::with_capacity(k.postures.len());
             for p in &k.postures {
@@ -193,7 +202,9 @@ pub fn parse_layer(text: &str) -> Result<Layer, String> {
         return Err(format!("`{text}`: no posture name"));
     }
     if !(0.0..=MAX_EXTENT).contains(&extent) {
-        return Err(format!("`{text}`: extent must be between 0 and {MAX_EXTENT}"));
+        return Err(format!(
+            "`{text}`: extent must be between 0 and {MAX_EXTENT}"
+        ));
     }
     Ok(Layer {
         posture: name.trim().to_owned(),
@@ -222,7 +233,10 @@ pub fn parse_style(name: &str) -> Result<Style, String> {
             let hint = nearest(name, names)
                 .map(|s| format!(" (did you mean `{s}`?)"))
                 .unwrap_or_default();
-            format!("unknown style `{name}`{hint}; styles: normal, {}", names.join(", "))
+            format!(
+                "unknown style `{name}`{hint}; styles: normal, {}",
+                names.join(", ")
+            )
         })
 }
 
@@ -263,7 +277,10 @@ mod tests {
                 Keyframe {
                     time_s: 2.0,
                     send_s: 1.8,
-                    layers: vec![Layer { posture: "bow".into(), extent: 0.5 }],
+                    layers: vec![Layer {
+                        posture: "bow".into(),
+                        extent: 0.5,
+                    }],
                     style: Some(Style::Brisk),
                     source: "override".into(),
                 },
@@ -271,8 +288,14 @@ mod tests {
                     time_s: 1.0,
                     send_s: 0.75,
                     layers: vec![
-                        Layer { posture: "raise_arms".into(), extent: 1.0 },
-                        Layer { posture: "bend_knees".into(), extent: 1.25 },
+                        Layer {
+                            posture: "raise_arms".into(),
+                            extent: 1.0,
+                        },
+                        Layer {
+                            posture: "bend_knees".into(),
+                            extent: 1.25,
+                        },
                     ],
                     style: None,
                     source: String::new(),
@@ -289,13 +312,24 @@ mod tests {
     #[test]
     fn errors_name_the_line() {
         let bad = "model = \"human\"\n[[keyframes]]\ntime_s = 1.0\npostures = [\"bow:3\"]\n";
-        let e = Timeline::parse(bad, Path::new("d.toml")).unwrap_err().to_string();
-        assert!(e.starts_with("d.toml:4:") && e.contains("between 0 and 2"), "{e}");
-        let late = "model = \"human\"\n\n[[keyframes]]\ntime_s = 1.0\nsend_s = 2.0\npostures = []\n";
-        let e = Timeline::parse(late, Path::new("d.toml")).unwrap_err().to_string();
+        let e = Timeline::parse(bad, Path::new("d.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("d.toml:4:") && e.contains("between 0 and 2"),
+            "{e}"
+        );
+        let late =
+            "model = \"human\"\n\n[[keyframes]]\ntime_s = 1.0\nsend_s = 2.0\npostures = []\n";
+        let e = Timeline::parse(late, Path::new("d.toml"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("d.toml:") && e.contains("send_s"), "{e}");
-        let style = "model = \"human\"\n[[keyframes]]\ntime_s = 1.0\npostures = []\nstyle = \"brsk\"\n";
-        let e = Timeline::parse(style, Path::new("d.toml")).unwrap_err().to_string();
+        let style =
+            "model = \"human\"\n[[keyframes]]\ntime_s = 1.0\npostures = []\nstyle = \"brsk\"\n";
+        let e = Timeline::parse(style, Path::new("d.toml"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("did you mean `brisk`"), "{e}");
     }
 }

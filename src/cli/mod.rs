@@ -5,8 +5,11 @@
 //! Errors print as one line, `error: …`, and exit with status 1 (clap's usage errors: 2).
 
 pub mod analyze;
+mod choreograph;
+mod export;
 mod models;
 mod pose;
+mod score;
 mod tour;
 
 use std::process::ExitCode;
@@ -35,6 +38,12 @@ pub enum Command {
     Pose(pose::PoseArgs),
     /// Analyse a MIDI file: tempo, meter, beats, bars, onsets, drums, repeated bars.
     Analyze(analyze::AnalyzeArgs),
+    /// Plan a dance for a song (its mapping rules, else auto-choreography) and write DANCE.toml.
+    Choreograph(choreograph::ChoreographArgs),
+    /// Perform a dance over a whole song and write it as BVH (centimetres) or joint positions (JSON).
+    Export(export::ExportArgs),
+    /// Score a dance (BVH or JSON positions) against a song: beat alignment and RMS jerk.
+    Score(score::ScoreArgs),
 }
 
 /// Parses the command line, runs the command, and turns errors into one line and exit status 1.
@@ -58,6 +67,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Postures(args)) => models::run_postures(&args),
         Some(Command::Pose(args)) => pose::run(&args),
         Some(Command::Analyze(args)) => analyze::run(&args),
+        Some(Command::Choreograph(args)) => choreograph::run(&args),
+        Some(Command::Export(args)) => export::run(&args),
+        Some(Command::Score(args)) => score::run(&args),
     }
 }
 

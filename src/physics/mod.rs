@@ -5,6 +5,7 @@
 //! export and the real-time engine drive the same code and get bit-identical results.
 
 pub mod elastic;
+pub mod ground;
 pub mod spring;
 pub mod wind;
 

@@ -118,7 +118,8 @@ pub struct SpringModel {
     /// between them in the spring graph, each spring `(1 + d_max) · rest` long. Row-major `n × n`.
     reach_m: Vec<f32>,
     // Rotation state for the conversion back to rotations and for limits.
-    base: Pose,
+    /// The pose's local rotations when the interaction started (kept twists come from here).
+    base: Vec<Quat>,
     world: Vec<Quat>,
     local: Vec<Quat>,
 }
@@ -160,7 +161,11 @@ impl SpringModel {
             counts,
             pin_targets: Vec::with_capacity(n),
             reach_m,
-            base: pose.clone(),
+            base: pose
+                .rotations
+                .iter()
+                .map(|r| Quat::from_scaled_axis(*r))
+                .collect(),
             world: vec![Quat::IDENTITY; n],
             local: vec![Quat::IDENTITY; n],
         }
@@ -232,7 +237,10 @@ impl SpringModel {
         }
         let d_max = self.settings.max_elongation;
         let mut rounds = self.relax_toward(skeleton, 1.0);
-        if self.settings.reach_limit && !self.pin_targets.is_empty() && self.max_elongation() > d_max {
+        if self.settings.reach_limit
+            && !self.pin_targets.is_empty()
+            && self.max_elongation() > d_max
+        {
             // The body cannot follow this far this frame: try shorter steps along the same line.
             let mut accepted = false;
             for halving in 1..=3 {
@@ -287,7 +295,9 @@ impl SpringModel {
             for other in 0..n {
                 let anchor = if self.fixed[other] {
                     self.positions[other]
-                } else if let Some(&(_, _, t)) = self.pin_targets[..k].iter().find(|p| p.0.index() == other) {
+                } else if let Some(&(_, _, t)) =
+                    self.pin_targets[..k].iter().find(|p| p.0.index() == other)
+                {
                     t
                 } else {
                     continue;
@@ -479,7 +489,7 @@ impl SpringModel {
             let parent_world = skeleton
                 .parent(id)
                 .map_or(Quat::IDENTITY, |p| self.world[p.index()]);
-            let old_local = Quat::from_scaled_axis(self.base.rotations[i]);
+            let old_local = self.base[i];
             let mut world = parent_world * old_local;
             let children = skeleton.children(id);
             if !children.is_empty() {
@@ -551,7 +561,10 @@ fn twist_for_hinge(
         return world;
     }
     let origin = positions[child.index()];
-    let bone: Vec3 = grandchildren.iter().map(|g| positions[g.index()] - origin).sum();
+    let bone: Vec3 = grandchildren
+        .iter()
+        .map(|g| positions[g.index()] - origin)
+        .sum();
     // The child's bone where it would point unbent, under this joint's rotation.
     let unbent = world * skeleton.bone_axis(child);
     let normal = unbent.cross(bone);
@@ -674,9 +687,17 @@ pub fn max_deviation(springs: &[Spring], positions: &[Vec3]) -> f32 {
 fn max_over(springs: &[Spring], positions: &[Vec3], measure: impl Fn(f32, f32) -> f32) -> f32 {
     springs
         .iter()
-        .map(|s| measure(positions[s.a.index()].distance(positions[s.b.index()]), s.rest_m))
+        .map(|s| {
+            measure(
+                positions[s.a.index()].distance(positions[s.b.index()]),
+                s.rest_m,
+            )
+        })
         // NaN wins, so a diverged body never reads as relaxed.
-        .fold(0.0, |worst, e| if e.is_nan() || e > worst { e } else { worst })
+        .fold(
+            0.0,
+            |worst, e| if e.is_nan() || e > worst { e } else { worst },
+        )
 }
 
 /// A frame that moves no joint more than this (metres) counts as settled: 50 µm, a 50th of a

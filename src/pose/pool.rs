@@ -2,7 +2,7 @@
 //!
 //! Touch this to change how postures scale, layer or mirror. A [`Posture`] lists only the joints it
 //! moves; applied with extent `e` each rotation vector `r` becomes `e·r` (`e = 0.5` half, `1` as
-//! stored, `> 1` exaggerated; the UI allows `0…2`). Layers combine by composing rotations per joint,
+//! stored, `> 1` exaggerated; the UI allows `0…2`), its angle capped just short of a half turn. Layers combine by composing rotations per joint,
 //! each layer on top of those below: `q = q_layer(e·r) · q_below`.
 
 use glam::{Quat, Vec3};
@@ -13,6 +13,12 @@ use crate::skeleton::{JointId, Skeleton};
 
 /// Highest extent the UI and the files allow.
 pub const MAX_EXTENT: f32 = 2.0;
+
+/// Largest angle a scaled posture turns one joint, radians: just short of a half turn. Beyond π a
+/// rotation vector names the same orientation as a shorter turn the other way, so an exaggerated
+/// raise of the arms (2.6 rad × 1.5) would wrap round to an arm across the body, and a body moving
+/// there would pass through every joint limit on the way. Exaggeration saturates here instead.
+pub const MAX_JOINT_ANGLE_RAD: f32 = std::f32::consts::PI - 0.01;
 
 /// A named posture: rotations (relative to rest) of the joints it moves.
 #[derive(Clone, Debug, PartialEq)]
@@ -67,14 +73,16 @@ impl Posture {
         pose
     }
 
-    /// Applies this posture at `extent` on top of `pose` (`q = q(e·r) · q_pose` per joint moved).
+    /// Applies this posture at `extent` on top of `pose` (`q = q(e·r) · q_pose` per joint moved),
+    /// each scaled rotation capped at [`MAX_JOINT_ANGLE_RAD`].
     pub fn apply_layer(&self, pose: &mut Pose, extent: f32) {
         for &(id, r) in &self.rotations {
+            let scaled = (r * extent).clamp_length_max(MAX_JOINT_ANGLE_RAD);
             let below = pose.rotations[id.index()];
             pose.rotations[id.index()] = if below == Vec3::ZERO {
-                r * extent
+                scaled
             } else {
-                rotation_vector(Quat::from_scaled_axis(r * extent) * Quat::from_scaled_axis(below))
+                rotation_vector(Quat::from_scaled_axis(scaled) * Quat::from_scaled_axis(below))
             };
         }
     }

@@ -11,7 +11,13 @@ fn extent_scales_rotations() {
     let double = p.to_pose(s, 2.0);
     for &(id, r) in &p.rotations {
         assert!((half.rotations[id.index()] - 0.5 * r).length() < 1e-6);
-        assert!((double.rotations[id.index()] - 2.0 * r).length() < 1e-6);
+        // Doubling 2.6 rad would pass a half turn: the angle saturates, the axis stays.
+        let expect = (2.0 * r).clamp_length_max(pool::MAX_JOINT_ANGLE_RAD);
+        assert!((double.rotations[id.index()] - expect).length() < 1e-6);
+    }
+    let bow = model.pool.get("bow").unwrap();
+    for &(id, r) in &bow.rotations {
+        assert!((bow.to_pose(s, 2.0).rotations[id.index()] - 2.0 * r).length() < 1e-6);
     }
     assert_eq!(p.to_pose(s, 0.0), Pose::rest(s.len()));
 }

@@ -177,7 +177,10 @@ impl LimitTest {
             let angle = 2.0 * sin_half.atan2(m);
             let dir = swing_v / sin_half;
             let along_hinge = dir.dot(self.hinge_axis);
-            (angle * along_hinge, angle * (dir - along_hinge * self.hinge_axis).length())
+            (
+                angle * along_hinge,
+                angle * (dir - along_hinge * self.hinge_axis).length(),
+            )
         };
         bend >= hinge.bend_min_rad && bend <= hinge.bend_max_rad && off <= self.limit.swing_max_rad
     }

@@ -227,14 +227,18 @@ fn fast_limit_test_agrees_with_projection() {
     use super::limits::LimitTest;
     let mut seed = 12345u64;
     let mut rand = move || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((seed >> 33) as f32 / (1u64 << 31) as f32) * 2.0 - 1.0
     };
     for name in ["human", "quadruped"] {
         let model = builtin::load(name).unwrap();
         let s = &model.skeleton;
         for id in s.ids() {
-            let Some(limit) = s.joint(id).limit else { continue };
+            let Some(limit) = s.joint(id).limit else {
+                continue;
+            };
             let test = LimitTest::new(limit, s.bone_axis(id));
             let mut disagreements = 0;
             for _ in 0..2000 {
@@ -245,7 +249,11 @@ fn fast_limit_test_agrees_with_projection() {
                     disagreements += 1;
                 }
             }
-            assert!(disagreements <= 2, "{name} {}: {disagreements} disagreements", s.joint(id).name);
+            assert!(
+                disagreements <= 2,
+                "{name} {}: {disagreements} disagreements",
+                s.joint(id).name
+            );
         }
     }
 }

@@ -119,7 +119,10 @@ fn h_one_vibrates_h_half_settles() {
         "h = 1: {flips_1} sign changes, stretch {stretch_1}; h = 0.5: {flips_half}, {stretch_half}"
     );
     assert!(flips_1 >= 5, "h = 1 should vibrate: {flips_1} sign changes");
-    assert!(stretch_1.is_nan() || stretch_1 >= 0.01, "h = 1 does not settle: {stretch_1}");
+    assert!(
+        stretch_1.is_nan() || stretch_1 >= 0.01,
+        "h = 1 does not settle: {stretch_1}"
+    );
     assert!(
         flips_half < 5,
         "h = 0.5 should not vibrate: {flips_half} sign changes"
@@ -236,9 +239,18 @@ fn out_of_reach_target_does_not_tear() {
     let off_line = (at - start - along * Vec3::X).length();
     // With 3-hop springs the shoulder resists opening (the paper's stiff "stick" limbs), so the
     // hand follows about 11 cm before the springs across the shoulder reach d_max.
-    assert!(along > 0.05, "the hand followed the mouse as far as the body allows: {along}");
-    assert!(along < 0.8, "the hand did not follow the mouse 2 m away: {along}");
-    assert!(off_line < 1e-4, "the hand stays on the line towards the mouse: {off_line}");
+    assert!(
+        along > 0.05,
+        "the hand followed the mouse as far as the body allows: {along}"
+    );
+    assert!(
+        along < 0.8,
+        "the hand did not follow the mouse 2 m away: {along}"
+    );
+    assert!(
+        off_line < 1e-4,
+        "the hand stays on the line towards the mouse: {off_line}"
+    );
 }
 
 /// With limits on, dragging the ankle forward and up (which would bend the knee the wrong way)
@@ -248,10 +260,20 @@ fn limits_keep_the_knee_bending_one_way() {
     let s = human();
     let (hip, knee) = (id(&s, "left_hip"), id(&s, "left_knee"));
     let within = |pose: &Pose, j: JointId| {
-        s.joint(j).limit.unwrap().allows(s.bone_axis(j), pose.rotations[j.index()], 0.02)
+        s.joint(j)
+            .limit
+            .unwrap()
+            .allows(s.bone_axis(j), pose.rotations[j.index()], 0.02)
     };
     let drag = |limits: bool| {
-        let mut m = SpringModel::new(&s, &Pose::rest(s.len()), SpringSettings { limits, ..Default::default() });
+        let mut m = SpringModel::new(
+            &s,
+            &Pose::rest(s.len()),
+            SpringSettings {
+                limits,
+                ..Default::default()
+            },
+        );
         m.set_fixed(id(&s, "hips"), true);
         let ankle = id(&s, "left_ankle");
         let target = s.rest_positions()[ankle.index()] + Vec3::new(0.0, 0.15, 0.3);
@@ -259,10 +281,21 @@ fn limits_keep_the_knee_bending_one_way() {
         m.to_pose(&s)
     };
     let free = drag(false);
-    assert!(!(within(&free, hip) && within(&free, knee)), "without limits the leg leaves its range");
+    assert!(
+        !(within(&free, hip) && within(&free, knee)),
+        "without limits the leg leaves its range"
+    );
     let limited = drag(true);
-    assert!(within(&limited, knee), "knee {} outside its range", limited.rotations[knee.index()]);
-    assert!(within(&limited, hip), "hip {} outside its range", limited.rotations[hip.index()]);
+    assert!(
+        within(&limited, knee),
+        "knee {} outside its range",
+        limited.rotations[knee.index()]
+    );
+    assert!(
+        within(&limited, hip),
+        "hip {} outside its range",
+        limited.rotations[hip.index()]
+    );
 }
 
 /// Reading rotations back off the positions reproduces a posture's positions (FK round trip).

@@ -1,0 +1,672 @@
+//! Performing a [`Timeline`] headlessly: [`Performer`] plays keyframes on a [`Body`] at a fixed
+//! internal rate, with the target eased, the body grounded, and nothing allocated per step. The
+//! export, the metrics and the tests drive it; the real-time engine steps the same code.
+//!
+//! Touch this to change how keyframes become motion. Each internal step (1 kHz by default):
+//!
+//! 1. keyframes whose `send_s` has passed set the target — their layered posture mix, computed
+//!    once at construction — and their style restyles every joint's *own* dynamics
+//!    ([`JointDynamics::styled`]; plants have per-joint parameters, so there is no global value),
+//!    fitted to the tempo ([`PerformerSettings::tempo_fit`]: the response settles in about one
+//!    keyframe interval);
+//! 2. the target is eased by a first-order filter `τ ẏ = u − y` (time constant
+//!    [`PerformerSettings::easing_s`]), integrated exactly; the elastic step is given the filter's
+//!    mean over the step, which removes the acceleration jump a stepped target causes (DESIGN §4);
+//! 3. the body takes one exact elastic step (wind included), then grounding
+//!    ([`crate::physics::ground`]) puts it on the floor.
+//!
+//! [`Interp::Linear`] is the paper's baseline instead: the keyframe poses linearly interpolated
+//! (rotation vectors, per joint) between their landing times `time_s`, from the rest pose at time 0,
+//! holding the last; no dynamics, no wind, same grounding.
+//!
+//! Time is quantised to the internal step: [`Performer::step_to`] stops at the step nearest the
+//! time asked (within half a step, 0.5 ms at 1 kHz), so every frame rate samples the same motion.
+//! Seeking backwards replays from time 0 (deterministic and exact; cost proportional to the time).
+//!
+//! Where the beat shows: a viewer (and the Beat Alignment Score) sees the beat where the body's
+//! speed dips, and the dip comes where a new target takes over from the last — near `send_s`. So
+//! the scheduler sends each target when the previous pose lands (a beat), one lead ahead of its own
+//! landing, and the tempo fit makes the response's rise time 90 % of that lead: the pose arrives on
+//! its beat still moving into it, and the dips fall on the beats. Measured before this rule: with
+//! targets sent one *unfitted* rise time (0.36 s) ahead of on-beat landings BAS was 0.00–0.45;
+//! sending at the previous landing with the fit gives 0.39–0.68 (the same figures as poses sent on
+//! the beat and fitted to the next interval, which is the same motion).
+
+use glam::{DVec3, Vec3};
+
+use super::timeline::Timeline;
+use crate::physics::Body;
+use crate::physics::elastic::{JointDynamics, Style};
+use crate::physics::ground::{Ground, GroundSettings};
+use crate::physics::wind::Wind;
+use crate::pose::Pose;
+use crate::pose::pool::UnknownPosture;
+use crate::skeleton::model_file::Model;
+
+/// How keyframes become motion.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Interp {
+    /// The elastic joint model: eased targets sent ahead, physical transitions (the default).
+    #[default]
+    Elastic,
+    /// The baseline: keyframe poses linearly interpolated between landing times, no dynamics.
+    Linear,
+}
+
+/// Time constant of the target's easing filter that the defaults use, seconds (see
+/// [`PerformerSettings::easing_s`]).
+pub const DEFAULT_EASING_S: f64 = 0.05;
+
+/// Rise time, as a fraction of the keyframe interval, that the defaults fit the dynamics to (see
+/// [`PerformerSettings::tempo_fit`]).
+pub const DEFAULT_TEMPO_FIT: f64 = 0.9;
+
+/// How a [`Performer`] plays.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PerformerSettings {
+    /// Internal step rate, Hz (the integrator is exact, so this only sets the time resolution).
+    pub rate_hz: f64,
+    /// Time constant of the first-order filter that eases each new target, seconds (0: stepped
+    /// targets). DESIGN §4 measured 50 ms lifting the Beat Alignment Score from 0.11 to 0.31 and
+    /// cutting RMS jerk; longer delays the pose, shorter brings back the acceleration jump.
+    pub easing_s: f64,
+    /// Elastic dynamics or the linear baseline.
+    pub interp: Interp,
+    /// Grounding (`None`: the body hangs where its root is).
+    pub ground: Option<GroundSettings>,
+    /// Wind on the body (elastic only).
+    pub wind: Wind,
+    /// Stiffness from the tempo: `Some(ρ)` scales every joint's dynamics at each keyframe, in
+    /// frequency with its damping ratio kept (`k·r²`, `c·r`, same `m`, `r` within ¼…4), so that
+    /// the model's rise time becomes `ρ ×` the time the keyframe has: from its send time to its
+    /// landing when it is sent ahead (as the scheduler does), else until the next landing — the
+    /// response then settles in about one keyframe interval, still moving into the beat instead
+    /// of parked early (DESIGN §4). Per-joint ratios (a plant's stiff root, soft tips) and styles
+    /// are kept. `None` plays the model's own dynamics.
+    pub tempo_fit: Option<f64>,
+}
+
+impl Default for PerformerSettings {
+    /// 1 kHz, targets eased over [`DEFAULT_EASING_S`], stiffness fitted to the tempo with
+    /// [`DEFAULT_TEMPO_FIT`], elastic, grounded, no wind.
+    ///
+    /// Chosen by measurement (the human, one random pose mix per beat sent on the beat, Bailando
+    /// BAS at 60 fps, the 24 songs over 10 s in `tests/data/midi` and `songs/`, 29 to 180 BPM):
+    /// without the tempo fit BAS ranged 0.03–0.62 (slow songs park early); fitted with ρ = 0.9 and
+    /// eased over 50 ms it ranges 0.39–0.68, with RMS jerk 0.19–0.34× the linear baseline's.
+    /// Easing 30 ms or 80 ms, or ρ = 0.6 or 1.2, scored lower.
+    fn default() -> Self {
+        Self {
+            rate_hz: 1000.0,
+            easing_s: DEFAULT_EASING_S,
+            interp: Interp::Elastic,
+            ground: Some(GroundSettings::default()),
+            wind: Wind::default(),
+            tempo_fit: Some(DEFAULT_TEMPO_FIT),
+        }
+    }
+}
+
+/// Why a timeline cannot be performed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PerformError {
+    /// A keyframe names a posture the model's pool does not hold.
+    #[error("keyframe at {time_s:.3} s: {source}")]
+    UnknownPosture {
+        /// The keyframe's landing time, seconds.
+        time_s: f64,
+        /// The unknown name, with a suggestion.
+        source: UnknownPosture,
+    },
+    /// A setting is out of range.
+    #[error("performer setting {0}")]
+    BadSetting(String),
+}
+
+/// One keyframe, ready to play: its mix already computed into rotations.
+#[derive(Clone, Copy, Debug)]
+struct Cue {
+    time_s: f64,
+    send_s: f64,
+    style: Option<Style>,
+    /// Frequency scale of every joint's dynamics while this cue holds (1: the model's own).
+    frequency_scale: f64,
+}
+
+/// Plays a timeline on a body; a plain struct stepped by the caller (no threads, no clock).
+#[derive(Clone, Debug)]
+pub struct Performer {
+    settings: PerformerSettings,
+    body: Body,
+    /// The body and its grounding as constructed, for replays.
+    start: Body,
+    start_ground: Option<Ground>,
+    base_dynamics: Vec<JointDynamics>,
+    style: Option<Style>,
+    frequency_scale: f64,
+    /// Keyframes in send order (the timeline's order).
+    cues: Vec<Cue>,
+    /// `cues.len() × joints` rotations, cue by cue.
+    cue_rotations: Vec<Vec3>,
+    /// Cue indices in landing order, and their landing times (for the linear baseline).
+    by_time: Vec<usize>,
+    times_s: Vec<f64>,
+    next_cue: usize,
+    target: Vec<Vec3>,
+    eased: Vec<DVec3>,
+    step_target: Vec<Vec3>,
+    ground: Option<Ground>,
+    steps: u64,
+}
+
+impl Performer {
+    /// A performer of `timeline` on `model`, at rest on the floor at time 0. Every keyframe's mix
+    /// is computed here, so playing allocates nothing.
+    pub fn new(
+        model: &Model,
+        timeline: &Timeline,
+        settings: PerformerSettings,
+    ) -> Result<Self, PerformError> {
+        if !(settings.rate_hz.is_finite() && settings.rate_hz > 0.0) {
+            return Err(PerformError::BadSetting(format!(
+                "rate_hz {} must be a positive number",
+                settings.rate_hz
+            )));
+        }
+        if !(settings.easing_s.is_finite() && settings.easing_s >= 0.0) {
+            return Err(PerformError::BadSetting(format!(
+                "easing_s {} must be a time ≥ 0",
+                settings.easing_s
+            )));
+        }
+        let skeleton = &model.skeleton;
+        let n = skeleton.len();
+        let mut sorted = timeline.clone();
+        sorted.sort();
+        let mut cues = Vec::with_capacity(sorted.keyframes.len());
+        let mut cue_rotations = Vec::with_capacity(sorted.keyframes.len() * n);
+        for k in &sorted.keyframes {
+            let pose = model.pool.mix(skeleton, &k.layers).map_err(|source| {
+                PerformError::UnknownPosture {
+                    time_s: k.time_s,
+                    source,
+                }
+            })?;
+            cue_rotations.extend_from_slice(&pose.rotations);
+            cues.push(Cue {
+                time_s: k.time_s,
+                send_s: k.send_s.min(k.time_s),
+                style: k.style,
+                frequency_scale: 1.0,
+            });
+        }
+        let mut by_time: Vec<usize> = (0..cues.len()).collect();
+        by_time.sort_by(|&a, &b| cues[a].time_s.total_cmp(&cues[b].time_s));
+        let times_s = by_time.iter().map(|&i| cues[i].time_s).collect();
+        if let Some(rho) = settings.tempo_fit {
+            if !(rho.is_finite() && rho > 0.0) {
+                return Err(PerformError::BadSetting(format!(
+                    "tempo_fit {rho} must be a positive fraction of the keyframe interval"
+                )));
+            }
+            fit_to_tempo(&mut cues, &by_time, &model.dynamics, rho);
+        }
+
+        let base_dynamics = model.joint_dynamics();
+        let mut body = Body::new(skeleton.clone(), base_dynamics.clone());
+        body.wind = settings.wind;
+        let ground = settings.ground.map(|g| Ground::new(skeleton, g));
+        let mut performer = Self {
+            settings,
+            start: body.clone(),
+            body,
+            start_ground: ground.clone(),
+            base_dynamics,
+            style: None,
+            frequency_scale: 1.0,
+            cues,
+            cue_rotations,
+            by_time,
+            times_s,
+            next_cue: 0,
+            target: vec![Vec3::ZERO; n],
+            eased: vec![DVec3::ZERO; n],
+            step_target: vec![Vec3::ZERO; n],
+            ground,
+            steps: 0,
+        };
+        // Time 0: the linear baseline is already at its first pose's share (a keyframe landing at
+        // 0 is there exactly); then the body is put on the floor.
+        if performer.settings.interp == Interp::Linear {
+            performer.step_linear(0.0);
+        }
+        if let Some(g) = &mut performer.ground {
+            g.apply(&mut performer.body, 0.0);
+        }
+        performer.start.clone_from(&performer.body);
+        performer.start_ground.clone_from(&performer.ground);
+        Ok(performer)
+    }
+
+    /// The settings in force.
+    pub fn settings(&self) -> &PerformerSettings {
+        &self.settings
+    }
+
+    /// The internal step, seconds.
+    pub fn dt_s(&self) -> f64 {
+        1.0 / self.settings.rate_hz
+    }
+
+    /// Performed time, seconds (a whole number of internal steps).
+    pub fn time_s(&self) -> f64 {
+        self.steps as f64 / self.settings.rate_hz
+    }
+
+    /// The body being danced.
+    pub fn body(&self) -> &Body {
+        &self.body
+    }
+
+    /// The grounding state, if grounding is on.
+    pub fn ground(&self) -> Option<&Ground> {
+        self.ground.as_ref()
+    }
+
+    /// World joint positions now, metres.
+    pub fn positions(&self) -> &[Vec3] {
+        self.body.positions()
+    }
+
+    /// The pose now (allocates; see [`Performer::write_pose`]).
+    pub fn pose(&self) -> Pose {
+        self.body.pose()
+    }
+
+    /// Writes the pose now into `pose` (same joint count), allocating nothing.
+    pub fn write_pose(&self, pose: &mut Pose) {
+        self.body.elastic.write_pose(pose);
+        pose.root_translation = self.body.root_translation;
+    }
+
+    /// Number of keyframes.
+    pub fn keyframe_count(&self) -> usize {
+        self.cues.len()
+    }
+
+    /// The target rotations of keyframe `i` (in the timeline's send order) and its landing time.
+    pub fn keyframe(&self, i: usize) -> (f64, &[Vec3]) {
+        (self.cues[i].time_s, self.cue(i))
+    }
+
+    fn cue(&self, i: usize) -> &[Vec3] {
+        let n = self.target.len();
+        &self.cue_rotations[i * n..(i + 1) * n]
+    }
+
+    /// Advances one internal step. Allocates nothing.
+    pub fn step(&mut self) {
+        let dt_s = self.dt_s();
+        let t0 = self.time_s();
+        let t1 = (self.steps + 1) as f64 / self.settings.rate_hz;
+        match self.settings.interp {
+            Interp::Elastic => self.step_elastic(t0, dt_s),
+            Interp::Linear => self.step_linear(t1),
+        }
+        self.steps += 1;
+        if let Some(g) = &mut self.ground {
+            g.apply(&mut self.body, dt_s);
+        }
+    }
+
+    fn step_elastic(&mut self, t0: f64, dt_s: f64) {
+        // Targets sent within half a step count as sent (send times need not sit on the grid).
+        let half = 0.5 * dt_s;
+        while self.next_cue < self.cues.len() && self.cues[self.next_cue].send_s <= t0 + half {
+            let i = self.next_cue;
+            let n = self.target.len();
+            self.target
+                .copy_from_slice(&self.cue_rotations[i * n..(i + 1) * n]);
+            let (style, scale) = (self.cues[i].style, self.cues[i].frequency_scale);
+            if (style, scale) != (self.style, self.frequency_scale) {
+                for (j, base) in self.base_dynamics.iter().enumerate() {
+                    let d = style.map_or(*base, |s| base.styled(s));
+                    self.body
+                        .elastic
+                        .set_dynamics(j, scale_frequency(&d, scale));
+                }
+                self.style = style;
+                self.frequency_scale = scale;
+            }
+            self.next_cue += 1;
+        }
+        // Exact first-order filter over the step; the elastic step gets its mean.
+        let tau = self.settings.easing_s;
+        if tau > 0.0 {
+            let decay = (-dt_s / tau).exp();
+            let mean_factor = tau / dt_s * (1.0 - decay);
+            for j in 0..self.target.len() {
+                let u = self.target[j].as_dvec3();
+                let y0 = self.eased[j];
+                self.step_target[j] = (u + (y0 - u) * mean_factor).as_vec3();
+                self.eased[j] = u + (y0 - u) * decay;
+            }
+        } else {
+            self.step_target.copy_from_slice(&self.target);
+        }
+        self.body.step(dt_s, &self.step_target);
+    }
+
+    fn step_linear(&mut self, t_s: f64) {
+        let n = self.target.len();
+        let after = self.times_s.partition_point(|&t| t <= t_s);
+        let (t_a, a, t_b, b) = if after == 0 {
+            match self.by_time.first() {
+                None => (0.0, None, 1.0, None),
+                Some(&first) => (0.0, None, self.cues[first].time_s, Some(first)),
+            }
+        } else if after == self.by_time.len() {
+            let last = self.by_time[after - 1];
+            (t_s, Some(last), t_s + 1.0, Some(last))
+        } else {
+            let (ia, ib) = (self.by_time[after - 1], self.by_time[after]);
+            (
+                self.cues[ia].time_s,
+                Some(ia),
+                self.cues[ib].time_s,
+                Some(ib),
+            )
+        };
+        let span = t_b - t_a;
+        let alpha = if span > 0.0 {
+            ((t_s - t_a) / span).clamp(0.0, 1.0) as f32
+        } else {
+            1.0
+        };
+        for j in 0..n {
+            let ra = a.map_or(Vec3::ZERO, |i| self.cue_rotations[i * n + j]);
+            let rb = b.map_or(Vec3::ZERO, |i| self.cue_rotations[i * n + j]);
+            let r = if alpha == 0.0 {
+                ra
+            } else {
+                ra * (1.0 - alpha) + rb * alpha
+            };
+            self.body.elastic.set_state(j, r.as_dvec3(), DVec3::ZERO);
+        }
+        self.body.update_kinematics();
+    }
+
+    /// Steps forward to the internal step nearest `time_s` (never backwards: see
+    /// [`Performer::seek`]). Allocates nothing.
+    pub fn step_to(&mut self, time_s: f64) {
+        let goal = self.step_index(time_s);
+        while self.steps < goal {
+            self.step();
+        }
+    }
+
+    /// Puts the performance at `time_s`, forwards or backwards. Equivalent to replaying from time 0
+    /// (going back replays; going forward just steps), so it is deterministic.
+    pub fn seek(&mut self, time_s: f64) {
+        if self.step_index(time_s) < self.steps {
+            self.rewind();
+        }
+        self.step_to(time_s);
+    }
+
+    /// Back to time 0: the body at rest on the floor, no keyframe sent.
+    pub fn rewind(&mut self) {
+        self.body.clone_from(&self.start);
+        self.style = None;
+        self.frequency_scale = 1.0;
+        self.next_cue = 0;
+        self.target.fill(Vec3::ZERO);
+        self.eased.fill(DVec3::ZERO);
+        self.steps = 0;
+        self.ground.clone_from(&self.start_ground);
+    }
+
+    fn step_index(&self, time_s: f64) -> u64 {
+        let steps = (time_s * self.settings.rate_hz).round();
+        if steps.is_finite() && steps > 0.0 {
+            steps as u64
+        } else {
+            0
+        }
+    }
+}
+
+/// The dynamics `d` made `scale` times faster with the same damping ratio: `k·s²`, `c·s`, same
+/// `m` (so `ω₀·s`, same `ζ`), clamped into the UI's ranges.
+pub fn scale_frequency(d: &JointDynamics, scale: f64) -> JointDynamics {
+    if scale == 1.0 {
+        return *d;
+    }
+    JointDynamics {
+        inertia: d.inertia,
+        damping: d.damping * scale,
+        stiffness: d.stiffness * scale * scale,
+    }
+    .clamped()
+}
+
+/// Largest factor [`PerformerSettings::tempo_fit`] speeds up or slows down a model.
+pub const MAX_TEMPO_FIT_SCALE: f64 = 4.0;
+
+/// Sets each cue's frequency scale so that `rise_s` becomes `rho ×` its keyframe interval: the
+/// time from its landing to the next later landing (the last cue keeps the interval before it).
+/// `by_time` lists the cues in landing order.
+fn fit_to_tempo(cues: &mut [Cue], by_time: &[usize], model: &JointDynamics, rho: f64) {
+    // Rise time of the model's default dynamics under each style (index 0: no style).
+    let mut rise_s = [0.0f64; 6];
+    rise_s[0] = model.rise_time_s();
+    for (k, style) in Style::ALL.iter().enumerate() {
+        rise_s[k + 1] = model.styled(*style).rise_time_s();
+    }
+    if rise_s.iter().any(|r| !r.is_finite() || *r <= 0.0) {
+        return;
+    }
+    let mut last_interval = None;
+    for (p, &i) in by_time.iter().enumerate() {
+        let slot = cues[i].style.map_or(0, |s| {
+            1 + Style::ALL.iter().position(|x| *x == s).unwrap_or(0)
+        });
+        let rise = rise_s[slot];
+        let rho = rho * style_rise_fraction(cues[i].style);
+        let t = cues[i].time_s;
+        // The time a response has: from sending to landing when the target is sent ahead (the
+        // scheduler sends at the previous landing), else until the next landing.
+        let lead = t - cues[i].send_s;
+        let interval = if lead > MIN_FIT_INTERVAL_S {
+            Some(lead)
+        } else {
+            by_time[p + 1..]
+                .iter()
+                .map(|&j| cues[j].time_s - t)
+                .find(|d| *d > MIN_FIT_INTERVAL_S)
+                .or(last_interval)
+        };
+        if let Some(interval) = interval {
+            cues[i].frequency_scale =
+                (rise / (rho * interval)).clamp(1.0 / MAX_TEMPO_FIT_SCALE, MAX_TEMPO_FIT_SCALE);
+            last_interval = Some(interval);
+        }
+    }
+}
+
+/// How a style bends the tempo fit. The fit sets every response's timing from the music (so the
+/// body's speed dips stay on the beats, whatever the style); a style keeps its character through
+/// its damping ratio (crazy overshoots) and through when, within the interval, it arrives: heavy
+/// and soft styles take a little longer (still moving into the beat), brisk and rigid ones arrive
+/// early and hold. Multiplies [`PerformerSettings::tempo_fit`].
+pub fn style_rise_fraction(style: Option<Style>) -> f64 {
+    match style {
+        None => 1.0,
+        Some(Style::Clumsy) => 1.1,
+        Some(Style::Soft) => 1.05,
+        Some(Style::Crazy) => 0.9,
+        Some(Style::Brisk) => 0.75,
+        Some(Style::Rigid) => 0.7,
+    }
+}
+
+/// Landings closer than this (seconds) count as one for the tempo fit.
+const MIN_FIT_INTERVAL_S: f64 = 0.05;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::choreo::timeline::Keyframe;
+    use crate::pose::Layer;
+    use crate::skeleton::builtin;
+
+    fn keyframe(time_s: f64, send_s: f64, posture: &str, extent: f32) -> Keyframe {
+        Keyframe {
+            time_s,
+            send_s,
+            layers: vec![Layer {
+                posture: posture.into(),
+                extent,
+            }],
+            style: None,
+            source: String::new(),
+        }
+    }
+
+    fn dance() -> Timeline {
+        Timeline {
+            model: "human".into(),
+            song: None,
+            keyframes: vec![
+                keyframe(0.5, 0.0, "raise_arms", 1.0),
+                keyframe(1.0, 0.5, "bend_knees", 0.8),
+                keyframe(1.5, 1.0, "star", 1.0),
+                keyframe(2.0, 1.5, "bow", 0.6),
+            ],
+        }
+    }
+
+    fn performer(interp: Interp) -> (Performer, Model) {
+        let model = builtin::load("human").unwrap();
+        let settings = PerformerSettings {
+            interp,
+            ..Default::default()
+        };
+        (Performer::new(&model, &dance(), settings).unwrap(), model)
+    }
+
+    /// The linear baseline hits each keyframe pose exactly at its landing time.
+    #[test]
+    fn linear_hits_keyframes() {
+        let (mut p, model) = performer(Interp::Linear);
+        for k in &dance().keyframes {
+            p.step_to(k.time_s);
+            let expected = model.pool.mix(&model.skeleton, &k.layers).unwrap();
+            assert_eq!(p.pose().rotations, expected.rotations, "at {}", k.time_s);
+        }
+    }
+
+    /// Seeking back replays: the same time gives bit-identical positions, however it was reached.
+    #[test]
+    fn seek_is_deterministic() {
+        let (mut a, _) = performer(Interp::Elastic);
+        a.step_to(1.7);
+        let first: Vec<u32> = a
+            .positions()
+            .iter()
+            .flat_map(|p| p.to_array())
+            .map(f32::to_bits)
+            .collect();
+        a.seek(0.3);
+        a.seek(1.7);
+        let again: Vec<u32> = a
+            .positions()
+            .iter()
+            .flat_map(|p| p.to_array())
+            .map(f32::to_bits)
+            .collect();
+        assert_eq!(first, again);
+        let (mut b, _) = performer(Interp::Elastic);
+        for i in 0..=170 {
+            b.step_to(i as f64 * 0.01);
+        }
+        let stepped: Vec<u32> = b
+            .positions()
+            .iter()
+            .flat_map(|p| p.to_array())
+            .map(f32::to_bits)
+            .collect();
+        assert_eq!(first, stepped);
+    }
+
+    /// The elastic body settles into the last keyframe's pose, within its joint limits.
+    #[test]
+    fn elastic_settles_on_the_last_pose() {
+        let (mut p, model) = performer(Interp::Elastic);
+        p.step_to(6.0);
+        let last = model
+            .pool
+            .mix(&model.skeleton, &dance().keyframes[3].layers)
+            .unwrap();
+        assert!(p.pose().max_angle_to(&last) < 1e-3);
+        assert_eq!(p.body().elastic.stats().nan_resets, 0);
+    }
+
+    /// A keyframe's style restyles each joint's own dynamics (plants keep their per-joint ratios).
+    #[test]
+    fn style_is_per_joint() {
+        let model = builtin::load("lily").unwrap();
+        let mut t = Timeline {
+            model: "lily".into(),
+            song: None,
+            keyframes: vec![keyframe(0.5, 0.1, "bow", 1.0)],
+        };
+        t.keyframes[0].style = Some(Style::Brisk);
+        let settings = PerformerSettings {
+            tempo_fit: None,
+            ..PerformerSettings::default()
+        };
+        let mut p = Performer::new(&model, &t, settings).unwrap();
+        p.step_to(0.2);
+        for (j, base) in model.joint_dynamics().iter().enumerate() {
+            assert_eq!(p.body().elastic.dynamics(j), base.styled(Style::Brisk));
+        }
+    }
+
+    /// The tempo fit makes every joint's rise time 0.9 × the keyframe interval, damping ratio kept.
+    #[test]
+    fn tempo_fit_sets_the_rise_time() {
+        let model = builtin::load("human").unwrap();
+        let keyframes = (0..4)
+            .map(|i| keyframe(0.8 * i as f64 + 0.8, 0.8 * i as f64, "raise_arms", 1.0))
+            .collect();
+        let t = Timeline {
+            model: "human".into(),
+            song: None,
+            keyframes,
+        };
+        let mut p = Performer::new(&model, &t, PerformerSettings::default()).unwrap();
+        p.step_to(0.1);
+        let d = p.body().elastic.dynamics(0);
+        assert!(
+            (d.rise_time_s() - DEFAULT_TEMPO_FIT * 0.8).abs() < 1e-3,
+            "{}",
+            d.rise_time_s()
+        );
+        let own = model.joint_dynamics()[0];
+        assert!((d.damping_ratio() - own.damping_ratio()).abs() < 1e-9);
+    }
+
+    /// An unknown posture is an error naming the keyframe.
+    #[test]
+    fn unknown_posture_is_an_error() {
+        let model = builtin::load("human").unwrap();
+        let mut t = dance();
+        t.keyframes[1].layers[0].posture = "bend_kness".into();
+        let e = Performer::new(&model, &t, PerformerSettings::default()).unwrap_err();
+        assert!(
+            e.to_string().contains("1.000 s") && e.to_string().contains("bend_knees"),
+            "{e}"
+        );
+    }
+}

@@ -1,0 +1,156 @@
+//! `pirouette export SONG.mid [--model M] [--mapping F | --dance F] [--fps 60]
+//! [--interp elastic|linear] [--wind STRENGTH] -o OUT.bvh|OUT.json`: performs a dance headlessly
+//! over the whole song and writes it as BVH (centimetres, rotation order ZXY) or as joint positions
+//! in JSON (metres).
+//!
+//! Touch this when export grows an option or a format. The dance is `--dance` (a keyframe
+//! timeline), else planned by the scheduler ([`pirouette::choreo::schedule::plan`]: `--mapping`, the
+//! song's own mapping, or the auto-choreographer). The performance is the library's [`Performer`]
+//! (1 kHz elastic steps, eased targets, stiffness fitted to the tempo, grounding) sampled at
+//! `--fps`, so the same arguments always give a byte-identical file.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use clap::{Args, ValueEnum};
+use glam::Vec3;
+
+use pirouette::choreo::perform::{Interp, Performer, PerformerSettings};
+use pirouette::choreo::schedule::plan;
+use pirouette::choreo::timeline::Timeline;
+use pirouette::export::{self, bvh, json};
+use pirouette::midi;
+use pirouette::physics::wind::Wind;
+
+use super::models::ModelArg;
+
+/// How keyframes become motion, on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum InterpArg {
+    /// The elastic joint model (eased targets, physical transitions).
+    Elastic,
+    /// The paper's baseline: poses linearly interpolated between keyframes, no dynamics.
+    Linear,
+}
+
+/// Arguments of `pirouette export`.
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    /// The song (`.mid` or `.rmi`); the export covers all of it.
+    pub song: PathBuf,
+    /// The keyframe timeline to dance (`DANCE.toml`) instead of planning one.
+    #[arg(long, value_name = "DANCE.toml", conflicts_with = "mapping")]
+    pub dance: Option<PathBuf>,
+    /// Mapping rules to plan the dance with (default: the song's own `NAME.map.toml`, else
+    /// auto-choreography).
+    #[arg(long, value_name = "FILE")]
+    pub mapping: Option<PathBuf>,
+    /// A built-in model or a model file (default: the dance's model, else `human`).
+    #[arg(long, value_name = "MODEL")]
+    pub model: Option<String>,
+    /// Folder of the user's posture pools (as for the other commands).
+    #[arg(long, value_name = "DIR")]
+    pub user_dir: Option<PathBuf>,
+    /// Frames per second of the export.
+    #[arg(long, default_value_t = 60.0)]
+    pub fps: f64,
+    /// Elastic dynamics or the linear baseline.
+    #[arg(long, value_enum, default_value_t = InterpArg::Elastic)]
+    pub interp: InterpArg,
+    /// Wind speed towards +X, m/s (gusty; 0 is calm).
+    #[arg(long, default_value_t = 0.0, value_name = "STRENGTH")]
+    pub wind: f32,
+    /// The file to write: `.bvh` (centimetres) or `.json` (joint positions, metres).
+    #[arg(short = 'o', long = "output", value_name = "OUT")]
+    pub output: PathBuf,
+}
+
+enum Format {
+    Bvh,
+    Json,
+}
+
+fn format_of(path: &Path) -> anyhow::Result<Format> {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("bvh") => Ok(Format::Bvh),
+        Some("json") => Ok(Format::Json),
+        _ => bail!(
+            "{}: unknown export format; name the output `.bvh` or `.json`",
+            path.display()
+        ),
+    }
+}
+
+/// Runs `pirouette export`.
+pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
+    let format = format_of(&args.output)?;
+    if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
+        bail!("--fps {} must be between 0 and 1000", args.fps);
+    }
+    if !(args.wind.is_finite() && args.wind >= 0.0) {
+        bail!("--wind {} must be a speed ≥ 0 (m/s)", args.wind);
+    }
+    let score = midi::load_score(&args.song)?;
+    let dance = args.dance.as_deref().map(Timeline::load).transpose()?;
+    let model_name = args
+        .model
+        .clone()
+        .or_else(|| {
+            dance
+                .as_ref()
+                .filter(|t| !t.model.is_empty())
+                .map(|t| t.model.clone())
+        })
+        .unwrap_or_else(|| "human".to_owned());
+    let model = ModelArg {
+        model: model_name,
+        user_dir: args.user_dir.clone(),
+    }
+    .load()?;
+    let (timeline, origin) = match (dance, &args.dance) {
+        (Some(timeline), Some(path)) => {
+            timeline
+                .check_postures(&model.pool)
+                .map_err(|m| anyhow::anyhow!("{}: {m}", path.display()))?;
+            (timeline, path.display().to_string())
+        }
+        _ => {
+            let (timeline, _rules) =
+                plan(&score, &model, Some(&args.song), args.mapping.as_deref())?;
+            (timeline, args.song.display().to_string())
+        }
+    };
+    let settings = PerformerSettings {
+        interp: match args.interp {
+            InterpArg::Elastic => Interp::Elastic,
+            InterpArg::Linear => Interp::Linear,
+        },
+        wind: Wind::new(Vec3::X, args.wind, Wind::default().gustiness),
+        ..PerformerSettings::default()
+    };
+    let mut performer =
+        Performer::new(&model, &timeline, settings).with_context(|| origin.clone())?;
+    let recording = export::record(&mut performer, args.fps, score.end_time_s());
+    match format {
+        Format::Bvh => bvh::save_bvh(&args.output, &recording)?,
+        Format::Json => json::save_json(&args.output, &recording)?,
+    }
+    println!(
+        "wrote {}: {} joints, {} frames at {} fps ({:.2} s){}",
+        args.output.display(),
+        recording.joint_count(),
+        recording.frame_count(),
+        args.fps,
+        score.end_time_s(),
+        match format {
+            Format::Bvh => ", centimetres, rotations ZXY",
+            Format::Json => ", metres",
+        }
+    );
+    Ok(())
+}

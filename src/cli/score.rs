@@ -1,0 +1,120 @@
+//! `pirouette score DANCE.bvh SONG.mid [--json]`: how well a dance fits its music — the Beat
+//! Alignment Score (Bailando protocol) against the song's beats, and RMS jerk.
+//!
+//! Touch this when a metric is added. Reads BVH (any tool's; `--unit` says its length unit,
+//! centimetres by default as `pirouette export` writes) or the JSON positions export (metres).
+//! Metrics are computed at the file's frame rate; Bailando's numbers assume 60 fps.
+
+use std::path::PathBuf;
+
+use anyhow::bail;
+use clap::{Args, ValueEnum};
+use serde::Serialize;
+
+use pirouette::choreo::metrics;
+use pirouette::export::{bvh, json};
+use pirouette::midi;
+
+/// Length unit of a BVH file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum UnitArg {
+    /// Centimetres (what `pirouette export` writes).
+    Cm,
+    /// Metres.
+    M,
+    /// Millimetres.
+    Mm,
+    /// Inches.
+    In,
+}
+
+impl UnitArg {
+    fn metres(self) -> f64 {
+        match self {
+            UnitArg::Cm => 0.01,
+            UnitArg::M => 1.0,
+            UnitArg::Mm => 0.001,
+            UnitArg::In => 0.0254,
+        }
+    }
+}
+
+/// Arguments of `pirouette score`.
+#[derive(Args, Debug)]
+pub struct ScoreArgs {
+    /// The dance: a `.bvh` file, or a `.json` positions export.
+    pub dance: PathBuf,
+    /// The song it dances to (`.mid` or `.rmi`).
+    pub song: PathBuf,
+    /// Length unit of a BVH file.
+    #[arg(long, value_enum, default_value_t = UnitArg::Cm)]
+    pub unit: UnitArg,
+    /// Print JSON: `{"bas": …, "rms_jerk_m_s3": …, "fps": …, "frames": …, "beats": …}`.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Serialize)]
+struct ScoreJson {
+    bas: Option<f64>,
+    rms_jerk_m_s3: f64,
+    fps: f64,
+    frames: usize,
+    joints: usize,
+    beats: usize,
+}
+
+/// Runs `pirouette score`.
+pub fn run(args: &ScoreArgs) -> anyhow::Result<()> {
+    let extension = args
+        .dance
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let (fps, joints, positions) = match extension.as_deref() {
+        Some("bvh") => {
+            let file = bvh::load(&args.dance)?;
+            (
+                file.fps(),
+                file.joints.len(),
+                file.positions(args.unit.metres()),
+            )
+        }
+        Some("json") => {
+            let file = json::read(&args.dance)?;
+            (file.fps, file.joints.len(), file.positions)
+        }
+        _ => bail!(
+            "{}: unknown dance format; give a `.bvh` or a `.json` positions export",
+            args.dance.display()
+        ),
+    };
+    if joints == 0 {
+        bail!("{}: no joints", args.dance.display());
+    }
+    let score = midi::load_score(&args.song)?;
+    let frames = positions.len() / joints;
+    let bas = metrics::beat_alignment_score(&positions, joints, fps, score.beats_s());
+    let jerk = metrics::rms_jerk(&positions, joints, fps);
+    let beats = score
+        .beats_s()
+        .iter()
+        .filter(|t| (**t * fps).round() < frames as f64)
+        .count();
+    if args.json {
+        return super::print_json(&ScoreJson {
+            bas,
+            rms_jerk_m_s3: jerk,
+            fps,
+            frames,
+            joints,
+            beats,
+        });
+    }
+    match bas {
+        Some(bas) => println!("beat alignment score {bas:.3} ({beats} beats)"),
+        None => println!("beat alignment score: none (no beat falls inside the dance)"),
+    }
+    println!("RMS jerk {jerk:.2} m/s³ ({frames} frames at {fps:.2} fps, {joints} joints)");
+    Ok(())
+}

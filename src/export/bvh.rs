@@ -1,0 +1,506 @@
+//! BVH (Biovision Hierarchy) export and import: the dance as a skeleton plus one line of channel
+//! values per frame, which Blender, MotionBuilder and most retargeting tools read.
+//!
+//! Touch this if a tool reads the files wrongly. What [`write()`] produces:
+//!
+//! * **Units: centimetres** for offsets and positions (metres × 100), **degrees** for rotations.
+//!   BVH has no comment syntax, so the unit is stated here and in the README; Blender's importer
+//!   with its default scale 1 reads them as centimetre-sized bones in a metre scene, set its scale
+//!   to 0.01 for metres.
+//! * **HIERARCHY** from the skeleton, joints in index order (parents first), names as given
+//!   (whitespace replaced by `_`). Every joint is a `JOINT` — leaves included, so every joint
+//!   becomes a bone — and each leaf closes with an `End Site` that continues its bone by 30 % of
+//!   its length (at least 2 cm). `OFFSET`s are the rest offsets; the root's is `0 0 0` and its
+//!   position channels carry its absolute position (as CMU files do, so tools that add the offset
+//!   and tools that do not agree).
+//! * **CHANNELS**: the root `Xposition Yposition Zposition Zrotation Xrotation Yrotation`, every
+//!   other joint `Zrotation Xrotation Yrotation`. Channel order is rotation order, applied
+//!   left to right as intrinsic rotations: `R = Rz(z) · Rx(x) · Ry(y)` — the local rotation of
+//!   the joint in its parent's frame, exactly what [`crate::skeleton::Skeleton::forward_kinematics`]
+//!   uses. Each angle is unwrapped (±360°) to stay nearest the previous frame, so curves do not flip.
+//! * **MOTION**: `Frames:`, `Frame Time:` (seconds, 8 decimals), then one line per frame, every
+//!   value with 4 decimals.
+//!
+//! [`parse`] reads any BVH with this grammar (any channel order, position channels on any joint,
+//! which replace that joint's `OFFSET` as Blender reads them); [`Bvh::positions`] runs forward
+//! kinematics over its frames.
+
+use std::path::{Path, PathBuf};
+
+use glam::{DQuat, DVec3, EulerRot, Vec3};
+
+use super::{ExportError, Recording, fixed, save};
+
+/// Centimetres per metre: BVH files are written in centimetres.
+pub const CM_PER_M: f64 = 100.0;
+
+/// Decimals of every number in the MOTION section.
+const DECIMALS: usize = 4;
+
+/// The BVH text of a recording (see the module docs for the conventions).
+pub fn write(recording: &Recording) -> String {
+    let s = &recording.skeleton;
+    let n = s.len();
+    let mut out = String::with_capacity(64 * n + recording.frame_count() * (n * 3 + 3) * 10);
+    out.push_str("HIERARCHY\n");
+    write_joint(recording, 0, 0, &mut out);
+    out.push_str("MOTION\n");
+    out.push_str(&format!("Frames: {}\n", recording.frame_count()));
+    out.push_str("Frame Time: ");
+    fixed(1.0 / recording.fps, 8, &mut out);
+    out.push('\n');
+    let mut previous = vec![DVec3::ZERO; n];
+    for f in 0..recording.frame_count() {
+        let root = (s.rest_positions()[0] + recording.root_translations[f]).as_dvec3() * CM_PER_M;
+        for v in root.to_array() {
+            fixed(v, DECIMALS, &mut out);
+            out.push(' ');
+        }
+        for j in 0..n {
+            let r = recording.rotations[f * n + j].as_dvec3();
+            let (z, x, y) = DQuat::from_scaled_axis(r).to_euler(EulerRot::ZXY);
+            let mut zxy = DVec3::new(z, x, y) * (180.0 / std::f64::consts::PI);
+            if f > 0 {
+                zxy = unwrap_degrees(zxy, previous[j]);
+            }
+            previous[j] = zxy;
+            for (i, v) in zxy.to_array().into_iter().enumerate() {
+                fixed(v, DECIMALS, &mut out);
+                if j + 1 < n || i < 2 {
+                    out.push(' ');
+                }
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Writes a recording as BVH to `path`, atomically.
+pub fn save_bvh(path: &Path, recording: &Recording) -> Result<(), ExportError> {
+    save(path, &write(recording))
+}
+
+fn unwrap_degrees(angles: DVec3, previous: DVec3) -> DVec3 {
+    let unwrap = |a: f64, p: f64| a + 360.0 * ((p - a) / 360.0).round();
+    DVec3::new(
+        unwrap(angles.x, previous.x),
+        unwrap(angles.y, previous.y),
+        unwrap(angles.z, previous.z),
+    )
+}
+
+fn bvh_name(name: &str) -> String {
+    name.chars()
+        .map(|c| if c.is_whitespace() { '_' } else { c })
+        .collect()
+}
+
+fn write_joint(recording: &Recording, joint: usize, depth: usize, out: &mut String) {
+    let s = &recording.skeleton;
+    let id = crate::skeleton::JointId(joint as u16);
+    let indent = "\t".repeat(depth);
+    let name = bvh_name(&s.joint(id).name);
+    let offset = if joint == 0 {
+        Vec3::ZERO
+    } else {
+        s.joint(id).rest_offset
+    };
+    if joint == 0 {
+        out.push_str(&format!("ROOT {name}\n"));
+    } else {
+        out.push_str(&format!("{indent}JOINT {name}\n"));
+    }
+    out.push_str(&format!("{indent}{{\n"));
+    write_offset(out, &indent, offset);
+    if joint == 0 {
+        out.push_str(&format!(
+            "{indent}\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+        ));
+    } else {
+        out.push_str(&format!(
+            "{indent}\tCHANNELS 3 Zrotation Xrotation Yrotation\n"
+        ));
+    }
+    let children = s.children(id);
+    if children.is_empty() {
+        let own = s.joint(id).rest_offset;
+        let length = (0.3 * own.length()).max(0.02);
+        let direction = own.try_normalize().unwrap_or(Vec3::Y);
+        out.push_str(&format!("{indent}\tEnd Site\n{indent}\t{{\n"));
+        write_offset(out, &format!("{indent}\t"), direction * length);
+        out.push_str(&format!("{indent}\t}}\n"));
+    }
+    for c in children {
+        write_joint(recording, c.index(), depth + 1, out);
+    }
+    out.push_str(&format!("{indent}}}\n"));
+}
+
+fn write_offset(out: &mut String, indent: &str, offset_m: Vec3) {
+    out.push_str(indent);
+    out.push_str("\tOFFSET");
+    for v in offset_m.to_array() {
+        out.push(' ');
+        fixed(f64::from(v) * CM_PER_M, DECIMALS, out);
+    }
+    out.push('\n');
+}
+
+/// One channel of a BVH joint.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Channel {
+    /// Translation along X.
+    Xposition,
+    /// Translation along Y.
+    Yposition,
+    /// Translation along Z.
+    Zposition,
+    /// Rotation about X, degrees.
+    Xrotation,
+    /// Rotation about Y, degrees.
+    Yrotation,
+    /// Rotation about Z, degrees.
+    Zrotation,
+}
+
+impl Channel {
+    fn parse(word: &str) -> Option<Channel> {
+        Some(match word.to_ascii_lowercase().as_str() {
+            "xposition" => Channel::Xposition,
+            "yposition" => Channel::Yposition,
+            "zposition" => Channel::Zposition,
+            "xrotation" => Channel::Xrotation,
+            "yrotation" => Channel::Yrotation,
+            "zrotation" => Channel::Zrotation,
+            _ => return None,
+        })
+    }
+}
+
+/// One joint of a parsed BVH file (End Sites are not joints: they are [`BvhJoint::end_site`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BvhJoint {
+    /// The joint's name.
+    pub name: String,
+    /// Index of its parent joint.
+    pub parent: Option<usize>,
+    /// Offset from the parent, in the file's units.
+    pub offset: DVec3,
+    /// Its channels, in file order.
+    pub channels: Vec<Channel>,
+    /// Index of its first channel within a frame's values.
+    pub first_channel: usize,
+    /// The End Site's offset, if the joint has one.
+    pub end_site: Option<DVec3>,
+}
+
+/// A parsed BVH file: hierarchy and motion, numbers as in the file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bvh {
+    /// Joints in file order (parents first).
+    pub joints: Vec<BvhJoint>,
+    /// Seconds per frame.
+    pub frame_time_s: f64,
+    /// Channel values, `frames × channel_count`, in the file's units and degrees.
+    pub motion: Vec<f64>,
+    /// Values per frame.
+    pub channel_count: usize,
+}
+
+/// Error reading a BVH file: what, and where.
+#[derive(Debug, thiserror::Error)]
+pub enum BvhError {
+    /// The file could not be read.
+    #[error("{}: cannot read: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The file is not valid BVH.
+    #[error("{}:{line}: {message}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// What is wrong, in one line.
+        message: String,
+    },
+}
+
+impl Bvh {
+    /// Number of frames.
+    pub fn frame_count(&self) -> usize {
+        self.motion
+            .len()
+            .checked_div(self.channel_count)
+            .unwrap_or(0)
+    }
+
+    /// Frames per second.
+    pub fn fps(&self) -> f64 {
+        1.0 / self.frame_time_s
+    }
+
+    /// Joint names, in file order.
+    pub fn joint_names(&self) -> Vec<&str> {
+        self.joints.iter().map(|j| j.name.as_str()).collect()
+    }
+
+    /// World positions of every joint for every frame, `frames × joints`, in metres given the
+    /// file's unit (`unit_m`: 0.01 for centimetres, as [`write()`] uses).
+    pub fn positions(&self, unit_m: f64) -> Vec<Vec3> {
+        let n = self.joints.len();
+        let mut out = Vec::with_capacity(self.frame_count() * n);
+        let mut world = vec![(DVec3::ZERO, DQuat::IDENTITY); n];
+        for f in 0..self.frame_count() {
+            let values = &self.motion[f * self.channel_count..(f + 1) * self.channel_count];
+            for (i, joint) in self.joints.iter().enumerate() {
+                let mut translation = joint.offset;
+                let mut rotation = DQuat::IDENTITY;
+                let mut has_position = false;
+                let mut position = DVec3::ZERO;
+                for (c, channel) in joint.channels.iter().enumerate() {
+                    let v = values[joint.first_channel + c];
+                    let angle = v.to_radians();
+                    match channel {
+                        Channel::Xposition => (position.x, has_position) = (v, true),
+                        Channel::Yposition => (position.y, has_position) = (v, true),
+                        Channel::Zposition => (position.z, has_position) = (v, true),
+                        Channel::Xrotation => rotation *= DQuat::from_rotation_x(angle),
+                        Channel::Yrotation => rotation *= DQuat::from_rotation_y(angle),
+                        Channel::Zrotation => rotation *= DQuat::from_rotation_z(angle),
+                    }
+                }
+                if has_position {
+                    translation = position;
+                }
+                world[i] = match joint.parent {
+                    None => (translation, rotation),
+                    Some(p) => {
+                        let (pp, pr) = world[p];
+                        (pp + pr * translation, pr * rotation)
+                    }
+                };
+                out.push((world[i].0 * unit_m).as_vec3());
+            }
+        }
+        out
+    }
+}
+
+/// Reads a BVH file.
+pub fn load(path: &Path) -> Result<Bvh, BvhError> {
+    let text = std::fs::read_to_string(path).map_err(|source| BvhError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    parse(&text, path)
+}
+
+struct Tokens<'a> {
+    words: Vec<(usize, &'a str)>,
+    at: usize,
+    path: &'a Path,
+}
+
+impl<'a> Tokens<'a> {
+    fn new(text: &'a str, path: &'a Path) -> Self {
+        let words = text
+            .lines()
+            .enumerate()
+            .flat_map(|(i, line)| line.split_whitespace().map(move |w| (i + 1, w)))
+            .collect();
+        Self { words, at: 0, path }
+    }
+
+    fn line(&self) -> usize {
+        self.words
+            .get(self.at.min(self.words.len().saturating_sub(1)))
+            .map_or(1, |(l, _)| *l)
+    }
+
+    fn error(&self, message: impl Into<String>) -> BvhError {
+        BvhError::Invalid {
+            path: self.path.to_owned(),
+            line: self.line(),
+            message: message.into(),
+        }
+    }
+
+    fn next(&mut self, what: &str) -> Result<&'a str, BvhError> {
+        match self.words.get(self.at) {
+            Some((_, w)) => {
+                self.at += 1;
+                Ok(w)
+            }
+            None => Err(self.error(format!("file ends where {what} was expected"))),
+        }
+    }
+
+    fn peek(&self) -> Option<&'a str> {
+        self.words.get(self.at).map(|(_, w)| *w)
+    }
+
+    fn expect(&mut self, word: &str) -> Result<(), BvhError> {
+        let got = self.next(&format!("`{word}`"))?;
+        if got.eq_ignore_ascii_case(word) {
+            Ok(())
+        } else {
+            self.at -= 1;
+            Err(self.error(format!("expected `{word}`, found `{got}`")))
+        }
+    }
+
+    fn number(&mut self, what: &str) -> Result<f64, BvhError> {
+        let w = self.next(what)?;
+        w.parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| {
+                self.at -= 1;
+                self.error(format!("expected {what}, found `{w}`"))
+            })
+    }
+
+    fn vector(&mut self, what: &str) -> Result<DVec3, BvhError> {
+        Ok(DVec3::new(
+            self.number(what)?,
+            self.number(what)?,
+            self.number(what)?,
+        ))
+    }
+}
+
+/// Parses BVH text; `path` is only for messages.
+pub fn parse(text: &str, path: &Path) -> Result<Bvh, BvhError> {
+    let mut t = Tokens::new(text, path);
+    t.expect("HIERARCHY")?;
+    t.expect("ROOT")?;
+    let mut joints = Vec::new();
+    let mut channel_count = 0;
+    parse_joint(&mut t, None, &mut joints, &mut channel_count)?;
+    t.expect("MOTION")?;
+    t.expect("Frames:")?;
+    let frames = t.number("a frame count")?;
+    if frames < 0.0 || frames.fract() != 0.0 {
+        return Err(t.error(format!("frame count {frames} is not a whole number")));
+    }
+    t.expect("Frame")?;
+    t.expect("Time:")?;
+    let frame_time_s = t.number("the frame time")?;
+    if frame_time_s <= 0.0 {
+        return Err(t.error(format!("frame time {frame_time_s} must be positive")));
+    }
+    let values = frames as usize * channel_count;
+    let mut motion = Vec::with_capacity(values);
+    for _ in 0..values {
+        motion.push(t.number("a channel value")?);
+    }
+    if let Some(extra) = t.peek() {
+        return Err(t.error(format!(
+            "more values than {frames} frames of {channel_count} channels (found `{extra}`)"
+        )));
+    }
+    Ok(Bvh {
+        joints,
+        frame_time_s,
+        motion,
+        channel_count,
+    })
+}
+
+fn parse_joint(
+    t: &mut Tokens,
+    parent: Option<usize>,
+    joints: &mut Vec<BvhJoint>,
+    channel_count: &mut usize,
+) -> Result<(), BvhError> {
+    let name = t.next("a joint name")?.to_owned();
+    t.expect("{")?;
+    t.expect("OFFSET")?;
+    let offset = t.vector("an offset")?;
+    t.expect("CHANNELS")?;
+    let count = t.number("a channel count")?;
+    if !(0.0..=6.0).contains(&count) || count.fract() != 0.0 {
+        return Err(t.error(format!("channel count {count} must be 0 to 6")));
+    }
+    let mut channels = Vec::with_capacity(count as usize);
+    for _ in 0..count as usize {
+        let w = t.next("a channel name")?;
+        channels.push(Channel::parse(w).ok_or_else(|| {
+            t.at -= 1;
+            t.error(format!("unknown channel `{w}`"))
+        })?);
+    }
+    let index = joints.len();
+    joints.push(BvhJoint {
+        name,
+        parent,
+        offset,
+        first_channel: *channel_count,
+        channels,
+        end_site: None,
+    });
+    *channel_count += count as usize;
+    loop {
+        let w = t.next("`JOINT`, `End Site` or `}`")?;
+        match w {
+            "}" => return Ok(()),
+            "JOINT" => parse_joint(t, Some(index), joints, channel_count)?,
+            "End" => {
+                t.expect("Site")?;
+                t.expect("{")?;
+                t.expect("OFFSET")?;
+                joints[index].end_site = Some(t.vector("an offset")?);
+                t.expect("}")?;
+            }
+            other => {
+                t.at -= 1;
+                return Err(t.error(format!(
+                    "expected `JOINT`, `End Site` or `}}`, found `{other}`"
+                )));
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `to_euler(ZXY)` means `Rz · Rx · Ry`, the order the CHANNELS line states.
+    #[test]
+    fn euler_order_is_z_x_y() {
+        let q = DQuat::from_scaled_axis(DVec3::new(0.3, -1.1, 0.7));
+        let (z, x, y) = q.to_euler(EulerRot::ZXY);
+        let back =
+            DQuat::from_rotation_z(z) * DQuat::from_rotation_x(x) * DQuat::from_rotation_y(y);
+        assert!(back.abs_diff_eq(q, 1e-12) || back.abs_diff_eq(-q, 1e-12));
+    }
+
+    /// Unwrapping keeps an angle within 180° of the previous frame's.
+    #[test]
+    fn unwrap_keeps_curves_continuous() {
+        let a = unwrap_degrees(
+            DVec3::new(-179.0, 10.0, 181.0),
+            DVec3::new(179.0, 370.0, -170.0),
+        );
+        assert!(a.abs_diff_eq(DVec3::new(181.0, 370.0, -179.0), 1e-9), "{a}");
+    }
+
+    /// Bad files are errors naming the file and line.
+    #[test]
+    fn errors_name_the_line() {
+        let text =
+            "HIERARCHY\nROOT a\n{\n\tOFFSET 0 0 0\n\tCHANNELS 3 Xrotation Yrotation Wrotation\n}\n";
+        let e = parse(text, Path::new("d.bvh")).unwrap_err().to_string();
+        assert_eq!(e, "d.bvh:5: unknown channel `Wrotation`");
+        let text = "HIERARCHY\nROOT a\n{\n\tOFFSET 0 0 0\n\tCHANNELS 1 Xrotation\n}\nMOTION\nFrames: 2\nFrame Time: 0.1\n1\n";
+        let e = parse(text, Path::new("d.bvh")).unwrap_err().to_string();
+        assert!(e.starts_with("d.bvh:10: file ends"), "{e}");
+    }
+}
