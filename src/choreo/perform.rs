@@ -35,10 +35,10 @@
 use glam::{DVec3, Vec3};
 
 use super::timeline::Timeline;
-use crate::physics::Body;
 use crate::physics::elastic::{JointDynamics, Style};
 use crate::physics::ground::{Ground, GroundSettings};
 use crate::physics::wind::Wind;
+use crate::physics::{Body, KinematicsScope};
 use crate::pose::Pose;
 use crate::pose::pool::UnknownPosture;
 use crate::skeleton::model_file::Model;
@@ -393,16 +393,23 @@ impl Performer {
             };
             self.body.elastic.set_state(j, r.as_dvec3(), DVec3::ZERO);
         }
-        self.body.update_kinematics();
+        self.body.refresh_kinematics();
     }
 
     /// Steps forward to the internal step nearest `time_s` (never backwards: see
     /// [`Performer::seek`]). Allocates nothing.
     pub fn step_to(&mut self, time_s: f64) {
         let goal = self.step_index(time_s);
+        if self.steps >= goal {
+            return;
+        }
+        // Between looks only the feet's kinematics matter (grounding); the whole body once at the end.
+        self.body.set_kinematics_scope(KinematicsScope::Contacts);
         while self.steps < goal {
             self.step();
         }
+        self.body.set_kinematics_scope(KinematicsScope::Full);
+        self.body.update_kinematics();
     }
 
     /// Puts the performance at `time_s`, forwards or backwards. Equivalent to replaying from time 0

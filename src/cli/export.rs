@@ -57,6 +57,10 @@ pub struct ExportArgs {
     /// Elastic dynamics or the linear baseline.
     #[arg(long, value_enum, default_value_t = InterpArg::Elastic)]
     pub interp: InterpArg,
+    /// Internal simulation rate, Hz. The integrator is exact, so this sets only the time
+    /// resolution of target changes and grounding; the real-time engine runs at 1000.
+    #[arg(long, default_value_t = 1000.0, value_name = "HZ")]
+    pub rate: f64,
     /// Wind speed towards +X, m/s (gusty; 0 is calm).
     #[arg(long, default_value_t = 0.0, value_name = "STRENGTH")]
     pub wind: f32,
@@ -131,6 +135,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
             InterpArg::Linear => Interp::Linear,
         },
         wind: Wind::new(Vec3::X, args.wind, Wind::default().gustiness),
+        rate_hz: args.rate,
         ..PerformerSettings::default()
     };
     let mut performer =

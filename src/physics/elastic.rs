@@ -449,6 +449,7 @@ impl ElasticModel {
             let mut transition = self.transitions[i];
             let mut equilibrium = drive / d.stiffness;
             if let Some(test) = limit
+                && self.phi[i].length_squared() > f64::from(test.inner_radius_sq())
                 && !test.contains_quat(self.local[i])
             {
                 let phi32 = self.phi[i].as_vec3();

@@ -201,8 +201,7 @@ impl Ground {
         }
         self.relative_prev.copy_from_slice(&self.relative);
         self.started = true;
-        body.root_translation = root;
-        body.update_kinematics();
+        body.set_root_translation(root);
     }
 }
 

@@ -31,6 +31,22 @@ pub struct Body {
     world: Vec<Quat>,
     torques: Vec<Vec3>,
     scratch: Vec<WindScratch>,
+    /// What [`Body::step`] recomputes of the kinematics.
+    scope: KinematicsScope,
+    /// The contact joints and their ancestors, ascending.
+    contact_chain: Vec<u16>,
+}
+
+/// How much forward kinematics [`Body::step`] does.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum KinematicsScope {
+    /// Every joint, every step (default): [`Body::positions`] is always current.
+    #[default]
+    Full,
+    /// Only the contact joints and their ancestors (what grounding needs), unless wind needs the
+    /// whole body; call [`Body::update_kinematics`] before reading other positions. For stepping
+    /// many times between looks (export at 1 kHz, sampled at 60 fps).
+    Contacts,
 }
 
 impl Body {
@@ -48,7 +64,10 @@ impl Body {
             world: vec![Quat::IDENTITY; n],
             torques: vec![Vec3::ZERO; n],
             scratch: vec![WindScratch::default(); n],
+            scope: KinematicsScope::Full,
+            contact_chain: Vec::new(),
         };
+        body.contact_chain = body.skeleton.contact_chain();
         body.update_kinematics();
         body
     }
@@ -74,8 +93,34 @@ impl Body {
         );
     }
 
+    /// Sets how much forward kinematics each step does.
+    pub fn set_kinematics_scope(&mut self, scope: KinematicsScope) {
+        self.scope = scope;
+    }
+
+    /// Recomputes the kinematics the scope asks for (after setting joint states by hand).
+    pub fn refresh_kinematics(&mut self) {
+        match self.scope {
+            KinematicsScope::Full => self.update_kinematics(),
+            KinematicsScope::Contacts => self.update_contact_kinematics(),
+        }
+    }
+
+    /// Recomputes the positions and world rotations of the contact joints and their ancestors.
+    pub fn update_contact_kinematics(&mut self) {
+        let elastic = &self.elastic;
+        self.skeleton.forward_kinematics_subset(
+            |i| elastic.rotation(i),
+            self.root_translation,
+            &self.contact_chain,
+            &mut self.positions,
+            &mut self.world,
+        );
+    }
+
     /// Advances the body by `dt_s` towards `targets` (rotation vectors per joint): wind torques from
-    /// the current pose, one exact elastic step, forward kinematics. Allocates nothing.
+    /// the current pose, one exact elastic step, forward kinematics (see [`KinematicsScope`]).
+    /// Allocates nothing.
     pub fn step(&mut self, dt_s: f64, targets: &[Vec3]) {
         let external = if self.wind.is_calm() {
             None
@@ -92,7 +137,21 @@ impl Body {
         };
         self.elastic.step(dt_s, targets, external);
         self.time_s += dt_s;
-        self.update_kinematics();
+        if self.scope == KinematicsScope::Full || !self.wind.is_calm() {
+            self.update_kinematics();
+        } else {
+            self.update_contact_kinematics();
+        }
+    }
+
+    /// Moves the root to `translation` (metres from rest) and every joint with it, without redoing
+    /// forward kinematics: a root translation moves all positions alike.
+    pub fn set_root_translation(&mut self, translation: Vec3) {
+        let shift = translation - self.root_translation;
+        for p in &mut self.positions {
+            *p += shift;
+        }
+        self.root_translation = translation;
     }
 
     /// World joint positions after the last step, metres.

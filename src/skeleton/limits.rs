@@ -148,6 +148,13 @@ impl LimitTest {
         self.contains_quat(Quat::from_scaled_axis(rotation))
     }
 
+    /// Squared radius of the ball of rotation vectors the limit surely allows
+    /// ([`JointLimit::inner_radius_rad`]).
+    #[inline]
+    pub fn inner_radius_sq(&self) -> f32 {
+        self.inner_sq
+    }
+
     /// [`LimitTest::contains`] for a rotation already turned into a quaternion.
     #[inline]
     pub fn contains_quat(&self, mut q: Quat) -> bool {

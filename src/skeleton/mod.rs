@@ -464,6 +464,52 @@ impl Skeleton {
         }
     }
 
+    /// Forward kinematics of only the joints in `subset` (ascending indices, every listed joint's
+    /// parent listed too): what a caller needing a few joints' positions — the feet, for grounding
+    /// — pays instead of the whole tree. Other entries of the buffers are left as they were.
+    pub fn forward_kinematics_subset(
+        &self,
+        local: impl Fn(usize) -> Quat,
+        root_translation: Vec3,
+        subset: &[u16],
+        positions: &mut [Vec3],
+        world: &mut [Quat],
+    ) {
+        for &i in subset {
+            let i = i as usize;
+            match self.parents[i] {
+                Some(p) => {
+                    let p = p.index();
+                    positions[i] = positions[p] + world[p] * self.joints[i].rest_offset;
+                    world[i] = world[p] * local(i);
+                }
+                None => {
+                    positions[i] = self.joints[i].rest_offset + root_translation;
+                    world[i] = local(i);
+                }
+            }
+        }
+    }
+
+    /// The contact joints and all their ancestors, ascending: the subset whose positions grounding
+    /// needs.
+    pub fn contact_chain(&self) -> Vec<u16> {
+        let mut needed = vec![false; self.len()];
+        for c in self.contacts() {
+            let mut at = Some(c);
+            while let Some(j) = at {
+                if needed[j.index()] {
+                    break;
+                }
+                needed[j.index()] = true;
+                at = self.parent(j);
+            }
+        }
+        (0..self.len() as u16)
+            .filter(|&i| needed[i as usize])
+            .collect()
+    }
+
     /// World positions of every joint for `pose` (allocating convenience over
     /// [`Skeleton::forward_kinematics`]).
     pub fn positions(&self, pose: &Pose) -> Vec<Vec3> {
