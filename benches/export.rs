@@ -1,0 +1,62 @@
+//! Export benchmark: a 10-minute dance performed at 1 kHz (elastic model, easing, tempo fit,
+//! grounding), sampled at 60 fps and written as BVH — what `pirouette export SONG -o OUT.bvh`
+//! does after planning. Run with `cargo bench --bench export`; the goal is ≤ 1 s.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+
+use pirouette::choreo::perform::{Performer, PerformerSettings};
+use pirouette::choreo::timeline::{Keyframe, Timeline};
+use pirouette::export::{self, bvh};
+use pirouette::pose::Layer;
+use pirouette::skeleton::builtin;
+
+/// One keyframe per beat at 120 BPM for ten minutes, cycling through the human's pool, each sent
+/// when the one before lands (as the scheduler sends them).
+fn ten_minutes(model: &pirouette::skeleton::model_file::Model) -> Timeline {
+    let names: Vec<String> = model
+        .pool
+        .postures()
+        .iter()
+        .map(|p| p.name.clone())
+        .collect();
+    let keyframes = (1..=1200)
+        .map(|beat| {
+            let time_s = beat as f64 * 0.5;
+            Keyframe {
+                time_s,
+                send_s: time_s - 0.5,
+                layers: vec![Layer {
+                    posture: names[(beat * 7) % names.len()].clone(),
+                    extent: 0.6 + 0.1 * (beat % 7) as f32,
+                }],
+                style: None,
+                source: "bench".into(),
+            }
+        })
+        .collect();
+    Timeline {
+        model: "human".into(),
+        song: None,
+        keyframes,
+    }
+}
+
+fn export_ten_minutes(c: &mut Criterion) {
+    let model = builtin::load("human").unwrap();
+    let timeline = ten_minutes(&model);
+    let mut group = c.benchmark_group("export");
+    group.sample_size(10);
+    group.bench_function("human_10_min_bvh_60fps", |b| {
+        b.iter(|| {
+            let mut performer =
+                Performer::new(&model, &timeline, PerformerSettings::default()).unwrap();
+            let recording = export::record(&mut performer, 60.0, 600.0);
+            black_box(bvh::write(&recording).len())
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, export_ten_minutes);
+criterion_main!(benches);
