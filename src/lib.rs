@@ -32,7 +32,9 @@
 //! assert!(pose.max_angle_to(&target) < 1e-3);
 //! ```
 
+pub mod audio;
 pub mod choreo;
+pub mod engine;
 pub mod export;
 pub mod fsutil;
 pub mod midi;

@@ -32,7 +32,9 @@
 //! sending at the previous landing with the fit gives 0.39–0.68 (the same figures as poses sent on
 //! the beat and fitted to the next interval, which is the same motion).
 
-use glam::{DVec3, Vec3};
+use std::sync::Arc;
+
+use glam::{DVec3, Quat, Vec3};
 
 use super::timeline::Timeline;
 use crate::physics::elastic::{JointDynamics, Style};
@@ -41,6 +43,7 @@ use crate::physics::wind::Wind;
 use crate::physics::{Body, KinematicsScope};
 use crate::pose::Pose;
 use crate::pose::pool::UnknownPosture;
+use crate::skeleton::limits::rotation_vector;
 use crate::skeleton::model_file::Model;
 
 /// How keyframes become motion.
@@ -146,8 +149,9 @@ pub struct Performer {
     frequency_scale: f64,
     /// Keyframes in send order (the timeline's order).
     cues: Vec<Cue>,
-    /// `cues.len() × joints` rotations, cue by cue.
-    cue_rotations: Vec<Vec3>,
+    /// `cues.len() × joints` rotations, cue by cue (shared: clones of a performer, such as the
+    /// engine's seek checkpoints, cost only their state).
+    cue_rotations: Arc<[Vec3]>,
     /// Cue indices in landing order, and their landing times (for the linear baseline).
     by_time: Vec<usize>,
     times_s: Vec<f64>,
@@ -155,6 +159,18 @@ pub struct Performer {
     target: Vec<Vec3>,
     eased: Vec<DVec3>,
     step_target: Vec<Vec3>,
+    /// Live layers over the timeline (rotation vectors; see [`Performer::set_overlay`]).
+    overlay: Vec<Vec3>,
+    overlay_on: bool,
+    /// `overlay ∘ target`, recomputed when either changes.
+    composed: Vec<Vec3>,
+    composed_dirty: bool,
+    /// Live scales of every joint's stiffness and damping (1: as styled and fitted).
+    live_stiffness_scale: f64,
+    live_damping_scale: f64,
+    /// A pose held instead of the dance (posing by drag), see [`Performer::hold_pose`].
+    held: Vec<Vec3>,
+    holding: bool,
     ground: Option<Ground>,
     steps: u64,
 }
@@ -225,13 +241,21 @@ impl Performer {
             style: None,
             frequency_scale: 1.0,
             cues,
-            cue_rotations,
+            cue_rotations: cue_rotations.into(),
             by_time,
             times_s,
             next_cue: 0,
             target: vec![Vec3::ZERO; n],
             eased: vec![DVec3::ZERO; n],
             step_target: vec![Vec3::ZERO; n],
+            overlay: vec![Vec3::ZERO; n],
+            overlay_on: false,
+            composed: vec![Vec3::ZERO; n],
+            composed_dirty: false,
+            live_stiffness_scale: 1.0,
+            live_damping_scale: 1.0,
+            held: vec![Vec3::ZERO; n],
+            holding: false,
             ground,
             steps: 0,
         };
@@ -313,6 +337,12 @@ impl Performer {
             Interp::Elastic => self.step_elastic(t0, dt_s),
             Interp::Linear => self.step_linear(t1),
         }
+        if self.holding {
+            for (j, r) in self.held.iter().enumerate() {
+                self.body.elastic.set_state(j, r.as_dvec3(), DVec3::ZERO);
+            }
+            self.body.refresh_kinematics();
+        }
         self.steps += 1;
         if let Some(g) = &mut self.ground {
             g.apply(&mut self.body, dt_s);
@@ -329,30 +359,35 @@ impl Performer {
                 .copy_from_slice(&self.cue_rotations[i * n..(i + 1) * n]);
             let (style, scale) = (self.cues[i].style, self.cues[i].frequency_scale);
             if (style, scale) != (self.style, self.frequency_scale) {
-                for (j, base) in self.base_dynamics.iter().enumerate() {
-                    let d = style.map_or(*base, |s| base.styled(s));
-                    self.body
-                        .elastic
-                        .set_dynamics(j, scale_frequency(&d, scale));
-                }
                 self.style = style;
                 self.frequency_scale = scale;
+                self.apply_dynamics();
             }
             self.next_cue += 1;
+            self.composed_dirty = true;
         }
+        if self.overlay_on && self.composed_dirty {
+            compose(&self.overlay, &self.target, &mut self.composed);
+            self.composed_dirty = false;
+        }
+        let target = if self.overlay_on {
+            &self.composed
+        } else {
+            &self.target
+        };
         // Exact first-order filter over the step; the elastic step gets its mean.
         let tau = self.settings.easing_s;
         if tau > 0.0 {
             let decay = (-dt_s / tau).exp();
             let mean_factor = tau / dt_s * (1.0 - decay);
-            for j in 0..self.target.len() {
-                let u = self.target[j].as_dvec3();
+            for j in 0..target.len() {
+                let u = target[j].as_dvec3();
                 let y0 = self.eased[j];
                 self.step_target[j] = (u + (y0 - u) * mean_factor).as_vec3();
                 self.eased[j] = u + (y0 - u) * decay;
             }
         } else {
-            self.step_target.copy_from_slice(&self.target);
+            self.step_target.copy_from_slice(target);
         }
         self.body.step(dt_s, &self.step_target);
     }
@@ -426,11 +461,91 @@ impl Performer {
         self.body.clone_from(&self.start);
         self.style = None;
         self.frequency_scale = 1.0;
+        if (self.live_stiffness_scale, self.live_damping_scale) != (1.0, 1.0) {
+            self.apply_dynamics();
+        }
+        self.composed_dirty = true;
         self.next_cue = 0;
         self.target.fill(Vec3::ZERO);
         self.eased.fill(DVec3::ZERO);
         self.steps = 0;
         self.ground.clone_from(&self.start_ground);
+    }
+
+    /// Live layers over the timeline: `overlay` holds a rotation vector per joint (zero: none),
+    /// applied on top of the timeline's target (`q(overlay) · q(target)` per joint) from the next
+    /// step, eased like any new target. `None` removes them. Allocates nothing.
+    pub fn set_overlay(&mut self, overlay: Option<&[Vec3]>) {
+        match overlay {
+            Some(o) => {
+                self.overlay.copy_from_slice(o);
+                self.overlay_on = true;
+            }
+            None => self.overlay_on = false,
+        }
+        self.composed_dirty = true;
+    }
+
+    /// Scales every joint's stiffness `k` and damping `c` live (a performer's mod wheel and
+    /// CC 74), on top of the style and tempo fit; clamped into the UI's ranges. Allocates nothing.
+    pub fn set_live_dynamics(&mut self, stiffness_scale: f64, damping_scale: f64) {
+        let k = if stiffness_scale.is_finite() {
+            stiffness_scale.clamp(0.01, 100.0)
+        } else {
+            1.0
+        };
+        let c = if damping_scale.is_finite() {
+            damping_scale.clamp(0.01, 100.0)
+        } else {
+            1.0
+        };
+        if (k, c) != (self.live_stiffness_scale, self.live_damping_scale) {
+            self.live_stiffness_scale = k;
+            self.live_damping_scale = c;
+            self.apply_dynamics();
+        }
+    }
+
+    /// Holds the body at `pose` (its rotations; posing by drag) from the next step on, time and
+    /// timeline running on underneath; `None` lets the dance take over again from the held pose,
+    /// springing back elastically. Allocates nothing (`pose` has the model's joint count).
+    pub fn hold_pose(&mut self, pose: Option<&Pose>) {
+        match pose {
+            Some(p) => {
+                self.held.copy_from_slice(&p.rotations);
+                self.holding = true;
+            }
+            None => self.holding = false,
+        }
+    }
+
+    /// Whether a pose is held ([`Performer::hold_pose`]).
+    pub fn is_holding(&self) -> bool {
+        self.holding
+    }
+
+    /// The wind from now on (live pitch bend, the studio's wind panel).
+    pub fn set_wind(&mut self, wind: Wind) {
+        self.body.wind = wind;
+    }
+
+    /// Every joint's dynamics from its base, the current style, tempo fit and live scales.
+    fn apply_dynamics(&mut self) {
+        let (style, scale) = (self.style, self.frequency_scale);
+        let (ks, cs) = (self.live_stiffness_scale, self.live_damping_scale);
+        for (j, base) in self.base_dynamics.iter().enumerate() {
+            let d = style.map_or(*base, |s| base.styled(s));
+            let mut d = scale_frequency(&d, scale);
+            if (ks, cs) != (1.0, 1.0) {
+                d = JointDynamics {
+                    inertia: d.inertia,
+                    damping: d.damping * cs,
+                    stiffness: d.stiffness * ks,
+                }
+                .clamped();
+            }
+            self.body.elastic.set_dynamics(j, d);
+        }
     }
 
     fn step_index(&self, time_s: f64) -> u64 {
@@ -440,6 +555,19 @@ impl Performer {
         } else {
             0
         }
+    }
+}
+
+/// `out[j] = q(overlay[j]) · q(base[j])` as rotation vectors (`overlay[j] = 0`: `base[j]`).
+fn compose(overlay: &[Vec3], base: &[Vec3], out: &mut [Vec3]) {
+    for j in 0..out.len() {
+        out[j] = if overlay[j] == Vec3::ZERO {
+            base[j]
+        } else if base[j] == Vec3::ZERO {
+            overlay[j]
+        } else {
+            rotation_vector(Quat::from_scaled_axis(overlay[j]) * Quat::from_scaled_axis(base[j]))
+        };
     }
 }
 

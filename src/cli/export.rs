@@ -1,7 +1,7 @@
 //! `pirouette export SONG.mid [--model M] [--mapping F | --dance F] [--fps 60]
-//! [--interp elastic|linear] [--wind STRENGTH] -o OUT.bvh|OUT.json`: performs a dance headlessly
-//! over the whole song and writes it as BVH (centimetres, rotation order ZXY) or as joint positions
-//! in JSON (metres).
+//! [--interp elastic|linear] [--wind STRENGTH] -o OUT.bvh|OUT.json|OUT.wav`: performs a dance
+//! headlessly over the whole song and writes it as BVH (centimetres, rotation order ZXY) or as
+//! joint positions in JSON (metres); `.wav` writes the song synthesized by the playback synth.
 //!
 //! Touch this when export grows an option or a format. The dance is `--dance` (a keyframe
 //! timeline), else planned by the scheduler ([`pirouette::choreo::schedule::plan`]: `--mapping`, the
@@ -10,11 +10,15 @@
 //! `--fps`, so the same arguments always give a byte-identical file.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use glam::Vec3;
 
+use pirouette::audio::player::render_wav;
+use pirouette::audio::sequence::Sequence;
+use pirouette::audio::synth::{self, Synth};
 use pirouette::choreo::perform::{Interp, Performer, PerformerSettings};
 use pirouette::choreo::schedule::plan;
 use pirouette::choreo::timeline::Timeline;
@@ -64,7 +68,12 @@ pub struct ExportArgs {
     /// Wind speed towards +X, m/s (gusty; 0 is calm).
     #[arg(long, default_value_t = 0.0, value_name = "STRENGTH")]
     pub wind: f32,
-    /// The file to write: `.bvh` (centimetres) or `.json` (joint positions, metres).
+    /// SoundFont for `.wav` output (default: `$PIROUETTE_SOUNDFONT`, else the usual places, else
+    /// the built-in synth).
+    #[arg(long, value_name = "SF2")]
+    pub soundfont: Option<PathBuf>,
+    /// The file to write: `.bvh` (centimetres), `.json` (joint positions, metres) or `.wav` (the
+    /// song synthesized, 44.1 kHz 16-bit stereo).
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub output: PathBuf,
 }
@@ -72,6 +81,7 @@ pub struct ExportArgs {
 enum Format {
     Bvh,
     Json,
+    Wav,
 }
 
 fn format_of(path: &Path) -> anyhow::Result<Format> {
@@ -83,8 +93,9 @@ fn format_of(path: &Path) -> anyhow::Result<Format> {
     {
         Some("bvh") => Ok(Format::Bvh),
         Some("json") => Ok(Format::Json),
+        Some("wav") => Ok(Format::Wav),
         _ => bail!(
-            "{}: unknown export format; name the output `.bvh` or `.json`",
+            "{}: unknown export format; name the output `.bvh`, `.json` or `.wav`",
             path.display()
         ),
     }
@@ -100,6 +111,9 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
         bail!("--wind {} must be a speed ≥ 0 (m/s)", args.wind);
     }
     let score = midi::load_score(&args.song)?;
+    if let Format::Wav = format {
+        return export_wav(args, &score);
+    }
     let dance = args.dance.as_deref().map(Timeline::load).transpose()?;
     let model_name = args
         .model
@@ -144,6 +158,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
     match format {
         Format::Bvh => bvh::save_bvh(&args.output, &recording)?,
         Format::Json => json::save_json(&args.output, &recording)?,
+        Format::Wav => unreachable!("handled before the performance"),
     }
     println!(
         "wrote {}: {} joints, {} frames at {} fps ({:.2} s){}",
@@ -155,7 +170,30 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
         match format {
             Format::Bvh => ", centimetres, rotations ZXY",
             Format::Json => ", metres",
+            Format::Wav => "",
         }
+    );
+    Ok(())
+}
+
+/// Sample rate of WAV exports, Hz.
+const WAV_RATE_HZ: u32 = 44_100;
+
+fn export_wav(args: &ExportArgs, score: &midi::Score) -> anyhow::Result<()> {
+    let bytes = std::fs::read(&args.song)
+        .with_context(|| format!("{}: cannot read", args.song.display()))?;
+    let sequence = Sequence::from_midi(&bytes, score, &args.song);
+    if let Some(sf) = &args.soundfont {
+        synth::load_soundfont(sf)?;
+    }
+    let (synth, which) = Synth::best(args.soundfont.as_deref(), WAV_RATE_HZ);
+    let frames = render_wav(Arc::new(sequence), synth, WAV_RATE_HZ, 2.0, &args.output)
+        .with_context(|| format!("{}: cannot write", args.output.display()))?;
+    println!(
+        "wrote {}: {:.2} s at {} Hz, 16-bit stereo ({which})",
+        args.output.display(),
+        frames as f64 / f64::from(WAV_RATE_HZ),
+        WAV_RATE_HZ
     );
     Ok(())
 }

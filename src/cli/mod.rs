@@ -7,6 +7,7 @@
 pub mod analyze;
 mod choreograph;
 mod export;
+mod live;
 mod models;
 mod pose;
 mod score;
@@ -42,6 +43,8 @@ pub enum Command {
     Choreograph(choreograph::ChoreographArgs),
     /// Perform a dance over a whole song and write it as BVH (centimetres) or joint positions (JSON).
     Export(export::ExportArgs),
+    /// Play postures live from a MIDI keyboard, over a song's dance or alone.
+    Live(live::LiveArgs),
     /// Score a dance (BVH or JSON positions) against a song: beat alignment and RMS jerk.
     Score(score::ScoreArgs),
 }
@@ -70,6 +73,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Choreograph(args)) => choreograph::run(&args),
         Some(Command::Export(args)) => export::run(&args),
         Some(Command::Score(args)) => score::run(&args),
+        Some(Command::Live(args)) => live::run(&args),
     }
 }
 

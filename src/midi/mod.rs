@@ -18,6 +18,8 @@
 //! ```
 
 mod file;
+pub mod keymap;
+pub mod live;
 pub mod tempo;
 #[cfg(test)]
 mod tests;

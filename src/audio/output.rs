@@ -1,0 +1,276 @@
+//! Audio output through cpal: the [`Player`] runs inside the device's callback, and after every
+//! buffer the callback publishes the [`PlaybackClock`] (song frame, and when it will be heard:
+//! now plus the output latency cpal reports). Touch this to change device selection.
+//!
+//! The host is ALSA by default on Linux; built with the `jack` feature it is JACK
+//! (`cpal::HostId::Jack`, chosen explicitly). Commands reach the callback through a bounded
+//! crossbeam channel read with `try_recv`; songs it lets go of are sent back to be dropped
+//! elsewhere, so the callback neither blocks nor frees.
+
+use std::sync::Arc;
+
+use cpal::traits::{DeviceTrait, HostTrait, StreamTrait};
+use crossbeam_channel::{Receiver, Sender};
+
+use super::clock::PlaybackClock;
+use super::player::Player;
+use super::sequence::Sequence;
+
+/// What the audio callback can be told.
+#[derive(Debug)]
+pub enum AudioCommand {
+    /// Start or pause the song.
+    SetPlaying(bool),
+    /// Jump to a time, as seek number `epoch`.
+    Seek {
+        /// Song time, seconds.
+        time_s: f64,
+        /// The seek's epoch ([`PlaybackClock::next_epoch`]).
+        epoch: u64,
+    },
+    /// A live MIDI message to sound now.
+    Live([u8; 3]),
+    /// Output gain, 0–2.
+    Volume(f32),
+    /// A new song, paused at its start as epoch `epoch`.
+    Load(Arc<Sequence>, u64),
+}
+
+/// Capacity of the command channel into the callback.
+pub const AUDIO_COMMAND_CAPACITY: usize = 1024;
+
+/// Why no audio device could be used.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// The host (ALSA, JACK) is not there.
+    #[error("audio host {0} unavailable: {1}")]
+    Host(String, String),
+    /// The host has no output device.
+    #[error("no audio output device on {0}")]
+    NoDevice(String),
+    /// The device refused a stream.
+    #[error("audio device {0}: {1}")]
+    Stream(String, String),
+}
+
+/// A running output stream (dropping it stops the sound).
+pub struct AudioOutput {
+    _stream: cpal::Stream,
+    /// Host and device, for the user.
+    pub description: String,
+    /// Frames a second.
+    pub sample_rate_hz: u32,
+}
+
+impl std::fmt::Debug for AudioOutput {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("AudioOutput")
+            .field("description", &self.description)
+            .field("sample_rate_hz", &self.sample_rate_hz)
+            .finish()
+    }
+}
+
+/// The host this build uses: JACK with the `jack` feature, else the platform default (ALSA).
+pub fn host() -> Result<cpal::Host, OutputError> {
+    #[cfg(all(feature = "jack", target_os = "linux"))]
+    {
+        cpal::host_from_id(cpal::HostId::Jack)
+            .map_err(|e| OutputError::Host("JACK".into(), e.to_string()))
+    }
+    #[cfg(not(all(feature = "jack", target_os = "linux")))]
+    {
+        Ok(cpal::default_host())
+    }
+}
+
+/// The output device's sample rate, to build the [`Player`] at (opening nothing yet).
+pub fn device_rate() -> Result<u32, OutputError> {
+    let host = host()?;
+    let name = format!("{:?}", host.id());
+    let device = host
+        .default_output_device()
+        .ok_or_else(|| OutputError::NoDevice(name.clone()))?;
+    let config = device
+        .default_output_config()
+        .map_err(|e| OutputError::Stream(name, e.to_string()))?;
+    Ok(config.sample_rate())
+}
+
+/// Opens the default output device and plays `player` in its callback, reading `commands` and
+/// publishing `clock`; sequences replaced are sent to `garbage`.
+pub fn start(
+    player: Player,
+    clock: Arc<PlaybackClock>,
+    commands: Receiver<AudioCommand>,
+    garbage: Sender<Arc<Sequence>>,
+) -> Result<AudioOutput, OutputError> {
+    let host = host()?;
+    let host_name = format!("{:?}", host.id());
+    let device = host
+        .default_output_device()
+        .ok_or_else(|| OutputError::NoDevice(host_name.clone()))?;
+    let device_name = device
+        .description()
+        .map(|d| d.to_string())
+        .unwrap_or_else(|_| "default".into());
+    let description = format!("{host_name}: {device_name}");
+    let supported = device
+        .default_output_config()
+        .map_err(|e| OutputError::Stream(description.clone(), e.to_string()))?;
+    let channels = usize::from(supported.channels());
+    if supported.sample_format() != cpal::SampleFormat::F32 {
+        return Err(OutputError::Stream(
+            description,
+            format!("sample format {} (f32 needed)", supported.sample_format()),
+        ));
+    }
+    let rate = supported.sample_rate();
+    if rate != player.rate_hz() {
+        return Err(OutputError::Stream(
+            description,
+            format!("runs at {rate} Hz, the player at {} Hz", player.rate_hz()),
+        ));
+    }
+    let config: cpal::StreamConfig = supported.into();
+    let mut callback = Callback::new(player, clock, commands, garbage);
+    let stream = device
+        .build_output_stream(
+            config,
+            move |data: &mut [f32], info: &cpal::OutputCallbackInfo| {
+                let ts = info.timestamp();
+                let latency_ns = ts
+                    .playback
+                    .checked_duration_since(ts.callback)
+                    .map_or(0, |d| d.as_nanos() as u64);
+                callback.process(data, channels, latency_ns);
+            },
+            |err| eprintln!("warning: audio stream: {err}"),
+            None,
+        )
+        .map_err(|e| OutputError::Stream(description.clone(), e.to_string()))?;
+    stream
+        .play()
+        .map_err(|e| OutputError::Stream(description.clone(), e.to_string()))?;
+    Ok(AudioOutput {
+        _stream: stream,
+        description,
+        sample_rate_hz: rate,
+    })
+}
+
+/// The body of an audio callback: commands in, the clock published, the player rendered. The
+/// cpal stream calls it, and so does the engine's paced virtual device (tests, no sound card).
+pub struct Callback {
+    player: Player,
+    clock: Arc<PlaybackClock>,
+    commands: Receiver<AudioCommand>,
+    garbage: Sender<Arc<Sequence>>,
+    smoother: StampSmoother,
+}
+
+impl std::fmt::Debug for Callback {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Callback")
+            .field("player", &self.player)
+            .finish()
+    }
+}
+
+impl Callback {
+    /// A callback playing `player`, publishing `clock` (configured here for the player's rate,
+    /// readings running at most 50 ms past a publication).
+    pub fn new(
+        player: Player,
+        clock: Arc<PlaybackClock>,
+        commands: Receiver<AudioCommand>,
+        garbage: Sender<Arc<Sequence>>,
+    ) -> Self {
+        let rate = player.rate_hz();
+        clock.configure(rate, u64::from(rate) / 20);
+        player.publish(&clock, clock.now_ns());
+        Self {
+            player,
+            clock,
+            commands,
+            garbage,
+            smoother: StampSmoother::default(),
+        }
+    }
+
+    /// The player (for inspection between callbacks).
+    pub fn player(&self) -> &Player {
+        &self.player
+    }
+
+    /// One buffer: applies waiting commands, publishes when its first frame will be heard (now
+    /// plus `latency_ns`, smoothed), and renders `data` (`channels` interleaved). Allocates nothing.
+    pub fn process(&mut self, data: &mut [f32], channels: usize, latency_ns: u64) {
+        let now_ns = self.clock.now_ns();
+        while let Ok(cmd) = self.commands.try_recv() {
+            match cmd {
+                AudioCommand::SetPlaying(p) => self.player.set_playing(p),
+                AudioCommand::Seek { time_s, epoch } => self.player.seek(time_s, epoch),
+                AudioCommand::Live([s, d1, d2]) => self.player.live_message(s, d1, d2),
+                AudioCommand::Volume(v) => self.player.set_volume(v),
+                AudioCommand::Load(seq, epoch) => {
+                    let old = self.player.replace_sequence(seq, epoch);
+                    let _ = self.garbage.try_send(old);
+                }
+            }
+        }
+        let heard_ns = self.smoother.update(
+            now_ns + latency_ns,
+            self.player.position_frames(),
+            self.player.epoch(),
+            self.player.is_playing(),
+            self.player.rate_hz(),
+        );
+        self.player.publish(&self.clock, heard_ns);
+        self.player.render_interleaved(data, channels);
+    }
+}
+
+/// Smooths the instants at which buffers are heard: between two callbacks the song advances by
+/// the frames rendered, so the next stamp is predicted from the last, and the measured one only
+/// pulls it by [`StampSmoother::GAIN`]. A jump (seek, pause, an xrun: more than
+/// [`StampSmoother::RESET_NS`] off) restarts it from the measurement.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StampSmoother {
+    last: Option<(u64, u64, u64, bool)>,
+}
+
+impl StampSmoother {
+    /// Share of each measurement's error taken in.
+    pub const GAIN: f64 = 0.02;
+    /// Error beyond which the smoother starts again, nanoseconds.
+    pub const RESET_NS: f64 = 20e6;
+
+    /// The smoothed instant at which `frame` (of `epoch`) is heard, given the measured one.
+    pub fn update(
+        &mut self,
+        measured_ns: u64,
+        frame: u64,
+        epoch: u64,
+        playing: bool,
+        rate_hz: u32,
+    ) -> u64 {
+        let out = match self.last {
+            Some((last_ns, last_frame, last_epoch, last_playing))
+                if last_epoch == epoch && last_playing && playing && frame >= last_frame =>
+            {
+                let predicted =
+                    last_ns as f64 + (frame - last_frame) as f64 * 1e9 / f64::from(rate_hz.max(1));
+                let error = measured_ns as f64 - predicted;
+                if error.abs() > Self::RESET_NS {
+                    measured_ns
+                } else {
+                    (predicted + Self::GAIN * error).max(0.0) as u64
+                }
+            }
+            _ => measured_ns,
+        };
+        self.last = Some((out, frame, epoch, playing));
+        out
+    }
+}

@@ -1,0 +1,276 @@
+//! The song player: a [`Sequence`] fed to a [`Synth`] at exact sample positions, with play,
+//! pause, seek and live notes. The audio callback and the offline WAV renderer drive the same
+//! struct, so what plays live is what renders offline. Touch this to change transport behaviour
+//! on the audio side. Nothing here allocates after construction.
+
+use std::sync::Arc;
+
+use super::clock::{PlaybackClock, seconds_to_frames};
+use super::sequence::Sequence;
+use super::synth::Synth;
+
+/// Frames rendered per synth call (rustysynth's block is 64; events land on block boundaries of
+/// at most this size, 1.3 ms at 48 kHz).
+pub const RENDER_BLOCK_FRAMES: usize = 64;
+
+/// Plays a sequence through a synth.
+#[derive(Debug)]
+pub struct Player {
+    synth: Synth,
+    sequence: Arc<Sequence>,
+    rate_hz: u32,
+    /// Song position of the next frame rendered.
+    frame: u64,
+    cursor: usize,
+    playing: bool,
+    epoch: u64,
+    volume: f32,
+    left: Vec<f32>,
+    right: Vec<f32>,
+}
+
+impl Player {
+    /// A paused player of `sequence` at its start.
+    pub fn new(synth: Synth, sequence: Arc<Sequence>, rate_hz: u32) -> Self {
+        Self {
+            synth,
+            sequence,
+            rate_hz: rate_hz.max(1),
+            frame: 0,
+            cursor: 0,
+            playing: false,
+            epoch: 0,
+            volume: 1.0,
+            left: vec![0.0; RENDER_BLOCK_FRAMES],
+            right: vec![0.0; RENDER_BLOCK_FRAMES],
+        }
+    }
+
+    /// Frames a second.
+    pub fn rate_hz(&self) -> u32 {
+        self.rate_hz
+    }
+
+    /// The song.
+    pub fn sequence(&self) -> &Arc<Sequence> {
+        &self.sequence
+    }
+
+    /// Replaces the song (paused at its start); returns the old one, so the caller can drop it
+    /// off the audio thread.
+    pub fn replace_sequence(&mut self, sequence: Arc<Sequence>, epoch: u64) -> Arc<Sequence> {
+        let old = std::mem::replace(&mut self.sequence, sequence);
+        self.playing = false;
+        self.seek(0.0, epoch);
+        old
+    }
+
+    /// Song position of the next frame, seconds.
+    pub fn position_s(&self) -> f64 {
+        self.frame as f64 / f64::from(self.rate_hz)
+    }
+
+    /// Song position of the next frame, frames.
+    pub fn position_frames(&self) -> u64 {
+        self.frame
+    }
+
+    /// The seek count this position belongs to.
+    pub fn epoch(&self) -> u64 {
+        self.epoch
+    }
+
+    /// Whether the song is playing.
+    pub fn is_playing(&self) -> bool {
+        self.playing
+    }
+
+    /// Starts or pauses the song (notes sounding when paused stop at once, as a transport's do).
+    pub fn set_playing(&mut self, playing: bool) {
+        if self.playing && !playing {
+            self.synth.all_off(true);
+            // Keep program and controllers as the song set them.
+            self.chase();
+        }
+        self.playing = playing;
+    }
+
+    /// Output gain, 0–2.
+    pub fn set_volume(&mut self, volume: f32) {
+        self.volume = if volume.is_finite() {
+            volume.clamp(0.0, 2.0)
+        } else {
+            1.0
+        };
+    }
+
+    /// Jumps to `time_s` as seek number `epoch`: sounding notes stop, the channel state the song
+    /// set before `time_s` (programs, controllers, bends) is restored, and notes starting at or
+    /// after it will play.
+    pub fn seek(&mut self, time_s: f64, epoch: u64) {
+        self.frame = seconds_to_frames(time_s, self.rate_hz);
+        self.cursor = self.sequence.index_at(self.position_s());
+        self.epoch = epoch;
+        self.synth.all_off(true);
+        self.chase();
+    }
+
+    fn chase(&mut self) {
+        let synth = &mut self.synth;
+        self.sequence
+            .chase(self.cursor, |m| synth.message(m.status, m.data1, m.data2));
+    }
+
+    /// A live message (a key played on a MIDI keyboard), heard at once.
+    pub fn live_message(&mut self, status: u8, data1: u8, data2: u8) {
+        if (0x80..0xF0).contains(&status) {
+            self.synth.message(status, data1, data2);
+        }
+    }
+
+    /// Renders `out.len() / channels` frames, interleaved, advancing the song while playing.
+    pub fn render_interleaved(&mut self, out: &mut [f32], channels: usize) {
+        let channels = channels.max(1);
+        let frames = out.len() / channels;
+        let mut done = 0;
+        while done < frames {
+            let n = (frames - done).min(RENDER_BLOCK_FRAMES);
+            self.render_block(n);
+            for i in 0..n {
+                let frame = &mut out[(done + i) * channels..(done + i + 1) * channels];
+                match channels {
+                    1 => frame[0] = 0.5 * (self.left[i] + self.right[i]),
+                    _ => {
+                        frame[0] = self.left[i];
+                        frame[1] = self.right[i];
+                        for s in &mut frame[2..] {
+                            *s = 0.0;
+                        }
+                    }
+                }
+            }
+            done += n;
+        }
+    }
+
+    /// Renders `n ≤ RENDER_BLOCK_FRAMES` frames into the player's own left/right buffers.
+    fn render_block(&mut self, n: usize) {
+        if self.playing {
+            // Messages due before the block's end start with it.
+            let end_s = (self.frame + n as u64) as f64 / f64::from(self.rate_hz);
+            let messages = self.sequence.messages();
+            while self.cursor < messages.len() && messages[self.cursor].time_s < end_s {
+                let m = messages[self.cursor];
+                self.synth.message(m.status, m.data1, m.data2);
+                self.cursor += 1;
+            }
+            self.frame += n as u64;
+        }
+        let (l, r) = (&mut self.left[..n], &mut self.right[..n]);
+        self.synth.render(l, r);
+        if self.volume != 1.0 {
+            for s in l.iter_mut().chain(r.iter_mut()) {
+                *s *= self.volume;
+            }
+        }
+    }
+
+    /// Publishes to `clock` that the frame rendered next is heard at `heard_at_ns`.
+    pub fn publish(&self, clock: &PlaybackClock, heard_at_ns: u64) {
+        clock.publish(self.epoch, self.frame, heard_at_ns, self.playing);
+    }
+}
+
+/// Renders the whole of `sequence` (plus `tail_s` for the last notes to ring out) through
+/// `synth` and writes a 16-bit stereo WAV at `rate_hz` to `path`, atomically.
+pub fn render_wav(
+    sequence: Arc<Sequence>,
+    synth: Synth,
+    rate_hz: u32,
+    tail_s: f64,
+    path: &std::path::Path,
+) -> std::io::Result<u64> {
+    let mut player = Player::new(synth, sequence, rate_hz);
+    let total = seconds_to_frames(player.sequence().end_s() + tail_s.max(0.0), rate_hz);
+    player.set_playing(true);
+    let spec = hound::WavSpec {
+        channels: 2,
+        sample_rate: rate_hz,
+        bits_per_sample: 16,
+        sample_format: hound::SampleFormat::Int,
+    };
+    let mut bytes = Vec::with_capacity(44 + total as usize * 4);
+    {
+        let mut writer = hound::WavWriter::new(std::io::Cursor::new(&mut bytes), spec)
+            .map_err(std::io::Error::other)?;
+        let mut buf = vec![0.0f32; 2 * 1024];
+        let mut written = 0u64;
+        while written < total {
+            let n = ((total - written) as usize).min(1024);
+            player.render_interleaved(&mut buf[..2 * n], 2);
+            for s in &buf[..2 * n] {
+                let v = (s.clamp(-1.0, 1.0) * 32767.0).round() as i16;
+                writer.write_sample(v).map_err(std::io::Error::other)?;
+            }
+            written += n as u64;
+        }
+        writer.finalize().map_err(std::io::Error::other)?;
+    }
+    crate::fsutil::write_atomic(path, &bytes)?;
+    Ok(total)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::audio::sequence::TimedMessage;
+
+    fn beep_sequence() -> Arc<Sequence> {
+        // A4 from 0.5 s to 1.0 s.
+        Arc::new(Sequence::from_messages(
+            vec![
+                TimedMessage {
+                    time_s: 0.5,
+                    status: 0x90,
+                    data1: 69,
+                    data2: 100,
+                },
+                TimedMessage {
+                    time_s: 1.0,
+                    status: 0x80,
+                    data1: 69,
+                    data2: 0,
+                },
+            ],
+            1.0,
+        ))
+    }
+
+    fn rms(x: &[f32]) -> f32 {
+        (x.iter().map(|s| s * s).sum::<f32>() / x.len() as f32).sqrt()
+    }
+
+    #[test]
+    fn notes_sound_at_their_time_and_seek_restarts_there() {
+        let mut p = Player::new(Synth::builtin(48_000), beep_sequence(), 48_000);
+        p.set_playing(true);
+        let mut out = vec![0.0; 2 * 24_000];
+        p.render_interleaved(&mut out, 2); // 0 … 0.5 s: silence
+        assert!(rms(&out) < 1e-6);
+        p.render_interleaved(&mut out, 2); // 0.5 … 1.0 s: the note
+        assert!(rms(&out) > 0.01);
+        p.seek(0.25, 1);
+        assert_eq!(p.position_frames(), 12_000);
+        let mut short = vec![0.0; 2 * 4_800];
+        p.render_interleaved(&mut short, 2); // 0.25 … 0.35 s: silence again
+        assert!(rms(&short) < 1e-6, "a seek back stops the sounding note");
+        p.set_playing(false);
+        let before = p.position_frames();
+        p.render_interleaved(&mut short, 2);
+        assert_eq!(
+            p.position_frames(),
+            before,
+            "paused: the song does not advance"
+        );
+    }
+}

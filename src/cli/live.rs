@@ -1,0 +1,393 @@
+//! `pirouette live [--model M] [--port SUBSTRING] [--keymap F] [--song SONG.mid] [--headless]
+//! [--seconds N] [--log FILE.jsonl] [--record PREFIX]`: plays postures from a MIDI keyboard, over
+//! a song's dance or alone, with the song (and the keys) heard through the synth.
+//!
+//! Touch this for the live command's options and outputs. Until the studio exists this runs
+//! headless: it connects to every MIDI input (or those matching `--port`), keeps connecting as
+//! ports come and go, and prints what it does on stderr. `--log` writes one JSON line per message
+//! received: `{"t_recv_s", "t_applied_s", "status", "data1", "data2", "posture"}` (seconds on the
+//! engine's clock: when midir delivered it, and when the integrator first used it). `--record P`
+//! writes the take as `P.mid` (the messages) and `P.dance.toml` (the postures triggered, as an
+//! editable timeline).
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use clap::Args;
+
+use pirouette::audio::clock::PlaybackClock;
+use pirouette::audio::output::{self, AUDIO_COMMAND_CAPACITY};
+use pirouette::audio::player::Player;
+use pirouette::audio::sequence::Sequence;
+use pirouette::audio::synth::{self, Synth};
+use pirouette::choreo::perform::{Performer, PerformerSettings};
+use pirouette::choreo::schedule::plan;
+use pirouette::choreo::timeline::{Keyframe, Timeline};
+use pirouette::engine::{ClockSource, Engine, EngineCore, EngineSetup, LogRecord};
+use pirouette::midi;
+use pirouette::midi::keymap::{self, KeyMap};
+use pirouette::midi::live::LiveInputs;
+use pirouette::pose::Layer;
+
+use super::models::ModelArg;
+
+/// Arguments of `pirouette live`.
+#[derive(Args, Debug)]
+pub struct LiveArgs {
+    /// A built-in model or a model file.
+    #[arg(long, default_value = "human")]
+    pub model: String,
+    /// Folder of the user's posture pools.
+    #[arg(long, value_name = "DIR")]
+    pub user_dir: Option<PathBuf>,
+    /// Only MIDI inputs whose name contains this (case-insensitive); default: every input.
+    #[arg(long, value_name = "SUBSTRING")]
+    pub port: Option<String>,
+    /// Key map (TOML; default: the user's `keymaps/MODEL.toml`, else keys from middle C up
+    /// across two octaves → the model's postures in order).
+    #[arg(long, value_name = "FILE")]
+    pub keymap: Option<PathBuf>,
+    /// A song to dance and play while the keys layer postures over it.
+    #[arg(long, value_name = "SONG.mid")]
+    pub song: Option<PathBuf>,
+    /// Run without a window (the studio is not built yet, so this is what happens anyway).
+    #[arg(long)]
+    pub headless: bool,
+    /// Stop after this many seconds (default: run until interrupted, or the song's end + 1 s).
+    #[arg(long, value_name = "N")]
+    pub seconds: Option<f64>,
+    /// Write one JSON line per received MIDI message here.
+    #[arg(long, value_name = "FILE.jsonl")]
+    pub log: Option<PathBuf>,
+    /// Record the take: `PREFIX.mid` and `PREFIX.dance.toml`.
+    #[arg(long, value_name = "PREFIX")]
+    pub record: Option<PathBuf>,
+    /// SoundFont for the synth.
+    #[arg(long, value_name = "SF2")]
+    pub soundfont: Option<PathBuf>,
+    /// No sound: the engine runs on the monotonic clock.
+    #[arg(long)]
+    pub no_audio: bool,
+}
+
+/// Sample rate used when there is no device to ask, Hz.
+const FALLBACK_RATE_HZ: u32 = 48_000;
+
+/// Runs `pirouette live`.
+pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
+    if let Some(s) = args.seconds
+        && !(s.is_finite() && s > 0.0)
+    {
+        anyhow::bail!("--seconds {s} must be a positive number");
+    }
+    let model = Arc::new(
+        ModelArg {
+            model: args.model.clone(),
+            user_dir: args.user_dir.clone(),
+        }
+        .load()?,
+    );
+    let keymap = match &args.keymap {
+        Some(path) => KeyMap::load(path, &model.pool)?,
+        None => {
+            let own = keymap::user_keymap_path(model.skeleton.name());
+            if own.is_file() {
+                KeyMap::load(&own, &model.pool)?
+            } else {
+                KeyMap::default_for(&model.pool)
+            }
+        }
+    };
+    if let Some(sf) = &args.soundfont {
+        synth::load_soundfont(sf)?;
+    }
+    let (timeline, sequence) = match &args.song {
+        Some(song) => {
+            let bytes =
+                std::fs::read(song).with_context(|| format!("{}: cannot read", song.display()))?;
+            let score = midi::parse_score(&bytes, song)?;
+            let (timeline, _) = plan(&score, &model, Some(song), None)?;
+            (timeline, Sequence::from_midi(&bytes, &score, song))
+        }
+        None => (
+            Timeline {
+                model: model.skeleton.name().to_owned(),
+                song: None,
+                keyframes: Vec::new(),
+            },
+            Sequence::empty(),
+        ),
+    };
+    let sequence = Arc::new(sequence);
+    let settings = PerformerSettings::default();
+    let performer = Box::new(Performer::new(&model, &timeline, settings)?);
+    let core = EngineCore::new(Arc::clone(&model), performer, keymap.clone());
+
+    let clock = Arc::new(PlaybackClock::new(FALLBACK_RATE_HZ));
+    let audio = if args.no_audio {
+        eprintln!("audio off (--no-audio): the engine runs on the monotonic clock");
+        None
+    } else {
+        match open_audio(args, &sequence, &clock) {
+            Ok((out, tx)) => Some((ClockSource::Audio(out), tx)),
+            Err(e) => {
+                eprintln!("no audio device ({e}): the engine runs on the monotonic clock");
+                None
+            }
+        }
+    };
+    let engine = Engine::start(
+        EngineSetup {
+            core,
+            sequence: Arc::clone(&sequence),
+            rate_hz: settings.rate_hz,
+        },
+        Arc::clone(&clock),
+        audio,
+    )
+    .context("cannot start the engine thread")?;
+    if let ClockSource::Audio(out) = engine.source() {
+        eprintln!("audio: {} at {} Hz", out.description, out.sample_rate_hz);
+    }
+    let sender = engine.sender();
+    let mut inputs = match LiveInputs::new(
+        args.port.as_deref(),
+        clock.origin(),
+        Arc::new(move |m| sender.live(m)),
+    ) {
+        Ok(i) => Some(i),
+        Err(e) => {
+            eprintln!("{e}: no live input");
+            None
+        }
+    };
+    let mut log = match &args.log {
+        Some(path) => Some(std::io::BufWriter::new(
+            std::fs::File::create(path)
+                .with_context(|| format!("{}: cannot create", path.display()))?,
+        )),
+        None => None,
+    };
+    if !args.headless {
+        eprintln!("(the studio window is not built yet: running headless)");
+    }
+    let until_s = args
+        .seconds
+        .or_else(|| args.song.as_ref().map(|_| sequence.end_s() + 1.0));
+    engine.play();
+    let started = Instant::now();
+    let mut records: Vec<LogRecord> = Vec::new();
+    let mut next_poll = started;
+    loop {
+        if Instant::now() >= next_poll {
+            if let Some(inputs) = &mut inputs {
+                let changes = inputs.poll();
+                for p in &changes.connected {
+                    eprintln!("MIDI input connected: {p}");
+                }
+                for p in &changes.disconnected {
+                    eprintln!("MIDI input gone: {p}");
+                }
+                for p in &changes.failed {
+                    eprintln!("MIDI input failed: {p}");
+                }
+            }
+            next_poll += Duration::from_millis(250);
+        }
+        while let Ok(r) = engine.log().try_recv() {
+            if let Some(log) = &mut log {
+                writeln!(log, "{}", log_line(&r, &model.pool))?;
+            }
+            records.push(r);
+        }
+        if until_s.is_some_and(|u| started.elapsed().as_secs_f64() >= u) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    // The last messages in flight.
+    std::thread::sleep(Duration::from_millis(20));
+    while let Ok(r) = engine.log().try_recv() {
+        if let Some(log) = &mut log {
+            writeln!(log, "{}", log_line(&r, &model.pool))?;
+        }
+        records.push(r);
+    }
+    if let Some(log) = &mut log {
+        log.flush()?;
+    }
+    let stats = engine.stats();
+    let clock_s = clock.read().position_s;
+    drop(inputs);
+    engine.stop();
+    let mut lat: Vec<f64> = records
+        .iter()
+        .map(|r| (r.t_applied_s - r.t_recv_s) * 1e3)
+        .collect();
+    lat.sort_by(f64::total_cmp);
+    let pct = |q: f64| {
+        lat.get(((lat.len() as f64 - 1.0) * q).round() as usize)
+            .copied()
+            .unwrap_or(0.0)
+    };
+    eprintln!(
+        "{} messages; MIDI-in → integrator p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms; {} steps, {} late, {} dropped; engine {:.3} s, clock {:.3} s",
+        records.len(),
+        pct(0.5),
+        pct(0.99),
+        lat.last().copied().unwrap_or(0.0),
+        stats.steps,
+        stats.late_steps,
+        stats.dropped,
+        stats.time_s,
+        clock_s
+    );
+    if let Some(prefix) = &args.record {
+        write_take(prefix, &records, &model, &keymap)?;
+    }
+    Ok(())
+}
+
+fn open_audio(
+    args: &LiveArgs,
+    sequence: &Arc<Sequence>,
+    clock: &Arc<PlaybackClock>,
+) -> anyhow::Result<(
+    output::AudioOutput,
+    crossbeam_channel::Sender<output::AudioCommand>,
+)> {
+    let rate = output::device_rate()?;
+    let (synth, which) = Synth::best(args.soundfont.as_deref(), rate);
+    eprintln!("synth: {which}");
+    let player = Player::new(synth, Arc::clone(sequence), rate);
+    let (tx, rx) = crossbeam_channel::bounded(AUDIO_COMMAND_CAPACITY);
+    let (garbage_tx, _garbage_rx) = crossbeam_channel::bounded(16);
+    let out = output::start(player, Arc::clone(clock), rx, garbage_tx)?;
+    Ok((out, tx))
+}
+
+fn log_line(r: &LogRecord, pool: &pirouette::pose::PosturePool) -> String {
+    serde_json::json!({
+        "t_recv_s": r.t_recv_s,
+        "t_applied_s": r.t_applied_s,
+        "status": r.bytes[0],
+        "data1": r.bytes[1],
+        "data2": r.bytes[2],
+        "posture": r.posture.and_then(|p| pool.postures().get(p)).map(|p| p.name.clone()),
+    })
+    .to_string()
+}
+
+/// Writes `PREFIX.mid` (the messages, 120 BPM, 480 ticks a beat) and `PREFIX.dance.toml` (a
+/// keyframe at every press and release: the postures held then, sent when integrated and landing
+/// one rise time later).
+fn write_take(
+    prefix: &std::path::Path,
+    records: &[LogRecord],
+    model: &pirouette::skeleton::model_file::Model,
+    keymap: &KeyMap,
+) -> anyhow::Result<()> {
+    let t0 = records.first().map_or(0.0, |r| r.t_recv_s);
+    let mid = prefix.with_extension("mid");
+    let mut events = Vec::new();
+    let mut last_tick = 0u64;
+    for r in records {
+        let tick = ((r.t_recv_s - t0).max(0.0) * 960.0).round() as u64;
+        let delta = (tick - last_tick.min(tick)) as u32;
+        last_tick = tick.max(last_tick);
+        if let Ok(midly::live::LiveEvent::Midi { channel, message }) =
+            midly::live::LiveEvent::parse(&r.bytes[..message_len(r.bytes[0])])
+        {
+            events.push(midly::TrackEvent {
+                delta: delta.into(),
+                kind: midly::TrackEventKind::Midi { channel, message },
+            });
+        }
+    }
+    events.push(midly::TrackEvent {
+        delta: 0.into(),
+        kind: midly::TrackEventKind::Meta(midly::MetaMessage::EndOfTrack),
+    });
+    let smf = midly::Smf {
+        header: midly::Header::new(
+            midly::Format::SingleTrack,
+            midly::Timing::Metrical(480.into()),
+        ),
+        tracks: vec![events],
+    };
+    let mut bytes = Vec::new();
+    smf.write_std(&mut bytes)
+        .context("cannot encode the take")?;
+    pirouette::fsutil::write_atomic(&mid, &bytes)
+        .with_context(|| format!("{}: cannot write", mid.display()))?;
+
+    let rise_s = model.dynamics.rise_time_s();
+    let mut held: BTreeMap<u8, (usize, f32, u64)> = BTreeMap::new();
+    let mut keyframes = Vec::new();
+    for (i, r) in records.iter().enumerate() {
+        let [status, key, vel] = r.bytes;
+        let changed = match status & 0xF0 {
+            0x90 if vel > 0 => match keymap.binding(key) {
+                Some(b) => {
+                    held.insert(key, (b.posture, keymap.extent(b, vel), i as u64));
+                    true
+                }
+                None => false,
+            },
+            0x80 | 0x90 => held.remove(&key).is_some(),
+            _ => false,
+        };
+        if changed {
+            let mut layers: Vec<(u64, Layer)> = held
+                .values()
+                .map(|&(p, e, order)| {
+                    (
+                        order,
+                        Layer {
+                            posture: model.pool.postures()[p].name.clone(),
+                            extent: e,
+                        },
+                    )
+                })
+                .collect();
+            layers.sort_by_key(|l| l.0);
+            let send_s = (r.t_applied_s - t0).max(0.0);
+            keyframes.push(Keyframe {
+                time_s: send_s + rise_s,
+                send_s,
+                layers: layers.into_iter().map(|l| l.1).collect(),
+                style: None,
+                source: "live".into(),
+            });
+        }
+    }
+    let timeline = Timeline {
+        model: model.skeleton.name().to_owned(),
+        song: None,
+        keyframes,
+    };
+    let dance = PathBuf::from(format!("{}.dance.toml", prefix.display()));
+    timeline
+        .save(&dance)
+        .with_context(|| format!("{}: cannot write", dance.display()))?;
+    eprintln!(
+        "recorded {} messages to {} and {} keyframes to {}",
+        records.len(),
+        mid.display(),
+        timeline.keyframes.len(),
+        dance.display()
+    );
+    Ok(())
+}
+
+fn message_len(status: u8) -> usize {
+    if matches!(status & 0xF0, 0xC0 | 0xD0) {
+        2
+    } else {
+        3
+    }
+}

@@ -1,0 +1,393 @@
+//! Key maps: which MIDI key plays which posture, live. Touch this to add a setting to the key-map
+//! file. The default maps the keys from middle C (60) up across two octaves to the model's posture
+//! pool in order; velocity sets the extent; a file changes any of it:
+//!
+//! ```toml
+//! velocity_extent = [0.4, 1.6]   # extent at velocity 1 and at 127 (default [0.4, 1.6])
+//! wind_max_m_s = 12.0            # pitch bend fully up or down: wind this strong along ±X
+//! first_key = 48                 # where the default layout starts (default 60); 0 = no default
+//!
+//! [[keys]]
+//! key = 60                       # or a name: "C4" (middle C), "F#3", "Bb5"
+//! posture = "raise_arms"
+//! extent = 1.2                   # a fixed extent instead of the velocity's (optional)
+//! ```
+//!
+//! Live controllers, whatever the file: note-off releases the key's posture (the sustain pedal,
+//! CC 64, holds every posture released while it is down); the mod wheel (CC 1) scales every
+//! joint's stiffness by `4^((v − 64)/64)`; CC 74 scales damping the same way; pitch bend blows wind.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::pose::PosturePool;
+use crate::skeleton::model_file::ModelFileError;
+
+/// Keys the default layout covers (two octaves).
+pub const DEFAULT_KEY_SPAN: usize = 24;
+
+/// One key's binding, resolved against the model's pool.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KeyBinding {
+    /// Index into the model's posture pool.
+    pub posture: usize,
+    /// A fixed extent, or `None` for the velocity's.
+    pub extent: Option<f32>,
+}
+
+/// A resolved key map: a fixed table, looked up without allocating.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KeyMap {
+    keys: [Option<KeyBinding>; 128],
+    /// Extent at velocity 1 and at velocity 127 (linear between).
+    pub velocity_extent: [f32; 2],
+    /// Wind speed at full pitch bend, m/s.
+    pub wind_max_m_s: f32,
+}
+
+impl KeyMap {
+    /// The default layout for `pool`: keys `first_key…` in pool order, across two octaves.
+    pub fn default_for(pool: &PosturePool) -> Self {
+        Self::layout(pool, 60)
+    }
+
+    fn layout(pool: &PosturePool, first_key: u8) -> Self {
+        let mut keys = [None; 128];
+        if first_key > 0 {
+            for (i, slot) in keys[usize::from(first_key)..]
+                .iter_mut()
+                .take(DEFAULT_KEY_SPAN.min(pool.len()))
+                .enumerate()
+            {
+                *slot = Some(KeyBinding {
+                    posture: i,
+                    extent: None,
+                });
+            }
+        }
+        Self {
+            keys,
+            velocity_extent: [0.4, 1.6],
+            wind_max_m_s: 12.0,
+        }
+    }
+
+    /// The binding of `key` (0–127), if any.
+    pub fn binding(&self, key: u8) -> Option<KeyBinding> {
+        self.keys.get(usize::from(key)).copied().flatten()
+    }
+
+    /// Binds `key` (or unbinds it with `None`).
+    pub fn bind(&mut self, key: u8, binding: Option<KeyBinding>) {
+        if let Some(slot) = self.keys.get_mut(usize::from(key)) {
+            *slot = binding;
+        }
+    }
+
+    /// Every bound key with its binding, in key order.
+    pub fn bindings(&self) -> impl Iterator<Item = (u8, KeyBinding)> + '_ {
+        self.keys
+            .iter()
+            .enumerate()
+            .filter_map(|(k, b)| b.map(|b| (k as u8, b)))
+    }
+
+    /// The extent a key struck with `velocity` gives `binding`.
+    pub fn extent(&self, binding: KeyBinding, velocity: u8) -> f32 {
+        binding.extent.unwrap_or_else(|| {
+            let [lo, hi] = self.velocity_extent;
+            lo + (hi - lo) * (f32::from(velocity.clamp(1, 127)) - 1.0) / 126.0
+        })
+    }
+
+    /// Reads a key-map file for `pool`; errors name the file, line and column (and suggest the
+    /// nearest posture for a misspelt one).
+    pub fn load(path: &Path, pool: &PosturePool) -> Result<Self, ModelFileError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ModelFileError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::parse(&text, path, pool)
+    }
+
+    /// Parses key-map text (`path` names it in errors).
+    pub fn parse(text: &str, path: &Path, pool: &PosturePool) -> Result<Self, ModelFileError> {
+        let file: KeyMapToml =
+            toml::from_str(text).map_err(|e| ModelFileError::from_toml(path, text, &e))?;
+        let first = match &file.first_key {
+            Some(k) if *k.get_ref() > 127 => {
+                return Err(ModelFileError::at(
+                    path,
+                    text,
+                    k.span().start,
+                    "first_key must be 0–127",
+                ));
+            }
+            Some(k) => *k.get_ref() as u8,
+            None => 60,
+        };
+        let mut map = Self::layout(pool, first);
+        if let Some(v) = &file.velocity_extent {
+            let [lo, hi] = *v.get_ref();
+            if !(lo.is_finite()
+                && hi.is_finite()
+                && (0.0..=2.0).contains(&lo)
+                && (0.0..=2.0).contains(&hi))
+            {
+                return Err(ModelFileError::at(
+                    path,
+                    text,
+                    v.span().start,
+                    "velocity_extent must be two extents within 0–2",
+                ));
+            }
+            map.velocity_extent = [lo, hi];
+        }
+        if let Some(w) = &file.wind_max_m_s {
+            let w_val = *w.get_ref();
+            if !(w_val.is_finite() && (0.0..=40.0).contains(&w_val)) {
+                return Err(ModelFileError::at(
+                    path,
+                    text,
+                    w.span().start,
+                    "wind_max_m_s must be 0–40",
+                ));
+            }
+            map.wind_max_m_s = w_val;
+        }
+        for key in &file.keys {
+            let k = key.get_ref();
+            let number = match k.key.get_ref() {
+                KeyToml::Number(n) if (0..=127).contains(n) => *n as u8,
+                KeyToml::Number(n) => {
+                    return Err(ModelFileError::at(
+                        path,
+                        text,
+                        k.key.span().start,
+                        format!("key {n} is not 0–127"),
+                    ));
+                }
+                KeyToml::Name(s) => parse_key_name(s).ok_or_else(|| {
+                    ModelFileError::at(
+                        path,
+                        text,
+                        k.key.span().start,
+                        format!("{s:?} is not a key name (like \"C4\", \"F#3\", \"Bb5\")"),
+                    )
+                })?,
+            };
+            let name = k.posture.get_ref();
+            let posture = pool
+                .postures()
+                .iter()
+                .position(|p| &p.name == name)
+                .ok_or_else(|| {
+                    let hint = crate::fsutil::nearest(
+                        name,
+                        pool.postures().iter().map(|p| p.name.as_str()),
+                    )
+                    .map(|n| format!(" (did you mean {n:?}?)"))
+                    .unwrap_or_default();
+                    ModelFileError::at(
+                        path,
+                        text,
+                        k.posture.span().start,
+                        format!("unknown posture {name:?}{hint}"),
+                    )
+                })?;
+            let extent = match &k.extent {
+                Some(e) if !(e.get_ref().is_finite() && (0.0..=2.0).contains(e.get_ref())) => {
+                    return Err(ModelFileError::at(
+                        path,
+                        text,
+                        e.span().start,
+                        "extent must be within 0–2",
+                    ));
+                }
+                Some(e) => Some(*e.get_ref()),
+                None => None,
+            };
+            map.bind(number, Some(KeyBinding { posture, extent }));
+        }
+        Ok(map)
+    }
+
+    /// The key map as a file [`KeyMap::parse`] reads back (posture names from `pool`).
+    pub fn to_toml(&self, pool: &PosturePool) -> String {
+        let mut s = String::from(
+            "# Pirouette key map: MIDI keys → postures (see `pirouette live --help`).\n",
+        );
+        s.push_str(&format!(
+            "velocity_extent = [{:?}, {:?}]\nwind_max_m_s = {:?}\nfirst_key = 0\n",
+            self.velocity_extent[0], self.velocity_extent[1], self.wind_max_m_s
+        ));
+        for (key, b) in self.bindings() {
+            let Some(p) = pool.postures().get(b.posture) else {
+                continue;
+            };
+            s.push_str(&format!(
+                "\n[[keys]]\nkey = {key}  # {}\nposture = {:?}\n",
+                key_name(key),
+                p.name
+            ));
+            if let Some(e) = b.extent {
+                s.push_str(&format!("extent = {e:?}\n"));
+            }
+        }
+        s
+    }
+
+    /// Saves the key map atomically.
+    pub fn save(&self, path: &Path, pool: &PosturePool) -> std::io::Result<()> {
+        crate::fsutil::write_atomic(path, self.to_toml(pool).as_bytes())
+    }
+}
+
+/// `"C4"` (60), `"F#3"`, `"Bb5"`, `"C-1"` (0) → key number.
+pub fn parse_key_name(name: &str) -> Option<u8> {
+    let mut chars = name.trim().chars().peekable();
+    let letter = chars.next()?.to_ascii_uppercase();
+    let base: i32 = match letter {
+        'C' => 0,
+        'D' => 2,
+        'E' => 4,
+        'F' => 5,
+        'G' => 7,
+        'A' => 9,
+        'B' => 11,
+        _ => return None,
+    };
+    let mut shift = 0;
+    while let Some(&c) = chars.peek() {
+        match c {
+            '#' => shift += 1,
+            'b' => shift -= 1,
+            _ => break,
+        }
+        chars.next();
+    }
+    let octave: i32 = chars.collect::<String>().parse().ok()?;
+    let n = (octave + 1) * 12 + base + shift;
+    u8::try_from(n).ok().filter(|n| *n <= 127)
+}
+
+/// Key number → name, `60` → `"C4"`.
+pub fn key_name(key: u8) -> String {
+    const NAMES: [&str; 12] = [
+        "C", "C#", "D", "D#", "E", "F", "F#", "G", "G#", "A", "A#", "B",
+    ];
+    format!(
+        "{}{}",
+        NAMES[usize::from(key % 12)],
+        i32::from(key / 12) - 1
+    )
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct KeyMapToml {
+    velocity_extent: Option<Spanned<[f32; 2]>>,
+    wind_max_m_s: Option<Spanned<f32>>,
+    first_key: Option<Spanned<u32>>,
+    #[serde(default)]
+    keys: Vec<Spanned<KeyEntryToml>>,
+    /// For people: the model the file is for.
+    #[allow(dead_code)]
+    model: Option<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct KeyEntryToml {
+    key: Spanned<KeyToml>,
+    posture: Spanned<String>,
+    extent: Option<Spanned<f32>>,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum KeyToml {
+    Number(i64),
+    Name(String),
+}
+
+/// Where a model's own key map is kept: `keymaps/<model>.toml` in the user folder (beside
+/// `postures/`, see [`crate::pose::user_pool::default_dir`]).
+pub fn user_keymap_path(model: &str) -> PathBuf {
+    let postures = crate::pose::user_pool::default_dir();
+    postures
+        .parent()
+        .map_or_else(|| PathBuf::from("keymaps"), |d| d.join("keymaps"))
+        .join(format!("{model}.toml"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::skeleton::builtin;
+
+    #[test]
+    fn default_layout_covers_two_octaves_from_middle_c() {
+        let model = builtin::load("human").unwrap();
+        let map = KeyMap::default_for(&model.pool);
+        let n = model.pool.len().min(DEFAULT_KEY_SPAN);
+        for k in 0..n {
+            assert_eq!(map.binding(60 + k as u8).unwrap().posture, k);
+        }
+        assert_eq!(map.binding(59), None);
+        assert_eq!(map.binding(60 + n as u8), None);
+        assert_eq!(map.bindings().count(), n);
+        // A small pool fills only its share of the two octaves.
+        let lily = builtin::load("lily").unwrap();
+        assert_eq!(
+            KeyMap::default_for(&lily.pool).bindings().count(),
+            lily.pool.len().min(24)
+        );
+        let b = map.binding(60).unwrap();
+        assert!((map.extent(b, 127) - 1.6).abs() < 1e-6);
+        assert!((map.extent(b, 1) - 0.4).abs() < 1e-6);
+    }
+
+    #[test]
+    fn key_names() {
+        assert_eq!(parse_key_name("C4"), Some(60));
+        assert_eq!(parse_key_name("F#3"), Some(54));
+        assert_eq!(parse_key_name("Bb5"), Some(82));
+        assert_eq!(parse_key_name("C-1"), Some(0));
+        assert_eq!(parse_key_name("H2"), None);
+        for k in 0..=127 {
+            assert_eq!(parse_key_name(&key_name(k)), Some(k));
+        }
+    }
+
+    #[test]
+    fn file_round_trips_and_errors_name_the_line() {
+        let model = builtin::load("human").unwrap();
+        let path = Path::new("keys.toml");
+        let text = "first_key = 0\n[[keys]]\nkey = \"D4\"\nposture = \"bow\"\nextent = 1.5\n";
+        let map = KeyMap::parse(text, path, &model.pool).unwrap();
+        let bow = model
+            .pool
+            .postures()
+            .iter()
+            .position(|p| p.name == "bow")
+            .unwrap();
+        assert_eq!(
+            map.binding(62),
+            Some(KeyBinding {
+                posture: bow,
+                extent: Some(1.5)
+            })
+        );
+        assert_eq!(map.bindings().count(), 1);
+        let back = KeyMap::parse(&map.to_toml(&model.pool), path, &model.pool).unwrap();
+        assert_eq!(back, map);
+        let err = KeyMap::parse("[[keys]]\nkey = 61\nposture = \"bwo\"\n", path, &model.pool)
+            .unwrap_err();
+        let msg = err.to_string();
+        assert!(msg.starts_with("keys.toml:3:"), "{msg}");
+        assert!(msg.contains("did you mean \"bow\""), "{msg}");
+    }
+}

@@ -1,0 +1,268 @@
+//! Pose and sound in step: the engine runs on the clock of a paced (virtual) audio device that
+//! plays the song; seeking, looping and pausing must move the picture and the sound together.
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use crossbeam_channel::Receiver;
+
+use pirouette::audio::clock::PlaybackClock;
+use pirouette::audio::output::Callback;
+use pirouette::audio::player::Player;
+use pirouette::audio::sequence::{Sequence, TimedMessage};
+use pirouette::audio::synth::Synth;
+use pirouette::choreo::perform::{Performer, PerformerSettings};
+use pirouette::choreo::timeline::{Keyframe, Timeline};
+use pirouette::engine::virtual_audio::{CapturedBuffer, VirtualAudio};
+use pirouette::engine::{ClockSource, Engine, EngineCore, EngineSetup};
+use pirouette::midi::keymap::KeyMap;
+use pirouette::pose::Layer;
+use pirouette::skeleton::builtin;
+use pirouette::skeleton::model_file::Model;
+
+const RATE: u32 = 48_000;
+const BUFFER: usize = 256;
+
+/// Notes sound only within [3.0, 3.2) s and [6.0, 6.2) s; silence elsewhere.
+fn song() -> Arc<Sequence> {
+    let note = |t: f64, on: bool| TimedMessage {
+        time_s: t,
+        status: if on { 0x90 } else { 0x80 },
+        data1: 69,
+        data2: if on { 110 } else { 0 },
+    };
+    Arc::new(Sequence::from_messages(
+        vec![
+            note(3.0, true),
+            note(3.2, false),
+            note(6.0, true),
+            note(6.2, false),
+        ],
+        8.0,
+    ))
+}
+
+fn timeline(model: &Model) -> Timeline {
+    let names: Vec<String> = model
+        .pool
+        .postures()
+        .iter()
+        .map(|p| p.name.clone())
+        .collect();
+    Timeline {
+        model: "human".into(),
+        song: None,
+        keyframes: (1..=16)
+            .map(|i| Keyframe {
+                time_s: i as f64 * 0.5,
+                send_s: i as f64 * 0.5 - 0.5,
+                layers: vec![Layer {
+                    posture: names[(i * 3) % names.len()].clone(),
+                    extent: 1.0,
+                }],
+                style: None,
+                source: "test".into(),
+            })
+            .collect(),
+    }
+}
+
+struct Rig {
+    engine: Engine,
+    clock: Arc<PlaybackClock>,
+    capture: Receiver<CapturedBuffer>,
+    model: Arc<Model>,
+    timeline: Timeline,
+}
+
+fn rig() -> Rig {
+    let model = Arc::new(builtin::load("human").unwrap());
+    let timeline = timeline(&model);
+    let clock = Arc::new(PlaybackClock::new(RATE));
+    let (tx, rx) = crossbeam_channel::bounded(1024);
+    let (gtx, _grx) = crossbeam_channel::bounded(16);
+    let (ctx, capture) = crossbeam_channel::bounded(100_000);
+    let player = Player::new(Synth::builtin(RATE), song(), RATE);
+    let device = VirtualAudio::start(
+        Callback::new(player, Arc::clone(&clock), rx, gtx),
+        BUFFER,
+        3_000_000,
+        Some(ctx),
+    )
+    .unwrap();
+    let performer =
+        Box::new(Performer::new(&model, &timeline, PerformerSettings::default()).unwrap());
+    let core = EngineCore::new(
+        Arc::clone(&model),
+        performer,
+        KeyMap::default_for(&model.pool),
+    );
+    let engine = Engine::start(
+        EngineSetup {
+            core,
+            sequence: song(),
+            rate_hz: 1000.0,
+        },
+        Arc::clone(&clock),
+        Some((ClockSource::Virtual(device), tx)),
+    )
+    .unwrap();
+    Rig {
+        engine,
+        clock,
+        capture,
+        model,
+        timeline,
+    }
+}
+
+/// Engine time minus clock position, read together, seconds.
+fn offset_s(rig: &Rig) -> f64 {
+    let clock = rig.clock.read().position_s;
+    rig.engine.stats().time_s - clock
+}
+
+/// The pose the engine shows must be exactly the offline performance at the same time.
+fn assert_pose_matches_offline(rig: &mut Rig) {
+    let frame = rig.engine.latest().clone();
+    let mut offline =
+        Performer::new(&rig.model, &rig.timeline, PerformerSettings::default()).unwrap();
+    offline.step_to(frame.time_s);
+    assert_eq!(offline.time_s(), frame.time_s);
+    assert_eq!(
+        offline.pose().rotations,
+        frame.pose.rotations,
+        "pose at {} s",
+        frame.time_s
+    );
+    // Positions come from the same rotations; the offline run updates them by another path
+    // (feet only between samples), so they agree to float rounding.
+    for (a, b) in offline.positions().iter().zip(&frame.positions) {
+        assert!(a.distance(*b) < 1e-5, "{a} vs {b}");
+    }
+}
+
+fn wait_until(what: &str, timeout: Duration, mut f: impl FnMut() -> bool) {
+    let start = Instant::now();
+    while !f() {
+        assert!(start.elapsed() < timeout, "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+fn in_step(rig: &Rig) {
+    // One step of lead (1 ms) plus reading the two a moment apart.
+    let off = offset_s(rig);
+    assert!(
+        (-0.0015..=0.0025).contains(&off),
+        "engine − audio = {:.3} ms",
+        off * 1e3
+    );
+}
+
+#[test]
+fn seeking_looping_and_pausing_keep_pose_and_sound_in_step() {
+    let mut rig = rig();
+    rig.engine.play();
+    std::thread::sleep(Duration::from_millis(300));
+    in_step(&rig);
+    assert!(rig.clock.read().position_s > 0.2);
+
+    // Seek to just before the first note.
+    let epoch_before = rig.engine.stats().epoch;
+    rig.engine.seek(2.9);
+    wait_until("the seek", Duration::from_secs(5), || {
+        let s = rig.engine.stats();
+        s.epoch != epoch_before && rig.clock.read().epoch == s.epoch
+    });
+    let epoch = rig.engine.stats().epoch;
+    std::thread::sleep(Duration::from_millis(450));
+    in_step(&rig);
+    let pos = rig.clock.read().position_s;
+    assert!((3.2..3.5).contains(&pos), "position after seek {pos}");
+    // The sound: silent from 2.9 s until the note at 3.0 s, sounding from it (as heard at the
+    // song frames the buffers carry).
+    let buffers: Vec<CapturedBuffer> = rig
+        .capture
+        .try_iter()
+        .filter(|b| b.epoch == epoch && b.playing)
+        .collect();
+    let first = buffers.first().expect("buffers after the seek");
+    assert!(
+        (first.first_frame as f64 / f64::from(RATE) - 2.9).abs() < 0.002,
+        "first frame {}",
+        first.first_frame
+    );
+    for b in &buffers {
+        let t0 = b.first_frame as f64 / f64::from(RATE);
+        let t1 = t0 + BUFFER as f64 / f64::from(RATE);
+        if t1 <= 3.0 {
+            assert!(b.rms < 1e-5, "sound at {t0:.4} s before the note");
+        } else if t0 >= 3.002 && t1 <= 3.2 {
+            assert!(b.rms > 1e-3, "silence at {t0:.4} s during the note");
+        }
+    }
+    assert_pose_matches_offline(&mut rig);
+
+    // Pause: both stop where they are.
+    rig.engine.pause();
+    std::thread::sleep(Duration::from_millis(60));
+    let (t_engine, t_clock) = (rig.engine.stats().time_s, rig.clock.read().position_s);
+    std::thread::sleep(Duration::from_millis(200));
+    assert_eq!(rig.engine.stats().time_s, t_engine, "the engine stopped");
+    assert_eq!(rig.clock.read().position_s, t_clock, "the sound stopped");
+    assert!(
+        (t_engine - t_clock).abs() <= 0.0015,
+        "paused apart: {t_engine} vs {t_clock}"
+    );
+    let _ = rig.capture.try_iter().count();
+    std::thread::sleep(Duration::from_millis(50));
+    assert!(
+        rig.capture.try_iter().all(|b| !b.playing && b.rms < 1e-5),
+        "silent while paused"
+    );
+    assert_pose_matches_offline(&mut rig);
+
+    // Loop [5.8, 6.3) around the second note: play from the loop start.
+    rig.engine.seek(5.8);
+    rig.engine.set_loop(Some((5.8, 6.3)));
+    std::thread::sleep(Duration::from_millis(100));
+    let _ = rig.capture.try_iter().count();
+    let epoch_loop = rig.engine.stats().epoch;
+    rig.engine.play();
+    std::thread::sleep(Duration::from_millis(1600));
+    let stats = rig.engine.stats();
+    assert!(
+        stats.epoch >= epoch_loop + 2,
+        "looped at least twice (epochs {epoch_loop} → {})",
+        stats.epoch
+    );
+    let pos = rig.clock.read().position_s;
+    assert!((5.8..6.32).contains(&pos), "in the loop: {pos}");
+    assert!(
+        (5.8..6.32).contains(&stats.time_s),
+        "engine in the loop: {}",
+        stats.time_s
+    );
+    in_step(&rig);
+    let buffers: Vec<CapturedBuffer> = rig.capture.try_iter().filter(|b| b.playing).collect();
+    for b in &buffers {
+        let t0 = b.first_frame as f64 / f64::from(RATE);
+        assert!((5.79..6.31).contains(&t0), "sound outside the loop at {t0}");
+    }
+    // Every pass sounds the note: loud buffers in each epoch that played through 6.0 s.
+    let mut epochs: Vec<u64> = buffers.iter().map(|b| b.epoch).collect();
+    epochs.dedup();
+    let full: Vec<u64> = epochs[..epochs.len() - 1].to_vec();
+    assert!(full.len() >= 2);
+    for e in full {
+        assert!(
+            buffers.iter().any(|b| b.epoch == e && b.rms > 1e-3),
+            "pass {e} was silent"
+        );
+    }
+    rig.engine.pause();
+    std::thread::sleep(Duration::from_millis(60));
+    assert_pose_matches_offline(&mut rig);
+    rig.engine.stop();
+}

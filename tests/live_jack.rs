@@ -1,0 +1,157 @@
+//! End to end with a real MIDI client (the `jack` build): `jack_midiseq` from jackd2 plays notes
+//! into a JACK server (CI starts `jackd --no-realtime -d dummy`), `pirouette live --headless`
+//! receives every one, triggers postures, and integrates each within 1 ms (p99). The sender comes
+//! and goes during the run, so hot-plug is exercised too.
+#![cfg(feature = "jack")]
+
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+fn jack_running() -> bool {
+    Command::new("jack_lsp")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+/// A 0.5 s loop at 48 kHz: C4 (60) at 0 for 1/6 s, D#4 (63) at 0.25 s for 1/6 s.
+fn midiseq(name: &str) -> Child {
+    Command::new("jack_midiseq")
+        .args([name, "24000", "0", "60", "8000", "12000", "63", "8000"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("jack_midiseq (package jackd2) runs")
+}
+
+#[derive(Debug)]
+struct Line {
+    t_recv_s: f64,
+    t_applied_s: f64,
+    status: u8,
+    key: u8,
+    posture: Option<String>,
+}
+
+#[test]
+fn jack_midiseq_notes_trigger_postures_within_a_millisecond() {
+    assert!(
+        jack_running(),
+        "no JACK server: start `jackd --no-realtime -d dummy -r 48000 -p 256 &` first (CI does)"
+    );
+    let dir = std::env::temp_dir().join(format!("pirouette-live-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let log = dir.join("live.jsonl");
+    let record = dir.join("take");
+    let live = Command::new(env!("CARGO_BIN_EXE_pirouette"))
+        .args([
+            "live",
+            "--headless",
+            "--seconds",
+            "5",
+            "--port",
+            "pirseq",
+            "--log",
+        ])
+        .arg(&log)
+        .arg("--record")
+        .arg(&record)
+        .env("PIROUETTE_USER_DIR", &dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(800));
+    let mut a = midiseq("pirseqA");
+    std::thread::sleep(Duration::from_millis(1800));
+    a.kill().unwrap();
+    a.wait().unwrap();
+    std::thread::sleep(Duration::from_millis(600));
+    let mut b = midiseq("pirseqB");
+    let out = live.wait_with_output().unwrap();
+    b.kill().unwrap();
+    b.wait().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    // Hot-plug: the first sender was found, lost, and the second found, without a restart.
+    assert!(stderr.contains("MIDI input connected: pirseqA"), "{stderr}");
+    assert!(stderr.contains("MIDI input gone: pirseqA"), "{stderr}");
+    assert!(stderr.contains("MIDI input connected: pirseqB"), "{stderr}");
+
+    let text = std::fs::read_to_string(&log).unwrap();
+    let lines: Vec<Line> = text
+        .lines()
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            Line {
+                t_recv_s: v["t_recv_s"].as_f64().unwrap(),
+                t_applied_s: v["t_applied_s"].as_f64().unwrap(),
+                status: v["status"].as_u64().unwrap() as u8,
+                key: v["data1"].as_u64().unwrap() as u8,
+                posture: v["posture"].as_str().map(str::to_owned),
+            }
+        })
+        .collect();
+    let ons: Vec<&Line> = lines.iter().filter(|l| l.status == 0x90).collect();
+    // Every note: within a run of the sender, note-ons come every 0.25 s (± a JACK period),
+    // alternating C4 and D#4; the gap where the sender was away is the only longer one.
+    let mut long_gaps = 0;
+    for w in ons.windows(2) {
+        let dt = w[1].t_recv_s - w[0].t_recv_s;
+        if dt > 0.3 {
+            long_gaps += 1;
+            continue;
+        }
+        assert!(
+            (dt - 0.25).abs() < 0.012,
+            "note-ons {dt:.4} s apart: a note was lost"
+        );
+        assert_ne!(
+            w[0].key, w[1].key,
+            "two of the same key in a row: one was lost"
+        );
+    }
+    assert!(long_gaps <= 1, "{long_gaps} gaps");
+    // ~1.8 s of sender A and ~1.6 s of B: at least 12 note-ons in all.
+    assert!(ons.len() >= 12, "{} note-ons", ons.len());
+    let offs = lines.iter().filter(|l| l.status == 0x80).count();
+    assert!(
+        offs + 2 >= ons.len(),
+        "{offs} note-offs for {} note-ons",
+        ons.len()
+    );
+    // Each note-on triggered its key's posture (default key map: C4 → the pool's first, D#4 →
+    // its fourth).
+    let model = pirouette::skeleton::builtin::load("human").unwrap();
+    let names = model.pool.postures();
+    for on in &ons {
+        let want = &names[usize::from(on.key - 60)].name;
+        assert_eq!(on.posture.as_deref(), Some(want.as_str()), "key {}", on.key);
+    }
+    // Latency from midir's delivery to the integrator's first use.
+    let mut lat: Vec<f64> = lines.iter().map(|l| l.t_applied_s - l.t_recv_s).collect();
+    assert!(lat.iter().all(|d| *d >= 0.0), "applied before received");
+    lat.sort_by(f64::total_cmp);
+    let p99 = lat[((lat.len() - 1) as f64 * 0.99).round() as usize];
+    assert!(p99 <= 0.001, "p99 latency {:.3} ms", p99 * 1e3);
+    // The take was recorded: the MIDI reads back with the same note count, the dance loads.
+    let take = pirouette::midi::load_score(&record.with_extension("mid")).unwrap();
+    // (A note cut off by the sender's exit, or ended after the run, has no end.)
+    assert!(take.notes().len() <= ons.len() && take.notes().len() + 2 >= ons.len());
+    // A keyframe at every press, and at every release of a held key.
+    let dance = pirouette::choreo::timeline::Timeline::load(&dir.join("take.dance.toml")).unwrap();
+    assert!(
+        dance.keyframes.len() >= 2 * ons.len() - 2 && dance.keyframes.len() <= ons.len() + offs
+    );
+    assert!(
+        dance
+            .keyframes
+            .iter()
+            .filter(|k| k.layers.is_empty())
+            .count()
+            + 2
+            >= ons.len()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,0 +1,169 @@
+//! Soak: ten minutes of song time at 1 kHz on the audio clock — at most 0.1 % late steps, and the
+//! engine and the audio within 1 ms of each other at the end. Ignored by default (it takes the ten
+//! minutes); CI runs it with `--ignored` on the `jack` build against `jackd -d dummy` (a real
+//! audio clock), and without `jack` it runs on the paced virtual device.
+//! `PIROUETTE_SOAK_S` shortens it for a quick look.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use pirouette::audio::clock::PlaybackClock;
+use pirouette::audio::output::{self, Callback};
+use pirouette::audio::player::Player;
+use pirouette::audio::sequence::{Sequence, TimedMessage};
+use pirouette::audio::synth::Synth;
+use pirouette::choreo::perform::{Performer, PerformerSettings};
+use pirouette::choreo::timeline::{Keyframe, Timeline};
+use pirouette::engine::virtual_audio::VirtualAudio;
+use pirouette::engine::{ClockSource, Engine, EngineCore, EngineSetup};
+use pirouette::midi::keymap::KeyMap;
+use pirouette::pose::Layer;
+use pirouette::skeleton::builtin;
+
+#[test]
+#[ignore = "takes ten minutes; CI runs it with --ignored"]
+fn ten_minutes_on_the_audio_clock() {
+    let seconds: f64 = std::env::var("PIROUETTE_SOAK_S")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(600.0);
+    let model = Arc::new(builtin::load("human").unwrap());
+    let names: Vec<String> = model
+        .pool
+        .postures()
+        .iter()
+        .map(|p| p.name.clone())
+        .collect();
+    let beats = (seconds * 2.0) as usize;
+    let timeline = Timeline {
+        model: "human".into(),
+        song: None,
+        keyframes: (1..=beats)
+            .map(|i| Keyframe {
+                time_s: i as f64 * 0.5,
+                send_s: i as f64 * 0.5 - 0.5,
+                layers: vec![Layer {
+                    posture: names[(i * 7) % names.len()].clone(),
+                    extent: 0.9,
+                }],
+                style: None,
+                source: "soak".into(),
+            })
+            .collect(),
+    };
+    let mut messages = Vec::new();
+    for i in 0..beats * 2 {
+        let t = i as f64 * 0.25;
+        let key = 48 + (i * 5 % 24) as u8;
+        messages.push(TimedMessage {
+            time_s: t,
+            status: 0x90,
+            data1: key,
+            data2: 80,
+        });
+        messages.push(TimedMessage {
+            time_s: t + 0.2,
+            status: 0x80,
+            data1: key,
+            data2: 0,
+        });
+        messages.push(TimedMessage {
+            time_s: t,
+            status: 0x99,
+            data1: if i % 2 == 0 { 36 } else { 42 },
+            data2: 90,
+        });
+    }
+    let sequence = Arc::new(Sequence::from_messages(messages, seconds));
+
+    let (tx, rx) = crossbeam_channel::bounded(1024);
+    let (gtx, _grx) = crossbeam_channel::bounded(16);
+    // The real device where the build has one that works (JACK), else the virtual one.
+    let real = output::device_rate().ok().and_then(|rate| {
+        let clock = Arc::new(PlaybackClock::new(rate));
+        let player = Player::new(Synth::best(None, rate).0, Arc::clone(&sequence), rate);
+        output::start(player, Arc::clone(&clock), rx.clone(), gtx.clone())
+            .ok()
+            .map(|out| (clock, ClockSource::Audio(out)))
+    });
+    let (clock, source) = real.unwrap_or_else(|| {
+        let clock = Arc::new(PlaybackClock::new(48_000));
+        let player = Player::new(Synth::best(None, 48_000).0, Arc::clone(&sequence), 48_000);
+        let device = VirtualAudio::start(
+            Callback::new(player, Arc::clone(&clock), rx, gtx),
+            256,
+            5_000_000,
+            None,
+        )
+        .unwrap();
+        (clock, ClockSource::Virtual(device))
+    });
+    let described = match &source {
+        ClockSource::Audio(out) => out.description.clone(),
+        _ => "virtual device".to_owned(),
+    };
+    let performer =
+        Box::new(Performer::new(&model, &timeline, PerformerSettings::default()).unwrap());
+    let core = EngineCore::new(
+        Arc::clone(&model),
+        performer,
+        KeyMap::default_for(&model.pool),
+    );
+    let engine = Engine::start(
+        EngineSetup {
+            core,
+            sequence: Arc::clone(&sequence),
+            rate_hz: 1000.0,
+        },
+        Arc::clone(&clock),
+        Some((source, tx)),
+    )
+    .unwrap();
+    engine.play();
+    let mut last_report = 0.0;
+    while clock.read().position_s < seconds - 0.5 {
+        std::thread::sleep(Duration::from_millis(100));
+        let s = engine.stats();
+        if s.time_s - last_report >= 60.0 {
+            last_report = s.time_s;
+            eprintln!(
+                "{:.0} s: {} steps, {} late, max step {:.1} µs",
+                s.time_s, s.steps, s.late_steps, s.max_step_us
+            );
+        }
+    }
+    engine.pause();
+    std::thread::sleep(Duration::from_millis(100));
+    let s = engine.stats();
+    let heard = clock.read().position_s;
+    let late_share = s.late_steps as f64 / s.steps as f64;
+    eprintln!(
+        "{described}: {:.1} s, {} steps, {} late ({:.4} %), max step {:.1} µs; engine {:.4} s, audio {:.4} s",
+        s.time_s,
+        s.steps,
+        s.late_steps,
+        late_share * 100.0,
+        s.max_step_us,
+        s.time_s,
+        heard
+    );
+    engine.stop();
+    assert!(
+        s.steps as f64 >= (seconds - 0.6) * 1000.0,
+        "{} steps",
+        s.steps
+    );
+    assert!(
+        late_share <= 0.001,
+        "{} late steps of {} ({:.3} %)",
+        s.late_steps,
+        s.steps,
+        late_share * 100.0
+    );
+    assert!(
+        (s.time_s - heard).abs() <= 0.001 + 1e-9,
+        "engine {} s, audio {} s",
+        s.time_s,
+        heard
+    );
+}
