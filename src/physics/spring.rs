@@ -18,7 +18,7 @@
 use glam::{Quat, Vec3};
 
 use crate::pose::Pose;
-use crate::skeleton::limits::rotation_vector;
+use crate::skeleton::limits::{LimitTest, rotation_vector};
 use crate::skeleton::{JointId, Skeleton};
 
 /// How far outside its range (radians) a joint may read while the spring model still counts the
@@ -117,6 +117,8 @@ pub struct SpringModel {
     /// Farthest two joints can be apart with no spring stretched beyond `d_max`: the shortest path
     /// between them in the spring graph, each spring `(1 + d_max) · rest` long. Row-major `n × n`.
     reach_m: Vec<f32>,
+    /// Each joint's limit prepared for fast tests (`None` where the joint has none).
+    limit_tests: Vec<Option<LimitTest>>,
     // Rotation state for the conversion back to rotations and for limits.
     /// The pose's local rotations when the interaction started (kept twists come from here).
     base: Vec<Quat>,
@@ -161,6 +163,15 @@ impl SpringModel {
             counts,
             pin_targets: Vec::with_capacity(n),
             reach_m,
+            limit_tests: skeleton
+                .ids()
+                .map(|id| {
+                    skeleton
+                        .joint(id)
+                        .limit
+                        .map(|l| LimitTest::new(l, skeleton.bone_axis(id)))
+                })
+                .collect(),
             base: pose
                 .rotations
                 .iter()
@@ -441,7 +452,7 @@ impl SpringModel {
         self.solve_rotations(skeleton);
         for id in skeleton.ids() {
             let i = id.index();
-            let Some(limit) = skeleton.joint(id).limit else {
+            let Some(test) = &self.limit_tests[i] else {
                 continue;
             };
             // Turning a subtree that holds a pinned joint would tear it from the pin; such joints
@@ -449,9 +460,13 @@ impl SpringModel {
             if self.pinned_below[i] {
                 continue;
             }
+            // Most joints are inside their range: the quaternion test needs no trigonometry.
+            if test.contains_quat(self.local[i]) {
+                continue;
+            }
             let axis = skeleton.bone_axis(id);
             let r = rotation_vector(self.local[i]);
-            let allowed = limit.project(axis, r);
+            let allowed = test.limit().project(axis, r);
             if allowed == r {
                 continue;
             }
