@@ -108,13 +108,136 @@ pub(crate) fn save(path: &Path, text: &str) -> Result<(), ExportError> {
     })
 }
 
-/// Formats `x` with `decimals` places, never as `-0.000…`.
+/// Formats `x` with `decimals` places, never as `-0.000…`: exactly what `format!("{x:.decimals$}")`
+/// prints (the exact binary value rounded half to even), with the sign dropped when every digit
+/// is zero.
 pub(crate) fn fixed(x: f64, decimals: usize, out: &mut String) {
+    if !fixed_exact(x, decimals, out) {
+        fixed_std(x, decimals, out);
+    }
+}
+
+/// [`fixed`] through the standard formatter (NaN, infinities, huge values, many decimals).
+fn fixed_std(x: f64, decimals: usize, out: &mut String) {
     use std::fmt::Write;
     let start = out.len();
     write!(out, "{x:.decimals$}").expect("writing to a String");
     let written = &out[start..];
     if written.starts_with('-') && written[1..].bytes().all(|b| b == b'0' || b == b'.') {
         out.remove(start);
+    }
+}
+
+/// [`fixed`] in integer arithmetic, for finite `|x| < 2^53` and at most 9 decimals; returns
+/// false (writing nothing) otherwise. `x = m · 2^e` exactly, so `x · 10^d = m · 10^d / 2^-e` is
+/// split into quotient and remainder and rounded half to even, as the standard formatter does.
+fn fixed_exact(x: f64, decimals: usize, out: &mut String) -> bool {
+    const POW10: [u64; 10] = [
+        1,
+        10,
+        100,
+        1_000,
+        10_000,
+        100_000,
+        1_000_000,
+        10_000_000,
+        100_000_000,
+        1_000_000_000,
+    ];
+    if decimals >= POW10.len() || !x.is_finite() || x.abs() >= 9_007_199_254_740_992.0 {
+        return false;
+    }
+    let bits = x.to_bits();
+    let negative = bits >> 63 != 0;
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    let fraction = bits & ((1u64 << 52) - 1);
+    let (m, e) = if biased == 0 {
+        (fraction, -1074)
+    } else {
+        (fraction | (1u64 << 52), biased - 1075)
+    };
+    let scale = u128::from(POW10[decimals]);
+    // m < 2^53 and scale < 2^30, so every product fits in 128 bits.
+    let scaled = if e >= 0 {
+        (u128::from(m) << e) * scale
+    } else {
+        let k = e.unsigned_abs();
+        let p = u128::from(m) * scale;
+        if k >= 128 {
+            0
+        } else {
+            let q = p >> k;
+            let r = p - (q << k);
+            let half = 1u128 << (k - 1);
+            if r > half || (r == half && q & 1 == 1) {
+                q + 1
+            } else {
+                q
+            }
+        }
+    };
+    let mut buf = [0u8; 32];
+    let mut at = buf.len();
+    let mut frac = (scaled % scale) as u64;
+    for _ in 0..decimals {
+        at -= 1;
+        buf[at] = b'0' + (frac % 10) as u8;
+        frac /= 10;
+    }
+    if decimals > 0 {
+        at -= 1;
+        buf[at] = b'.';
+    }
+    let mut int = (scaled / scale) as u64;
+    loop {
+        at -= 1;
+        buf[at] = b'0' + (int % 10) as u8;
+        int /= 10;
+        if int == 0 {
+            break;
+        }
+    }
+    if negative && scaled != 0 {
+        at -= 1;
+        buf[at] = b'-';
+    }
+    out.push_str(std::str::from_utf8(&buf[at..]).expect("ASCII digits"));
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{fixed, fixed_std};
+
+    /// The integer formatter prints exactly what the standard one prints.
+    #[test]
+    fn fixed_matches_the_standard_formatter() {
+        let mut seed = 0x9e3779b97f4a7c15u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let mut values = vec![
+            0.0, -0.0, 0.5, 1.5, 2.5, -2.5, 0.125, 0.375, -0.00005, 0.00005, 0.00015, 1e-300,
+            -1e-310, 9_007_199_254_740_991.0, 123.456_75, -359.999_95, 1e20, f64::NAN,
+            f64::INFINITY, f64::NEG_INFINITY, 5e-324,
+        ];
+        for _ in 0..20_000 {
+            let r = next();
+            values.push(f64::from_bits(r));
+            // Values of the size BVH and JSON files hold, and exact ties at 4 decimals.
+            values.push((r >> 11) as f64 / (1u64 << 53) as f64 * 720.0 - 360.0);
+            values.push(((r >> 40) as i64 - (1 << 23)) as f64 / 32768.0);
+        }
+        for x in values {
+            for decimals in [0, 1, 2, 4, 8, 9, 12] {
+                let (mut a, mut b) = (String::new(), String::new());
+                fixed(x, decimals, &mut a);
+                fixed_std(x, decimals, &mut b);
+                assert_eq!(a, b, "{x:e} with {decimals} decimals");
+            }
+        }
     }
 }
