@@ -11,32 +11,59 @@ use pirouette::physics::spring::{SpringModel, SpringSettings, settle};
 use pirouette::pose::Pose;
 use pirouette::skeleton::builtin;
 
-/// One frame of dragging the human's hand around a 5 cm circle in front of the chest (3 mm per
-/// frame, hips fixed), as a studio user does: the solve the viewport runs every frame.
+/// One frame of dragging the human's left hand (hips fixed), as a studio user does: the solve the
+/// viewport runs every frame. Three drags: a 2 cm circle just in front of the hand that the body
+/// follows (1 mm a frame), with and without joint limits (limits are on by default for the
+/// human), and a 5 cm circle at the arm's full stretch that is partly out of reach (3 mm a frame),
+/// where frames try shorter steps before the hand stops.
 fn spring_drag(c: &mut Criterion) {
     let model = builtin::load("human").unwrap();
     let s = &model.skeleton;
     let hand = s.find("left_hand").unwrap();
-    let centre = s.rest_positions()[hand.index()] + Vec3::new(0.0, 0.05, 0.15);
+    let rest_hand = s.rest_positions()[hand.index()];
     let mut group = c.benchmark_group("spring_drag");
-    for (label, limits) in [("human_update", false), ("human_update_with_limits", true)] {
+    let cases = [
+        (
+            "human_update",
+            false,
+            Vec3::new(-0.05, 0.0, 0.05),
+            0.02,
+            0.05,
+        ),
+        (
+            "human_update_with_limits",
+            true,
+            Vec3::new(-0.05, 0.0, 0.05),
+            0.02,
+            0.05,
+        ),
+        (
+            "human_out_of_reach_with_limits",
+            true,
+            Vec3::new(0.0, 0.05, 0.15),
+            0.05,
+            0.06,
+        ),
+    ];
+    for (label, limits, offset, radius, step_rad) in cases {
         let settings = SpringSettings {
             limits,
             ..SpringSettings::default()
         };
+        let centre = rest_hand + offset;
         let mut springs = SpringModel::new(s, &Pose::rest(s.len()), settings);
         springs.set_fixed(s.find("hips").unwrap(), true);
         settle(
             &mut springs,
             s,
-            &[(hand, centre + Vec3::new(0.05, 0.0, 0.0))],
+            &[(hand, centre + Vec3::new(radius, 0.0, 0.0))],
             500,
         );
         let mut angle = 0.0f32;
         group.bench_function(label, |b| {
             b.iter(|| {
-                angle += 0.06;
-                let target = centre + 0.05 * Vec3::new(angle.cos(), angle.sin(), 0.0);
+                angle += step_rad;
+                let target = centre + radius * Vec3::new(angle.cos(), angle.sin(), 0.0);
                 black_box(springs.drag(s, hand, target))
             })
         });

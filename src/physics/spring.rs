@@ -25,6 +25,14 @@ use crate::skeleton::{JointId, Skeleton};
 /// pose as within limits.
 pub const LIMIT_TOLERANCE_RAD: f32 = 0.01;
 
+/// Each frame relaxes until no spring is stretched beyond this share of `d_max` (or `N` more
+/// rounds): ending frames right at `d_max` lets the stretch of a long drag creep up until the body
+/// can no longer follow; the margin gives every frame room.
+pub const RELAX_GOAL: f32 = 0.6;
+
+/// Largest turn (radians) the limit projection gives one joint in one round.
+pub const MAX_LIMIT_CORRECTION_RAD: f32 = 0.05;
+
 /// How springs are relaxed in one round.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SpringSolver {
@@ -111,6 +119,8 @@ pub struct SpringModel {
     pinned_below: Vec<bool>,
     // Scratch, sized once.
     saved: Vec<Vec3>,
+    /// The least stretched candidate of an over-reaching frame.
+    best: Vec<Vec3>,
     sums: Vec<Vec3>,
     counts: Vec<u32>,
     pin_targets: Vec<(JointId, Vec3, Vec3)>,
@@ -159,6 +169,7 @@ impl SpringModel {
             pinned: vec![false; n],
             pinned_below: vec![false; n],
             saved: positions.clone(),
+            best: positions.clone(),
             sums: vec![Vec3::ZERO; n],
             counts,
             pin_targets: Vec::with_capacity(n),
@@ -247,36 +258,61 @@ impl SpringModel {
             reached = self.clamp_to_reach();
         }
         let d_max = self.settings.max_elongation;
-        let mut rounds = self.relax_toward(skeleton, 1.0);
+        let mut rounds = self.relax_toward(skeleton, 1.0, RELAX_GOAL * d_max);
         if self.settings.reach_limit
             && !self.pin_targets.is_empty()
             && self.max_elongation() > d_max
         {
-            // The body cannot follow this far this frame: try shorter steps along the same line.
-            let mut accepted = false;
-            for halving in 1..=3 {
-                let fraction = 0.5f32.powi(halving);
-                self.positions.copy_from_slice(&self.saved);
-                rounds += self.relax_toward(skeleton, fraction);
-                if self.max_elongation() <= d_max {
-                    reached *= fraction;
-                    accepted = true;
+            // The body cannot follow this far this frame: try shorter steps along the same line,
+            // then a step back, then holding the pins where they are. A frame never ends more
+            // stretched than it began (above `d_max`): of the candidates, the first within
+            // `max(d_max, stretch before)` is taken, else the least stretched one, so an
+            // out-of-reach target stops the joint instead of tearing the body.
+            let before = max_elongation(&self.springs, &self.saved);
+            let bound = d_max.max(before);
+            let mut best_elongation = self.max_elongation();
+            let mut best_reached = 1.0f32;
+            self.best.copy_from_slice(&self.positions);
+            let mut accepted = best_elongation <= bound;
+            let candidates = [0.5f32, 0.25, 0.125, -1.0, 0.0];
+            for &fraction in &candidates {
+                if accepted {
                     break;
+                }
+                self.positions.copy_from_slice(&self.saved);
+                let reached_here = if fraction < 0.0 {
+                    // Step back along the line, away from the target, and let the body catch up.
+                    let back = self.settings.max_step_m / 8.0;
+                    for k in 0..self.pin_targets.len() {
+                        let (_, from, to) = self.pin_targets[k];
+                        let away = (from - to).try_normalize().unwrap_or(Vec3::ZERO);
+                        self.pin_targets[k].2 = from + away * back;
+                    }
+                    rounds += self.relax_toward(skeleton, 1.0, 0.5 * d_max);
+                    0.0
+                } else {
+                    rounds += self.relax_toward(skeleton, fraction, 0.5 * d_max);
+                    fraction
+                };
+                let e = self.max_elongation();
+                if e <= bound {
+                    accepted = true;
+                    best_reached = reached_here;
+                } else if e < best_elongation {
+                    best_elongation = e;
+                    best_reached = reached_here;
+                    self.best.copy_from_slice(&self.positions);
                 }
             }
             if !accepted {
-                // Over-reached: step back along the line, away from the target, and let the body
-                // catch up; frame by frame the joint settles where the body can follow.
-                self.positions.copy_from_slice(&self.saved);
-                let back = self.settings.max_step_m / 8.0;
-                for k in 0..self.pin_targets.len() {
-                    let (_, from, to) = self.pin_targets[k];
-                    let away = (from - to).try_normalize().unwrap_or(Vec3::ZERO);
-                    self.pin_targets[k].2 = from + away * back;
+                self.positions.copy_from_slice(&self.best);
+                if best_elongation > before {
+                    // Every candidate stretched more than the frame began with: stay.
+                    self.positions.copy_from_slice(&self.saved);
+                    best_reached = 0.0;
                 }
-                rounds += self.relax_toward(skeleton, 1.0);
-                reached = 0.0;
             }
+            reached *= best_reached;
         }
         let max_move_m = self
             .positions
@@ -341,8 +377,9 @@ impl SpringModel {
     }
 
     /// Places pins at `fraction` of the way to their targets and relaxes: one round, then more
-    /// while a spring is over `d_max`, at most `N` more. Returns the rounds run.
-    fn relax_toward(&mut self, skeleton: &Skeleton, fraction: f32) -> u32 {
+    /// while a spring is stretched over `goal` (`d_max`, or half of it when a frame over-reached,
+    /// so the body regains room to follow), at most `N` more. Returns the rounds run.
+    fn relax_toward(&mut self, skeleton: &Skeleton, fraction: f32, goal: f32) -> u32 {
         self.predict(fraction);
         for &(joint, from, to) in &self.pin_targets {
             self.positions[joint.index()] = from.lerp(to, fraction);
@@ -356,7 +393,7 @@ impl SpringModel {
             rounds += 1;
             // Measured after the round: the stretch seen while sweeping lags the moves it made.
             let worst = self.max_elongation();
-            if worst <= self.settings.max_elongation || rounds > self.settings.elongation_rounds {
+            if worst <= goal || rounds > self.settings.elongation_rounds {
                 return rounds;
             }
         }
@@ -473,7 +510,15 @@ impl SpringModel {
             let parent_world = skeleton
                 .parent(id)
                 .map_or(Quat::IDENTITY, |p| self.world[p.index()]);
-            let new_local = Quat::from_scaled_axis(allowed);
+            // A bounded turn per round: a big correction at once would stretch the springs past
+            // what the next round can undo; over rounds and frames the joint comes into range.
+            let target_local = Quat::from_scaled_axis(allowed);
+            let angle = self.local[i].angle_between(target_local);
+            let new_local = if angle > MAX_LIMIT_CORRECTION_RAD {
+                self.local[i].slerp(target_local, MAX_LIMIT_CORRECTION_RAD / angle)
+            } else {
+                target_local
+            };
             let new_world = parent_world * new_local;
             let correction = new_world * self.world[i].inverse();
             let pivot = self.positions[i];

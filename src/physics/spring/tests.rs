@@ -312,3 +312,71 @@ fn positions_to_rotations_round_trip() {
         }
     }
 }
+
+/// A long drag around a circle partly out of reach (the hand at the arm's full stretch, hips
+/// fixed), limits on: measured before this test, the old over-reach rule took over-stretched
+/// frames and, after about 7000 frames, the body tore (springs 3300 % long, the hand 13 m from the
+/// target). Every frame must now end within `d_max`, and the hand must stay near its target.
+#[test]
+fn a_long_circular_drag_never_tears() {
+    let s = human();
+    let hand = id(&s, "left_hand");
+    let centre = s.rest_positions()[hand.index()] + Vec3::new(0.0, 0.05, 0.15);
+    let mut springs = SpringModel::new(&s, &Pose::rest(s.len()), SpringSettings::default());
+    springs.set_fixed(id(&s, "hips"), true);
+    settle(
+        &mut springs,
+        &s,
+        &[(hand, centre + Vec3::new(0.05, 0.0, 0.0))],
+        500,
+    );
+    let d_max = springs.settings().max_elongation;
+    let mut angle = 0.0f32;
+    let mut worst_off = 0.0f32;
+    for frame in 0..9000 {
+        angle += 0.06;
+        let target = centre + 0.05 * Vec3::new(angle.cos(), angle.sin(), 0.0);
+        let report = springs.drag(&s, hand, target);
+        assert!(
+            report.max_elongation <= d_max + 1e-5,
+            "frame {frame}: stretched {:.4}",
+            report.max_elongation
+        );
+        worst_off = worst_off.max(springs.positions()[hand.index()].distance(target));
+    }
+    assert!(
+        worst_off < 0.15,
+        "the hand strayed {worst_off:.3} m from its target"
+    );
+}
+
+/// A drag the body can follow (a 2 cm circle just in front of the hand, 1 mm a frame): the hand
+/// stays on its target frame after frame.
+#[test]
+fn a_reachable_circle_is_followed() {
+    let s = human();
+    let hand = id(&s, "left_hand");
+    let centre = s.rest_positions()[hand.index()] + Vec3::new(-0.05, 0.0, 0.05);
+    let mut springs = SpringModel::new(&s, &Pose::rest(s.len()), SpringSettings::default());
+    springs.set_fixed(id(&s, "hips"), true);
+    settle(
+        &mut springs,
+        &s,
+        &[(hand, centre + Vec3::new(0.02, 0.0, 0.0))],
+        500,
+    );
+    let mut angle = 0.0f32;
+    let mut total_off = 0.0f32;
+    let frames = 3000;
+    for _ in 0..frames {
+        angle += 0.05;
+        let target = centre + 0.02 * Vec3::new(angle.cos(), angle.sin(), 0.0);
+        springs.drag(&s, hand, target);
+        total_off += springs.positions()[hand.index()].distance(target);
+    }
+    let mean_off = total_off / frames as f32;
+    assert!(
+        mean_off < 0.002,
+        "the hand trailed its target by {mean_off:.4} m on average"
+    );
+}
