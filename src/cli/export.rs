@@ -22,6 +22,7 @@ use pirouette::audio::synth::{self, Synth};
 use pirouette::choreo::perform::{Interp, Performer, PerformerSettings};
 use pirouette::choreo::schedule::plan;
 use pirouette::choreo::timeline::Timeline;
+use pirouette::export::gltf::{self, BodyMesh};
 use pirouette::export::{self, bvh, json};
 use pirouette::midi;
 use pirouette::physics::wind::Wind;
@@ -82,6 +83,7 @@ enum Format {
     Bvh,
     Json,
     Wav,
+    Gltf,
 }
 
 fn format_of(path: &Path) -> anyhow::Result<Format> {
@@ -94,8 +96,9 @@ fn format_of(path: &Path) -> anyhow::Result<Format> {
         Some("bvh") => Ok(Format::Bvh),
         Some("json") => Ok(Format::Json),
         Some("wav") => Ok(Format::Wav),
+        Some("glb" | "gltf") => Ok(Format::Gltf),
         _ => bail!(
-            "{}: unknown export format; name the output `.bvh`, `.json` or `.wav`",
+            "{}: unknown export format; name the output `.bvh`, `.json`, `.glb`, `.gltf` or `.wav`",
             path.display()
         ),
     }
@@ -158,6 +161,11 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
     match format {
         Format::Bvh => bvh::save_bvh(&args.output, &recording)?,
         Format::Json => json::save_json(&args.output, &recording)?,
+        Format::Gltf => gltf::save_gltf(
+            &args.output,
+            &recording,
+            &BodyMesh::sticks(&recording.skeleton),
+        )?,
         Format::Wav => unreachable!("handled before the performance"),
     }
     println!(
@@ -170,6 +178,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
         match format {
             Format::Bvh => ", centimetres, rotations ZXY",
             Format::Json => ", metres",
+            Format::Gltf => ", metres, skinned body, one animation",
             Format::Wav => "",
         }
     );

@@ -119,6 +119,8 @@ pub struct EngineStats {
     pub time_us: AtomicU64,
     /// The clock epoch the engine is stepping in.
     pub epoch: AtomicU64,
+    /// Whether the engine thread got real-time scheduling (SCHED_FIFO), else raised priority.
+    pub realtime: AtomicBool,
 }
 
 /// A snapshot of [`EngineStats`].
@@ -138,6 +140,8 @@ pub struct StatsSnapshot {
     pub time_s: f64,
     /// Clock epoch.
     pub epoch: u64,
+    /// Whether the engine thread runs with real-time scheduling.
+    pub realtime: bool,
 }
 
 impl EngineStats {
@@ -151,6 +155,7 @@ impl EngineStats {
             max_step_us: self.max_step_ns.load(Ordering::Relaxed) as f64 / 1e3,
             time_s: self.time_us.load(Ordering::Relaxed) as f64 / 1e6,
             epoch: self.epoch.load(Ordering::Relaxed),
+            realtime: self.realtime.load(Ordering::Relaxed),
         }
     }
 }
@@ -473,6 +478,8 @@ struct RtLoop {
 
 impl RtLoop {
     fn run(mut self) {
+        let realtime = raise_priority();
+        self.stats.realtime.store(realtime, Ordering::Relaxed);
         self.publish_pose();
         loop {
             if self.shutdown.load(Ordering::Relaxed) {
@@ -482,9 +489,6 @@ impl RtLoop {
                 return;
             }
             let wait_s = self.step_due();
-            if self.pending.iter().any(Option::is_some) {
-                continue;
-            }
             // Sleep until the next step falls due (or a command wakes us).
             let wait = Duration::from_secs_f64(wait_s.clamp(20e-6, 2e-3));
             thread::park_timeout(wait);
@@ -669,6 +673,32 @@ impl RtLoop {
             .copy_from_slice(self.core.performer().positions());
         self.pose_in.publish();
     }
+}
+
+/// Asks for real-time scheduling for the calling thread (SCHED_FIFO, as audio threads get; it
+/// sleeps between steps, so it cannot starve the machine), else for the highest normal priority.
+/// Returns whether real-time scheduling was granted (it needs the privilege: root, rtkit limits).
+fn raise_priority() -> bool {
+    use thread_priority::{ThreadPriority, set_current_thread_priority};
+    #[cfg(target_os = "linux")]
+    {
+        use thread_priority::unix::{
+            RealtimeThreadSchedulePolicy, ThreadSchedulePolicy, set_thread_priority_and_policy,
+            thread_native_id,
+        };
+        if let Ok(value) = 50u8.try_into()
+            && set_thread_priority_and_policy(
+                thread_native_id(),
+                ThreadPriority::Crossplatform(value),
+                ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo),
+            )
+            .is_ok()
+        {
+            return true;
+        }
+    }
+    let _ = set_current_thread_priority(ThreadPriority::Max);
+    false
 }
 
 /// The service thread: seek checkpoints of the timeline, performers prepared for seeks and loop

@@ -9,6 +9,7 @@
 //! metres. Later: video and glTF.
 
 pub mod bvh;
+pub mod gltf;
 pub mod json;
 
 use std::path::{Path, PathBuf};
