@@ -26,6 +26,7 @@ use pirouette::export::gltf::{self, BodyMesh};
 use pirouette::export::{self, bvh, json};
 use pirouette::midi;
 use pirouette::physics::wind::Wind;
+use pirouette::skeleton::{builtin, gltf_import};
 
 use super::models::ModelArg;
 
@@ -129,7 +130,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
         })
         .unwrap_or_else(|| "human".to_owned());
     let model = ModelArg {
-        model: model_name,
+        model: model_name.clone(),
         user_dir: args.user_dir.clone(),
     }
     .load()?;
@@ -161,11 +162,17 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
     match format {
         Format::Bvh => bvh::save_bvh(&args.output, &recording)?,
         Format::Json => json::save_json(&args.output, &recording)?,
-        Format::Gltf => gltf::save_gltf(
-            &args.output,
-            &recording,
-            &BodyMesh::sticks(&recording.skeleton),
-        )?,
+        Format::Gltf => {
+            // An imported character keeps its own skinned mesh; built-in models get a body.
+            let path = Path::new(&model_name);
+            let mesh = if gltf_import::is_gltf_path(path) {
+                let human = builtin::load("human").expect("the human is built in");
+                gltf_import::load(path, &human)?.mesh
+            } else {
+                BodyMesh::sticks(&recording.skeleton)
+            };
+            gltf::save_gltf(&args.output, &recording, &mesh)?
+        }
         Format::Wav => unreachable!("handled before the performance"),
     }
     println!(

@@ -46,14 +46,22 @@ pub enum ResolveModelError {
     /// A model file that failed to load.
     #[error(transparent)]
     File(#[from] ModelFileError),
+    /// A glTF character that failed to import.
+    #[error(transparent)]
+    Import(#[from] super::gltf_import::ImportError),
 }
 
-/// Loads `name_or_path`: a built-in model's name, or the path of a model file (`.toml`).
+/// Loads `name_or_path`: a built-in model's name, the path of a model file (`.toml`), or a
+/// skinned glTF character (`.glb`, `.gltf`; see [`super::gltf_import`]).
 pub fn resolve(name_or_path: &str) -> Result<Model, ResolveModelError> {
     if let Some(model) = load(name_or_path) {
         return Ok(model);
     }
     let path = Path::new(name_or_path);
+    if super::gltf_import::is_gltf_path(path) {
+        let human = load("human").expect("the human is built in");
+        return Ok(super::gltf_import::load(path, &human)?.model);
+    }
     if path.extension().is_some() || path.exists() {
         return Ok(load_model_file(path)?);
     }

@@ -7,6 +7,7 @@
 //! bones from it to its children, expressed in its parent's frame (at rest every frame is the world's).
 
 pub mod builtin;
+pub mod gltf_import;
 pub mod limits;
 pub mod model_file;
 

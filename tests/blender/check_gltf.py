@@ -2,10 +2,11 @@
 body bound to the armature, the whole dance as the action. Not run by CI (it needs Blender):
 
     pirouette export SONG.mid -o /tmp/dance.glb
-    blender -b --python tests/blender/check_gltf.py -- /tmp/dance.glb [EXPECTED_JOINTS EXPECTED_FRAMES]
+    blender -b --python tests/blender/check_gltf.py -- /tmp/dance.glb [EXPECTED_JOINTS EXPECTED_SECONDS]
 
-Prints the armature's bone count, the mesh's skin, and the action's frame range, and exits with
-status 1 when they differ from the expected numbers given. Debian's Blender 3.4 glTF importer uses
+Prints the armature's bone count, the mesh's skin, and the action's frame range (Blender resamples
+to its scene rate), and exits with status 1 when the bones or the action's length in seconds (to
+a frame) differ from the expected numbers given. Debian's Blender 3.4 glTF importer uses
 `numpy.bool`, which numpy 1.24 removed, so it is aliased back first.
 """
 
@@ -19,7 +20,7 @@ if not hasattr(numpy, "bool"):
 
 argv = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
 if not argv:
-    print("usage: blender -b --python check_gltf.py -- DANCE.glb [JOINTS FRAMES]")
+    print("usage: blender -b --python check_gltf.py -- DANCE.glb [JOINTS SECONDS]")
     sys.exit(2)
 path = argv[0]
 
@@ -42,7 +43,9 @@ print(f"bones {bones}, skinned meshes {len(skinned)} ({sum(len(m.data.vertices) 
       f"fcurves {len(action.fcurves) if action else 0}")
 ok = action is not None and len(skinned) == 1
 if len(argv) >= 3:
-    want_bones, want_frames = int(argv[1]), int(argv[2])
-    ok = ok and bones == want_bones and round(end - start) + 1 >= want_frames - 1
+    want_bones, want_seconds = int(argv[1]), float(argv[2])
+    seconds = (end - start) / scene_fps
+    print(f"action lasts {seconds:.2f} s")
+    ok = ok and bones == want_bones and abs(seconds - want_seconds) <= 1.5 / scene_fps
 print("OK" if ok else "FAIL")
 sys.exit(0 if ok else 1)
