@@ -266,3 +266,28 @@ fn seeking_looping_and_pausing_keep_pose_and_sound_in_step() {
     assert_pose_matches_offline(&mut rig);
     rig.engine.stop();
 }
+
+/// An edited dance (here: another timeline) takes over where the song is, without a jump in the
+/// sound: same epoch, and from then on the pose is the new dance's.
+#[test]
+fn a_new_dance_takes_over_without_a_jump() {
+    let mut rig = rig();
+    rig.engine.play();
+    std::thread::sleep(Duration::from_millis(400));
+    let epoch = rig.engine.stats().epoch;
+    let mut edited = rig.timeline.clone();
+    for k in &mut edited.keyframes {
+        k.layers[0].extent = 0.5;
+    }
+    let performer = Performer::new(&rig.model, &edited, PerformerSettings::default()).unwrap();
+    rig.engine.load_performer(performer);
+    rig.timeline = edited;
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(rig.engine.stats().epoch, epoch, "no seek");
+    assert_eq!(rig.clock.read().epoch, epoch, "the sound did not jump");
+    in_step(&rig);
+    rig.engine.pause();
+    std::thread::sleep(Duration::from_millis(60));
+    assert_pose_matches_offline(&mut rig);
+    rig.engine.stop();
+}

@@ -77,14 +77,16 @@ pub enum Command {
     KeyMap(Box<KeyMap>),
     /// Loop `[a, b)` seconds (the service sends the loop-start performer), or no loop.
     SetLoop(Option<(f64, f64)>),
-    /// From the service: a performer at `time_s` for seek `epoch`.
+    /// From the service: a performer at `time_s` for seek `epoch` (a seek: the sound jumps
+    /// too), or with no epoch a new dance (edited timeline or model) taking over where the song
+    /// is, without a jump: the engine catches it up to the clock.
     Replace {
         /// The performer, already at `time_s`.
         performer: Box<Performer>,
         /// Song time it is at.
         time_s: f64,
-        /// The seek's epoch.
-        epoch: u64,
+        /// The seek's epoch, or `None` for a new dance in place.
+        epoch: Option<u64>,
     },
     /// From the service: the performer to swap in when the loop wraps.
     LoopStart(Box<Performer>, f64),
@@ -95,6 +97,7 @@ pub enum Command {
 /// What the engine hands the service thread.
 enum ServiceRequest {
     Seek(f64),
+    Load(Box<Performer>, f64),
     LoopStart(f64),
     DropPerformer(Box<Performer>),
     DropPose(Box<Pose>),
@@ -303,6 +306,7 @@ impl Engine {
             loop_start: None,
             pending: [None; PENDING_LOGS],
             lead_steps: 1,
+            catching_up: false,
             shutdown: Arc::clone(&shutdown),
         };
         let rt_handle = thread::Builder::new()
@@ -362,6 +366,16 @@ impl Engine {
     /// Jumps pose and sound to `time_s` (prepared off the real-time thread).
     pub fn seek(&self, time_s: f64) {
         let _ = self.service.try_send(ServiceRequest::Seek(time_s.max(0.0)));
+    }
+
+    /// Dances `performer` (an edited timeline, new dynamics, a new model's performer at time 0)
+    /// from where the song is now, without a jump in the sound. Prepared off the real-time
+    /// thread; of several sent quickly, the newest wins.
+    pub fn load_performer(&self, performer: Performer) {
+        let now_s = self.clock.read().position_s;
+        let _ = self
+            .service
+            .try_send(ServiceRequest::Load(Box::new(performer), now_s));
     }
 
     /// Loops `[a, b)` seconds, or stops looping.
@@ -473,6 +487,8 @@ struct RtLoop {
     loop_start: Option<(Box<Performer>, f64)>,
     pending: [Option<LogRecord>; PENDING_LOGS],
     lead_steps: u64,
+    /// A new dance was swapped in: the steps up to the clock are a catch-up, not late.
+    catching_up: bool,
     shutdown: Arc<AtomicBool>,
 }
 
@@ -573,9 +589,24 @@ impl RtLoop {
             } => {
                 let old = self.core.replace_performer(performer);
                 let _ = self.service.try_send(ServiceRequest::DropPerformer(old));
-                self.epoch = epoch;
-                self.transport.seek(&self.clock, time_s, epoch);
-                self.stats.epoch.store(epoch, Ordering::Relaxed);
+                match epoch {
+                    Some(epoch) => {
+                        self.epoch = epoch;
+                        self.transport.seek(&self.clock, time_s, epoch);
+                        self.stats.epoch.store(epoch, Ordering::Relaxed);
+                    }
+                    None => {
+                        // A new dance: the loop start must be prepared from it, and the steps
+                        // that catch it up to the clock are not late.
+                        self.catching_up = true;
+                        if let Some((p, _)) = self.loop_start.take() {
+                            let _ = self.service.try_send(ServiceRequest::DropPerformer(p));
+                        }
+                        if let Some((a, _)) = self.loop_range {
+                            let _ = self.service.try_send(ServiceRequest::LoopStart(a));
+                        }
+                    }
+                }
                 self.publish_pose();
             }
             Command::LoopStart(p, a) => {
@@ -638,7 +669,7 @@ impl RtLoop {
             // Due when the clock reached the step's start (one step of lead): late if more than
             // one period after that.
             let due_s = (k + 1 - self.lead_steps as i64) as f64 * period;
-            if position - due_s > period {
+            if position - due_s > period && !self.catching_up {
                 self.stats.late_steps.fetch_add(1, Ordering::Relaxed);
             }
             self.core.step();
@@ -649,6 +680,7 @@ impl RtLoop {
             k += 1;
             stepped = true;
         }
+        self.catching_up = false;
         if stepped {
             self.lead_steps = 1;
             self.stats
@@ -748,8 +780,53 @@ fn service_loop(
                 engine.send(Command::Replace {
                     performer,
                     time_s,
-                    epoch,
+                    epoch: Some(epoch),
                 });
+            }
+            Some(ServiceRequest::Load(mut fresh, mut resume_s)) => {
+                // Edits come in bursts (a slider dragged): only the newest counts.
+                let mut later = Vec::new();
+                while let Ok(r) = requests.try_recv() {
+                    match r {
+                        ServiceRequest::Load(p, t) => {
+                            fresh = p;
+                            resume_s = t;
+                        }
+                        other => later.push(other),
+                    }
+                }
+                fresh.rewind();
+                checkpoints.clear();
+                checkpoints.push((*fresh).clone());
+                builder = *fresh;
+                // Where the song is now (it went on while this was prepared).
+                let now_s = clock.read().position_s.max(resume_s);
+                let performer = prepare(&checkpoints, now_s);
+                let time_s = performer.time_s();
+                engine.send(Command::Replace {
+                    performer,
+                    time_s,
+                    epoch: None,
+                });
+                for r in later {
+                    match r {
+                        ServiceRequest::Seek(t) => {
+                            let performer = prepare(&checkpoints, t);
+                            let time_s = performer.time_s();
+                            engine.send(Command::Replace {
+                                performer,
+                                time_s,
+                                epoch: Some(clock.next_epoch()),
+                            });
+                        }
+                        ServiceRequest::LoopStart(a) => {
+                            let performer = prepare(&checkpoints, a);
+                            engine.send(Command::LoopStart(performer, a));
+                        }
+                        ServiceRequest::Shutdown => return,
+                        _ => {}
+                    }
+                }
             }
             Some(ServiceRequest::LoopStart(a)) => {
                 let performer = prepare(&checkpoints, a);
