@@ -9,7 +9,8 @@
 //! * [`physics`] — the massless spring model for drag posing, the elastic joint integrator, wind.
 //! * [`midi`] — MIDI files read into an owned, tempo-resolved [`midi::Score`].
 //! * [`choreo`] — mapping rules, the auto-choreographer and scheduler, the keyframe timeline.
-//! * [`export`] — the dance taken elsewhere (BVH, joint positions).
+//! * [`export`] — the dance taken elsewhere (BVH, joint positions, video).
+//! * [`render`] — wgpu bodies, camera and offscreen frames.
 //!
 //! Conventions, fixed once for the whole crate: right-handed coordinates, **Y up**, characters face
 //! **+Z** (their left is +X), lengths in **metres**, angles in **radians**, time in **seconds**.
@@ -40,4 +41,5 @@ pub mod fsutil;
 pub mod midi;
 pub mod physics;
 pub mod pose;
+pub mod render;
 pub mod skeleton;

@@ -114,35 +114,6 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
     if let Format::Wav = format {
         return export_wav(args, &score);
     }
-    let dance = args.dance.as_deref().map(Timeline::load).transpose()?;
-    let model_name = args
-        .model
-        .clone()
-        .or_else(|| {
-            dance
-                .as_ref()
-                .filter(|t| !t.model.is_empty())
-                .map(|t| t.model.clone())
-        })
-        .unwrap_or_else(|| "human".to_owned());
-    let model = ModelArg {
-        model: model_name,
-        user_dir: args.user_dir.clone(),
-    }
-    .load()?;
-    let (timeline, origin) = match (dance, &args.dance) {
-        (Some(timeline), Some(path)) => {
-            timeline
-                .check_postures(&model.pool)
-                .map_err(|m| anyhow::anyhow!("{}: {m}", path.display()))?;
-            (timeline, path.display().to_string())
-        }
-        _ => {
-            let (timeline, _rules) =
-                plan(&score, &model, Some(&args.song), args.mapping.as_deref())?;
-            (timeline, args.song.display().to_string())
-        }
-    };
     let settings = PerformerSettings {
         interp: match args.interp {
             InterpArg::Elastic => Interp::Elastic,
@@ -152,8 +123,17 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
         rate_hz: args.rate,
         ..PerformerSettings::default()
     };
-    let mut performer =
-        Performer::new(&model, &timeline, settings).with_context(|| origin.clone())?;
+    let mut performer = performer_for(
+        &score,
+        &DanceSource {
+            song: &args.song,
+            dance: args.dance.as_deref(),
+            mapping: args.mapping.as_deref(),
+            model: args.model.as_deref(),
+            user_dir: args.user_dir.as_deref(),
+        },
+        settings,
+    )?;
     let recording = export::record(&mut performer, args.fps, score.end_time_s());
     match format {
         Format::Bvh => bvh::save_bvh(&args.output, &recording)?,
@@ -176,8 +156,60 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Where a dance comes from, as `export` and `render` take it on the command line.
+pub(super) struct DanceSource<'a> {
+    /// The song.
+    pub song: &'a Path,
+    /// A keyframe timeline to dance instead of planning one.
+    pub dance: Option<&'a Path>,
+    /// Mapping rules to plan with.
+    pub mapping: Option<&'a Path>,
+    /// The model (default: the dance's, else `human`).
+    pub model: Option<&'a str>,
+    /// The user's posture folder.
+    pub user_dir: Option<&'a Path>,
+}
+
+/// The performer of a song's dance: `--dance`, else planned by the scheduler (`--mapping`, the
+/// song's own mapping, or the auto-choreographer), on `--model`.
+pub(super) fn performer_for(
+    score: &midi::Score,
+    source: &DanceSource<'_>,
+    settings: PerformerSettings,
+) -> anyhow::Result<Performer> {
+    let dance = source.dance.map(Timeline::load).transpose()?;
+    let model_name = source
+        .model
+        .map(str::to_owned)
+        .or_else(|| {
+            dance
+                .as_ref()
+                .filter(|t| !t.model.is_empty())
+                .map(|t| t.model.clone())
+        })
+        .unwrap_or_else(|| "human".to_owned());
+    let model = ModelArg {
+        model: model_name,
+        user_dir: source.user_dir.map(Path::to_owned),
+    }
+    .load()?;
+    let (timeline, origin) = match (dance, source.dance) {
+        (Some(timeline), Some(path)) => {
+            timeline
+                .check_postures(&model.pool)
+                .map_err(|m| anyhow::anyhow!("{}: {m}", path.display()))?;
+            (timeline, path.display().to_string())
+        }
+        _ => {
+            let (timeline, _rules) = plan(score, &model, Some(source.song), source.mapping)?;
+            (timeline, source.song.display().to_string())
+        }
+    };
+    Performer::new(&model, &timeline, settings).with_context(|| origin)
+}
+
 /// Sample rate of WAV exports, Hz.
-const WAV_RATE_HZ: u32 = 44_100;
+pub(super) const WAV_RATE_HZ: u32 = 44_100;
 
 fn export_wav(args: &ExportArgs, score: &midi::Score) -> anyhow::Result<()> {
     let bytes = std::fs::read(&args.song)

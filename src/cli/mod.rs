@@ -10,6 +10,7 @@ mod export;
 mod live;
 mod models;
 mod pose;
+mod render;
 mod score;
 mod tour;
 
@@ -43,6 +44,8 @@ pub enum Command {
     Choreograph(choreograph::ChoreographArgs),
     /// Perform a dance over a whole song and write it as BVH (centimetres) or joint positions (JSON).
     Export(export::ExportArgs),
+    /// Render the dance of a song as a video (MP4 with sound, GIF, or PNG frames).
+    Render(render::RenderArgs),
     /// Play postures live from a MIDI keyboard, over a song's dance or alone.
     Live(live::LiveArgs),
     /// Score a dance (BVH or JSON positions) against a song: beat alignment and RMS jerk.
@@ -72,6 +75,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Analyze(args)) => analyze::run(&args),
         Some(Command::Choreograph(args)) => choreograph::run(&args),
         Some(Command::Export(args)) => export::run(&args),
+        Some(Command::Render(args)) => render::run(&args),
         Some(Command::Score(args)) => score::run(&args),
         Some(Command::Live(args)) => live::run(&args),
     }

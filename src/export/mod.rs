@@ -6,10 +6,11 @@
 //! numbers with a fixed precision and saves through [`crate::fsutil::write_atomic`], so the same
 //! inputs give a byte-identical file and a crash never leaves half of one. Units: the library works
 //! in metres; BVH files are written in **centimetres** (what Blender and most tools expect), JSON in
-//! metres. Later: video and glTF.
+//! metres. [`video`] renders the dance offscreen into MP4, GIF or PNG frames. Later: glTF.
 
 pub mod bvh;
 pub mod json;
+pub mod video;
 
 use std::path::{Path, PathBuf};
 

@@ -1,0 +1,109 @@
+//! Video benchmark: `songs/calm_and_loud.mid` (59 s) danced by the human and filmed at 640×360,
+//! 30 fps, orbit camera — planning, the song synthesized to WAV, the dance performed at 1 kHz,
+//! every frame rendered offscreen (MSAA) and read back, and H.264 + AAC encoding by ffmpeg, to a
+//! finished MP4. What `pirouette render songs/calm_and_loud.mid --size 640x360 -o OUT.mp4` does.
+//!
+//! Run with `cargo bench --bench render` (needs a GPU adapter — lavapipe will do — and ffmpeg).
+//! Prints the time of each stage and the speed as a multiple of real time; the goal is ≥ 4× on
+//! a 2-core CPU with lavapipe. A plain timing harness: one run is 10–30 s, too long to repeat for
+//! criterion's statistics.
+
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+
+use glam::UVec2;
+use pirouette::audio::player::render_wav;
+use pirouette::audio::sequence::Sequence;
+use pirouette::audio::synth::Synth;
+use pirouette::choreo::perform::{Performer, PerformerSettings};
+use pirouette::choreo::schedule::plan;
+use pirouette::export::video::{self, FilmSettings, VideoWriter};
+use pirouette::midi;
+use pirouette::render::{CameraPreset, Offscreen};
+use pirouette::skeleton::builtin;
+
+fn main() {
+    // `cargo bench` passes `--bench`; a filter that does not name this bench skips it.
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
+    if !args.is_empty()
+        && !args
+            .iter()
+            .any(|a| "render_60s_640x360".contains(a.as_str()))
+    {
+        return;
+    }
+    if !video::ffmpeg_available() {
+        eprintln!("render bench: ffmpeg not found (apt-get install ffmpeg)");
+        std::process::exit(1);
+    }
+    let song = Path::new(env!("CARGO_MANIFEST_DIR")).join("songs/calm_and_loud.mid");
+    let size = UVec2::new(640, 360);
+    let fps = 30.0;
+    let dir = tempfile::tempdir().unwrap();
+    let output = dir.path().join("bench.mp4");
+
+    let start = Instant::now();
+    let score = midi::load_score(&song).unwrap();
+    let model = builtin::load("human").unwrap();
+    let (timeline, _) = plan(&score, &model, Some(&song), None).unwrap();
+    let mut performer = Performer::new(&model, &timeline, PerformerSettings::default()).unwrap();
+    let planned = start.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let mut target = Offscreen::new(&model.skeleton, size, false)
+        .unwrap_or_else(|e| panic!("render bench: {e}"));
+    let gpu_init = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let mut writer = VideoWriter::create(&output, size, fps, |wav| {
+        let bytes = std::fs::read(&song)?;
+        let sequence = Sequence::from_midi(&bytes, &score, &song);
+        let (synth, _) = Synth::best(None, 44_100);
+        render_wav(Arc::new(sequence), synth, 44_100, 2.0, wav).map(|_| ())
+    })
+    .unwrap();
+    let audio = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let duration_s = score.end_time_s();
+    let times = video::render_dance(
+        &mut performer,
+        duration_s,
+        FilmSettings {
+            fps,
+            camera: CameraPreset::Orbit,
+        },
+        &mut target,
+        &mut writer,
+        |_, _| {},
+    )
+    .unwrap();
+    let frames_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let path = writer.finish().unwrap();
+    let tail = t.elapsed().as_secs_f64();
+    let total = start.elapsed().as_secs_f64();
+    let bytes = std::fs::metadata(&path).unwrap().len();
+    let per_frame = |s: f64| 1e3 * s / times.frames as f64;
+    println!(
+        "render_60s_640x360: {duration_s:.1} s of song, {} frames at {fps} fps on {}",
+        times.frames,
+        target.adapter()
+    );
+    println!(
+        "  plan {planned:.2} s, GPU start {gpu_init:.2} s, audio {audio:.2} s, frames {frames_s:.2} s \
+         (perform {:.2} ms, render+read {:.2} ms, to ffmpeg {:.2} ms a frame), encoder tail {tail:.2} s",
+        per_frame(times.perform_s),
+        per_frame(times.render_s),
+        per_frame(times.write_s)
+    );
+    println!(
+        "  total {total:.2} s = {:.2}x real time (goal 4x); MP4 {:.1} MB",
+        duration_s / total,
+        bytes as f64 / 1e6
+    );
+}

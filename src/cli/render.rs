@@ -1,0 +1,217 @@
+//! `pirouette render SONG.mid [--model M] [--mapping F | --dance F] [--wind S] [--size WxH]
+//! [--fps N] [--camera orbit|front|side] [--joints] -o OUT.mp4|OUT.gif|DIR/`: performs the dance
+//! exactly as `export` does, renders every frame offscreen (wgpu; Mesa's lavapipe where there is
+//! no GPU), synthesizes the song with the playback synth, and writes an MP4 (H.264 + AAC through
+//! ffmpeg), a GIF, or PNG frames with `song.wav`.
+//!
+//! Touch this when `render` grows an option. The work is the library's
+//! ([`pirouette::export::video`]); this file parses, reports progress (a bar with ETA on stderr)
+//! and prints one line at the end.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anyhow::{Context, bail};
+use clap::{Args, ValueEnum};
+use glam::{UVec2, Vec3};
+
+use pirouette::audio::player::render_wav;
+use pirouette::audio::sequence::Sequence;
+use pirouette::audio::synth::{self, Synth};
+use pirouette::choreo::perform::{Interp, PerformerSettings};
+use pirouette::export::video::{self, FilmSettings, VideoFormat, VideoWriter};
+use pirouette::midi;
+use pirouette::physics::wind::Wind;
+use pirouette::render::{CameraPreset, Offscreen};
+
+use super::export::{DanceSource, InterpArg, WAV_RATE_HZ, performer_for};
+
+/// Camera presets on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum CameraArg {
+    /// Circling the model once every 24 s.
+    Orbit,
+    /// In front of the character.
+    Front,
+    /// At the character's left.
+    Side,
+}
+
+/// Arguments of `pirouette render`.
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    /// The song (`.mid` or `.rmi`); the video covers all of it.
+    pub song: PathBuf,
+    /// The keyframe timeline to dance (`DANCE.toml`) instead of planning one.
+    #[arg(long, value_name = "DANCE.toml", conflicts_with = "mapping")]
+    pub dance: Option<PathBuf>,
+    /// Mapping rules to plan the dance with (default: the song's own `NAME.map.toml`, else
+    /// auto-choreography).
+    #[arg(long, value_name = "FILE")]
+    pub mapping: Option<PathBuf>,
+    /// A built-in model or a model file (default: the dance's model, else `human`).
+    #[arg(long, value_name = "MODEL")]
+    pub model: Option<String>,
+    /// Folder of the user's posture pools (as for the other commands).
+    #[arg(long, value_name = "DIR")]
+    pub user_dir: Option<PathBuf>,
+    /// Image size, pixels (`WIDTHxHEIGHT`; even numbers for MP4).
+    #[arg(long, default_value = "1280x720", value_name = "WxH")]
+    pub size: String,
+    /// Frames per second.
+    #[arg(long, default_value_t = 30.0)]
+    pub fps: f64,
+    /// Where the camera is.
+    #[arg(long, value_enum, default_value_t = CameraArg::Orbit)]
+    pub camera: CameraArg,
+    /// Draw the joints as balls over the body.
+    #[arg(long)]
+    pub joints: bool,
+    /// Elastic dynamics or the linear baseline.
+    #[arg(long, value_enum, default_value_t = InterpArg::Elastic)]
+    pub interp: InterpArg,
+    /// Wind speed towards +X, m/s (gusty; 0 is calm).
+    #[arg(long, default_value_t = 0.0, value_name = "STRENGTH")]
+    pub wind: f32,
+    /// SoundFont for the sound (default: `$PIROUETTE_SOUNDFONT`, else the usual places, else the
+    /// built-in synth).
+    #[arg(long, value_name = "SF2")]
+    pub soundfont: Option<PathBuf>,
+    /// The video: `.mp4` (H.264 + AAC), `.gif`, or `DIR/` for PNG frames and `song.wav`.
+    #[arg(short = 'o', long = "output", value_name = "OUT")]
+    pub output: PathBuf,
+}
+
+/// Parses `WIDTHxHEIGHT`.
+fn parse_size(text: &str, format: VideoFormat) -> anyhow::Result<UVec2> {
+    let parsed = text
+        .split_once(['x', 'X'])
+        .and_then(|(w, h)| Some(UVec2::new(w.trim().parse().ok()?, h.trim().parse().ok()?)));
+    let Some(size) = parsed.filter(|s| s.x >= 16 && s.y >= 16 && s.x <= 8192 && s.y <= 8192) else {
+        bail!("--size {text}: give WIDTHxHEIGHT in pixels, each 16 to 8192 (e.g. 1280x720)");
+    };
+    if format == VideoFormat::Mp4 && (size.x % 2 != 0 || size.y % 2 != 0) {
+        bail!("--size {text}: H.264 needs even width and height (e.g. 1280x720)");
+    }
+    Ok(size)
+}
+
+/// Writes the song synthesized by the playback synth to `wav`; says which synth.
+fn write_song(
+    song: &Path,
+    score: &midi::Score,
+    soundfont: Option<&Path>,
+    wav: &Path,
+) -> std::io::Result<String> {
+    let bytes = std::fs::read(song)?;
+    let sequence = Sequence::from_midi(&bytes, score, song);
+    let (synth, which) = Synth::best(soundfont, WAV_RATE_HZ);
+    render_wav(Arc::new(sequence), synth, WAV_RATE_HZ, 2.0, wav)?;
+    Ok(which)
+}
+
+/// Runs `pirouette render`.
+pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
+    let Some(format) = VideoFormat::of(&args.output) else {
+        bail!(
+            "{}: unknown video format; name the output `.mp4`, `.gif` or `DIR/` (PNG frames)",
+            args.output.display()
+        );
+    };
+    let size = parse_size(&args.size, format)?;
+    if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 240.0) {
+        bail!("--fps {} must be between 0 and 240", args.fps);
+    }
+    if !(args.wind.is_finite() && args.wind >= 0.0) {
+        bail!("--wind {} must be a speed ≥ 0 (m/s)", args.wind);
+    }
+    if format != VideoFormat::Frames && !video::ffmpeg_available() {
+        bail!(
+            "{}: ffmpeg is needed for MP4 and GIF output and was not found ({}); install it \
+             (apt-get install ffmpeg) or write PNG frames with `-o DIR/`",
+            args.output.display(),
+            video::ffmpeg_command()
+        );
+    }
+    if let Some(sf) = &args.soundfont {
+        synth::load_soundfont(sf)?;
+    }
+    let score = midi::load_score(&args.song)?;
+    let settings = PerformerSettings {
+        interp: match args.interp {
+            InterpArg::Elastic => Interp::Elastic,
+            InterpArg::Linear => Interp::Linear,
+        },
+        wind: Wind::new(Vec3::X, args.wind, Wind::default().gustiness),
+        ..PerformerSettings::default()
+    };
+    let mut performer = performer_for(
+        &score,
+        &DanceSource {
+            song: &args.song,
+            dance: args.dance.as_deref(),
+            mapping: args.mapping.as_deref(),
+            model: args.model.as_deref(),
+            user_dir: args.user_dir.as_deref(),
+        },
+        settings,
+    )?;
+    let skeleton = performer.body().skeleton().clone();
+    let mut target = Offscreen::new(&skeleton, size, args.joints)
+        .with_context(|| args.output.display().to_string())?;
+    let mut synth_name = String::new();
+    let mut writer = VideoWriter::create(&args.output, size, args.fps, |wav| {
+        synth_name = write_song(&args.song, &score, args.soundfont.as_deref(), wav)?;
+        Ok(())
+    })?;
+    let duration_s = score.end_time_s();
+    let total = video::frame_count(duration_s, args.fps);
+    let bar = indicatif::ProgressBar::new(total);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:30}] {pos}/{len} frames, {per_sec}, ETA {eta}",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    bar.set_message(format!("rendering {}", args.output.display()));
+    let started = std::time::Instant::now();
+    let times = video::render_dance(
+        &mut performer,
+        duration_s,
+        FilmSettings {
+            fps: args.fps,
+            camera: match args.camera {
+                CameraArg::Orbit => CameraPreset::Orbit,
+                CameraArg::Front => CameraPreset::Front,
+                CameraArg::Side => CameraPreset::Side,
+            },
+        },
+        &mut target,
+        &mut writer,
+        |done, _| bar.set_position(done),
+    )?;
+    let path = writer.finish()?;
+    bar.finish_and_clear();
+    let wall_s = started.elapsed().as_secs_f64();
+    println!(
+        "wrote {}: {} frames {}x{} at {} fps ({:.2} s of song) in {:.1} s ({:.1}x real time; \
+         render {:.1} ms/frame on {}){}",
+        path.display(),
+        times.frames,
+        size.x,
+        size.y,
+        args.fps,
+        duration_s,
+        wall_s,
+        duration_s / wall_s.max(1e-9),
+        1e3 * times.render_s / times.frames.max(1) as f64,
+        target.adapter(),
+        if synth_name.is_empty() {
+            String::new()
+        } else {
+            format!(", sound: {synth_name}")
+        }
+    );
+    Ok(())
+}

@@ -1,0 +1,463 @@
+//! Video export: a performed dance rendered offscreen frame by frame and written as an MP4 (H.264 +
+//! AAC, through an `ffmpeg` subprocess fed raw RGBA on its standard input), a GIF (ffmpeg, with a
+//! palette made for the clip), or a folder of PNG frames with the song as a WAV.
+//!
+//! Touch this to add a video format or change encoder settings. Nothing is written under the final
+//! name until the end: an MP4 or GIF grows as `NAME.partial.EXT` and a frame folder as
+//! `DIR.partial/`, renamed when complete; an error (or a drop before [`VideoWriter::finish`])
+//! removes them. A process killed outright (Ctrl-C) may leave a `.partial` behind, never a half
+//! file under the final name. Limits: ffmpeg must be on `PATH` (or in `$PIROUETTE_FFMPEG`) for
+//! MP4 and GIF.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, Command, Stdio};
+
+use glam::UVec2;
+
+use crate::choreo::perform::Performer;
+use crate::render::{Camera, CameraPreset, Offscreen, ReadbackError, Scene};
+
+/// What a video output is, from its name.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum VideoFormat {
+    /// `.mp4`: H.264 (yuv420p) and AAC.
+    Mp4,
+    /// `.gif`: no sound.
+    Gif,
+    /// A folder (`DIR/`, or any path without an extension): `frame_00000.png`… and `song.wav`.
+    Frames,
+}
+
+impl VideoFormat {
+    /// The format a path names, if it names one.
+    pub fn of(path: &Path) -> Option<Self> {
+        let text = path.to_string_lossy();
+        if text.ends_with('/') || text.ends_with(std::path::MAIN_SEPARATOR) || path.is_dir() {
+            return Some(Self::Frames);
+        }
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("mp4") => Some(Self::Mp4),
+            Some("gif") => Some(Self::Gif),
+            None => Some(Self::Frames),
+            Some(_) => None,
+        }
+    }
+}
+
+/// What can go wrong writing a video.
+#[derive(Debug, thiserror::Error)]
+pub enum VideoError {
+    /// No ffmpeg to run.
+    #[error(
+        "{}: ffmpeg is needed for MP4 and GIF output and was not found ({ffmpeg}); install it \
+         (apt-get install ffmpeg) or write PNG frames with `-o DIR/`",
+        path.display()
+    )]
+    FfmpegMissing {
+        /// The output asked for.
+        path: PathBuf,
+        /// The command tried.
+        ffmpeg: String,
+    },
+    /// ffmpeg stopped with an error.
+    #[error("{}: ffmpeg failed ({status}): {log}", path.display())]
+    Ffmpeg {
+        /// The output asked for.
+        path: PathBuf,
+        /// Its exit status.
+        status: String,
+        /// The last line of what it said.
+        log: String,
+    },
+    /// A file or folder could not be written.
+    #[error("{}: {what}: {source}", path.display())]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// What was being done.
+        what: &'static str,
+        /// Why it failed.
+        source: std::io::Error,
+    },
+    /// A frame could not be encoded as PNG.
+    #[error("{}: cannot write PNG: {source}", path.display())]
+    Png {
+        /// The frame file.
+        path: PathBuf,
+        /// Why.
+        source: image::ImageError,
+    },
+    /// The output names no known format.
+    #[error("{}: unknown video format; name the output `.mp4`, `.gif` or `DIR/` (PNG frames)", path.display())]
+    UnknownFormat {
+        /// The output.
+        path: PathBuf,
+    },
+    /// A frame folder that already holds files.
+    #[error("{}: the folder exists and is not empty; remove it or choose another", path.display())]
+    FolderNotEmpty {
+        /// The folder.
+        path: PathBuf,
+    },
+    /// Reading a frame from the GPU failed.
+    #[error(transparent)]
+    Readback(#[from] ReadbackError),
+}
+
+/// Writes frames to a video file or a frame folder; see the module doc.
+pub struct VideoWriter {
+    format: VideoFormat,
+    output: PathBuf,
+    partial: PathBuf,
+    wav: Option<PathBuf>,
+    log: Option<PathBuf>,
+    size_px: UVec2,
+    ffmpeg: Option<(Child, Option<ChildStdin>)>,
+    frames: u64,
+    done: bool,
+}
+
+/// The `ffmpeg` to run: `$PIROUETTE_FFMPEG`, else `ffmpeg` on `PATH`.
+pub fn ffmpeg_command() -> String {
+    std::env::var("PIROUETTE_FFMPEG").unwrap_or_else(|_| "ffmpeg".to_owned())
+}
+
+/// Whether ffmpeg can be run.
+pub fn ffmpeg_available() -> bool {
+    Command::new(ffmpeg_command())
+        .arg("-version")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+fn sibling(path: &Path, suffix: &str) -> PathBuf {
+    let mut name = path
+        .file_stem()
+        .map(|s| s.to_os_string())
+        .unwrap_or_default();
+    name.push(suffix);
+    path.with_file_name(name)
+}
+
+impl VideoWriter {
+    /// Starts a video of `size_px` at `fps` at `output` (format from its name). Where the format
+    /// has sound, `write_audio` is called first with the WAV path to fill.
+    pub fn create(
+        output: &Path,
+        size_px: UVec2,
+        fps: f64,
+        write_audio: impl FnOnce(&Path) -> std::io::Result<()>,
+    ) -> Result<Self, VideoError> {
+        let format = VideoFormat::of(output).ok_or_else(|| VideoError::UnknownFormat {
+            path: output.to_owned(),
+        })?;
+        let io = |path: &Path, what| {
+            let path = path.to_owned();
+            move |source| VideoError::Io { path, what, source }
+        };
+        let mut writer = Self {
+            format,
+            output: output.to_owned(),
+            partial: PathBuf::new(),
+            wav: None,
+            log: None,
+            size_px,
+            ffmpeg: None,
+            frames: 0,
+            done: false,
+        };
+        match format {
+            VideoFormat::Frames => {
+                let dir = output.components().as_path().to_owned();
+                if dir.is_dir()
+                    && std::fs::read_dir(&dir)
+                        .map_err(io(&dir, "cannot read folder"))?
+                        .next()
+                        .is_some()
+                {
+                    return Err(VideoError::FolderNotEmpty { path: dir });
+                }
+                let name = dir
+                    .file_name()
+                    .map(|n| n.to_os_string())
+                    .unwrap_or_default();
+                let mut partial_name = name;
+                partial_name.push(".partial");
+                writer.partial = dir.with_file_name(partial_name);
+                writer.output = dir;
+                if writer.partial.exists() {
+                    std::fs::remove_dir_all(&writer.partial)
+                        .map_err(io(&writer.partial, "cannot remove an old partial folder"))?;
+                }
+                std::fs::create_dir_all(&writer.partial)
+                    .map_err(io(&writer.partial, "cannot create folder"))?;
+                let wav = writer.partial.join("song.wav");
+                write_audio(&wav).map_err(io(&wav, "cannot write the song"))?;
+            }
+            VideoFormat::Mp4 | VideoFormat::Gif => {
+                let ext = if format == VideoFormat::Mp4 {
+                    "mp4"
+                } else {
+                    "gif"
+                };
+                writer.partial = sibling(output, &format!(".partial.{ext}"));
+                let log = sibling(output, ".partial.log");
+                let ffmpeg = ffmpeg_command();
+                let mut command = Command::new(&ffmpeg);
+                command.args(["-y", "-hide_banner", "-loglevel", "error", "-nostats"]);
+                command.args(["-f", "rawvideo", "-pix_fmt", "rgba"]);
+                command.args(["-s", &format!("{}x{}", size_px.x, size_px.y)]);
+                command.args(["-r", &format!("{fps}"), "-i", "-"]);
+                if format == VideoFormat::Mp4 {
+                    let wav = sibling(output, ".partial.wav");
+                    write_audio(&wav).map_err(io(&wav, "cannot write the song"))?;
+                    command.arg("-i").arg(&wav);
+                    command.args(["-c:v", "libx264", "-preset", "veryfast", "-crf", "20"]);
+                    command.args(["-pix_fmt", "yuv420p", "-c:a", "aac", "-b:a", "160k"]);
+                    command.args(["-shortest", "-movflags", "+faststart"]);
+                    writer.wav = Some(wav);
+                } else {
+                    command.args([
+                        "-vf",
+                        "split[a][b];[a]palettegen=stats_mode=diff[p];[b][p]paletteuse=dither=bayer",
+                    ]);
+                }
+                command.arg(&writer.partial);
+                let log_file = std::fs::File::create(&log).map_err(io(&log, "cannot create"))?;
+                writer.log = Some(log);
+                command
+                    .stdin(Stdio::piped())
+                    .stdout(Stdio::null())
+                    .stderr(log_file);
+                let mut child = command.spawn().map_err(|e| {
+                    if e.kind() == std::io::ErrorKind::NotFound {
+                        VideoError::FfmpegMissing {
+                            path: output.to_owned(),
+                            ffmpeg: ffmpeg.clone(),
+                        }
+                    } else {
+                        VideoError::Io {
+                            path: PathBuf::from(&ffmpeg),
+                            what: "cannot start ffmpeg",
+                            source: e,
+                        }
+                    }
+                })?;
+                let stdin = child.stdin.take();
+                writer.ffmpeg = Some((child, stdin));
+            }
+        }
+        Ok(writer)
+    }
+
+    /// The format being written.
+    pub fn format(&self) -> VideoFormat {
+        self.format
+    }
+
+    /// Frames written so far.
+    pub fn frames(&self) -> u64 {
+        self.frames
+    }
+
+    /// Appends one frame: `size_px` RGBA pixels, rows top to bottom.
+    pub fn push(&mut self, rgba: &[u8]) -> Result<(), VideoError> {
+        debug_assert_eq!(rgba.len(), (self.size_px.x * self.size_px.y * 4) as usize);
+        match self.format {
+            VideoFormat::Frames => {
+                let path = self.partial.join(format!("frame_{:05}.png", self.frames));
+                image::save_buffer(
+                    &path,
+                    rgba,
+                    self.size_px.x,
+                    self.size_px.y,
+                    image::ExtendedColorType::Rgba8,
+                )
+                .map_err(|source| VideoError::Png { path, source })?;
+            }
+            VideoFormat::Mp4 | VideoFormat::Gif => {
+                let stdin = self
+                    .ffmpeg
+                    .as_mut()
+                    .and_then(|(_, s)| s.as_mut())
+                    .expect("ffmpeg runs until finish");
+                if let Err(e) = stdin.write_all(rgba) {
+                    return Err(if e.kind() == std::io::ErrorKind::BrokenPipe {
+                        self.ffmpeg_failure()
+                    } else {
+                        VideoError::Io {
+                            path: self.partial.clone(),
+                            what: "cannot send a frame to ffmpeg",
+                            source: e,
+                        }
+                    });
+                }
+            }
+        }
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Waits for ffmpeg and says why it failed.
+    fn ffmpeg_failure(&mut self) -> VideoError {
+        let status = self
+            .ffmpeg
+            .take()
+            .map(|(mut child, stdin)| {
+                drop(stdin);
+                child
+                    .wait()
+                    .map_or_else(|e| e.to_string(), |s| s.to_string())
+            })
+            .unwrap_or_default();
+        let log = self
+            .log
+            .as_ref()
+            .and_then(|l| std::fs::read_to_string(l).ok())
+            .and_then(|t| {
+                t.lines()
+                    .rev()
+                    .find(|l| !l.trim().is_empty())
+                    .map(str::to_owned)
+            })
+            .unwrap_or_else(|| "no message".to_owned());
+        VideoError::Ffmpeg {
+            path: self.output.clone(),
+            status,
+            log,
+        }
+    }
+
+    /// Completes the video and moves it to its final name.
+    pub fn finish(mut self) -> Result<PathBuf, VideoError> {
+        if let Some((mut child, stdin)) = self.ffmpeg.take() {
+            drop(stdin);
+            let status = child.wait().map_err(|source| VideoError::Io {
+                path: self.partial.clone(),
+                what: "cannot wait for ffmpeg",
+                source,
+            })?;
+            if !status.success() {
+                self.ffmpeg = Some((child, None));
+                return Err(self.ffmpeg_failure());
+            }
+        }
+        if self.format == VideoFormat::Frames && self.output.is_dir() {
+            // Checked empty at the start.
+            std::fs::remove_dir(&self.output).map_err(|source| VideoError::Io {
+                path: self.output.clone(),
+                what: "cannot replace the empty folder",
+                source,
+            })?;
+        }
+        std::fs::rename(&self.partial, &self.output).map_err(|source| VideoError::Io {
+            path: self.output.clone(),
+            what: "cannot move the finished video into place",
+            source,
+        })?;
+        self.done = true;
+        self.cleanup();
+        Ok(self.output.clone())
+    }
+
+    fn cleanup(&mut self) {
+        for path in [self.wav.take(), self.log.take()].into_iter().flatten() {
+            let _ = std::fs::remove_file(path);
+        }
+    }
+}
+
+impl Drop for VideoWriter {
+    fn drop(&mut self) {
+        if let Some((mut child, stdin)) = self.ffmpeg.take() {
+            drop(stdin);
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+        if !self.done {
+            let _ = if self.format == VideoFormat::Frames {
+                std::fs::remove_dir_all(&self.partial)
+            } else {
+                std::fs::remove_file(&self.partial)
+            };
+        }
+        self.cleanup();
+    }
+}
+
+/// How [`render_dance`] films.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FilmSettings {
+    /// Frames per second.
+    pub fps: f64,
+    /// Where the camera is.
+    pub camera: CameraPreset,
+}
+
+/// Time spent, for reports: seconds rendering (GPU and read-back), stepping the dance, and
+/// handing frames to the writer.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FilmTimes {
+    /// Frames written.
+    pub frames: u64,
+    /// Seconds stepping the performer.
+    pub perform_s: f64,
+    /// Seconds rendering and reading frames back.
+    pub render_s: f64,
+    /// Seconds writing frames (to ffmpeg's pipe or PNG files).
+    pub write_s: f64,
+}
+
+/// Number of frames filmed over `duration_s` at `fps`: one at time 0 and one every `1/fps`, as
+/// [`super::record`] samples.
+pub fn frame_count(duration_s: f64, fps: f64) -> u64 {
+    (duration_s.max(0.0) * fps + 1e-9).floor() as u64 + 1
+}
+
+/// Performs `performer` from time 0 to `duration_s`, renders every frame with `target` and
+/// writes it to `writer`; `progress` hears (frames done, frames in all) after each frame.
+pub fn render_dance(
+    performer: &mut Performer,
+    duration_s: f64,
+    settings: FilmSettings,
+    target: &mut Offscreen,
+    writer: &mut VideoWriter,
+    mut progress: impl FnMut(u64, u64),
+) -> Result<FilmTimes, VideoError> {
+    let total = frame_count(duration_s, settings.fps);
+    let skeleton = performer.body().skeleton().clone();
+    let floor_y_m = performer.settings().ground.map_or(0.0, |g| g.floor_y_m);
+    let mut times = FilmTimes::default();
+    performer.seek(0.0);
+    for f in 0..total {
+        let time_s = f as f64 / settings.fps;
+        let t0 = std::time::Instant::now();
+        performer.step_to(time_s);
+        let t1 = std::time::Instant::now();
+        let camera = Camera::preset(settings.camera, &skeleton, target.size_px(), time_s as f32);
+        let body = performer.body();
+        let scene = Scene {
+            positions: body.positions(),
+            rotations: body.world_rotations(),
+            floor_y_m,
+        };
+        let rgba = target.render(&scene, &camera)?;
+        let t2 = std::time::Instant::now();
+        writer.push(rgba)?;
+        let t3 = std::time::Instant::now();
+        times.perform_s += (t1 - t0).as_secs_f64();
+        times.render_s += (t2 - t1).as_secs_f64();
+        times.write_s += (t3 - t2).as_secs_f64();
+        times.frames += 1;
+        progress(f + 1, total);
+    }
+    Ok(times)
+}

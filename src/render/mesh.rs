@@ -1,0 +1,441 @@
+//! Procedural bodies: a skin built once per skeleton from its rest pose, skinned to the joints.
+//!
+//! Touch this to change how a model looks: which bones become what ([`PartKind`], decided per joint
+//! from its name and thickness by [`part_kind`]), their colours ([`palette`]) or tessellation.
+//! Every bone (parent → joint) becomes either a **capsule** — tapered, with spherical ends of the
+//! bone's radius at both joints, so that neighbouring capsules meet in a smooth ball whatever the
+//! joints' rotations (bodies, limbs, stems, branches, strands) — or a **blade**: a thin, slightly
+//! cupped, double-sided surface (petals and leaves). Capsules follow one joint rigidly; blade
+//! vertices blend between the bone's two joints, so a petal or leaf of several bones bends as one
+//! surface. Positions are world positions at rest; [`super::Renderer`] moves them with the bone
+//! matrices on the GPU. Limits: no self-intersection handling, one skin weight pair per vertex.
+
+use glam::{Quat, Vec3};
+
+use crate::skeleton::{JointId, Skeleton};
+
+/// What the bone from a joint's parent to the joint is drawn as.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum PartKind {
+    /// A tapered capsule: torsos, limbs, stems, trunks, strands, thorns.
+    Capsule,
+    /// A thin double-sided surface: petals and leaves.
+    Blade,
+}
+
+/// Thinnest bone drawn as a blade, metres: a petiole or a rachis below it stays a stalk.
+pub const MIN_BLADE_RADIUS_M: f32 = 0.01;
+
+/// How the bone into `id` is drawn: a blade where the joint is named like a petal or leaf
+/// (`petal`, `leaf`, `leaflet`, `sepal`, `frond`) and is at least [`MIN_BLADE_RADIUS_M`] wide, or
+/// where it continues a blade; else a capsule. The root has no bone (it is drawn as a ball).
+pub fn part_kind(skeleton: &Skeleton, id: JointId) -> PartKind {
+    let Some(parent) = skeleton.parent(id) else {
+        return PartKind::Capsule;
+    };
+    let joint = skeleton.joint(id);
+    if is_blade_name(&joint.name)
+        && (joint.radius_m >= MIN_BLADE_RADIUS_M || part_kind(skeleton, parent) == PartKind::Blade)
+    {
+        PartKind::Blade
+    } else {
+        PartKind::Capsule
+    }
+}
+
+fn is_blade_name(name: &str) -> bool {
+    ["petal", "leaf", "sepal", "frond"]
+        .iter()
+        .any(|w| name.contains(w))
+}
+
+/// Whether the model is a plant (its joints are named like stems, trunks and boughs).
+pub fn is_plant(skeleton: &Skeleton) -> bool {
+    skeleton.joints().iter().any(|j| {
+        ["stem", "trunk", "bough"]
+            .iter()
+            .any(|w| j.name.contains(w))
+    })
+}
+
+/// Linear RGB colour of the part ending at `id`, from the model's and the joint's names.
+pub fn palette(skeleton: &Skeleton, id: JointId) -> [f32; 3] {
+    let name = skeleton.joint(id).name.as_str();
+    let model = skeleton.name();
+    let has = |w: &str| name.contains(w);
+    if is_plant(skeleton) {
+        if has("petal") {
+            if model.contains("rose") {
+                [0.62, 0.03, 0.06]
+            } else {
+                [0.92, 0.80, 0.78]
+            }
+        } else if has("pistil") || has("stamen") {
+            [0.85, 0.50, 0.06]
+        } else if has("bud") || has("receptacle") {
+            if model.contains("rose") {
+                [0.45, 0.02, 0.05]
+            } else {
+                [0.25, 0.42, 0.10]
+            }
+        } else if has("thorn") {
+            [0.30, 0.10, 0.05]
+        } else if has("trunk") || has("bough") || has("crown") {
+            [0.22, 0.13, 0.07]
+        } else if has("strand") {
+            [0.30, 0.50, 0.12]
+        } else if has("leaf") {
+            [0.12, 0.38, 0.06]
+        } else {
+            [0.16, 0.36, 0.08]
+        }
+    } else if has("eye") {
+        [0.02, 0.02, 0.025]
+    } else if model.contains("quadruped") || model.contains("dog") {
+        if has("ear") || has("tail_tip") || has("snout") || has("toes") {
+            [0.20, 0.11, 0.06]
+        } else {
+            [0.55, 0.33, 0.16]
+        }
+    } else if model.contains("myriapod") {
+        if has("leg") || has("antenna") || has("mandible") {
+            [0.50, 0.28, 0.08]
+        } else {
+            [0.35, 0.08, 0.04]
+        }
+    } else {
+        // A mannequin: clear under coloured stage light, warm enough to read as a body.
+        [0.62, 0.52, 0.46]
+    }
+}
+
+/// One vertex of the skin, as the GPU reads it.
+#[repr(C)]
+#[derive(Copy, Clone, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct SkinVertex {
+    /// World position at rest, metres.
+    pub position: [f32; 3],
+    /// Unit normal at rest.
+    pub normal: [f32; 3],
+    /// Linear RGB colour and, in `w`, 1 for blades (lit from both sides, translucent) else 0.
+    pub color: [f32; 4],
+    /// The two joints whose bone matrices move this vertex.
+    pub joints: [u32; 2],
+    /// Weight of the second joint (the first has `1 - weight`).
+    pub weight: f32,
+}
+
+/// A skin for one skeleton: capsules (closed, drawn with back faces culled) and blades (open,
+/// drawn from both sides), sharing one vertex list.
+#[derive(Clone, Debug, Default)]
+pub struct BodyMesh {
+    /// Every vertex, world positions at rest.
+    pub vertices: Vec<SkinVertex>,
+    /// Triangles of the capsules (counter-clockwise seen from outside).
+    pub capsule_indices: Vec<u32>,
+    /// Triangles of the blades.
+    pub blade_indices: Vec<u32>,
+    /// Radius of the ball drawn at each joint (the thickest capsule end there), metres; 0 where
+    /// only blades meet.
+    pub joint_radii_m: Vec<f32>,
+    /// Per bone (indexed by its child joint): radius at its start and end, metres, for shadows;
+    /// 0 for the root and for blades.
+    pub bone_radii_m: Vec<[f32; 2]>,
+}
+
+impl BodyMesh {
+    /// Builds the skin of `skeleton` at rest.
+    pub fn new(skeleton: &Skeleton) -> Self {
+        let n = skeleton.len();
+        let rest = skeleton.rest_positions();
+        let mut mesh = Self {
+            joint_radii_m: vec![0.0; n],
+            bone_radii_m: vec![[0.0; 2]; n],
+            ..Self::default()
+        };
+        // The root: a ball of its radius.
+        let root = skeleton.root();
+        let root_r = skeleton.joint(root).radius_m.max(0.005);
+        let color = palette(skeleton, root);
+        mesh.capsule(rest[0], rest[0], root_r, root_r, root, color, Vec3::Y);
+        mesh.joint_radii_m[0] = root_r;
+        // Side directions of blades, propagated along each petal or leaf so that it does not twist.
+        let mut blade_side = vec![Vec3::ZERO; n];
+        for id in skeleton.ids().skip(1) {
+            let parent = skeleton.parent(id).expect("only the root has no parent");
+            let (a, b) = (rest[parent.index()], rest[id.index()]);
+            if (b - a).length() < 1e-6 {
+                continue;
+            }
+            let color = palette(skeleton, id);
+            match part_kind(skeleton, id) {
+                PartKind::Capsule => {
+                    let (r0, r1) = capsule_radii(skeleton, id);
+                    let reference = skeleton
+                        .parent(parent)
+                        .map_or(Vec3::Y, |g| a - rest[g.index()]);
+                    mesh.capsule(a, b, r0, r1, parent, color, reference);
+                    mesh.bone_radii_m[id.index()] = [r0, r1];
+                    let p = &mut mesh.joint_radii_m[parent.index()];
+                    *p = p.max(r0);
+                    let j = &mut mesh.joint_radii_m[id.index()];
+                    *j = j.max(r1);
+                }
+                PartKind::Blade => {
+                    let d = (b - a).normalize();
+                    let continues = part_kind(skeleton, parent) == PartKind::Blade
+                        && blade_side[parent.index()] != Vec3::ZERO;
+                    let side = if continues {
+                        let s = blade_side[parent.index()];
+                        (s - d * s.dot(d)).normalize_or(any_perpendicular(d))
+                    } else {
+                        let reference = skeleton
+                            .parent(parent)
+                            .map_or(Vec3::Y, |g| a - rest[g.index()]);
+                        side_of(d, reference)
+                    };
+                    blade_side[id.index()] = side;
+                    let w0 = if continues {
+                        skeleton.joint(parent).radius_m
+                    } else {
+                        0.3 * skeleton.joint(id).radius_m
+                    };
+                    let has_blade_child = skeleton
+                        .children(id)
+                        .iter()
+                        .any(|&c| part_kind(skeleton, c) == PartKind::Blade);
+                    // A tip's own rotation moves nothing the physics sees, so the last segment
+                    // follows its parent alone.
+                    let end_joint = if skeleton.children(id).is_empty() {
+                        parent
+                    } else {
+                        id
+                    };
+                    mesh.blade(
+                        a,
+                        b,
+                        side,
+                        w0,
+                        skeleton.joint(id).radius_m,
+                        !has_blade_child,
+                        [parent, end_joint],
+                        color,
+                    );
+                }
+            }
+        }
+        mesh
+    }
+
+    /// Lowest point of the skin below its lowest contact joint at rest, metres (≥ 0): how far the
+    /// floor is drawn below the physics floor so that feet stand on it rather than in it.
+    pub fn sole_m(&self, skeleton: &Skeleton) -> f32 {
+        skeleton
+            .contacts()
+            .map(|c| self.joint_radii_m[c.index()])
+            .fold(0.0, f32::max)
+    }
+
+    /// A tapered capsule from `a` (radius `r0`) to `b` (radius `r1`) following `joint` rigidly.
+    /// `reference` orients the seam (any direction not along the bone).
+    fn capsule(
+        &mut self,
+        a: Vec3,
+        b: Vec3,
+        r0: f32,
+        r1: f32,
+        joint: JointId,
+        color: [f32; 3],
+        reference: Vec3,
+    ) {
+        let axis = b - a;
+        let length = axis.length();
+        let d = if length > 1e-6 {
+            axis / length
+        } else {
+            Vec3::Y
+        };
+        let u = side_of(d, reference);
+        let w = d.cross(u);
+        let r_max = r0.max(r1);
+        let around = if r_max >= 0.04 {
+            20
+        } else if r_max >= 0.015 {
+            14
+        } else {
+            8
+        };
+        let cap_rings = if r_max >= 0.03 { 5 } else { 3 };
+        // Rings: (centre, radius, axial part of the normal).
+        let mut rings: Vec<(Vec3, f32, f32)> = Vec::new();
+        for k in 0..=cap_rings {
+            let theta = -std::f32::consts::FRAC_PI_2 * (1.0 - k as f32 / cap_rings as f32);
+            rings.push((a + d * r0 * theta.sin(), r0 * theta.cos(), theta.sin()));
+        }
+        for k in 0..=cap_rings {
+            let theta = std::f32::consts::FRAC_PI_2 * k as f32 / cap_rings as f32;
+            rings.push((b + d * r1 * theta.sin(), r1 * theta.cos(), theta.sin()));
+        }
+        let base = self.vertices.len() as u32;
+        let j = u32::from(joint.0);
+        for &(centre, radius, axial) in &rings {
+            let radial_scale = (1.0 - axial * axial).max(0.0).sqrt();
+            for s in 0..around {
+                let phi = std::f32::consts::TAU * s as f32 / around as f32;
+                let radial = u * phi.cos() + w * phi.sin();
+                let normal = (radial * radial_scale + d * axial).normalize_or(radial);
+                self.vertices.push(SkinVertex {
+                    position: (centre + radial * radius).to_array(),
+                    normal: normal.to_array(),
+                    color: [color[0], color[1], color[2], 0.0],
+                    joints: [j, j],
+                    weight: 0.0,
+                });
+            }
+        }
+        let around_u = around as u32;
+        for ring in 0..rings.len() as u32 - 1 {
+            for s in 0..around_u {
+                let i0 = base + ring * around_u + s;
+                let i1 = base + ring * around_u + (s + 1) % around_u;
+                let i2 = i0 + around_u;
+                let i3 = i1 + around_u;
+                // Rings go from a to b and around u → w: counter-clockwise seen from outside.
+                self.capsule_indices
+                    .extend_from_slice(&[i0, i1, i3, i0, i3, i2]);
+            }
+        }
+    }
+
+    /// A blade from `a` to `b`, `side` across it, half-width `w0` at `a` growing to `w1`; `tip`
+    /// closes it to a point at `b`. Vertices blend from `joints[0]` at `a` to `joints[1]` at `b`.
+    fn blade(
+        &mut self,
+        a: Vec3,
+        b: Vec3,
+        side: Vec3,
+        w0: f32,
+        w1: f32,
+        tip: bool,
+        joints: [JointId; 2],
+        color: [f32; 3],
+    ) {
+        const ALONG: u32 = 8;
+        const ACROSS: u32 = 6;
+        let d = b - a;
+        let normal = side.cross(d.normalize()).normalize();
+        // A shallow cup: edges lifted towards the normal, by a share of the width.
+        let cup = 0.35;
+        let base = self.vertices.len() as u32;
+        let start = self.vertices.len();
+        for i in 0..=ALONG {
+            let t = i as f32 / ALONG as f32;
+            let half_width = if tip {
+                let grow = smoothstep(0.0, 0.5, t);
+                let taper = if t < 0.5 {
+                    1.0
+                } else {
+                    (((t - 0.5) / 0.5) * std::f32::consts::FRAC_PI_2)
+                        .cos()
+                        .max(0.0)
+                        .powf(0.7)
+                };
+                (w0 + (w1 - w0) * grow) * taper
+            } else {
+                w0 + (w1 - w0) * t
+            };
+            for k in 0..=ACROSS {
+                let s = 2.0 * k as f32 / ACROSS as f32 - 1.0;
+                let p = a + d * t + side * (s * half_width) + normal * (cup * half_width * s * s);
+                self.vertices.push(SkinVertex {
+                    position: p.to_array(),
+                    normal: normal.to_array(),
+                    color: [color[0], color[1], color[2], 1.0],
+                    joints: [u32::from(joints[0].0), u32::from(joints[1].0)],
+                    weight: t,
+                });
+            }
+        }
+        let row = ACROSS + 1;
+        let first_index = self.blade_indices.len();
+        for i in 0..ALONG {
+            for k in 0..ACROSS {
+                let i0 = base + i * row + k;
+                let i1 = i0 + 1;
+                let i2 = i0 + row;
+                let i3 = i2 + 1;
+                self.blade_indices
+                    .extend_from_slice(&[i0, i1, i3, i0, i3, i2]);
+            }
+        }
+        // Smooth normals from the cupped surface, oriented like `normal`.
+        let mut acc = vec![Vec3::ZERO; self.vertices.len() - start];
+        for tri in self.blade_indices[first_index..].chunks_exact(3) {
+            let p: [Vec3; 3] =
+                std::array::from_fn(|k| Vec3::from(self.vertices[tri[k] as usize].position));
+            let n = (p[1] - p[0]).cross(p[2] - p[0]);
+            for &i in tri {
+                acc[(i - base) as usize] += n;
+            }
+        }
+        for (v, n) in self.vertices[start..].iter_mut().zip(acc) {
+            let n = if n.dot(normal) < 0.0 { -n } else { n };
+            v.normal = n.normalize_or(normal).to_array();
+        }
+    }
+}
+
+/// Start and end radius of the capsule into `id`: the joint's radius, tapering towards the mean
+/// radius of its children's bones (at most to 60 %); ends round off to 70 %, thorns to a point.
+pub fn capsule_radii(skeleton: &Skeleton, id: JointId) -> (f32, f32) {
+    let joint = skeleton.joint(id);
+    let r0 = joint.radius_m.max(0.002);
+    let children: Vec<f32> = skeleton
+        .children(id)
+        .iter()
+        .filter(|&&c| part_kind(skeleton, c) == PartKind::Capsule)
+        .map(|&c| skeleton.joint(c).radius_m)
+        .collect();
+    let r1 = if joint.name.contains("thorn") {
+        0.15 * r0
+    } else if children.is_empty() {
+        0.7 * r0
+    } else {
+        let mean = children.iter().sum::<f32>() / children.len() as f32;
+        mean.clamp(0.6 * r0, r0)
+    };
+    (r0, r1.max(0.0015))
+}
+
+/// A unit vector across `d`, perpendicular to `d` and to `reference` where they are not parallel.
+fn side_of(d: Vec3, reference: Vec3) -> Vec3 {
+    let s = d.cross(reference);
+    if s.length_squared() > 1e-6 * reference.length_squared().max(1e-12) {
+        s.normalize()
+    } else {
+        any_perpendicular(d)
+    }
+}
+
+fn any_perpendicular(d: Vec3) -> Vec3 {
+    let other = if d.x.abs() < 0.9 { Vec3::X } else { Vec3::Z };
+    d.cross(other).normalize()
+}
+
+fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
+    let t = ((x - e0) / (e1 - e0)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+/// Column-major bone matrices moving rest-pose skin to a pose: for joint `i`,
+/// `M_i = T(P_i) · R(W_i) · T(−P_rest_i)`, with `P` the world positions and `W` the world
+/// rotations of the pose.
+pub fn bone_matrices(rest: &[Vec3], positions: &[Vec3], rotations: &[Quat], out: &mut [[f32; 16]]) {
+    for i in 0..out.len() {
+        let m = glam::Mat4::from_rotation_translation(
+            rotations[i],
+            positions[i] - rotations[i] * rest[i],
+        );
+        out[i] = m.to_cols_array();
+    }
+}

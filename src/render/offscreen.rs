@@ -1,0 +1,301 @@
+//! Headless rendering: a GPU device of its own, an MSAA colour target resolved into a texture, and
+//! a read-back of every frame as tightly packed sRGB RGBA bytes (video export, snapshot tests).
+//!
+//! Touch this for anything about getting pixels off the GPU. It finds any adapter wgpu offers,
+//! a software one included (Mesa's lavapipe runs it on machines without a GPU); `WGPU_BACKEND`
+//! (`vulkan`, `gl`) and `WGPU_POWER_PREF` choose as usual. Limits: one frame in flight (the read
+//! waits for the GPU).
+
+use glam::UVec2;
+
+use super::camera::Camera;
+use super::renderer::{BACKGROUND, Renderer, RendererSettings, Scene};
+use crate::skeleton::Skeleton;
+
+/// Samples per pixel of the offscreen target (MSAA).
+pub const SAMPLE_COUNT: u32 = 4;
+/// Colour format of the offscreen target.
+pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+/// Depth format of the offscreen target.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// Why rendering could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderInitError {
+    /// wgpu found no adapter at all.
+    #[error(
+        "no GPU adapter found (wgpu: {0}); on a machine without a GPU install Mesa's software \
+         renderer: apt-get install libvulkan1 mesa-vulkan-drivers (or try WGPU_BACKEND=gl)"
+    )]
+    NoAdapter(String),
+    /// The adapter refused to make a device.
+    #[error("the GPU adapter `{adapter}` cannot make a device: {reason}")]
+    Device {
+        /// The adapter's name.
+        adapter: String,
+        /// wgpu's words.
+        reason: String,
+    },
+    /// A size of zero or beyond the adapter's largest texture.
+    #[error("image size {width}x{height} is not possible (each side 1 to {max} pixels)")]
+    BadSize {
+        /// Asked width, pixels.
+        width: u32,
+        /// Asked height, pixels.
+        height: u32,
+        /// The adapter's largest texture side.
+        max: u32,
+    },
+}
+
+/// Why a frame could not be read back.
+#[derive(Debug, thiserror::Error)]
+#[error("reading a frame back from the GPU failed: {0}")]
+pub struct ReadbackError(String);
+
+/// A GPU device with its queue and the adapter's name.
+pub struct Gpu {
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// Adapter name and backend, for the user (`llvmpipe (LLVM 15.0.6, 256 bits) on Vulkan`).
+    pub adapter: String,
+}
+
+impl Gpu {
+    /// Any adapter wgpu offers (honouring `WGPU_BACKEND` and `WGPU_POWER_PREF`) and a device on it.
+    pub fn new() -> Result<Self, RenderInitError> {
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::from_env().unwrap_or_default(),
+            ..Default::default()
+        }))
+        .map_err(|e| RenderInitError::NoAdapter(e.to_string()))?;
+        let info = adapter.get_info();
+        let name = format!("{} on {:?}", info.name, info.backend);
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("pirouette"),
+            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            ..Default::default()
+        }))
+        .map_err(|e| RenderInitError::Device {
+            adapter: name.clone(),
+            reason: e.to_string(),
+        })?;
+        Ok(Self {
+            device,
+            queue,
+            adapter: name,
+        })
+    }
+}
+
+/// Renders frames of one skeleton into memory.
+pub struct Offscreen {
+    gpu: Gpu,
+    renderer: Renderer,
+    size_px: UVec2,
+    msaa_view: wgpu::TextureView,
+    resolve: wgpu::Texture,
+    resolve_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    padded_row_bytes: u32,
+    pixels: Vec<u8>,
+}
+
+impl Offscreen {
+    /// A target of `size_px` for `skeleton` (joints drawn as balls if `show_joints`).
+    pub fn new(
+        skeleton: &Skeleton,
+        size_px: UVec2,
+        show_joints: bool,
+    ) -> Result<Self, RenderInitError> {
+        let gpu = Gpu::new()?;
+        let max = gpu.device.limits().max_texture_dimension_2d;
+        if size_px.x == 0 || size_px.y == 0 || size_px.x > max || size_px.y > max {
+            return Err(RenderInitError::BadSize {
+                width: size_px.x,
+                height: size_px.y,
+                max,
+            });
+        }
+        let device = &gpu.device;
+        let extent = wgpu::Extent3d {
+            width: size_px.x,
+            height: size_px.y,
+            depth_or_array_layers: 1,
+        };
+        let texture = |label, format, samples, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: extent,
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let msaa = texture(
+            "colour (MSAA)",
+            COLOR_FORMAT,
+            SAMPLE_COUNT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
+        let resolve = texture(
+            "colour",
+            COLOR_FORMAT,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
+        let depth = texture(
+            "depth",
+            DEPTH_FORMAT,
+            SAMPLE_COUNT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
+        let padded_row_bytes = (size_px.x * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("read-back"),
+            size: u64::from(padded_row_bytes) * u64::from(size_px.y),
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let renderer = Renderer::new(
+            device,
+            skeleton,
+            RendererSettings {
+                color_format: COLOR_FORMAT,
+                depth_format: DEPTH_FORMAT,
+                sample_count: SAMPLE_COUNT,
+                show_joints,
+            },
+        );
+        Ok(Self {
+            msaa_view: msaa.create_view(&Default::default()),
+            resolve_view: resolve.create_view(&Default::default()),
+            depth_view: depth.create_view(&Default::default()),
+            resolve,
+            readback,
+            padded_row_bytes,
+            pixels: vec![0; (size_px.x * size_px.y * 4) as usize],
+            size_px,
+            renderer,
+            gpu,
+        })
+    }
+
+    /// The adapter rendering, for the user.
+    pub fn adapter(&self) -> &str {
+        &self.gpu.adapter
+    }
+
+    /// Image size, pixels.
+    pub fn size_px(&self) -> UVec2 {
+        self.size_px
+    }
+
+    /// The renderer (for picking against the last frame).
+    pub fn renderer(&self) -> &Renderer {
+        &self.renderer
+    }
+
+    /// Renders `scene` from `camera` and returns the image: rows top to bottom, 4 bytes a pixel
+    /// (sRGB red, green, blue, alpha).
+    pub fn render(&mut self, scene: &Scene<'_>, camera: &Camera) -> Result<&[u8], ReadbackError> {
+        let mut camera = *camera;
+        camera.viewport_px = self.size_px;
+        self.renderer.prepare(&self.gpu.queue, scene, &camera);
+        let mut encoder = self
+            .gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
+        {
+            let bg = BACKGROUND.map(f64::from);
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("scene"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &self.msaa_view,
+                    depth_slice: None,
+                    resolve_target: Some(&self.resolve_view),
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: bg[0],
+                            g: bg[1],
+                            b: bg[2],
+                            a: 1.0,
+                        }),
+                        store: wgpu::StoreOp::Discard,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            self.renderer.paint(&mut pass);
+        }
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.resolve,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row_bytes),
+                    rows_per_image: Some(self.size_px.y),
+                },
+            },
+            wgpu::Extent3d {
+                width: self.size_px.x,
+                height: self.size_px.y,
+                depth_or_array_layers: 1,
+            },
+        );
+        self.gpu.queue.submit([encoder.finish()]);
+        let (sender, receiver) = std::sync::mpsc::channel();
+        self.readback
+            .map_async(wgpu::MapMode::Read, .., move |result| {
+                let _ = sender.send(result);
+            });
+        self.gpu
+            .device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| ReadbackError(e.to_string()))?;
+        receiver
+            .recv()
+            .map_err(|e| ReadbackError(e.to_string()))?
+            .map_err(|e| ReadbackError(e.to_string()))?;
+        {
+            let mapped = self
+                .readback
+                .get_mapped_range(..)
+                .map_err(|e| ReadbackError(e.to_string()))?;
+            let row = (self.size_px.x * 4) as usize;
+            for (y, out) in self.pixels.chunks_exact_mut(row).enumerate() {
+                let start = y * self.padded_row_bytes as usize;
+                out.copy_from_slice(&mapped[start..start + row]);
+            }
+        }
+        self.readback.unmap();
+        Ok(&self.pixels)
+    }
+}

@@ -1,0 +1,519 @@
+//! The renderer: pipelines and buffers for one skeleton's body, its joint balls and the ground;
+//! [`Renderer::prepare`] writes a pose and a camera into buffers, [`Renderer::paint`] records the
+//! draws into a render pass that someone else owns.
+//!
+//! Touch this to draw something new in the scene. It knows nothing about surfaces: the offscreen
+//! target ([`super::Offscreen`]) and, later, the studio's egui paint callback (whose
+//! `prepare`/`paint` split this mirrors) each bring their own pass, colour format, depth format and
+//! sample count. Every pipeline is created once in [`Renderer::new`]; per frame only buffers are
+//! written (bone matrices, shadow casters, joint balls, the frame uniform).
+
+use glam::{Quat, Vec3};
+use wgpu::util::DeviceExt;
+
+use super::camera::Camera;
+use super::mesh::{self, BodyMesh, PartKind, SkinVertex};
+use crate::skeleton::{JointId, Skeleton};
+
+/// What the renderer draws into.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RendererSettings {
+    /// Colour target format (an sRGB format: the shaders write linear colour).
+    pub color_format: wgpu::TextureFormat,
+    /// Depth target format.
+    pub depth_format: wgpu::TextureFormat,
+    /// Samples per pixel (1, or 4 for MSAA).
+    pub sample_count: u32,
+    /// Whether joints are drawn as balls over the body (for posing), not hidden inside it.
+    pub show_joints: bool,
+}
+
+/// The pose to draw: world joint positions and rotations (as [`crate::physics::Body`] gives them).
+#[derive(Clone, Copy, Debug)]
+pub struct Scene<'a> {
+    /// World position of every joint, metres.
+    pub positions: &'a [Vec3],
+    /// World rotation of every joint (identity at rest).
+    pub rotations: &'a [Quat],
+    /// Height of the physics floor, metres (the drawn floor lies a sole's thickness below it).
+    pub floor_y_m: f32,
+}
+
+/// Background colour (linear RGB): a dim blue-grey the ground fades into.
+pub const BACKGROUND: [f32; 3] = [0.055, 0.062, 0.078];
+
+/// Most shadow casters drawn (the bones nearest the floor).
+const MAX_CASTERS: usize = 64;
+
+#[repr(C)]
+#[derive(Copy, Clone, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+struct FrameUniform {
+    view_proj: [f32; 16],
+    eye: [f32; 4],
+    key_dir: [f32; 4],
+    fill_dir: [f32; 4],
+    rim_dir: [f32; 4],
+    ground: [f32; 4],
+    ground_centre: [f32; 4],
+    fog: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Copy, Clone, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+struct BallInstance {
+    centre_radius: [f32; 4],
+    color: [f32; 4],
+}
+
+/// Draws one skeleton's body; see the module doc.
+pub struct Renderer {
+    skeleton: Skeleton,
+    mesh: BodyMesh,
+    settings: RendererSettings,
+    skin_pipeline: wgpu::RenderPipeline,
+    blade_pipeline: wgpu::RenderPipeline,
+    ball_pipeline: wgpu::RenderPipeline,
+    ground_pipeline: wgpu::RenderPipeline,
+    bind_group: wgpu::BindGroup,
+    frame_buffer: wgpu::Buffer,
+    bone_buffer: wgpu::Buffer,
+    caster_buffer: wgpu::Buffer,
+    vertex_buffer: wgpu::Buffer,
+    capsule_index_buffer: wgpu::Buffer,
+    blade_index_buffer: wgpu::Buffer,
+    ball_vertex_buffer: wgpu::Buffer,
+    ball_index_buffer: wgpu::Buffer,
+    ball_index_count: u32,
+    ball_instance_buffer: wgpu::Buffer,
+    bones: Vec<[f32; 16]>,
+    casters: Vec<[f32; 4]>,
+    balls: Vec<BallInstance>,
+    positions: Vec<Vec3>,
+    ground_step_m: f32,
+    fade_radius_m: f32,
+}
+
+impl Renderer {
+    /// Builds the body of `skeleton` and every pipeline for `settings`.
+    pub fn new(device: &wgpu::Device, skeleton: &Skeleton, settings: RendererSettings) -> Self {
+        let mesh = BodyMesh::new(skeleton);
+        let n = skeleton.len();
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("pirouette shader"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
+        });
+        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame"),
+            size: std::mem::size_of::<FrameUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bone_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("bones"),
+            size: (n * 64) as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let caster_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("shadow casters"),
+            size: (MAX_CASTERS * 2 * 16) as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let storage = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("scene"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                storage(1),
+                storage(2),
+            ],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("scene"),
+            layout: &layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: frame_buffer.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: bone_buffer.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: caster_buffer.as_entire_binding(),
+                },
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("scene"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let skin_attributes = wgpu::vertex_attr_array![
+            0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Uint32x2, 4 => Float32
+        ];
+        let skin_layout = wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<SkinVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &skin_attributes,
+        };
+        let ball_vertex_attributes = wgpu::vertex_attr_array![0 => Float32x3];
+        let ball_instance_attributes = wgpu::vertex_attr_array![5 => Float32x4, 6 => Float32x4];
+        let ball_layouts = [
+            Some(wgpu::VertexBufferLayout {
+                array_stride: 12,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &ball_vertex_attributes,
+            }),
+            Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<BallInstance>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &ball_instance_attributes,
+            }),
+        ];
+        let skin_layouts = [Some(skin_layout)];
+        let pipeline = |label: &str,
+                        vs: &str,
+                        fs: &str,
+                        buffers: &[Option<wgpu::VertexBufferLayout<'_>>],
+                        cull: Option<wgpu::Face>,
+                        depth_compare: wgpu::CompareFunction| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &shader,
+                    entry_point: Some(vs),
+                    compilation_options: Default::default(),
+                    buffers,
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    front_face: wgpu::FrontFace::Ccw,
+                    cull_mode: cull,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: settings.depth_format,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(depth_compare),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: settings.sample_count,
+                    ..Default::default()
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &shader,
+                    entry_point: Some(fs),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: settings.color_format,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let less = wgpu::CompareFunction::Less;
+        let skin_pipeline = pipeline(
+            "capsules",
+            "vs_skin",
+            "fs_surface",
+            &skin_layouts,
+            Some(wgpu::Face::Back),
+            less,
+        );
+        let blade_pipeline = pipeline("blades", "vs_skin", "fs_surface", &skin_layouts, None, less);
+        // Joint balls for posing show through the body.
+        let ball_pipeline = pipeline(
+            "joint balls",
+            "vs_ball",
+            "fs_surface",
+            &ball_layouts,
+            Some(wgpu::Face::Back),
+            wgpu::CompareFunction::Always,
+        );
+        let ground_pipeline = pipeline("ground", "vs_ground", "fs_ground", &[], None, less);
+
+        let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("skin vertices"),
+            contents: bytemuck::cast_slice(&mesh.vertices),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let index_buffer = |label, indices: &[u32]| {
+            // A zero-sized buffer cannot be bound; an empty list gets one unused index.
+            let contents: &[u32] = if indices.is_empty() { &[0] } else { indices };
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytemuck::cast_slice(contents),
+                usage: wgpu::BufferUsages::INDEX,
+            })
+        };
+        let capsule_index_buffer = index_buffer("capsule indices", &mesh.capsule_indices);
+        let blade_index_buffer = index_buffer("blade indices", &mesh.blade_indices);
+        let (ball_vertices, ball_indices) = unit_ball(10, 6);
+        let ball_vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("ball vertices"),
+            contents: bytemuck::cast_slice(&ball_vertices),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let ball_index_buffer = index_buffer("ball indices", &ball_indices);
+        let ball_instance_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("ball instances"),
+            size: (n * std::mem::size_of::<BallInstance>()) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let size = skeleton.size_m().max(0.1);
+        Self {
+            skeleton: skeleton.clone(),
+            settings,
+            skin_pipeline,
+            blade_pipeline,
+            ball_pipeline,
+            ground_pipeline,
+            bind_group,
+            frame_buffer,
+            bone_buffer,
+            caster_buffer,
+            vertex_buffer,
+            capsule_index_buffer,
+            blade_index_buffer,
+            ball_vertex_buffer,
+            ball_index_buffer,
+            ball_index_count: ball_indices.len() as u32,
+            ball_instance_buffer,
+            bones: vec![[0.0; 16]; n],
+            casters: Vec::with_capacity(MAX_CASTERS * 2),
+            balls: Vec::with_capacity(n),
+            positions: skeleton.rest_positions().to_vec(),
+            ground_step_m: grid_step_m(size),
+            fade_radius_m: 2.5 * size + 1.0,
+            mesh,
+        }
+    }
+
+    /// The skeleton drawn.
+    pub fn skeleton(&self) -> &Skeleton {
+        &self.skeleton
+    }
+
+    /// The settings the pipelines were made for.
+    pub fn settings(&self) -> &RendererSettings {
+        &self.settings
+    }
+
+    /// The body's skin (as built at rest).
+    pub fn mesh(&self) -> &BodyMesh {
+        &self.mesh
+    }
+
+    /// Radius of the ball drawn (and picked) at each joint, metres.
+    pub fn joint_ball_radius_m(&self, id: JointId) -> f32 {
+        (0.45 * self.mesh.joint_radii_m[id.index()]).clamp(0.008, 0.03)
+    }
+
+    /// Writes `scene` seen by `camera` into the buffers [`Renderer::paint`] draws from.
+    ///
+    /// # Panics
+    /// If the scene's joint count is not the skeleton's.
+    pub fn prepare(&mut self, queue: &wgpu::Queue, scene: &Scene<'_>, camera: &Camera) {
+        let n = self.skeleton.len();
+        assert_eq!(scene.positions.len(), n, "one position per joint");
+        assert_eq!(scene.rotations.len(), n, "one rotation per joint");
+        self.positions.copy_from_slice(scene.positions);
+        mesh::bone_matrices(
+            self.skeleton.rest_positions(),
+            scene.positions,
+            scene.rotations,
+            &mut self.bones,
+        );
+        queue.write_buffer(&self.bone_buffer, 0, bytemuck::cast_slice(&self.bones));
+
+        let floor_y = scene.floor_y_m - self.mesh.sole_m(&self.skeleton);
+        self.write_casters(scene.positions, floor_y);
+        queue.write_buffer(&self.caster_buffer, 0, bytemuck::cast_slice(&self.casters));
+
+        if self.settings.show_joints {
+            self.balls.clear();
+            for id in self.skeleton.ids() {
+                let p = scene.positions[id.index()];
+                self.balls.push(BallInstance {
+                    centre_radius: [p.x, p.y, p.z, self.joint_ball_radius_m(id)],
+                    color: [0.95, 0.72, 0.20, 0.0],
+                });
+            }
+            queue.write_buffer(
+                &self.ball_instance_buffer,
+                0,
+                bytemuck::cast_slice(&self.balls),
+            );
+        }
+
+        let eye = camera.eye();
+        // Key from the camera's front-left and above, fill from its right, rim from behind.
+        let forward = (camera.target - eye).normalize_or(-Vec3::Z);
+        let right = forward.cross(Vec3::Y).normalize_or(Vec3::X);
+        let key = (-forward * 0.55 - right * 0.6 + Vec3::Y * 0.9).normalize();
+        let fill = (-forward * 0.7 + right * 0.8 + Vec3::Y * 0.2).normalize();
+        let rim = (forward * 0.9 + right * 0.25 + Vec3::Y * 0.6).normalize();
+        let centre = self.positions[0];
+        let uniform = FrameUniform {
+            view_proj: camera.view_projection().to_cols_array(),
+            eye: eye.extend(1.0).to_array(),
+            key_dir: key.extend(0.0).to_array(),
+            fill_dir: fill.extend(0.0).to_array(),
+            rim_dir: rim.extend(0.0).to_array(),
+            ground: [
+                floor_y,
+                self.ground_step_m,
+                self.fade_radius_m.max(1.5 * camera.distance_m),
+                (self.casters.len() / 2) as f32,
+            ],
+            ground_centre: [centre.x, floor_y, centre.z, 0.0],
+            fog: [BACKGROUND[0], BACKGROUND[1], BACKGROUND[2], 1.0],
+        };
+        queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniform));
+    }
+
+    /// The bones nearest the floor, as capsules, for the contact shadow.
+    fn write_casters(&mut self, positions: &[Vec3], floor_y: f32) {
+        self.casters.clear();
+        let mut candidates: Vec<(f32, [f32; 4], [f32; 4])> = Vec::new();
+        let root = self.skeleton.root();
+        let r_root = self.mesh.joint_radii_m[root.index()];
+        let p = positions[root.index()];
+        candidates.push((
+            p.y - r_root,
+            p.extend(r_root).to_array(),
+            p.extend(r_root).to_array(),
+        ));
+        for id in self.skeleton.ids().skip(1) {
+            let parent = self.skeleton.parent(id).expect("not the root");
+            let [r0, r1] = match mesh::part_kind(&self.skeleton, id) {
+                PartKind::Capsule => self.mesh.bone_radii_m[id.index()],
+                PartKind::Blade => {
+                    let r = 0.5 * self.skeleton.joint(id).radius_m;
+                    [r, r]
+                }
+            };
+            let (a, b) = (positions[parent.index()], positions[id.index()]);
+            let low = (a.y - r0).min(b.y - r1);
+            // Bones far above the floor (relative to their thickness) cast next to nothing.
+            if low - floor_y < 8.0 * r0.max(r1) + 0.05 {
+                candidates.push((low, a.extend(r0).to_array(), b.extend(r1).to_array()));
+            }
+        }
+        candidates.sort_by(|x, y| x.0.total_cmp(&y.0));
+        for (_, a, b) in candidates.into_iter().take(MAX_CASTERS) {
+            self.casters.push(a);
+            self.casters.push(b);
+        }
+        if self.casters.is_empty() {
+            self.casters.push([0.0; 4]);
+            self.casters.push([0.0; 4]);
+        }
+    }
+
+    /// Records the scene's draws (as last prepared) into `pass`, whose targets match the
+    /// [`RendererSettings`].
+    pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>) {
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.set_vertex_buffer(0, self.vertex_buffer.slice(..));
+        if !self.mesh.capsule_indices.is_empty() {
+            pass.set_pipeline(&self.skin_pipeline);
+            pass.set_index_buffer(
+                self.capsule_index_buffer.slice(..),
+                wgpu::IndexFormat::Uint32,
+            );
+            pass.draw_indexed(0..self.mesh.capsule_indices.len() as u32, 0, 0..1);
+        }
+        if !self.mesh.blade_indices.is_empty() {
+            pass.set_pipeline(&self.blade_pipeline);
+            pass.set_index_buffer(self.blade_index_buffer.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..self.mesh.blade_indices.len() as u32, 0, 0..1);
+        }
+        // The floor after the body, so the body hides it early (cheap on software rasterisers).
+        pass.set_pipeline(&self.ground_pipeline);
+        pass.draw(0..6, 0..1);
+        if self.settings.show_joints {
+            pass.set_pipeline(&self.ball_pipeline);
+            pass.set_vertex_buffer(0, self.ball_vertex_buffer.slice(..));
+            pass.set_vertex_buffer(1, self.ball_instance_buffer.slice(..));
+            pass.set_index_buffer(self.ball_index_buffer.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..self.ball_index_count, 0, 0..self.skeleton.len() as u32);
+        }
+    }
+
+    /// The joint under the pixel `cursor_px` in the last prepared pose (its drawn ball, at least
+    /// a couple of centimetres), nearest the camera.
+    pub fn pick(&self, camera: &Camera, cursor_px: glam::Vec2) -> Option<JointId> {
+        let radii: Vec<f32> = self
+            .skeleton
+            .ids()
+            .map(|id| self.joint_ball_radius_m(id))
+            .collect();
+        super::camera::pick(camera, cursor_px, &self.positions, &radii)
+    }
+}
+
+/// A grid step that gives a handful of lines across the model: 5 cm, 10, 25, 50 cm, 1 m…
+pub fn grid_step_m(size_m: f32) -> f32 {
+    let want = size_m / 4.0;
+    [0.05, 0.1, 0.25, 0.5, 1.0, 2.0, 5.0]
+        .into_iter()
+        .find(|&s| s >= want)
+        .unwrap_or(10.0)
+}
+
+/// A UV sphere of unit radius: positions (also its normals) and counter-clockwise triangles.
+fn unit_ball(around: u32, rings: u32) -> (Vec<[f32; 3]>, Vec<u32>) {
+    let mut vertices = Vec::new();
+    for r in 0..=rings {
+        let theta = std::f32::consts::PI * r as f32 / rings as f32;
+        for s in 0..around {
+            let phi = std::f32::consts::TAU * s as f32 / around as f32;
+            vertices.push([
+                theta.sin() * phi.cos(),
+                -theta.cos(),
+                theta.sin() * phi.sin(),
+            ]);
+        }
+    }
+    let mut indices = Vec::new();
+    for r in 0..rings {
+        for s in 0..around {
+            let i0 = r * around + s;
+            let i1 = r * around + (s + 1) % around;
+            let i2 = i0 + around;
+            let i3 = i1 + around;
+            indices.extend_from_slice(&[i0, i3, i1, i0, i2, i3]);
+        }
+    }
+    (vertices, indices)
+}

@@ -1,0 +1,170 @@
+// The renderer's shaders: skinned bodies (capsules and double-sided blades), joint balls, and the
+// ground with its grid and soft contact shadow. Touch this with `renderer.rs` (the `Frame` layout
+// there must match). Colours are linear; the target is sRGB.
+
+struct Frame {
+    view_proj: mat4x4<f32>,
+    eye: vec4<f32>,
+    // Unit directions towards the key, fill and rim lights (w unused).
+    key_dir: vec4<f32>,
+    fill_dir: vec4<f32>,
+    rim_dir: vec4<f32>,
+    // x: floor height (m), y: grid step (m), z: fade radius (m), w: number of shadow casters.
+    ground: vec4<f32>,
+    // xyz: the point the ground fades around, w unused.
+    ground_centre: vec4<f32>,
+    // rgb: the background (fog) colour.
+    fog: vec4<f32>,
+};
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<storage, read> bones: array<mat4x4<f32>>;
+// Shadow casters, two entries each: (start.xyz, start radius), (end.xyz, end radius).
+@group(0) @binding(2) var<storage, read> casters: array<vec4<f32>>;
+
+const KEY_COLOUR: vec3<f32> = vec3<f32>(1.00, 0.94, 0.84);
+const FILL_COLOUR: vec3<f32> = vec3<f32>(0.45, 0.55, 0.75);
+const RIM_COLOUR: vec3<f32> = vec3<f32>(0.90, 0.95, 1.00);
+const SKY: vec3<f32> = vec3<f32>(0.30, 0.34, 0.42);
+const BOUNCE: vec3<f32> = vec3<f32>(0.16, 0.14, 0.12);
+
+struct SurfaceOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) colour: vec4<f32>,
+};
+
+struct SkinIn {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) colour: vec4<f32>,
+    @location(3) joints: vec2<u32>,
+    @location(4) weight: f32,
+};
+
+@vertex
+fn vs_skin(v: SkinIn) -> SurfaceOut {
+    let m = bones[v.joints.x] * (1.0 - v.weight) + bones[v.joints.y] * v.weight;
+    let world = (m * vec4<f32>(v.position, 1.0)).xyz;
+    var out: SurfaceOut;
+    out.clip = frame.view_proj * vec4<f32>(world, 1.0);
+    out.world = world;
+    out.normal = (m * vec4<f32>(v.normal, 0.0)).xyz;
+    out.colour = v.colour;
+    return out;
+}
+
+struct BallIn {
+    @location(0) unit: vec3<f32>,
+    @location(5) centre_radius: vec4<f32>,
+    @location(6) colour: vec4<f32>,
+};
+
+@vertex
+fn vs_ball(v: BallIn) -> SurfaceOut {
+    let world = v.centre_radius.xyz + v.unit * v.centre_radius.w;
+    var out: SurfaceOut;
+    out.clip = frame.view_proj * vec4<f32>(world, 1.0);
+    out.world = world;
+    out.normal = v.unit;
+    out.colour = v.colour;
+    return out;
+}
+
+fn shade(p: vec3<f32>, n_in: vec3<f32>, albedo: vec3<f32>, blade: f32, front: bool) -> vec3<f32> {
+    var n = normalize(n_in);
+    if (!front) {
+        n = -n;
+    }
+    let v = normalize(frame.eye.xyz - p);
+    let k = frame.key_dir.xyz;
+    let key = max(dot(n, k), 0.0);
+    // Wrapped fill, so the shadow side keeps its shape.
+    let fill = max(dot(n, frame.fill_dir.xyz) * 0.6 + 0.4, 0.0);
+    let ambient = mix(BOUNCE, SKY, n.y * 0.5 + 0.5);
+    let facing = 1.0 - max(dot(n, v), 0.0);
+    let rim = pow(facing, 3.0) * max(dot(n, frame.rim_dir.xyz) + 0.35, 0.0);
+    let h = normalize(k + v);
+    let spec = pow(max(dot(n, h), 0.0), 40.0) * (0.25 - 0.15 * blade) * key;
+    // Petals and leaves let light through: lit from behind, they glow a little.
+    let through = blade * max(dot(-n, k), 0.0) * 0.45;
+    var c = albedo * (ambient + KEY_COLOUR * (key * 1.05 + through) + FILL_COLOUR * fill * 0.45);
+    c += RIM_COLOUR * rim * 0.55 + vec3<f32>(spec);
+    return c;
+}
+
+fn finish(c: vec3<f32>) -> vec4<f32> {
+    // Gentle filmic shoulder so highlights do not clip to white on video.
+    let mapped = c / (1.0 + 0.35 * c);
+    return vec4<f32>(mapped * 1.2, 1.0);
+}
+
+@fragment
+fn fs_surface(in: SurfaceOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    return finish(shade(in.world, in.normal, in.colour.rgb, in.colour.a, front));
+}
+
+struct GroundOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+};
+
+@vertex
+fn vs_ground(@builtin(vertex_index) i: u32) -> GroundOut {
+    // Two triangles covering the floor out to four fade radii around the centre.
+    var corners = array<vec2<f32>, 6>(
+        vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, 1.0), vec2<f32>(1.0, -1.0),
+        vec2<f32>(-1.0, -1.0), vec2<f32>(-1.0, 1.0), vec2<f32>(1.0, 1.0),
+    );
+    let c = corners[i] * frame.ground.z * 4.0;
+    let world = vec3<f32>(frame.ground_centre.x + c.x, frame.ground.x, frame.ground_centre.z + c.y);
+    var out: GroundOut;
+    out.clip = frame.view_proj * vec4<f32>(world, 1.0);
+    out.world = world;
+    return out;
+}
+
+// Occlusion of the sky above `p` by a ball at `c` of radius `r` (a sphere's ambient occlusion on
+// an upward plane: (r/d)² cos θ), softened so it stays finite at contact.
+fn ball_occlusion(p: vec3<f32>, c: vec3<f32>, r: f32) -> f32 {
+    let to = c - p;
+    let d2 = dot(to, to) + 0.25 * r * r;
+    let cos_t = max(to.y, 0.0) * inverseSqrt(d2);
+    return r * r / d2 * cos_t;
+}
+
+@fragment
+fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
+    let p = in.world;
+    // Grid: thin lines every step, stronger every five, antialiased by their screen width.
+    let grid_step = frame.ground.y;
+    let coord = p.xz / grid_step;
+    let g = abs(fract(coord - 0.5) - 0.5) / max(fwidth(coord), vec2<f32>(1e-4));
+    let minor = 1.0 - min(min(g.x, g.y), 1.0);
+    let coord5 = coord / 5.0;
+    let g5 = abs(fract(coord5 - 0.5) - 0.5) / max(fwidth(coord5), vec2<f32>(1e-4));
+    let major = 1.0 - min(min(g5.x, g5.y) * 0.6, 1.0);
+    var albedo = vec3<f32>(0.30, 0.30, 0.32);
+    albedo = mix(albedo, vec3<f32>(0.42, 0.43, 0.46), max(minor * 0.5, major * 0.9));
+    // Soft contact shadow: the sky each bone's capsule hides from this point of the floor.
+    var occlusion = 0.0;
+    let count = u32(frame.ground.w);
+    for (var i = 0u; i < count; i = i + 1u) {
+        let a = casters[2u * i];
+        let b = casters[2u * i + 1u];
+        let ab = b.xyz - a.xyz;
+        let t = clamp(dot(p - a.xyz, ab) / max(dot(ab, ab), 1e-8), 0.0, 1.0);
+        let c = a.xyz + ab * t;
+        let r = mix(a.w, b.w, t);
+        // A bone covers about twice a ball's worth of floor per radius of its length.
+        let stretch = 1.0 + min(length(ab) / max(r, 1e-4), 6.0) * 0.35;
+        occlusion += ball_occlusion(p, c, r) * stretch;
+    }
+    let shadow = 1.0 - 0.75 * clamp(occlusion, 0.0, 1.0);
+    let key = max(frame.key_dir.y, 0.0);
+    var c = albedo * (SKY * 0.9 + KEY_COLOUR * key * 0.75) * shadow;
+    let fade = smoothstep(frame.ground.z * 0.45, frame.ground.z, length(p.xz - frame.ground_centre.xz));
+    c = mix(finish(c).rgb, frame.fog.rgb, fade);
+    return vec4<f32>(c, 1.0);
+}

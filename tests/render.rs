@@ -1,0 +1,165 @@
+//! Snapshot tests of the renderer: a fixed pose seen by a fixed camera, rendered offscreen and
+//! compared with a stored image in `tests/data/snapshots/`, one per kind of body (a human of
+//! capsules, a lily of tubes and petals, a quadruped, a rose; the human again with joint balls).
+//!
+//! Tolerance: a pixel differs when one of its channels is more than 24 (of 255) off; at most
+//! 0.5 % of pixels may differ, and the mean absolute channel difference must stay under 1.0 —
+//! room for another rasteriser's rounding and edge coverage, not for a moved limb or a changed
+//! colour. Made on Mesa lavapipe (what CI installs); a machine without any adapter fails here with
+//! a message saying what to install. After a deliberate change of the look, rewrite the images
+//! with `PIROUETTE_UPDATE_SNAPSHOTS=1 cargo test --test render` and look at every one. A failing
+//! test writes what it saw to `target/snapshots/NAME.png`.
+
+use std::path::PathBuf;
+
+use glam::UVec2;
+use pirouette::pose::Layer;
+use pirouette::render::{Camera, Offscreen, PosedJoints};
+use pirouette::skeleton::builtin;
+
+const SIZE: UVec2 = UVec2::new(400, 300);
+/// A channel further off than this makes a pixel differ.
+const CHANNEL_TOLERANCE: u8 = 24;
+/// Share of pixels allowed to differ.
+const DIFFERING_SHARE: f64 = 0.005;
+/// Largest mean absolute channel difference.
+const MEAN_TOLERANCE: f64 = 1.0;
+
+fn snapshot(name: &str, model: &str, postures: &[(&str, f32)], yaw_deg: f32, joints: bool) {
+    let model = builtin::load(model).unwrap();
+    let skeleton = &model.skeleton;
+    let layers: Vec<Layer> = postures
+        .iter()
+        .map(|&(posture, extent)| Layer {
+            posture: posture.to_owned(),
+            extent,
+        })
+        .collect();
+    let pose = model.pool.mix(skeleton, &layers).unwrap();
+    let posed = PosedJoints::new(skeleton, &pose);
+    // Stand the pose on the floor, as grounding would.
+    let floor_y_m = skeleton
+        .contacts()
+        .map(|c| posed.positions[c.index()].y)
+        .fold(f32::INFINITY, f32::min);
+    let mut target = match Offscreen::new(skeleton, SIZE, joints) {
+        Ok(t) => t,
+        Err(e) => panic!("snapshot tests need a GPU adapter (CI installs lavapipe): {e}"),
+    };
+    let camera = Camera::framing(skeleton, SIZE, yaw_deg.to_radians());
+    let rgba = target
+        .render(&posed.scene(floor_y_m), &camera)
+        .unwrap()
+        .to_vec();
+    let stored = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/snapshots")
+        .join(format!("{name}.png"));
+    if std::env::var_os("PIROUETTE_UPDATE_SNAPSHOTS").is_some() {
+        std::fs::create_dir_all(stored.parent().unwrap()).unwrap();
+        image::save_buffer(
+            &stored,
+            &rgba,
+            SIZE.x,
+            SIZE.y,
+            image::ExtendedColorType::Rgba8,
+        )
+        .unwrap();
+        eprintln!("{name}: wrote {} on {}", stored.display(), target.adapter());
+        return;
+    }
+    let expected = image::open(&stored)
+        .unwrap_or_else(|e| {
+            panic!(
+                "{}: cannot read the stored snapshot ({e}); make it with \
+                 PIROUETTE_UPDATE_SNAPSHOTS=1",
+                stored.display()
+            )
+        })
+        .to_rgba8();
+    assert_eq!(expected.dimensions(), (SIZE.x, SIZE.y), "{name}: size");
+    let mut differing = 0usize;
+    let mut total_diff = 0u64;
+    for (a, b) in rgba.chunks_exact(4).zip(expected.as_raw().chunks_exact(4)) {
+        let d = (0..3).map(|c| a[c].abs_diff(b[c])).max().unwrap();
+        total_diff += (0..3).map(|c| u64::from(a[c].abs_diff(b[c]))).sum::<u64>();
+        if d > CHANNEL_TOLERANCE {
+            differing += 1;
+        }
+    }
+    let pixels = (SIZE.x * SIZE.y) as usize;
+    let share = differing as f64 / pixels as f64;
+    let mean = total_diff as f64 / (pixels * 3) as f64;
+    if share > DIFFERING_SHARE || mean > MEAN_TOLERANCE {
+        let out = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/snapshots");
+        std::fs::create_dir_all(&out).unwrap();
+        let seen = out.join(format!("{name}.png"));
+        image::save_buffer(
+            &seen,
+            &rgba,
+            SIZE.x,
+            SIZE.y,
+            image::ExtendedColorType::Rgba8,
+        )
+        .unwrap();
+        panic!(
+            "{name}: {:.2} % of pixels differ (allowed {:.2} %), mean difference {mean:.2} \
+             (allowed {MEAN_TOLERANCE}); rendered on {}; what was seen: {}",
+            100.0 * share,
+            100.0 * DIFFERING_SHARE,
+            target.adapter(),
+            seen.display()
+        );
+    }
+}
+
+/// The human, arms raised halfway and knees bent, seen three-quarter front.
+#[test]
+fn human_snapshot() {
+    snapshot(
+        "human",
+        "human",
+        &[
+            ("raise_arms", 0.6),
+            ("bend_knees", 0.5),
+            ("twist_torso", 0.4),
+        ],
+        30.0,
+        false,
+    );
+}
+
+/// The human in a star, from the front, with its joints drawn as balls for posing.
+#[test]
+fn human_joints_snapshot() {
+    snapshot("human_joints", "human", &[("star", 1.0)], 0.0, true);
+}
+
+/// The lily with open petals and raised leaves, three-quarter front.
+#[test]
+fn lily_snapshot() {
+    snapshot(
+        "lily",
+        "lily",
+        &[("petals_open", 1.0), ("leaves_up", 0.7), ("sway_left", 0.5)],
+        25.0,
+        false,
+    );
+}
+
+/// The dog in a play bow, from its left side and a little in front.
+#[test]
+fn quadruped_snapshot() {
+    snapshot(
+        "quadruped",
+        "quadruped",
+        &[("play_bow", 1.0), ("wag_left", 1.0)],
+        60.0,
+        false,
+    );
+}
+
+/// The rose in full bloom, three-quarter front.
+#[test]
+fn rose_snapshot() {
+    snapshot("rose", "rose", &[("full_bloom", 1.0)], 30.0, false);
+}
