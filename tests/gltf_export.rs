@@ -22,7 +22,10 @@ fn glb_animation_reproduces_the_recorded_positions() {
         let mut performer =
             Performer::new(&model, &timeline, PerformerSettings::default()).unwrap();
         let recording = record(&mut performer, 30.0, 8.0);
-        let glb = to_glb(&recording, &BodyMesh::sticks(&recording.skeleton));
+        let glb = to_glb(
+            &recording,
+            &BodyMesh::from_render(&pirouette::render::mesh::BodyMesh::new(&recording.skeleton)),
+        );
         let (doc, buffers, _) = gltf::import_slice(&glb).unwrap();
         let n = recording.joint_count();
         let frames = recording.frame_count();

@@ -17,7 +17,6 @@ use gltf::json;
 use gltf::json::validation::{Checked, USize64};
 
 use super::{ExportError, Recording};
-use crate::skeleton::Skeleton;
 
 /// A skinned triangle mesh in the bind (rest) pose, ready for export or the GPU.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -35,74 +34,39 @@ pub struct BodyMesh {
 }
 
 impl BodyMesh {
-    /// A simple body: an eight-sided tapered tube along every bone, rigidly bound to the bone's
-    /// parent joint (the joint whose rotation turns it), radius 12 % of the bone's length within
-    /// 0.6–5 cm.
-    pub fn sticks(skeleton: &Skeleton) -> Self {
-        let mut mesh = BodyMesh::default();
-        let rest = skeleton.rest_positions();
-        const SIDES: usize = 8;
-        for id in skeleton.ids().skip(1) {
-            let Some(parent) = skeleton.parent(id) else {
-                continue;
-            };
-            let (a, b) = (rest[parent.index()], rest[id.index()]);
-            let axis = b - a;
-            let len = axis.length();
-            if len < 1e-4 {
-                continue;
-            }
-            let dir = axis / len;
-            let r0 = (0.12 * len).clamp(0.006, 0.05);
-            let r1 = 0.7 * r0;
-            let side = dir.any_orthonormal_vector();
-            let up = dir.cross(side);
-            let base = mesh.positions.len() as u32;
-            for ring in 0..2 {
-                let (centre, r) = if ring == 0 { (a, r0) } else { (b, r1) };
-                for k in 0..SIDES {
-                    let t = k as f32 / SIDES as f32 * std::f32::consts::TAU;
-                    let n = side * t.cos() + up * t.sin();
-                    mesh.positions.push((centre + n * r).to_array());
-                    mesh.normals.push(n.to_array());
-                    mesh.joints.push([parent.0, 0, 0, 0]);
-                    mesh.weights.push([1.0, 0.0, 0.0, 0.0]);
-                }
-            }
-            for k in 0..SIDES as u32 {
-                let k1 = (k + 1) % SIDES as u32;
-                let (a0, a1, b0, b1) = (
-                    base + k,
-                    base + k1,
-                    base + SIDES as u32 + k,
-                    base + SIDES as u32 + k1,
-                );
-                mesh.indices.extend_from_slice(&[a0, a1, b1, a0, b1, b0]);
-            }
-            // Caps.
-            for (ring, flip) in [(0u32, true), (1u32, false)] {
-                let centre = if ring == 0 { a } else { b };
-                let c = mesh.positions.len() as u32;
-                let n = if flip { -dir } else { dir };
-                mesh.positions.push(centre.to_array());
-                mesh.normals.push(n.to_array());
-                mesh.joints.push([parent.0, 0, 0, 0]);
-                mesh.weights.push([1.0, 0.0, 0.0, 0.0]);
-                for k in 0..SIDES as u32 {
-                    let k1 = (k + 1) % SIDES as u32;
-                    let (p, q) = (
-                        base + ring * SIDES as u32 + k,
-                        base + ring * SIDES as u32 + k1,
-                    );
-                    if flip {
-                        mesh.indices.extend_from_slice(&[c, q, p]);
-                    } else {
-                        mesh.indices.extend_from_slice(&[c, p, q]);
-                    }
-                }
-            }
+    /// The renderer's procedural body (capsules and blades, two joints a vertex), for export.
+    pub fn from_render(mesh: &crate::render::mesh::BodyMesh) -> Self {
+        let v = &mesh.vertices;
+        let mut indices = mesh.capsule_indices.clone();
+        indices.extend_from_slice(&mesh.blade_indices);
+        Self {
+            positions: v.iter().map(|v| v.position).collect(),
+            normals: v
+                .iter()
+                .map(|v| {
+                    glam::Vec3::from_array(v.normal)
+                        .normalize_or(glam::Vec3::Y)
+                        .to_array()
+                })
+                .collect(),
+            joints: v.iter().map(|v| skin_slots(v).0).collect(),
+            weights: v.iter().map(|v| skin_slots(v).1).collect(),
+            indices,
         }
-        mesh
+    }
+}
+
+/// A render vertex's two joints as glTF's four slots: an unused slot (weight 0, or the same joint
+/// twice) names joint 0, as the validator requires.
+fn skin_slots(v: &crate::render::mesh::SkinVertex) -> ([u16; 4], [f32; 4]) {
+    let (a, b) = (v.joints[0] as u16, v.joints[1] as u16);
+    let w = v.weight.clamp(0.0, 1.0);
+    if a == b || w == 0.0 {
+        ([a, 0, 0, 0], [1.0, 0.0, 0.0, 0.0])
+    } else if w == 1.0 {
+        ([b, 0, 0, 0], [1.0, 0.0, 0.0, 0.0])
+    } else {
+        ([a, b, 0, 0], [1.0 - w, w, 0.0, 0.0])
     }
 }
 
