@@ -11,6 +11,13 @@
 //! `d_max` this frame is not forced: the dragged joint stops on the line towards it, as far as the
 //! body can follow.
 //!
+//! With limits on, each round ends by projecting every joint onto its range: a violating joint's
+//! subtree turns back about the joint, except that a subtree holding a pin turns only about the
+//! line to that pin (so the chain from a fixed joint to a dragged one is held too, without tearing
+//! it from its pins). Positions become rotations by swinging each bone onto its new direction and
+//! twisting to the least-squares fit of the children's spread, or, above a hinge, by the least
+//! turn that puts the hinge's bend within its slack.
+//!
 //! Solvers ([`SpringSolver`]): the paper's Jacobi sum reproduces its `h = 1` vibration with 1-hop
 //! springs but diverges once 2- and 3-hop springs are added, so the default projects springs one
 //! after another (Gauss–Seidel: both ends free move `h·ΔX` each, a lone free end `2h·ΔX`).
@@ -24,6 +31,11 @@ use crate::skeleton::{JointId, Skeleton};
 /// How far outside its range (radians) a joint may read while the spring model still counts the
 /// pose as within limits.
 pub const LIMIT_TOLERANCE_RAD: f32 = 0.01;
+
+/// [`SpringModel`]'s `pin_below` for a joint with no pinned joint below it.
+const NO_PIN: u32 = u32::MAX;
+/// [`SpringModel`]'s `pin_below` for a joint with two or more pinned joints below it.
+const MANY_PINS: u32 = u32::MAX - 1;
 
 /// Each frame relaxes until no spring is stretched beyond this share of `d_max` (or `N` more
 /// rounds): ending frames right at `d_max` lets the stretch of a long drag creep up until the body
@@ -115,8 +127,9 @@ pub struct SpringModel {
     positions: Vec<Vec3>,
     fixed: Vec<bool>,
     pinned: Vec<bool>,
-    /// Whether a joint's subtree (itself included) holds a pinned joint, this frame.
-    pinned_below: Vec<bool>,
+    /// The pinned joints strictly below each joint, this frame: [`NO_PIN`], [`MANY_PINS`], or the
+    /// index of the one.
+    pin_below: Vec<u32>,
     // Scratch, sized once.
     saved: Vec<Vec3>,
     /// The least stretched candidate of an over-reaching frame.
@@ -167,7 +180,7 @@ impl SpringModel {
             positions: positions.clone(),
             fixed: vec![false; n],
             pinned: vec![false; n],
-            pinned_below: vec![false; n],
+            pin_below: vec![NO_PIN; n],
             saved: positions.clone(),
             best: positions.clone(),
             sums: vec![Vec3::ZERO; n],
@@ -246,11 +259,21 @@ impl SpringModel {
                 self.pin_targets.push((joint, from, from + step));
             }
         }
-        self.pinned_below.copy_from_slice(&self.pinned);
+        self.pin_below.fill(NO_PIN);
         for id in skeleton.ids().skip(1).rev() {
-            if self.pinned_below[id.index()] {
-                let p = skeleton.parent(id).expect("non-root has a parent");
-                self.pinned_below[p.index()] = true;
+            let i = id.index();
+            let here = match (self.pinned[i], self.pin_below[i]) {
+                (false, below) => below,
+                (true, NO_PIN) => i as u32,
+                (true, _) => MANY_PINS,
+            };
+            if here != NO_PIN {
+                let p = skeleton.parent(id).expect("non-root has a parent").index();
+                self.pin_below[p] = if self.pin_below[p] == NO_PIN {
+                    here
+                } else {
+                    MANY_PINS
+                };
             }
         }
         let mut reached = 1.0f32;
@@ -484,7 +507,12 @@ impl SpringModel {
     }
 
     /// Projects every joint's local rotation (read off the positions) onto its limit, turning the
-    /// free joints of a violating joint's subtree back into range.
+    /// free joints of a violating joint's subtree back into range. A subtree holding one pinned
+    /// joint turns only about the line from the joint to that pin, which keeps the pin where it is
+    /// (and every distance inside the subtree): on the chain from a fixed joint to a dragged one
+    /// this is the swivel the springs leave free (an elbow about the shoulder–hand line, the chest
+    /// about the line to the hand), the very motion that drifts over a long drag. A subtree with
+    /// two or more pins is left alone.
     fn project_limits(&mut self, skeleton: &Skeleton) {
         self.solve_rotations(skeleton);
         for id in skeleton.ids() {
@@ -492,9 +520,8 @@ impl SpringModel {
             let Some(test) = &self.limit_tests[i] else {
                 continue;
             };
-            // Turning a subtree that holds a pinned joint would tear it from the pin; such joints
-            // keep their range when the positions become rotations ([`SpringModel::to_pose`]).
-            if self.pinned_below[i] {
+            let below = self.pin_below[i];
+            if below == MANY_PINS {
                 continue;
             }
             // Most joints are inside their range: the quaternion test needs no trigonometry.
@@ -510,33 +537,43 @@ impl SpringModel {
             let parent_world = skeleton
                 .parent(id)
                 .map_or(Quat::IDENTITY, |p| self.world[p.index()]);
+            let pivot = self.positions[i];
+            // The whole turn, as a world rotation about the joint.
+            let full = (parent_world * Quat::from_scaled_axis(allowed)) * self.world[i].inverse();
+            let mut turn = rotation_vector(full);
+            if below != NO_PIN {
+                let Some(line) = (self.positions[below as usize] - pivot).try_normalize() else {
+                    continue;
+                };
+                turn = line * turn.dot(line);
+            }
             // A bounded turn per round: a big correction at once would stretch the springs past
             // what the next round can undo; over rounds and frames the joint comes into range.
-            let target_local = Quat::from_scaled_axis(allowed);
-            let angle = self.local[i].angle_between(target_local);
-            let new_local = if angle > MAX_LIMIT_CORRECTION_RAD {
-                self.local[i].slerp(target_local, MAX_LIMIT_CORRECTION_RAD / angle)
-            } else {
-                target_local
-            };
-            let new_world = parent_world * new_local;
-            let correction = new_world * self.world[i].inverse();
-            let pivot = self.positions[i];
-            // Rotate the subtree (descendants follow parents-first, so a contiguous scan from `i`
-            // over joints deeper than `i` until the depth falls back covers it).
-            let depth = skeleton.depth(id);
-            for j in i + 1..skeleton.len() {
-                if skeleton.depth(JointId(j as u16)) <= depth {
-                    break;
-                }
-                if !self.pinned[j] {
-                    self.positions[j] = pivot + correction * (self.positions[j] - pivot);
-                }
-                self.world[j] = correction * self.world[j];
-            }
-            self.world[i] = new_world;
-            self.local[i] = new_local;
+            let correction =
+                Quat::from_scaled_axis(turn.clamp_length_max(MAX_LIMIT_CORRECTION_RAD));
+            self.turn_subtree(skeleton, id, correction);
+            self.local[i] = (parent_world.inverse() * self.world[i]).normalize();
         }
+    }
+
+    /// Turns the subtree of `id` by the world rotation `correction` about the joint: its free
+    /// descendants move, and the rotations of the joint and its descendants turn with them.
+    fn turn_subtree(&mut self, skeleton: &Skeleton, id: JointId, correction: Quat) {
+        let i = id.index();
+        let pivot = self.positions[i];
+        // Descendants follow parents-first, so a contiguous scan from `i` over joints deeper than
+        // `i` until the depth falls back covers the subtree.
+        let depth = skeleton.depth(id);
+        for j in i + 1..skeleton.len() {
+            if skeleton.depth(JointId(j as u16)) <= depth {
+                break;
+            }
+            if !self.pinned[j] {
+                self.positions[j] = pivot + correction * (self.positions[j] - pivot);
+            }
+            self.world[j] = correction * self.world[j];
+        }
+        self.world[i] = (correction * self.world[i]).normalize();
     }
 
     /// Reads local rotations off the current positions (eq. 9–11), top-down: each joint's swing
@@ -602,10 +639,12 @@ impl SpringModel {
 }
 
 /// A joint with one child has no spread to read its twist from; when that child is a hinge (a
-/// knee under a thigh, an elbow under an upper arm), the twist that puts the child's bend in its
-/// hinge plane is the natural one, so the joint turns about its bone `axis` until the hinge axis
-/// (carried by `world`) is perpendicular to the child's unbent and actual bone directions. One-way hinges choose the side their range
-/// allows; two-way hinges the smaller turn. A straight child leaves the twist as it was.
+/// knee under a thigh, an elbow under an upper arm), the child's bend must lie near the hinge's
+/// plane, so the joint turns about its bone `axis` by the smallest angle that brings the bend
+/// within the hinge's slack (`swing_max_rad` off the plane) on the side its range allows (two-way
+/// hinges either side). A bend within the slack needs no turn, so a nearly straight child (whose
+/// bend plane is noise) leaves the twist as it was; a bend far beyond it turns the hinge axis
+/// nearly onto the bend's.
 fn twist_for_hinge(
     skeleton: &Skeleton,
     child: JointId,
@@ -613,7 +652,10 @@ fn twist_for_hinge(
     axis: Vec3,
     world: Quat,
 ) -> Quat {
-    let Some(hinge) = skeleton.joint(child).limit.and_then(|l| l.hinge) else {
+    let Some(limit) = skeleton.joint(child).limit else {
+        return world;
+    };
+    let Some(hinge) = limit.hinge else {
         return world;
     };
     let grandchildren = skeleton.children(child);
@@ -628,11 +670,13 @@ fn twist_for_hinge(
     // The child's bone where it would point unbent, under this joint's rotation.
     let unbent = world * skeleton.bone_axis(child);
     let normal = unbent.cross(bone);
-    if normal.length() < 0.035 * bone.length() {
-        // Bent less than 2°: nothing to align.
+    let sin_bend = normal.length();
+    let bend = sin_bend.atan2(unbent.dot(bone));
+    if bend <= limit.swing_max_rad.max(0.035) {
+        // Within the slack (or bent less than 2°): any bend plane is allowed.
         return world;
     }
-    let target = normal.normalize();
+    let target = normal / sin_bend;
     let current = world * hinge.axis;
     let Some(current) = (current - axis * current.dot(axis)).try_normalize() else {
         return world;
@@ -648,11 +692,18 @@ fn twist_for_hinge(
     if flip {
         angle -= std::f32::consts::PI.copysign(angle);
     }
-    Quat::from_axis_angle(axis, angle) * world
+    // The bend may lie this far off the hinge axis: its off-plane part stays within the slack.
+    let spare = (limit.swing_max_rad / bend).min(1.0).asin();
+    let turn = angle - angle.clamp(-spare, spare);
+    Quat::from_axis_angle(axis, turn) * world
 }
 
 /// Turns `world` about the bone direction `axis` so that its children's spread best matches their
-/// positions: the child farthest off the axis sets the angle (eq. 10–11).
+/// positions (eq. 10–11): the turn that minimises the squared distances between the children's
+/// offsets off the axis and where they are, `atan2(Σ from × to · axis, Σ from · to)`. Every child
+/// counts by its distance off the axis, so the reading moves smoothly as the body deforms (taking
+/// the child farthest off the axis alone jumps when two are nearly as far, as a chest's
+/// clavicles or a pelvis's hips are).
 fn twist_to_spread(
     skeleton: &Skeleton,
     children: &[JointId],
@@ -662,22 +713,17 @@ fn twist_to_spread(
     world: Quat,
 ) -> Quat {
     let perp = |v: Vec3| v - axis * v.dot(axis);
-    let mut best = None;
-    let mut best_len = 1e-6;
+    let (mut sin, mut cos) = (0.0f32, 0.0f32);
     for c in children {
         let from = perp(world * skeleton.joint(*c).rest_offset);
         let to = perp(positions[c.index()] - origin);
-        let len = from.length().min(to.length());
-        if len > best_len {
-            best_len = len;
-            best = Some((from, to));
-        }
+        sin += from.cross(to).dot(axis);
+        cos += from.dot(to);
     }
-    let Some((from, to)) = best else {
+    if sin * sin + cos * cos < 1e-12 {
         return world;
-    };
-    let angle = from.cross(to).dot(axis).atan2(from.dot(to));
-    Quat::from_axis_angle(axis, angle) * world
+    }
+    Quat::from_axis_angle(axis, sin.atan2(cos)) * world
 }
 
 /// All-pairs shortest paths (Floyd–Warshall) over the springs, each `(1 + d_max) · rest` long.

@@ -380,3 +380,53 @@ fn a_reachable_circle_is_followed() {
         "the hand trailed its target by {mean_off:.4} m on average"
     );
 }
+
+/// The followable circle with limits on (the default), for 20 000 frames: the body drifts
+/// through the springs' null space (the chest turning about the spine, the arm about the
+/// shoulder–hand line), and before the pinned chain's joints were held (turned only about the line
+/// to the pin) the chest read more than 2 rad outside its twist range, frames ran 27 rounds and
+/// the hand trailed by a centimetre. Every joint, pinned chain included, must now read within its
+/// range throughout, and the hand stay on its target. The one exception is the dragged arm's
+/// elbow, held straight on its hinge's boundary by the drag: turning about the shoulder–hand line
+/// cannot bend it, and it reads up to about 0.05 rad (3°) overstraightened, so it gets 0.06 rad.
+#[test]
+fn a_long_followed_circle_stays_within_limits() {
+    let s = human();
+    let (hand, elbow) = (id(&s, "left_hand"), id(&s, "left_elbow"));
+    let centre = s.rest_positions()[hand.index()] + Vec3::new(-0.05, 0.0, 0.05);
+    let mut springs = SpringModel::new(&s, &Pose::rest(s.len()), SpringSettings::default());
+    springs.set_fixed(id(&s, "hips"), true);
+    settle(
+        &mut springs,
+        &s,
+        &[(hand, centre + Vec3::new(0.02, 0.0, 0.0))],
+        500,
+    );
+    let mut angle = 0.0f32;
+    let mut worst_off = 0.0f32;
+    let mut rounds = 0u32;
+    let frames = 20_000;
+    for frame in 0..frames {
+        angle += 0.05;
+        let target = centre + 0.02 * Vec3::new(angle.cos(), angle.sin(), 0.0);
+        rounds += springs.drag(&s, hand, target).rounds;
+        worst_off = worst_off.max(springs.positions()[hand.index()].distance(target));
+        if frame % 500 == 499 {
+            for (joint, off) in springs.limit_violations(&s) {
+                let tolerance = if joint == elbow {
+                    0.06
+                } else {
+                    LIMIT_TOLERANCE_RAD
+                };
+                assert!(
+                    off <= tolerance,
+                    "frame {frame}: {} reads {off:.3} rad outside its range",
+                    s.joint(joint).name
+                );
+            }
+        }
+    }
+    assert!(worst_off < 1e-3, "the hand strayed {worst_off:.4} m");
+    let per_frame = rounds as f32 / frames as f32;
+    assert!(per_frame < 4.0, "{per_frame} rounds a frame");
+}
