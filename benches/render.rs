@@ -46,22 +46,29 @@ fn main() {
     let dir = tempfile::tempdir().unwrap();
     let output = dir.path().join("bench.mp4");
 
+    for samples in [4, 1] {
+        film(&song, &output, size, fps, samples);
+    }
+}
+
+/// One complete run with `samples` per pixel; prints its figures.
+fn film(song: &Path, output: &Path, size: UVec2, fps: f64, samples: u32) {
     let start = Instant::now();
-    let score = midi::load_score(&song).unwrap();
+    let score = midi::load_score(song).unwrap();
     let model = builtin::load("human").unwrap();
-    let (timeline, _) = plan(&score, &model, Some(&song), None).unwrap();
+    let (timeline, _) = plan(&score, &model, Some(song), None).unwrap();
     let mut performer = Performer::new(&model, &timeline, PerformerSettings::default()).unwrap();
     let planned = start.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let mut target = Offscreen::new(&model.skeleton, size, false)
+    let mut target = Offscreen::new(&model.skeleton, size, samples, false)
         .unwrap_or_else(|e| panic!("render bench: {e}"));
     let gpu_init = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let mut writer = VideoWriter::create(&output, size, fps, |wav| {
-        let bytes = std::fs::read(&song)?;
-        let sequence = Sequence::from_midi(&bytes, &score, &song);
+    let mut writer = VideoWriter::create(output, size, fps, |wav| {
+        let bytes = std::fs::read(song)?;
+        let sequence = Sequence::from_midi(&bytes, &score, song);
         let (synth, _) = Synth::best(None, 44_100);
         render_wav(Arc::new(sequence), synth, 44_100, 2.0, wav).map(|_| ())
     })
@@ -69,7 +76,11 @@ fn main() {
     let audio = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let duration_s = score.end_time_s();
+    // `PIROUETTE_BENCH_SECONDS` films only the start, for quick comparisons.
+    let duration_s = std::env::var("PIROUETTE_BENCH_SECONDS")
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok())
+        .map_or(score.end_time_s(), |s| s.min(score.end_time_s()));
     let times = video::render_dance(
         &mut performer,
         duration_s,
@@ -90,7 +101,7 @@ fn main() {
     let bytes = std::fs::metadata(&path).unwrap().len();
     let per_frame = |s: f64| 1e3 * s / times.frames as f64;
     println!(
-        "render_60s_640x360: {duration_s:.1} s of song, {} frames at {fps} fps on {}",
+        "render_60s_640x360 (MSAA {samples}): {duration_s:.1} s of song, {} frames at {fps} fps on {}",
         times.frames,
         target.adapter()
     );

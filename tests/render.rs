@@ -42,7 +42,7 @@ fn snapshot(name: &str, model: &str, postures: &[(&str, f32)], yaw_deg: f32, joi
         .contacts()
         .map(|c| posed.positions[c.index()].y)
         .fold(f32::INFINITY, f32::min);
-    let mut target = match Offscreen::new(skeleton, SIZE, joints) {
+    let mut target = match Offscreen::new(skeleton, SIZE, 4, joints) {
         Ok(t) => t,
         Err(e) => panic!("snapshot tests need a GPU adapter (CI installs lavapipe): {e}"),
     };

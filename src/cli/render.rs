@@ -1,5 +1,5 @@
 //! `pirouette render SONG.mid [--model M] [--mapping F | --dance F] [--wind S] [--size WxH]
-//! [--fps N] [--camera orbit|front|side] [--joints] -o OUT.mp4|OUT.gif|DIR/`: performs the dance
+//! [--fps N] [--camera orbit|front|side] [--msaa 4|1] [--joints] -o OUT.mp4|OUT.gif|DIR/`: performs the dance
 //! exactly as `export` does, renders every frame offscreen (wgpu; Mesa's lavapipe where there is
 //! no GPU), synthesizes the song with the playback synth, and writes an MP4 (H.264 + AAC through
 //! ffmpeg), a GIF, or PNG frames with `song.wav`.
@@ -64,6 +64,10 @@ pub struct RenderArgs {
     /// Where the camera is.
     #[arg(long, value_enum, default_value_t = CameraArg::Orbit)]
     pub camera: CameraArg,
+    /// Samples per pixel: 4 (MSAA, smooth edges) or 1 (about four times faster on a software
+    /// renderer such as lavapipe).
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=4))]
+    pub msaa: u32,
     /// Draw the joints as balls over the body.
     #[arg(long)]
     pub joints: bool,
@@ -157,7 +161,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         settings,
     )?;
     let skeleton = performer.body().skeleton().clone();
-    let mut target = Offscreen::new(&skeleton, size, args.joints)
+    let mut target = Offscreen::new(&skeleton, size, args.msaa, args.joints)
         .with_context(|| args.output.display().to_string())?;
     let mut synth_name = String::new();
     let mut writer = VideoWriter::create(&args.output, size, args.fps, |wav| {

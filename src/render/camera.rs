@@ -57,7 +57,7 @@ impl Camera {
         // Fit the box's height and its widest horizontal extent (any yaw) in the view, plus the
         // depth of the box in front of the target.
         let horizontal = half.x.hypot(half.z);
-        let distance_m = (half.y / tan_y).max(horizontal / tan_x) + horizontal;
+        let distance_m = (half.y / tan_y).max(horizontal / tan_x) + 0.6 * horizontal;
         Self {
             target: centre,
             yaw_rad,
@@ -136,7 +136,7 @@ impl Camera {
 }
 
 /// Bounds of what a dance may reach: the rest pose's box, with each joint's body radius, grown by
-/// a quarter of its height upwards and a fifth sideways (raised arms, kicks, a swaying stem), and
+/// a fifth of its height upwards and an eighth of its size sideways (raised arms, kicks, a swaying stem), and
 /// down to the floor.
 pub fn dance_bounds(skeleton: &Skeleton) -> (Vec3, Vec3) {
     let mut lo = Vec3::splat(f32::INFINITY);
@@ -147,9 +147,9 @@ pub fn dance_bounds(skeleton: &Skeleton) -> (Vec3, Vec3) {
     }
     let size = hi - lo;
     let height = size.y.max(0.05);
-    let grow_side = 0.2 * height.max(size.x).max(size.z);
+    let grow_side = 0.12 * height.max(size.x).max(size.z);
     lo -= Vec3::new(grow_side, 0.0, grow_side);
-    hi += Vec3::new(grow_side, 0.25 * height, grow_side);
+    hi += Vec3::new(grow_side, 0.2 * height, grow_side);
     lo.y = lo.y.min(0.0);
     (lo, hi)
 }

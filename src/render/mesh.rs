@@ -104,8 +104,8 @@ pub fn palette(skeleton: &Skeleton, id: JointId) -> [f32; 3] {
             [0.35, 0.08, 0.04]
         }
     } else {
-        // A mannequin: clear under coloured stage light, warm enough to read as a body.
-        [0.62, 0.52, 0.46]
+        // A clay mannequin: warm enough to read as a body, dark enough to keep its shading on video.
+        [0.50, 0.34, 0.26]
     }
 }
 
@@ -385,26 +385,60 @@ impl BodyMesh {
     }
 }
 
-/// Start and end radius of the capsule into `id`: the joint's radius, tapering towards the mean
-/// radius of its children's bones (at most to 60 %); ends round off to 70 %, thorns to a point.
+/// Start and end radius of the capsule into `id`. It starts at the joint's radius — or, where the
+/// bone is the trunk's continuation (its parent's thickest child, with children of its own: a
+/// chest into the neck), at least 85 % of its parent's, so a trunk narrows gradually instead of in
+/// a step. It ends where the trunk's next bone starts, else at the mean radius of its children's
+/// bones (between 60 % and 100 % of its own); ends round off to 70 %, thorns to a point.
 pub fn capsule_radii(skeleton: &Skeleton, id: JointId) -> (f32, f32) {
     let joint = skeleton.joint(id);
-    let r0 = joint.radius_m.max(0.002);
-    let children: Vec<f32> = skeleton
+    let own = joint.radius_m.max(0.002);
+    let children: Vec<JointId> = skeleton
         .children(id)
         .iter()
-        .filter(|&&c| part_kind(skeleton, c) == PartKind::Capsule)
-        .map(|&c| skeleton.joint(c).radius_m)
+        .copied()
+        .filter(|&c| part_kind(skeleton, c) == PartKind::Capsule)
         .collect();
     let r1 = if joint.name.contains("thorn") {
-        0.15 * r0
+        0.15 * own
     } else if children.is_empty() {
-        0.7 * r0
+        0.7 * own
+    } else if let Some(&trunk) = children.iter().find(|&&c| is_trunk(skeleton, c)) {
+        start_radius(skeleton, trunk).clamp(0.6 * own, own.max(start_radius(skeleton, trunk)))
     } else {
-        let mean = children.iter().sum::<f32>() / children.len() as f32;
-        mean.clamp(0.6 * r0, r0)
+        let mean = children
+            .iter()
+            .map(|&c| skeleton.joint(c).radius_m)
+            .sum::<f32>()
+            / children.len() as f32;
+        mean.clamp(0.6 * own, own)
     };
-    (r0, r1.max(0.0015))
+    (start_radius(skeleton, id), r1.max(0.0015))
+}
+
+/// Whether the bone into `id` continues its parent's trunk: the parent's thickest child, with
+/// children of its own.
+fn is_trunk(skeleton: &Skeleton, id: JointId) -> bool {
+    let Some(parent) = skeleton.parent(id) else {
+        return false;
+    };
+    if skeleton.children(id).is_empty() {
+        return false;
+    }
+    let thickest = skeleton
+        .children(parent)
+        .iter()
+        .map(|&c| skeleton.joint(c).radius_m)
+        .fold(0.0, f32::max);
+    skeleton.joint(id).radius_m >= thickest
+}
+
+fn start_radius(skeleton: &Skeleton, id: JointId) -> f32 {
+    let own = skeleton.joint(id).radius_m.max(0.002);
+    match skeleton.parent(id) {
+        Some(parent) if is_trunk(skeleton, id) => own.max(0.85 * skeleton.joint(parent).radius_m),
+        _ => own,
+    }
 }
 
 /// A unit vector across `d`, perpendicular to `d` and to `reference` where they are not parallel.

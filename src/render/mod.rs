@@ -15,7 +15,7 @@
 //!
 //! let model = builtin::load("lily").unwrap();
 //! let size = UVec2::new(640, 360);
-//! let mut target = Offscreen::new(&model.skeleton, size, false).unwrap();
+//! let mut target = Offscreen::new(&model.skeleton, size, 4, false).unwrap();
 //! let rest = PosedJoints::rest(&model.skeleton);
 //! let camera = Camera::preset(CameraPreset::Front, &model.skeleton, size, 0.0);
 //! let rgba: &[u8] = target.render(&rest.scene(0.0), &camera).unwrap();

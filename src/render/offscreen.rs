@@ -12,7 +12,7 @@ use super::camera::Camera;
 use super::renderer::{BACKGROUND, Renderer, RendererSettings, Scene};
 use crate::skeleton::Skeleton;
 
-/// Samples per pixel of the offscreen target (MSAA).
+/// Samples per pixel of the offscreen target with MSAA.
 pub const SAMPLE_COUNT: u32 = 4;
 /// Colour format of the offscreen target.
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -36,6 +36,9 @@ pub enum RenderInitError {
         /// wgpu's words.
         reason: String,
     },
+    /// A sample count other than 1 or 4.
+    #[error("{0} samples per pixel: choose 1 (no MSAA) or 4")]
+    BadSamples(u32),
     /// A size of zero or beyond the adapter's largest texture.
     #[error("image size {width}x{height} is not possible (each side 1 to {max} pixels)")]
     BadSize {
@@ -104,16 +107,22 @@ pub struct Offscreen {
     readback: wgpu::Buffer,
     padded_row_bytes: u32,
     pixels: Vec<u8>,
+    resolve_direct: bool,
 }
 
 impl Offscreen {
-    /// A target of `size_px` for `skeleton` (joints drawn as balls if `show_joints`).
+    /// A target of `size_px` for `skeleton` with `samples` per pixel (1, or 4 for MSAA; on
+    /// lavapipe 4 costs about four times as much), joints drawn as balls if `show_joints`.
     pub fn new(
         skeleton: &Skeleton,
         size_px: UVec2,
+        samples: u32,
         show_joints: bool,
     ) -> Result<Self, RenderInitError> {
         let gpu = Gpu::new()?;
+        if samples != 1 && samples != SAMPLE_COUNT {
+            return Err(RenderInitError::BadSamples(samples));
+        }
         let max = gpu.device.limits().max_texture_dimension_2d;
         if size_px.x == 0 || size_px.y == 0 || size_px.x > max || size_px.y > max {
             return Err(RenderInitError::BadSize {
@@ -143,7 +152,7 @@ impl Offscreen {
         let msaa = texture(
             "colour (MSAA)",
             COLOR_FORMAT,
-            SAMPLE_COUNT,
+            samples,
             wgpu::TextureUsages::RENDER_ATTACHMENT,
         );
         let resolve = texture(
@@ -155,7 +164,7 @@ impl Offscreen {
         let depth = texture(
             "depth",
             DEPTH_FORMAT,
-            SAMPLE_COUNT,
+            samples,
             wgpu::TextureUsages::RENDER_ATTACHMENT,
         );
         let padded_row_bytes = (size_px.x * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
@@ -172,7 +181,7 @@ impl Offscreen {
             RendererSettings {
                 color_format: COLOR_FORMAT,
                 depth_format: DEPTH_FORMAT,
-                sample_count: SAMPLE_COUNT,
+                sample_count: samples,
                 show_joints,
             },
         );
@@ -185,6 +194,7 @@ impl Offscreen {
             padded_row_bytes,
             pixels: vec![0; (size_px.x * size_px.y * 4) as usize],
             size_px,
+            resolve_direct: samples == 1,
             renderer,
             gpu,
         })
@@ -222,9 +232,18 @@ impl Offscreen {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("scene"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &self.msaa_view,
+                    // Without MSAA the pass draws straight into the read-back texture.
+                    view: if self.resolve_direct {
+                        &self.resolve_view
+                    } else {
+                        &self.msaa_view
+                    },
                     depth_slice: None,
-                    resolve_target: Some(&self.resolve_view),
+                    resolve_target: if self.resolve_direct {
+                        None
+                    } else {
+                        Some(&self.resolve_view)
+                    },
                     ops: wgpu::Operations {
                         load: wgpu::LoadOp::Clear(wgpu::Color {
                             r: bg[0],

@@ -43,7 +43,7 @@ pub struct Scene<'a> {
 pub const BACKGROUND: [f32; 3] = [0.055, 0.062, 0.078];
 
 /// Most shadow casters drawn (the bones nearest the floor).
-const MAX_CASTERS: usize = 64;
+const MAX_CASTERS: usize = 16;
 
 #[repr(C)]
 #[derive(Copy, Clone, Debug, bytemuck::Pod, bytemuck::Zeroable)]
@@ -85,6 +85,9 @@ pub struct Renderer {
     ball_index_buffer: wgpu::Buffer,
     ball_index_count: u32,
     ball_instance_buffer: wgpu::Buffer,
+    ground_vertex_buffer: wgpu::Buffer,
+    ground_index_buffer: wgpu::Buffer,
+    ground_index_count: u32,
     bones: Vec<[f32; 16]>,
     casters: Vec<[f32; 4]>,
     balls: Vec<BallInstance>,
@@ -258,7 +261,20 @@ impl Renderer {
             Some(wgpu::Face::Back),
             wgpu::CompareFunction::Always,
         );
-        let ground_pipeline = pipeline("ground", "vs_ground", "fs_ground", &[], None, less);
+        let ground_attributes = wgpu::vertex_attr_array![0 => Float32x3];
+        let ground_layouts = [Some(wgpu::VertexBufferLayout {
+            array_stride: 12,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &ground_attributes,
+        })];
+        let ground_pipeline = pipeline(
+            "ground",
+            "vs_ground",
+            "fs_ground",
+            &ground_layouts,
+            None,
+            less,
+        );
 
         let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("skin vertices"),
@@ -290,7 +306,19 @@ impl Renderer {
             mapped_at_creation: false,
         });
         let size = skeleton.size_m().max(0.1);
+        let fade_radius_m = 2.5 * size + 1.0;
+        let (ground_vertices, ground_indices) =
+            ground_mesh(0.9 * size + 0.6, 4.0 * fade_radius_m.max(4.0 * size));
+        let ground_vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("ground vertices"),
+            contents: bytemuck::cast_slice(&ground_vertices),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let ground_index_buffer = index_buffer("ground indices", &ground_indices);
         Self {
+            ground_vertex_buffer,
+            ground_index_buffer,
+            ground_index_count: ground_indices.len() as u32,
             skeleton: skeleton.clone(),
             settings,
             skin_pipeline,
@@ -313,7 +341,7 @@ impl Renderer {
             balls: Vec::with_capacity(n),
             positions: skeleton.rest_positions().to_vec(),
             ground_step_m: grid_step_m(size),
-            fade_radius_m: 2.5 * size + 1.0,
+            fade_radius_m,
             mesh,
         }
     }
@@ -392,7 +420,7 @@ impl Renderer {
             ground: [
                 floor_y,
                 self.ground_step_m,
-                self.fade_radius_m.max(1.5 * camera.distance_m),
+                self.fade_radius_m,
                 (self.casters.len() / 2) as f32,
             ],
             ground_centre: [centre.x, floor_y, centre.z, 0.0],
@@ -460,7 +488,12 @@ impl Renderer {
         }
         // The floor after the body, so the body hides it early (cheap on software rasterisers).
         pass.set_pipeline(&self.ground_pipeline);
-        pass.draw(0..6, 0..1);
+        pass.set_vertex_buffer(0, self.ground_vertex_buffer.slice(..));
+        pass.set_index_buffer(
+            self.ground_index_buffer.slice(..),
+            wgpu::IndexFormat::Uint32,
+        );
+        pass.draw_indexed(0..self.ground_index_count, 0, 0..1);
         if self.settings.show_joints {
             pass.set_pipeline(&self.ball_pipeline);
             pass.set_vertex_buffer(0, self.ball_vertex_buffer.slice(..));
@@ -489,6 +522,27 @@ pub fn grid_step_m(size_m: f32) -> f32 {
         .into_iter()
         .find(|&s| s >= want)
         .unwrap_or(10.0)
+}
+
+/// The floor: a square of `±inner_m` (where the contact shadow is computed, flag 1) and eight
+/// plain squares around it out to `±outer_m` (flag 0); few, large triangles, which is what a
+/// software rasteriser with MSAA wants. Vertices are (x, z, flag) offsets from the floor's centre,
+/// metres.
+fn ground_mesh(inner_m: f32, outer_m: f32) -> (Vec<[f32; 3]>, Vec<u32>) {
+    let mut vertices = Vec::new();
+    let mut indices = Vec::new();
+    let edges = [-outer_m, -inner_m, inner_m, outer_m];
+    for i in 0..3 {
+        for k in 0..3 {
+            let flag = if i == 1 && k == 1 { 1.0 } else { 0.0 };
+            let base = vertices.len() as u32;
+            for (di, dk) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+                vertices.push([edges[k + dk], edges[i + di], flag]);
+            }
+            indices.extend_from_slice(&[base, base + 2, base + 1, base + 1, base + 2, base + 3]);
+        }
+    }
+    (vertices, indices)
 }
 
 /// A UV sphere of unit radius: positions (also its normals) and counter-clockwise triangles.

@@ -25,8 +25,8 @@ struct Frame {
 const KEY_COLOUR: vec3<f32> = vec3<f32>(1.00, 0.94, 0.84);
 const FILL_COLOUR: vec3<f32> = vec3<f32>(0.45, 0.55, 0.75);
 const RIM_COLOUR: vec3<f32> = vec3<f32>(0.90, 0.95, 1.00);
-const SKY: vec3<f32> = vec3<f32>(0.30, 0.34, 0.42);
-const BOUNCE: vec3<f32> = vec3<f32>(0.16, 0.14, 0.12);
+const SKY: vec3<f32> = vec3<f32>(0.20, 0.23, 0.30);
+const BOUNCE: vec3<f32> = vec3<f32>(0.09, 0.08, 0.07);
 
 struct SurfaceOut {
     @builtin(position) clip: vec4<f32>,
@@ -89,7 +89,7 @@ fn shade(p: vec3<f32>, n_in: vec3<f32>, albedo: vec3<f32>, blade: f32, front: bo
     let spec = pow(max(dot(n, h), 0.0), 40.0) * (0.25 - 0.15 * blade) * key;
     // Petals and leaves let light through: lit from behind, they glow a little.
     let through = blade * max(dot(-n, k), 0.0) * 0.45;
-    var c = albedo * (ambient + KEY_COLOUR * (key * 1.05 + through) + FILL_COLOUR * fill * 0.45);
+    var c = albedo * (ambient + KEY_COLOUR * (key * 1.25 + through) + FILL_COLOUR * fill * 0.35);
     c += RIM_COLOUR * rim * 0.55 + vec3<f32>(spec);
     return c;
 }
@@ -108,30 +108,34 @@ fn fs_surface(in: SurfaceOut, @builtin(front_facing) front: bool) -> @location(0
 struct GroundOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world: vec3<f32>,
+    @location(1) shadow: f32,
 };
 
+// The floor mesh: offsets (x, z) from the centre in metres, and 1 on the square around the body
+// where the contact shadow is computed, 0 on the plain squares around it.
 @vertex
-fn vs_ground(@builtin(vertex_index) i: u32) -> GroundOut {
-    // Two triangles covering the floor out to four fade radii around the centre.
-    var corners = array<vec2<f32>, 6>(
-        vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, 1.0), vec2<f32>(1.0, -1.0),
-        vec2<f32>(-1.0, -1.0), vec2<f32>(-1.0, 1.0), vec2<f32>(1.0, 1.0),
+fn vs_ground(@location(0) offset_shadowed: vec3<f32>) -> GroundOut {
+    let world = vec3<f32>(
+        frame.ground_centre.x + offset_shadowed.x,
+        frame.ground.x,
+        frame.ground_centre.z + offset_shadowed.y,
     );
-    let c = corners[i] * frame.ground.z * 4.0;
-    let world = vec3<f32>(frame.ground_centre.x + c.x, frame.ground.x, frame.ground_centre.z + c.y);
     var out: GroundOut;
     out.clip = frame.view_proj * vec4<f32>(world, 1.0);
     out.world = world;
+    out.shadow = offset_shadowed.z;
     return out;
 }
 
-// Occlusion of the sky above `p` by a ball at `c` of radius `r` (a sphere's ambient occlusion on
-// an upward plane: (r/d)² cos θ), softened so it stays finite at contact.
-fn ball_occlusion(p: vec3<f32>, c: vec3<f32>, r: f32) -> f32 {
+// Darkening of the floor at `p` under a ball at `c` of radius `r`: a blob whose penumbra widens
+// and fades as the ball rises (strength r / (r + 0.35 h), width 1.8 r + 0.45 h).
+fn ball_shadow(p: vec3<f32>, c: vec3<f32>, r: f32) -> f32 {
     let to = c - p;
-    let d2 = dot(to, to) + 0.25 * r * r;
-    let cos_t = max(to.y, 0.0) * inverseSqrt(d2);
-    return r * r / d2 * cos_t;
+    let h = max(to.y - r, 0.0);
+    let rho2 = dot(to.xz, to.xz);
+    let sigma = 1.8 * r + 0.45 * h;
+    let strength = r / (r + 0.35 * h);
+    return strength * exp(-rho2 / (2.0 * sigma * sigma));
 }
 
 @fragment
@@ -145,26 +149,24 @@ fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
     let coord5 = coord / 5.0;
     let g5 = abs(fract(coord5 - 0.5) - 0.5) / max(fwidth(coord5), vec2<f32>(1e-4));
     let major = 1.0 - min(min(g5.x, g5.y) * 0.6, 1.0);
-    var albedo = vec3<f32>(0.30, 0.30, 0.32);
-    albedo = mix(albedo, vec3<f32>(0.42, 0.43, 0.46), max(minor * 0.5, major * 0.9));
-    // Soft contact shadow: the sky each bone's capsule hides from this point of the floor.
+    var albedo = vec3<f32>(0.24, 0.245, 0.26);
+    albedo = mix(albedo, vec3<f32>(0.38, 0.39, 0.42), max(minor * 0.45, major * 0.85));
+    // Soft contact shadow, within the inner squares (where `in.shadow` is 1).
     var occlusion = 0.0;
-    let count = u32(frame.ground.w);
-    for (var i = 0u; i < count; i = i + 1u) {
-        let a = casters[2u * i];
-        let b = casters[2u * i + 1u];
-        let ab = b.xyz - a.xyz;
-        let t = clamp(dot(p - a.xyz, ab) / max(dot(ab, ab), 1e-8), 0.0, 1.0);
-        let c = a.xyz + ab * t;
-        let r = mix(a.w, b.w, t);
-        // A bone covers about twice a ball's worth of floor per radius of its length.
-        let stretch = 1.0 + min(length(ab) / max(r, 1e-4), 6.0) * 0.35;
-        occlusion += ball_occlusion(p, c, r) * stretch;
+    if (in.shadow > 0.0) {
+        let count = u32(frame.ground.w);
+        for (var i = 0u; i < count; i = i + 1u) {
+            let a = casters[2u * i];
+            let b = casters[2u * i + 1u];
+            let ab = b.xyz - a.xyz;
+            let t = clamp(dot(p - a.xyz, ab) / max(dot(ab, ab), 1e-8), 0.0, 1.0);
+            occlusion += ball_shadow(p, a.xyz + ab * t, mix(a.w, b.w, t));
+        }
     }
-    let shadow = 1.0 - 0.75 * clamp(occlusion, 0.0, 1.0);
+    let shadow = 1.0 - 0.8 * (1.0 - exp(-1.6 * occlusion));
     let key = max(frame.key_dir.y, 0.0);
     var c = albedo * (SKY * 0.9 + KEY_COLOUR * key * 0.75) * shadow;
-    let fade = smoothstep(frame.ground.z * 0.45, frame.ground.z, length(p.xz - frame.ground_centre.xz));
+    let fade = smoothstep(frame.ground.z * 0.3, frame.ground.z, length(p.xz - frame.ground_centre.xz));
     c = mix(finish(c).rgb, frame.fog.rgb, fade);
     return vec4<f32>(c, 1.0);
 }

@@ -75,7 +75,8 @@ fn sole_is_the_contact_radius() {
     assert!((0.02..0.05).contains(&sole), "{sole}");
 }
 
-/// The framing camera sees the whole dance box: every corner projects inside the image.
+/// The framing camera sees the model and the room it dances in: every rest joint projects inside
+/// the image, and so does every top corner of the dance box (raised arms, a bent stem).
 #[test]
 fn framing_sees_the_dance_bounds() {
     for name in builtin::names() {
@@ -85,16 +86,18 @@ fn framing_sees_the_dance_bounds() {
             for t in [0.0, 5.0, 13.0] {
                 let camera = Camera::preset(preset, &skeleton, size, t);
                 let (lo, hi) = dance_bounds(&skeleton);
-                for i in 0..8 {
-                    let corner = Vec3::new(
+                let corners = (0..4).map(|i| {
+                    Vec3::new(
                         if i & 1 == 0 { lo.x } else { hi.x },
-                        if i & 2 == 0 { lo.y } else { hi.y },
-                        if i & 4 == 0 { lo.z } else { hi.z },
-                    );
-                    let px = camera.project(corner).expect("in front of the camera");
+                        hi.y,
+                        if i & 2 == 0 { lo.z } else { hi.z },
+                    )
+                });
+                for point in corners.chain(skeleton.rest_positions().iter().copied()) {
+                    let px = camera.project(point).expect("in front of the camera");
                     assert!(
-                        (-1.0..=641.0).contains(&px.x) && (-1.0..=361.0).contains(&px.y),
-                        "{name} {preset:?} t={t}: corner {corner} at {px}"
+                        (0.0..=640.0).contains(&px.x) && (0.0..=360.0).contains(&px.y),
+                        "{name} {preset:?} t={t}: {point} at {px}"
                     );
                 }
             }
