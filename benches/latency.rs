@@ -7,14 +7,10 @@
 use std::sync::Arc;
 use std::time::Duration;
 
-use pirouette::audio::clock::PlaybackClock;
-use pirouette::audio::output::{self, Callback};
-use pirouette::audio::player::Player;
 use pirouette::audio::sequence::Sequence;
-use pirouette::audio::synth::Synth;
 use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::timeline::Timeline;
-use pirouette::engine::virtual_audio::VirtualAudio;
+use pirouette::engine::virtual_audio::device_or_virtual_audio;
 use pirouette::engine::{ClockSource, Engine, EngineCore, EngineSetup};
 use pirouette::midi::keymap::KeyMap;
 use pirouette::midi::live::message;
@@ -31,27 +27,7 @@ fn main() {
         keyframes: Vec::new(),
     };
     let sequence = Arc::new(Sequence::empty());
-    let (tx, rx) = crossbeam_channel::bounded(1024);
-    let (gtx, _grx) = crossbeam_channel::bounded(16);
-    let real = output::device_rate().ok().and_then(|rate| {
-        let clock = Arc::new(PlaybackClock::new(rate));
-        let player = Player::new(Synth::builtin(rate), Arc::clone(&sequence), rate);
-        output::start(player, Arc::clone(&clock), rx.clone(), gtx.clone())
-            .ok()
-            .map(|o| (clock, ClockSource::Audio(o)))
-    });
-    let (clock, source) = real.unwrap_or_else(|| {
-        let clock = Arc::new(PlaybackClock::new(48_000));
-        let player = Player::new(Synth::builtin(48_000), Arc::clone(&sequence), 48_000);
-        let device = VirtualAudio::start(
-            Callback::new(player, Arc::clone(&clock), rx, gtx),
-            256,
-            5_000_000,
-            None,
-        )
-        .unwrap();
-        (clock, ClockSource::Virtual(device))
-    });
+    let (clock, source, tx) = device_or_virtual_audio(Arc::clone(&sequence)).unwrap();
     let described = match &source {
         ClockSource::Audio(o) => o.description.clone(),
         _ => "virtual 256-frame device".into(),

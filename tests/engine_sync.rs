@@ -7,14 +7,12 @@ use std::time::{Duration, Instant};
 use crossbeam_channel::Receiver;
 
 use pirouette::audio::clock::PlaybackClock;
-use pirouette::audio::output::Callback;
-use pirouette::audio::player::Player;
 use pirouette::audio::sequence::{Sequence, TimedMessage};
 use pirouette::audio::synth::Synth;
 use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::timeline::{Keyframe, Timeline};
-use pirouette::engine::virtual_audio::{CapturedBuffer, VirtualAudio};
-use pirouette::engine::{ClockSource, Engine, EngineCore, EngineSetup};
+use pirouette::engine::virtual_audio::{CapturedBuffer, engine_audio};
+use pirouette::engine::{Engine, EngineCore, EngineSetup};
 use pirouette::midi::keymap::KeyMap;
 use pirouette::pose::Layer;
 use pirouette::skeleton::builtin;
@@ -78,13 +76,11 @@ struct Rig {
 fn rig() -> Rig {
     let model = Arc::new(builtin::load("human").unwrap());
     let timeline = timeline(&model);
-    let clock = Arc::new(PlaybackClock::new(RATE));
-    let (tx, rx) = crossbeam_channel::bounded(1024);
-    let (gtx, _grx) = crossbeam_channel::bounded(16);
     let (ctx, capture) = crossbeam_channel::bounded(100_000);
-    let player = Player::new(Synth::builtin(RATE), song(), RATE);
-    let device = VirtualAudio::start(
-        Callback::new(player, Arc::clone(&clock), rx, gtx),
+    let (clock, device, tx) = engine_audio(
+        song(),
+        Synth::builtin(RATE),
+        RATE,
         BUFFER,
         3_000_000,
         Some(ctx),
@@ -104,7 +100,7 @@ fn rig() -> Rig {
             rate_hz: 1000.0,
         },
         Arc::clone(&clock),
-        Some((ClockSource::Virtual(device), tx)),
+        Some((device, tx)),
     )
     .unwrap();
     Rig {

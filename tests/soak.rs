@@ -7,14 +7,10 @@
 use std::sync::Arc;
 use std::time::Duration;
 
-use pirouette::audio::clock::PlaybackClock;
-use pirouette::audio::output::{self, Callback};
-use pirouette::audio::player::Player;
 use pirouette::audio::sequence::{Sequence, TimedMessage};
-use pirouette::audio::synth::Synth;
 use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::timeline::{Keyframe, Timeline};
-use pirouette::engine::virtual_audio::VirtualAudio;
+use pirouette::engine::virtual_audio::device_or_virtual_audio;
 use pirouette::engine::{ClockSource, Engine, EngineCore, EngineSetup};
 use pirouette::midi::keymap::KeyMap;
 use pirouette::pose::Layer;
@@ -76,28 +72,8 @@ fn ten_minutes_on_the_audio_clock() {
     }
     let sequence = Arc::new(Sequence::from_messages(messages, seconds));
 
-    let (tx, rx) = crossbeam_channel::bounded(1024);
-    let (gtx, _grx) = crossbeam_channel::bounded(16);
     // The real device where the build has one that works (JACK), else the virtual one.
-    let real = output::device_rate().ok().and_then(|rate| {
-        let clock = Arc::new(PlaybackClock::new(rate));
-        let player = Player::new(Synth::best(None, rate).0, Arc::clone(&sequence), rate);
-        output::start(player, Arc::clone(&clock), rx.clone(), gtx.clone())
-            .ok()
-            .map(|out| (clock, ClockSource::Audio(out)))
-    });
-    let (clock, source) = real.unwrap_or_else(|| {
-        let clock = Arc::new(PlaybackClock::new(48_000));
-        let player = Player::new(Synth::best(None, 48_000).0, Arc::clone(&sequence), 48_000);
-        let device = VirtualAudio::start(
-            Callback::new(player, Arc::clone(&clock), rx, gtx),
-            256,
-            5_000_000,
-            None,
-        )
-        .unwrap();
-        (clock, ClockSource::Virtual(device))
-    });
+    let (clock, source, tx) = device_or_virtual_audio(Arc::clone(&sequence)).unwrap();
     let described = match &source {
         ClockSource::Audio(out) => out.description.clone(),
         _ => "virtual device".to_owned(),

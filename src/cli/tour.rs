@@ -15,6 +15,17 @@ pub fn run() -> anyhow::Result<()> {
     println!(
         "  pirouette pose human --drag left_hand=0.3,1.0,0.3 --fix left_shoulder --save reach"
     );
+    println!("  pirouette analyze songs/groove_44.mid     tempo, meter, beats, drums, phrases");
+    println!("  pirouette choreograph songs/waltz_34.mid -o waltz.dance.toml");
+    println!(
+        "  pirouette export songs/groove_44.mid -o groove.bvh   (or .json, .glb, .gltf, .wav)"
+    );
+    println!("  pirouette render songs/groove_44.mid -o groove.mp4   (video with its music)");
+    println!("  pirouette score groove.bvh songs/groove_44.mid       beat alignment, jerk");
+    println!(
+        "  pirouette live --song songs/groove_44.mid            postures from a MIDI keyboard"
+    );
+    println!("  --model takes a built-in name, a model file, or a skinned character (.glb/.gltf).");
     println!();
     let model = builtin::load("human").expect("the human is built in");
     let skeleton = model.skeleton.clone();

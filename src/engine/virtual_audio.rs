@@ -10,7 +10,11 @@ use std::time::{Duration, Instant};
 
 use crossbeam_channel::Sender;
 
-use crate::audio::output::Callback;
+use crate::audio::clock::PlaybackClock;
+use crate::audio::output::{AUDIO_COMMAND_CAPACITY, AudioCommand, Callback};
+use crate::audio::player::Player;
+use crate::audio::sequence::Sequence;
+use crate::audio::synth::Synth;
 
 /// One rendered buffer, as captured.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -81,6 +85,57 @@ impl VirtualAudio {
             thread: Some(thread),
         })
     }
+}
+
+/// An engine's audio on the virtual device: `sequence` played by `synth` at `rate_hz`, buffers of
+/// `buffer_frames`, `latency_ns` of output latency. Returns the clock, the source to give
+/// [`super::Engine::start`] and the sender of its commands.
+pub fn engine_audio(
+    sequence: Arc<Sequence>,
+    synth: Synth,
+    rate_hz: u32,
+    buffer_frames: usize,
+    latency_ns: u64,
+    capture: Option<Sender<CapturedBuffer>>,
+) -> std::io::Result<(Arc<PlaybackClock>, super::ClockSource, Sender<AudioCommand>)> {
+    let clock = Arc::new(PlaybackClock::new(rate_hz));
+    let (tx, rx) = crossbeam_channel::bounded(AUDIO_COMMAND_CAPACITY);
+    // Songs the player lets go of are dropped with the channel's other end.
+    let (garbage, _) = crossbeam_channel::bounded(16);
+    let player = Player::new(synth, sequence, rate_hz);
+    let device = VirtualAudio::start(
+        Callback::new(player, Arc::clone(&clock), rx, garbage),
+        buffer_frames,
+        latency_ns,
+        capture,
+    )?;
+    Ok((clock, super::ClockSource::Virtual(device), tx))
+}
+
+/// An engine's audio on the build's output device (ALSA, or JACK with the `jack` feature) when
+/// there is one that opens, else on the virtual device (256 frames, 5 ms latency); the synth is
+/// the best found ([`Synth::best`]).
+pub fn device_or_virtual_audio(
+    sequence: Arc<Sequence>,
+) -> std::io::Result<(Arc<PlaybackClock>, super::ClockSource, Sender<AudioCommand>)> {
+    use crate::audio::output;
+    if let Ok(rate) = output::device_rate() {
+        let clock = Arc::new(PlaybackClock::new(rate));
+        let (tx, rx) = crossbeam_channel::bounded(AUDIO_COMMAND_CAPACITY);
+        let (garbage, _) = crossbeam_channel::bounded(16);
+        let player = Player::new(Synth::best(None, rate).0, Arc::clone(&sequence), rate);
+        if let Ok(out) = output::start(player, Arc::clone(&clock), rx, garbage) {
+            return Ok((clock, super::ClockSource::Audio(out), tx));
+        }
+    }
+    engine_audio(
+        sequence,
+        Synth::best(None, 48_000).0,
+        48_000,
+        256,
+        5_000_000,
+        None,
+    )
 }
 
 impl Drop for VirtualAudio {

@@ -107,28 +107,51 @@ pub fn build(recording: &Recording, mesh: &BodyMesh) -> (json::Root, Vec<u8>) {
     }
 
     // Mesh.
-    let positions = bin.vec3s(
+    let positions = bin.array(
         &mut root,
         buffer_index,
         &mesh.positions,
+        F32,
+        json::accessor::Type::Vec3,
         true,
         Some(json::buffer::Target::ArrayBuffer),
     );
-    let normals = bin.vec3s(
+    let normals = bin.array(
         &mut root,
         buffer_index,
         &mesh.normals,
+        F32,
+        json::accessor::Type::Vec3,
         false,
         Some(json::buffer::Target::ArrayBuffer),
     );
-    let joints = bin.joints(&mut root, buffer_index, &mesh.joints);
-    let weights = bin.vec4s(
+    let joints = bin.array(
+        &mut root,
+        buffer_index,
+        &mesh.joints,
+        json::accessor::ComponentType::U16,
+        json::accessor::Type::Vec4,
+        false,
+        Some(json::buffer::Target::ArrayBuffer),
+    );
+    let weights = bin.array(
         &mut root,
         buffer_index,
         &mesh.weights,
+        F32,
+        json::accessor::Type::Vec4,
+        false,
         Some(json::buffer::Target::ArrayBuffer),
     );
-    let indices = bin.indices(&mut root, buffer_index, &mesh.indices);
+    let indices = bin.array(
+        &mut root,
+        buffer_index,
+        bytemuck::cast_slice::<u32, [u32; 1]>(&mesh.indices),
+        json::accessor::ComponentType::U32,
+        json::accessor::Type::Scalar,
+        false,
+        Some(json::buffer::Target::ElementArrayBuffer),
+    );
     let material = root.push(json::Material {
         name: Some("body".into()),
         pbr_metallic_roughness: json::material::PbrMetallicRoughness {
@@ -166,7 +189,15 @@ pub fn build(recording: &Recording, mesh: &BodyMesh) -> (json::Root, Vec<u8>) {
         .iter()
         .map(|p| glam::Mat4::from_translation(-*p).to_cols_array())
         .collect();
-    let ibm = bin.mat4s(&mut root, buffer_index, &inverse_bind);
+    let ibm = bin.array(
+        &mut root,
+        buffer_index,
+        &inverse_bind,
+        F32,
+        json::accessor::Type::Mat4,
+        false,
+        None,
+    );
     let skin = root.push(json::Skin {
         name: Some(s.name().to_owned()),
         inverse_bind_matrices: Some(ibm),
@@ -194,7 +225,16 @@ pub fn build(recording: &Recording, mesh: &BodyMesh) -> (json::Root, Vec<u8>) {
         let times: Vec<f32> = (0..frames)
             .map(|f| (f as f64 / recording.fps) as f32)
             .collect();
-        let input = bin.scalars(&mut root, buffer_index, &times);
+        let times: Vec<[f32; 1]> = times.into_iter().map(|t| [t]).collect();
+        let input = bin.array(
+            &mut root,
+            buffer_index,
+            &times,
+            F32,
+            json::accessor::Type::Scalar,
+            true,
+            None,
+        );
         let mut samplers = Vec::new();
         let mut channels = Vec::new();
         let root_track: Vec<[f32; 3]> = recording
@@ -202,7 +242,15 @@ pub fn build(recording: &Recording, mesh: &BodyMesh) -> (json::Root, Vec<u8>) {
             .iter()
             .map(|t| (rest[0] + *t).to_array())
             .collect();
-        let output = bin.vec3s(&mut root, buffer_index, &root_track, false, None);
+        let output = bin.array(
+            &mut root,
+            buffer_index,
+            &root_track,
+            F32,
+            json::accessor::Type::Vec3,
+            false,
+            None,
+        );
         push_channel(
             &mut samplers,
             &mut channels,
@@ -223,7 +271,15 @@ pub fn build(recording: &Recording, mesh: &BodyMesh) -> (json::Root, Vec<u8>) {
                     q.to_array()
                 })
                 .collect();
-            let output = bin.vec4s(&mut root, buffer_index, &track, None);
+            let output = bin.array(
+                &mut root,
+                buffer_index,
+                &track,
+                F32,
+                json::accessor::Type::Vec4,
+                false,
+                None,
+            );
             push_channel(
                 &mut samplers,
                 &mut channels,
@@ -279,6 +335,9 @@ fn push_channel(
         extras: Default::default(),
     });
 }
+
+/// Component type of every float array.
+const F32: json::accessor::ComponentType = json::accessor::ComponentType::F32;
 
 /// The binary buffer being filled, with a view and an accessor per array.
 #[derive(Default)]
@@ -340,149 +399,41 @@ impl Bin {
         })
     }
 
-    fn scalars(
+    /// An accessor over `values` (plain `f32`/`u16`/`u32` arrays; glTF's little-endian layout is
+    /// the machine's on every target Pirouette builds for), with per-component bounds if asked.
+    #[allow(clippy::too_many_arguments)]
+    fn array<T: bytemuck::Pod + Into<f64>, const N: usize>(
         &mut self,
         root: &mut json::Root,
         buffer: json::Index<json::Buffer>,
-        values: &[f32],
-    ) -> json::Index<json::Accessor> {
-        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-        let lo = values.iter().copied().fold(f32::INFINITY, f32::min);
-        let hi = values.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-        self.accessor(
-            root,
-            buffer,
-            &bytes,
-            values.len(),
-            json::accessor::ComponentType::F32,
-            json::accessor::Type::Scalar,
-            Some((vec![lo], vec![hi])),
-            None,
-        )
-    }
-
-    fn vec3s(
-        &mut self,
-        root: &mut json::Root,
-        buffer: json::Index<json::Buffer>,
-        values: &[[f32; 3]],
-        bounds: bool,
+        values: &[[T; N]],
+        component: json::accessor::ComponentType,
+        type_: json::accessor::Type,
+        bounded: bool,
         target: Option<json::buffer::Target>,
     ) -> json::Index<json::Accessor> {
-        let bytes: Vec<u8> = values
-            .iter()
-            .flatten()
-            .flat_map(|v| v.to_le_bytes())
-            .collect();
-        let bounds = bounds.then(|| {
-            let mut lo = vec![f32::INFINITY; 3];
-            let mut hi = vec![f32::NEG_INFINITY; 3];
+        let bounds = bounded.then(|| {
+            let mut lo = vec![f32::INFINITY; N];
+            let mut hi = vec![f32::NEG_INFINITY; N];
             for v in values {
-                for k in 0..3 {
-                    lo[k] = lo[k].min(v[k]);
-                    hi[k] = hi[k].max(v[k]);
+                for k in 0..N {
+                    let x = v[k].into() as f32;
+                    lo[k] = lo[k].min(x);
+                    hi[k] = hi[k].max(x);
                 }
             }
             (lo, hi)
         });
+        let bytes: &[u8] = bytemuck::cast_slice(values);
         self.accessor(
             root,
             buffer,
-            &bytes,
+            bytes,
             values.len(),
-            json::accessor::ComponentType::F32,
-            json::accessor::Type::Vec3,
+            component,
+            type_,
             bounds,
             target,
-        )
-    }
-
-    fn vec4s(
-        &mut self,
-        root: &mut json::Root,
-        buffer: json::Index<json::Buffer>,
-        values: &[[f32; 4]],
-        target: Option<json::buffer::Target>,
-    ) -> json::Index<json::Accessor> {
-        let bytes: Vec<u8> = values
-            .iter()
-            .flatten()
-            .flat_map(|v| v.to_le_bytes())
-            .collect();
-        self.accessor(
-            root,
-            buffer,
-            &bytes,
-            values.len(),
-            json::accessor::ComponentType::F32,
-            json::accessor::Type::Vec4,
-            None,
-            target,
-        )
-    }
-
-    fn mat4s(
-        &mut self,
-        root: &mut json::Root,
-        buffer: json::Index<json::Buffer>,
-        values: &[[f32; 16]],
-    ) -> json::Index<json::Accessor> {
-        let bytes: Vec<u8> = values
-            .iter()
-            .flatten()
-            .flat_map(|v| v.to_le_bytes())
-            .collect();
-        self.accessor(
-            root,
-            buffer,
-            &bytes,
-            values.len(),
-            json::accessor::ComponentType::F32,
-            json::accessor::Type::Mat4,
-            None,
-            None,
-        )
-    }
-
-    fn joints(
-        &mut self,
-        root: &mut json::Root,
-        buffer: json::Index<json::Buffer>,
-        values: &[[u16; 4]],
-    ) -> json::Index<json::Accessor> {
-        let bytes: Vec<u8> = values
-            .iter()
-            .flatten()
-            .flat_map(|v| v.to_le_bytes())
-            .collect();
-        self.accessor(
-            root,
-            buffer,
-            &bytes,
-            values.len(),
-            json::accessor::ComponentType::U16,
-            json::accessor::Type::Vec4,
-            None,
-            Some(json::buffer::Target::ArrayBuffer),
-        )
-    }
-
-    fn indices(
-        &mut self,
-        root: &mut json::Root,
-        buffer: json::Index<json::Buffer>,
-        values: &[u32],
-    ) -> json::Index<json::Accessor> {
-        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-        self.accessor(
-            root,
-            buffer,
-            &bytes,
-            values.len(),
-            json::accessor::ComponentType::U32,
-            json::accessor::Type::Scalar,
-            None,
-            Some(json::buffer::Target::ElementArrayBuffer),
         )
     }
 }
