@@ -14,8 +14,10 @@ use std::path::PathBuf;
 
 use glam::UVec2;
 use pirouette::pose::Layer;
+use pirouette::render::mesh::BodyMesh;
 use pirouette::render::{Camera, Offscreen, PosedJoints};
-use pirouette::skeleton::builtin;
+use pirouette::skeleton::model_file::Model;
+use pirouette::skeleton::{builtin, gltf_import};
 
 const SIZE: UVec2 = UVec2::new(400, 300);
 /// A channel further off than this makes a pixel differ.
@@ -25,8 +27,33 @@ const DIFFERING_SHARE: f64 = 0.005;
 /// Largest mean absolute channel difference.
 const MEAN_TOLERANCE: f64 = 1.0;
 
+/// A built-in model with its procedural body, or a test rig (`*.glb` in `tests/data/rigs/`,
+/// imported from a copy in a temporary folder) with its own skinned mesh.
+fn load(model: &str) -> (Model, BodyMesh) {
+    if model.ends_with(".glb") {
+        let dir = std::env::temp_dir().join(format!("pirouette-snap-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let copy = dir.join(model);
+        std::fs::copy(
+            PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("tests/data/rigs")
+                .join(model),
+            &copy,
+        )
+        .unwrap();
+        let human = builtin::load("human").unwrap();
+        let c = gltf_import::load(&copy, &human).unwrap();
+        let body = BodyMesh::from_skinned(&c.model.skeleton, &c.mesh);
+        (c.model, body)
+    } else {
+        let m = builtin::load(model).unwrap();
+        let body = BodyMesh::new(&m.skeleton);
+        (m, body)
+    }
+}
+
 fn snapshot(name: &str, model: &str, postures: &[(&str, f32)], yaw_deg: f32, joints: bool) {
-    let model = builtin::load(model).unwrap();
+    let (model, body) = load(model);
     let skeleton = &model.skeleton;
     let layers: Vec<Layer> = postures
         .iter()
@@ -42,7 +69,7 @@ fn snapshot(name: &str, model: &str, postures: &[(&str, f32)], yaw_deg: f32, joi
         .contacts()
         .map(|c| posed.positions[c.index()].y)
         .fold(f32::INFINITY, f32::min);
-    let mut target = match Offscreen::new(skeleton, SIZE, 4, joints) {
+    let mut target = match Offscreen::with_mesh(skeleton, body, SIZE, 4, joints) {
         Ok(t) => t,
         Err(e) => panic!("snapshot tests need a GPU adapter (CI installs lavapipe): {e}"),
     };
@@ -162,4 +189,17 @@ fn quadruped_snapshot() {
 #[test]
 fn rose_snapshot() {
     snapshot("rose", "rose", &[("full_bloom", 1.0)], 30.0, false);
+}
+
+/// An imported rig (Mixamo names, built in Blender) drawn with its own box mesh, skinned: the
+/// human's "star" preset retargeted onto it.
+#[test]
+fn imported_rig_snapshot() {
+    snapshot(
+        "mixamo_rig",
+        "mixamo_humanoid.glb",
+        &[("star", 1.0)],
+        20.0,
+        false,
+    );
 }

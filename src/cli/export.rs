@@ -23,7 +23,7 @@ use pirouette::audio::synth::{self, Synth};
 use pirouette::choreo::perform::{Interp, Performer, PerformerSettings};
 use pirouette::choreo::schedule::plan;
 use pirouette::choreo::timeline::Timeline;
-use pirouette::export::gltf::{self, BodyMesh};
+use pirouette::export::gltf::{self, SkinnedMesh};
 use pirouette::export::{self, bvh, json};
 use pirouette::midi;
 use pirouette::physics::wind::Wind;
@@ -151,7 +151,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
                     let human = builtin::load("human").expect("the human is built in");
                     gltf_import::load(path, &human)?.mesh
                 }
-                _ => BodyMesh::from_render(&pirouette::render::mesh::BodyMesh::new(
+                _ => SkinnedMesh::from_render(&pirouette::render::mesh::BodyMesh::new(
                     &recording.skeleton,
                 )),
             };

@@ -161,7 +161,16 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         settings,
     )?;
     let skeleton = performer.body().skeleton().clone();
-    let mut target = Offscreen::new(&skeleton, size, args.msaa, args.joints)
+    // An imported character is drawn with its own skinned mesh.
+    let body = match args.model.as_deref().map(std::path::Path::new) {
+        Some(path) if pirouette::skeleton::gltf_import::is_gltf_path(path) => {
+            let human = pirouette::skeleton::builtin::load("human").expect("the human is built in");
+            let character = pirouette::skeleton::gltf_import::load(path, &human)?;
+            pirouette::render::mesh::BodyMesh::from_skinned(&skeleton, &character.mesh)
+        }
+        _ => pirouette::render::mesh::BodyMesh::new(&skeleton),
+    };
+    let mut target = Offscreen::with_mesh(&skeleton, body, size, args.msaa, args.joints)
         .with_context(|| args.output.display().to_string())?;
     let mut synth_name = String::new();
     let mut writer = VideoWriter::create(&args.output, size, args.fps, |wav| {

@@ -20,7 +20,7 @@ use super::{ExportError, Recording};
 
 /// A skinned triangle mesh in the bind (rest) pose, ready for export or the GPU.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct BodyMesh {
+pub struct SkinnedMesh {
     /// Vertex positions, metres, world rest pose.
     pub positions: Vec<[f32; 3]>,
     /// Unit vertex normals.
@@ -33,7 +33,7 @@ pub struct BodyMesh {
     pub indices: Vec<u32>,
 }
 
-impl BodyMesh {
+impl SkinnedMesh {
     /// The renderer's procedural body (capsules and blades, two joints a vertex), for export.
     pub fn from_render(mesh: &crate::render::mesh::BodyMesh) -> Self {
         let v = &mesh.vertices;
@@ -71,7 +71,7 @@ fn skin_slots(v: &crate::render::mesh::SkinVertex) -> ([u16; 4], [f32; 4]) {
 }
 
 /// Builds the glTF document and its binary buffer for `recording` with `mesh`.
-pub fn build(recording: &Recording, mesh: &BodyMesh) -> (json::Root, Vec<u8>) {
+pub fn build(recording: &Recording, mesh: &SkinnedMesh) -> (json::Root, Vec<u8>) {
     let s = &recording.skeleton;
     let n = s.len();
     let frames = recording.frame_count();
@@ -439,7 +439,7 @@ impl Bin {
 }
 
 /// The binary glTF (`.glb`) bytes of `recording` with `mesh`.
-pub fn to_glb(recording: &Recording, mesh: &BodyMesh) -> Vec<u8> {
+pub fn to_glb(recording: &Recording, mesh: &SkinnedMesh) -> Vec<u8> {
     let (root, bin) = build(recording, mesh);
     let json = json::serialize::to_vec(&root).expect("a glTF document serializes");
     let mut bin = bin;
@@ -460,7 +460,7 @@ pub fn to_glb(recording: &Recording, mesh: &BodyMesh) -> Vec<u8> {
 }
 
 /// The text glTF (`.gltf`) of `recording` with `mesh`, the buffer embedded as a data URI.
-pub fn to_gltf_text(recording: &Recording, mesh: &BodyMesh) -> String {
+pub fn to_gltf_text(recording: &Recording, mesh: &SkinnedMesh) -> String {
     use base64::Engine as _;
     let (mut root, bin) = build(recording, mesh);
     if let Some(buffer) = root.buffers.first_mut() {
@@ -471,7 +471,11 @@ pub fn to_gltf_text(recording: &Recording, mesh: &BodyMesh) -> String {
 }
 
 /// Writes `recording` as `.glb` (binary) or `.gltf` (text, buffer embedded), by the extension.
-pub fn save_gltf(path: &Path, recording: &Recording, mesh: &BodyMesh) -> Result<(), ExportError> {
+pub fn save_gltf(
+    path: &Path,
+    recording: &Recording,
+    mesh: &SkinnedMesh,
+) -> Result<(), ExportError> {
     let text_form = path
         .extension()
         .and_then(|e| e.to_str())

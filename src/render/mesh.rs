@@ -144,6 +144,41 @@ pub struct BodyMesh {
 }
 
 impl BodyMesh {
+    /// A character's own skinned mesh (an imported glTF's: positions and normals at rest, up to
+    /// four joints a vertex) drawn on `skeleton`: each vertex keeps its two heaviest joints,
+    /// renormalised; colours come from the joint's palette. The joint and bone radii (balls,
+    /// shadows, picking) stay those of the procedural body of the same skeleton.
+    pub fn from_skinned(skeleton: &Skeleton, skinned: &crate::export::gltf::SkinnedMesh) -> Self {
+        let mut mesh = Self::new(skeleton);
+        let n = skeleton.len();
+        mesh.vertices = (0..skinned.positions.len())
+            .map(|i| {
+                let (j, w) = (skinned.joints[i], skinned.weights[i]);
+                let mut order = [0usize, 1, 2, 3];
+                order.sort_by(|&a, &b| w[b].total_cmp(&w[a]));
+                let (a, b) = (order[0], order[1]);
+                let (ja, jb) = (usize::from(j[a]).min(n - 1), usize::from(j[b]).min(n - 1));
+                let sum = w[a] + w[b];
+                let weight = if sum > 1e-6 && ja != jb {
+                    w[b] / sum
+                } else {
+                    0.0
+                };
+                let c = palette(skeleton, JointId(ja as u16));
+                SkinVertex {
+                    position: skinned.positions[i],
+                    normal: skinned.normals[i],
+                    color: [c[0], c[1], c[2], 0.0],
+                    joints: [ja as u32, jb as u32],
+                    weight,
+                }
+            })
+            .collect();
+        mesh.capsule_indices = skinned.indices.clone();
+        mesh.blade_indices.clear();
+        mesh
+    }
+
     /// Builds the skin of `skeleton` at rest.
     pub fn new(skeleton: &Skeleton) -> Self {
         let n = skeleton.len();

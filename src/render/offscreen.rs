@@ -9,6 +9,7 @@
 use glam::UVec2;
 
 use super::camera::Camera;
+use super::mesh::BodyMesh;
 use super::renderer::{BACKGROUND, Renderer, RendererSettings, Scene};
 use crate::skeleton::Skeleton;
 
@@ -119,6 +120,23 @@ impl Offscreen {
         samples: u32,
         show_joints: bool,
     ) -> Result<Self, RenderInitError> {
+        Self::with_mesh(
+            skeleton,
+            BodyMesh::new(skeleton),
+            size_px,
+            samples,
+            show_joints,
+        )
+    }
+
+    /// The same drawing `mesh` as the body (an imported character's own).
+    pub fn with_mesh(
+        skeleton: &Skeleton,
+        mesh: BodyMesh,
+        size_px: UVec2,
+        samples: u32,
+        show_joints: bool,
+    ) -> Result<Self, RenderInitError> {
         let gpu = Gpu::new()?;
         if samples != 1 && samples != SAMPLE_COUNT {
             return Err(RenderInitError::BadSamples(samples));
@@ -175,9 +193,10 @@ impl Offscreen {
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
-        let renderer = Renderer::new(
+        let renderer = Renderer::with_mesh(
             device,
             skeleton,
+            mesh,
             RendererSettings {
                 color_format: COLOR_FORMAT,
                 depth_format: DEPTH_FORMAT,

@@ -99,7 +99,16 @@ pub struct Renderer {
 impl Renderer {
     /// Builds the body of `skeleton` and every pipeline for `settings`.
     pub fn new(device: &wgpu::Device, skeleton: &Skeleton, settings: RendererSettings) -> Self {
-        let mesh = BodyMesh::new(skeleton);
+        Self::with_mesh(device, skeleton, BodyMesh::new(skeleton), settings)
+    }
+
+    /// The same with a given body (an imported character's own, see [`BodyMesh::from_skinned`]).
+    pub fn with_mesh(
+        device: &wgpu::Device,
+        skeleton: &Skeleton,
+        mesh: BodyMesh,
+        settings: RendererSettings,
+    ) -> Self {
         let n = skeleton.len();
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("pirouette shader"),

@@ -19,7 +19,7 @@ use glam::{Mat4, Quat, Vec3};
 use super::limits::rotation_vector;
 use super::model_file::{Model, ModelFileError};
 use super::{Joint, JointId, Skeleton};
-use crate::export::gltf::BodyMesh;
+use crate::export::gltf::SkinnedMesh;
 use crate::physics::elastic::JointDynamics;
 use crate::pose::{Posture, PosturePool, user_pool};
 
@@ -59,7 +59,7 @@ pub struct ImportedCharacter {
     /// Skeleton, default dynamics, posture pool.
     pub model: Model,
     /// The skinned mesh in the bind pose, joint indices in the skeleton's order.
-    pub mesh: BodyMesh,
+    pub mesh: SkinnedMesh,
     /// The pool file beside the character (read, or made now).
     pub pool_path: PathBuf,
     /// How many of the human's joints the rig's names matched.
@@ -253,7 +253,7 @@ pub fn load(path: &Path, human: &Model) -> Result<ImportedCharacter, ImportError
     let to_skeleton: Vec<u16> = (0..joint_nodes.len())
         .map(|k| skeleton.find(&names[k + offset]).map_or(0, |id| id.0))
         .collect();
-    let mut mesh = BodyMesh::default();
+    let mut mesh = SkinnedMesh::default();
     if let Some(node) = &mesh_node
         && let Some(m) = node.mesh()
     {
