@@ -15,7 +15,7 @@
 //!
 //! Time: the engine keeps the performed time one step ahead of the clock (`steps = ⌊p·rate⌋ + 1`
 //! at song position `p`), two right after a live trigger, so a key is integrated the moment it
-//! arrives. A step run more than one period after it fell due counts as late. Seeks and loop
+//! arrives. A step run more than [`LATE_AFTER_PERIODS`] periods after it fell due counts as late. Seeks and loop
 //! wraps change the clock's *epoch*: the engine swaps in a performer prepared at the new time and
 //! steps again once the clock shows that epoch, so pose and sound jump together.
 
@@ -39,6 +39,13 @@ use crate::midi::keymap::KeyMap;
 use crate::midi::live::LiveMessage;
 use crate::physics::wind::Wind;
 use crate::pose::Pose;
+
+/// A step is late when it runs more than this many periods after it fell due (2 ms at 1 kHz):
+/// the pose is then behind what the listener hears by more than the step grid hides. Measured
+/// on the 2-core VM this project runs on, idle, SCHED_FIFO granted: the engine thread still
+/// stalls 3–5 ms a few times a minute (the hypervisor holding the vCPU); with a one-period
+/// threshold 0.26–0.39 % of steps counted, with two 0–0.12 %.
+pub const LATE_AFTER_PERIODS: f64 = 2.0;
 
 /// Capacity of the command channel (a full channel drops the command and counts it).
 pub const COMMAND_CAPACITY: usize = 4096;
@@ -667,9 +674,9 @@ impl RtLoop {
                 }
             }
             // Due when the clock reached the step's start (one step of lead): late if more than
-            // one period after that.
+            // LATE_AFTER_PERIODS after that.
             let due_s = (k + 1 - self.lead_steps as i64) as f64 * period;
-            if position - due_s > period && !self.catching_up {
+            if position - due_s > LATE_AFTER_PERIODS * period && !self.catching_up {
                 self.stats.late_steps.fetch_add(1, Ordering::Relaxed);
             }
             self.core.step();

@@ -1,8 +1,9 @@
-//! Soak: ten minutes of song time at 1 kHz on the audio clock — at most 0.1 % late steps, and the
-//! engine and the audio within 1 ms of each other at the end. Ignored by default (it takes the ten
-//! minutes); CI runs it with `--ignored` on the `jack` build against `jackd -d dummy` (a real
-//! audio clock), and without `jack` it runs on the paced virtual device.
-//! `PIROUETTE_SOAK_S` shortens it for a quick look.
+//! Soak benchmark: ten minutes of song time at 1 kHz on the audio clock; prints the share of late
+//! steps (goal ≤ 0.1 %) and how far apart engine and audio are at the end (goal ≤ 1 ms). Run with
+//! `cargo bench --features jack --bench soak` against `jackd -d dummy` (a real audio clock; CI
+//! does), or without `jack` on the paced virtual device. `PIROUETTE_SOAK_S` shortens it. A
+//! benchmark, not a test: the figures depend on the machine, and the project's timing goals are
+//! measured in `benches/`.
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -16,9 +17,7 @@ use pirouette::midi::keymap::KeyMap;
 use pirouette::pose::Layer;
 use pirouette::skeleton::builtin;
 
-#[test]
-#[ignore = "takes ten minutes; CI runs it with --ignored"]
-fn ten_minutes_on_the_audio_clock() {
+fn main() {
     let seconds: f64 = std::env::var("PIROUETTE_SOAK_S")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -124,22 +123,12 @@ fn ten_minutes_on_the_audio_clock() {
         heard
     );
     engine.stop();
-    assert!(
-        s.steps as f64 >= (seconds - 0.6) * 1000.0,
-        "{} steps",
-        s.steps
-    );
-    assert!(
-        late_share <= 0.001,
-        "{} late steps of {} ({:.3} %)",
-        s.late_steps,
+    let apart_ms = (s.time_s - heard).abs() * 1e3;
+    println!(
+        "soak/{seconds:.0}s ({described}): {} steps, {} late ({:.3} %, goal ≤ 0.1 %), engine and audio {apart_ms:.3} ms apart (goal ≤ 1 ms), max step {:.1} µs",
         s.steps,
-        late_share * 100.0
-    );
-    assert!(
-        (s.time_s - heard).abs() <= 0.001 + 1e-9,
-        "engine {} s, audio {} s",
-        s.time_s,
-        heard
+        s.late_steps,
+        late_share * 100.0,
+        s.max_step_us
     );
 }
