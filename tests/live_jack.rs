@@ -94,7 +94,7 @@ fn jack_midiseq_notes_trigger_postures_within_a_millisecond() {
         })
         .collect();
     let ons: Vec<&Line> = lines.iter().filter(|l| l.status == 0x90).collect();
-    // Every note: within a run of the sender, note-ons come every 0.25 s (± a JACK period),
+    // Every note: within a run of the sender, note-ons come every 0.25 s (give or take JACK's scheduling),
     // alternating C4 and D#4; the gap where the sender was away is the only longer one.
     let mut long_gaps = 0;
     for w in ons.windows(2) {
@@ -103,8 +103,10 @@ fn jack_midiseq_notes_trigger_postures_within_a_millisecond() {
             long_gaps += 1;
             continue;
         }
+        // A lost note leaves 0.5 s between two of the same key; JACK's scheduling on a loaded
+        // machine moves a delivery by a period or a few, never by a quarter second.
         assert!(
-            (dt - 0.25).abs() < 0.012,
+            (dt - 0.25).abs() < 0.08,
             "note-ons {dt:.4} s apart: a note was lost"
         );
         assert_ne!(

@@ -220,7 +220,6 @@ pub fn parse_score(bytes: &[u8], path: &Path) -> Result<Score, LoadScoreError> {
         ));
     }
 
-    let mut raw = RawScore::default();
     for (index, chunk) in chunks.iter().enumerate() {
         if let Some(declared) = chunk.declared_len {
             warnings.push(format!(
@@ -228,7 +227,33 @@ pub fn parse_score(bytes: &[u8], path: &Path) -> Result<Score, LoadScoreError> {
                 chunk.data.len()
             ));
         }
-        read_track(index, chunk.data, &mut raw, &mut warnings);
+    }
+    // Tracks are independent until their notes are merged: a big multi-track file reads them in
+    // parallel (rayon), each into its own part, joined in track order, so the result is the
+    // same as reading them one after another.
+    let read_one = |(index, chunk): (usize, &TrackChunk<'_>)| {
+        let mut part = RawScore::default();
+        let mut part_warnings = Vec::new();
+        read_track(index, chunk.data, &mut part, &mut part_warnings);
+        (part, part_warnings)
+    };
+    let total_bytes: usize = chunks.iter().map(|c| c.data.len()).sum();
+    let parts: Vec<(RawScore, Vec<String>)> =
+        if chunks.len() > 1 && total_bytes >= PARALLEL_TRACKS_MIN_BYTES {
+            use rayon::prelude::*;
+            chunks.par_iter().enumerate().map(read_one).collect()
+        } else {
+            chunks.iter().enumerate().map(read_one).collect()
+        };
+    let mut raw = RawScore::default();
+    raw.notes
+        .reserve(parts.iter().map(|(p, _)| p.notes.len()).sum());
+    for (part, part_warnings) in parts {
+        raw.tracks.extend(part.tracks);
+        raw.notes.extend(part.notes);
+        raw.tempos.extend(part.tempos);
+        raw.signatures.extend(part.signatures);
+        warnings.extend(part_warnings);
     }
     if division.is_timecode() && !raw.tempos.is_empty() {
         warnings.push(format!(
@@ -509,6 +534,10 @@ struct RawScore {
     tempos: Vec<(u64, u32)>,
     signatures: Vec<TimeSignature>,
 }
+
+/// Track bytes above which the tracks of a file are read in parallel (below it, threads cost more
+/// than they save).
+const PARALLEL_TRACKS_MIN_BYTES: usize = 64 * 1024;
 
 /// Reads one track's events with midly into `raw`.
 fn read_track(index: usize, data: &[u8], raw: &mut RawScore, warnings: &mut Vec<String>) {
