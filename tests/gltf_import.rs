@@ -12,7 +12,10 @@ use pirouette::skeleton::gltf_import::{load, pool_path_for};
 
 /// A copy of a test rig in a fresh folder (importing writes `postures/` beside the file).
 fn rig(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("pirouette-rig-{}-{name}", std::process::id()));
+    // A folder of its own per call: tests run in parallel and may copy the same rig.
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("pirouette-rig-{}-{call}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let to = dir.join(name);
