@@ -40,10 +40,10 @@ pub enum InterpArg {
     Linear,
 }
 
-/// Arguments of `pirouette export`.
+/// Where a dance comes from, as `export` and `render` take it on the command line.
 #[derive(Args, Debug)]
-pub struct ExportArgs {
-    /// The song (`.mid` or `.rmi`); the export covers all of it.
+pub struct DanceArgs {
+    /// The song (`.mid` or `.rmi`); the output covers all of it.
     pub song: PathBuf,
     /// The keyframe timeline to dance (`DANCE.toml`) instead of planning one.
     #[arg(long, value_name = "DANCE.toml", conflicts_with = "mapping")]
@@ -52,12 +52,34 @@ pub struct ExportArgs {
     /// auto-choreography).
     #[arg(long, value_name = "FILE")]
     pub mapping: Option<PathBuf>,
-    /// A built-in model or a model file (default: the dance's model, else `human`).
+    /// A built-in model, a model file, or a skinned character (`.glb`/`.gltf`) (default: the
+    /// dance's model, else `human`).
     #[arg(long, value_name = "MODEL")]
     pub model: Option<String>,
     /// Folder of the user's posture pools (as for the other commands).
     #[arg(long, value_name = "DIR")]
     pub user_dir: Option<PathBuf>,
+}
+
+impl DanceArgs {
+    /// The skinned mesh of an imported character (`--model x.glb`), if that is the model.
+    pub(super) fn imported_mesh(&self) -> anyhow::Result<Option<SkinnedMesh>> {
+        match self.model.as_deref().map(Path::new) {
+            Some(path) if gltf_import::is_gltf_path(path) => {
+                let human = builtin::load("human").expect("the human is built in");
+                Ok(Some(gltf_import::load(path, &human)?.mesh))
+            }
+            _ => Ok(None),
+        }
+    }
+}
+
+/// Arguments of `pirouette export`.
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    /// The song and where its dance comes from.
+    #[command(flatten)]
+    pub source: DanceArgs,
     /// Frames per second of the export.
     #[arg(long, default_value_t = 60.0)]
     pub fps: f64,
@@ -115,7 +137,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
     if !(args.wind.is_finite() && args.wind >= 0.0) {
         bail!("--wind {} must be a speed ≥ 0 (m/s)", args.wind);
     }
-    let score = midi::load_score(&args.song)?;
+    let score = midi::load_score(&args.source.song)?;
     if let Format::Wav = format {
         return export_wav(args, &score);
     }
@@ -128,17 +150,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
         rate_hz: args.rate,
         ..PerformerSettings::default()
     };
-    let mut performer = performer_for(
-        &score,
-        &DanceSource {
-            song: &args.song,
-            dance: args.dance.as_deref(),
-            mapping: args.mapping.as_deref(),
-            model: args.model.as_deref(),
-            user_dir: args.user_dir.as_deref(),
-        },
-        settings,
-    )?;
+    let mut performer = performer_for(&score, &args.source, settings)?;
     let recording = export::record(&mut performer, args.fps, score.end_time_s());
     match format {
         Format::Bvh => bvh::save_bvh(&args.output, &recording)?,
@@ -146,12 +158,9 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
         Format::Gltf => {
             // An imported character keeps its own skinned mesh; built-in models get the
             // renderer's procedural body.
-            let mesh = match args.model.as_deref().map(Path::new) {
-                Some(path) if gltf_import::is_gltf_path(path) => {
-                    let human = builtin::load("human").expect("the human is built in");
-                    gltf_import::load(path, &human)?.mesh
-                }
-                _ => SkinnedMesh::from_render(&pirouette::render::mesh::BodyMesh::new(
+            let mesh = match args.source.imported_mesh()? {
+                Some(mesh) => mesh,
+                None => SkinnedMesh::from_render(&pirouette::render::mesh::BodyMesh::new(
                     &recording.skeleton,
                 )),
             };
@@ -176,31 +185,17 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Where a dance comes from, as `export` and `render` take it on the command line.
-pub(super) struct DanceSource<'a> {
-    /// The song.
-    pub song: &'a Path,
-    /// A keyframe timeline to dance instead of planning one.
-    pub dance: Option<&'a Path>,
-    /// Mapping rules to plan with.
-    pub mapping: Option<&'a Path>,
-    /// The model (default: the dance's, else `human`).
-    pub model: Option<&'a str>,
-    /// The user's posture folder.
-    pub user_dir: Option<&'a Path>,
-}
-
 /// The performer of a song's dance: `--dance`, else planned by the scheduler (`--mapping`, the
 /// song's own mapping, or the auto-choreographer), on `--model`.
 pub(super) fn performer_for(
     score: &midi::Score,
-    source: &DanceSource<'_>,
+    source: &DanceArgs,
     settings: PerformerSettings,
 ) -> anyhow::Result<Performer> {
-    let dance = source.dance.map(Timeline::load).transpose()?;
+    let dance = source.dance.as_deref().map(Timeline::load).transpose()?;
     let model_name = source
         .model
-        .map(str::to_owned)
+        .clone()
         .or_else(|| {
             dance
                 .as_ref()
@@ -210,10 +205,10 @@ pub(super) fn performer_for(
         .unwrap_or_else(|| "human".to_owned());
     let model = ModelArg {
         model: model_name,
-        user_dir: source.user_dir.map(Path::to_owned),
+        user_dir: source.user_dir.clone(),
     }
     .load()?;
-    let (timeline, origin) = match (dance, source.dance) {
+    let (timeline, origin) = match (dance, source.dance.as_deref()) {
         (Some(timeline), Some(path)) => {
             timeline
                 .check_postures(&model.pool)
@@ -221,7 +216,8 @@ pub(super) fn performer_for(
             (timeline, path.display().to_string())
         }
         _ => {
-            let (timeline, _rules) = plan(score, &model, Some(source.song), source.mapping)?;
+            let (timeline, _rules) =
+                plan(score, &model, Some(&source.song), source.mapping.as_deref())?;
             (timeline, source.song.display().to_string())
         }
     };
@@ -232,9 +228,9 @@ pub(super) fn performer_for(
 pub(super) const WAV_RATE_HZ: u32 = 44_100;
 
 fn export_wav(args: &ExportArgs, score: &midi::Score) -> anyhow::Result<()> {
-    let bytes = std::fs::read(&args.song)
-        .with_context(|| format!("{}: cannot read", args.song.display()))?;
-    let sequence = Sequence::from_midi(&bytes, score, &args.song);
+    let bytes = std::fs::read(&args.source.song)
+        .with_context(|| format!("{}: cannot read", args.source.song.display()))?;
+    let sequence = Sequence::from_midi(&bytes, score, &args.source.song);
     if let Some(sf) = &args.soundfont {
         synth::load_soundfont(sf)?;
     }

@@ -24,7 +24,7 @@ use pirouette::midi;
 use pirouette::physics::wind::Wind;
 use pirouette::render::{CameraPreset, Offscreen};
 
-use super::export::{DanceSource, InterpArg, WAV_RATE_HZ, performer_for};
+use super::export::{DanceArgs, InterpArg, WAV_RATE_HZ, performer_for};
 
 /// Camera presets on the command line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -40,21 +40,9 @@ pub enum CameraArg {
 /// Arguments of `pirouette render`.
 #[derive(Args, Debug)]
 pub struct RenderArgs {
-    /// The song (`.mid` or `.rmi`); the video covers all of it.
-    pub song: PathBuf,
-    /// The keyframe timeline to dance (`DANCE.toml`) instead of planning one.
-    #[arg(long, value_name = "DANCE.toml", conflicts_with = "mapping")]
-    pub dance: Option<PathBuf>,
-    /// Mapping rules to plan the dance with (default: the song's own `NAME.map.toml`, else
-    /// auto-choreography).
-    #[arg(long, value_name = "FILE")]
-    pub mapping: Option<PathBuf>,
-    /// A built-in model or a model file (default: the dance's model, else `human`).
-    #[arg(long, value_name = "MODEL")]
-    pub model: Option<String>,
-    /// Folder of the user's posture pools (as for the other commands).
-    #[arg(long, value_name = "DIR")]
-    pub user_dir: Option<PathBuf>,
+    /// The song and where its dance comes from.
+    #[command(flatten)]
+    pub source: DanceArgs,
     /// Image size, pixels (`WIDTHxHEIGHT`; even numbers for MP4).
     #[arg(long, default_value = "1280x720", value_name = "WxH")]
     pub size: String,
@@ -140,7 +128,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     if let Some(sf) = &args.soundfont {
         synth::load_soundfont(sf)?;
     }
-    let score = midi::load_score(&args.song)?;
+    let score = midi::load_score(&args.source.song)?;
     let settings = PerformerSettings {
         interp: match args.interp {
             InterpArg::Elastic => Interp::Elastic,
@@ -149,32 +137,18 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         wind: Wind::new(Vec3::X, args.wind, Wind::default().gustiness),
         ..PerformerSettings::default()
     };
-    let mut performer = performer_for(
-        &score,
-        &DanceSource {
-            song: &args.song,
-            dance: args.dance.as_deref(),
-            mapping: args.mapping.as_deref(),
-            model: args.model.as_deref(),
-            user_dir: args.user_dir.as_deref(),
-        },
-        settings,
-    )?;
+    let mut performer = performer_for(&score, &args.source, settings)?;
     let skeleton = performer.body().skeleton().clone();
     // An imported character is drawn with its own skinned mesh.
-    let body = match args.model.as_deref().map(std::path::Path::new) {
-        Some(path) if pirouette::skeleton::gltf_import::is_gltf_path(path) => {
-            let human = pirouette::skeleton::builtin::load("human").expect("the human is built in");
-            let character = pirouette::skeleton::gltf_import::load(path, &human)?;
-            pirouette::render::mesh::BodyMesh::from_skinned(&skeleton, &character.mesh)
-        }
-        _ => pirouette::render::mesh::BodyMesh::new(&skeleton),
+    let body = match args.source.imported_mesh()? {
+        Some(mesh) => pirouette::render::mesh::BodyMesh::from_skinned(&skeleton, &mesh),
+        None => pirouette::render::mesh::BodyMesh::new(&skeleton),
     };
     let mut target = Offscreen::with_mesh(&skeleton, body, size, args.msaa, args.joints)
         .with_context(|| args.output.display().to_string())?;
     let mut synth_name = String::new();
     let mut writer = VideoWriter::create(&args.output, size, args.fps, |wav| {
-        synth_name = write_song(&args.song, &score, args.soundfont.as_deref(), wav)?;
+        synth_name = write_song(&args.source.song, &score, args.soundfont.as_deref(), wav)?;
         Ok(())
     })?;
     let duration_s = score.end_time_s();
