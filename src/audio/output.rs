@@ -15,6 +15,7 @@ use crossbeam_channel::{Receiver, Sender};
 use super::clock::PlaybackClock;
 use super::player::Player;
 use super::sequence::Sequence;
+use super::synth::Synth;
 
 /// What the audio callback can be told.
 #[derive(Debug)]
@@ -95,6 +96,28 @@ pub fn device_rate() -> Result<u32, OutputError> {
         .default_output_config()
         .map_err(|e| OutputError::Stream(name, e.to_string()))?;
     Ok(config.sample_rate())
+}
+
+/// Opens the build's default output device playing `sequence` through the best synth found
+/// ([`Synth::best`], `soundfont` first), publishing `clock`. Returns the stream, the sender of its
+/// commands, and which synth plays (for the user).
+pub fn open_default(
+    sequence: Arc<Sequence>,
+    soundfont: Option<&std::path::Path>,
+    clock: &Arc<PlaybackClock>,
+) -> Result<(AudioOutput, Sender<AudioCommand>, String), OutputError> {
+    let rate = device_rate()?;
+    let (synth, which) = Synth::best(soundfont, rate);
+    let (tx, rx) = crossbeam_channel::bounded(AUDIO_COMMAND_CAPACITY);
+    // Nothing loads songs into a running stream yet; one let go of is dropped with this end.
+    let (garbage, _) = crossbeam_channel::bounded(16);
+    let out = start(
+        Player::new(synth, sequence, rate),
+        Arc::clone(clock),
+        rx,
+        garbage,
+    )?;
+    Ok((out, tx, which))
 }
 
 /// Opens the default output device and plays `player` in its callback, reading `commands` and

@@ -20,10 +20,9 @@ use anyhow::Context;
 use clap::Args;
 
 use pirouette::audio::clock::PlaybackClock;
-use pirouette::audio::output::{self, AUDIO_COMMAND_CAPACITY};
-use pirouette::audio::player::Player;
+use pirouette::audio::output;
 use pirouette::audio::sequence::Sequence;
-use pirouette::audio::synth::{self, Synth};
+use pirouette::audio::synth;
 use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::schedule::plan;
 use pirouette::choreo::timeline::{Keyframe, Timeline};
@@ -132,8 +131,11 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
         eprintln!("audio off (--no-audio): the engine runs on the monotonic clock");
         None
     } else {
-        match open_audio(args, &sequence, &clock) {
-            Ok((out, tx)) => Some((ClockSource::Audio(out), tx)),
+        match output::open_default(Arc::clone(&sequence), args.soundfont.as_deref(), &clock) {
+            Ok((out, tx, which)) => {
+                eprintln!("synth: {which}");
+                Some((ClockSource::Audio(out), tx))
+            }
             Err(e) => {
                 eprintln!("no audio device ({e}): the engine runs on the monotonic clock");
                 None
@@ -255,24 +257,6 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
         write_take(prefix, &records, &model, &keymap)?;
     }
     Ok(())
-}
-
-fn open_audio(
-    args: &LiveArgs,
-    sequence: &Arc<Sequence>,
-    clock: &Arc<PlaybackClock>,
-) -> anyhow::Result<(
-    output::AudioOutput,
-    crossbeam_channel::Sender<output::AudioCommand>,
-)> {
-    let rate = output::device_rate()?;
-    let (synth, which) = Synth::best(args.soundfont.as_deref(), rate);
-    eprintln!("synth: {which}");
-    let player = Player::new(synth, Arc::clone(sequence), rate);
-    let (tx, rx) = crossbeam_channel::bounded(AUDIO_COMMAND_CAPACITY);
-    let (garbage_tx, _garbage_rx) = crossbeam_channel::bounded(16);
-    let out = output::start(player, Arc::clone(clock), rx, garbage_tx)?;
-    Ok((out, tx))
 }
 
 fn log_line(r: &LogRecord, pool: &pirouette::pose::PosturePool) -> String {

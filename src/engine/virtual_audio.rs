@@ -118,15 +118,11 @@ pub fn engine_audio(
 pub fn device_or_virtual_audio(
     sequence: Arc<Sequence>,
 ) -> std::io::Result<(Arc<PlaybackClock>, super::ClockSource, Sender<AudioCommand>)> {
-    use crate::audio::output;
-    if let Ok(rate) = output::device_rate() {
-        let clock = Arc::new(PlaybackClock::new(rate));
-        let (tx, rx) = crossbeam_channel::bounded(AUDIO_COMMAND_CAPACITY);
-        let (garbage, _) = crossbeam_channel::bounded(16);
-        let player = Player::new(Synth::best(None, rate).0, Arc::clone(&sequence), rate);
-        if let Ok(out) = output::start(player, Arc::clone(&clock), rx, garbage) {
-            return Ok((clock, super::ClockSource::Audio(out), tx));
-        }
+    let clock = Arc::new(PlaybackClock::new(48_000));
+    if let Ok((out, tx, _)) =
+        crate::audio::output::open_default(Arc::clone(&sequence), None, &clock)
+    {
+        return Ok((clock, super::ClockSource::Audio(out), tx));
     }
     engine_audio(
         sequence,
