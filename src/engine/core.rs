@@ -229,18 +229,8 @@ impl EngineCore {
     }
 
     /// The posture index of every live layer, oldest first (at most [`MAX_LIVE_LAYERS`]).
-    pub fn live_postures(&self) -> impl Iterator<Item = (usize, f32)> + '_ {
-        let mut order: [(u64, usize, f32); MAX_LIVE_LAYERS] = [(u64::MAX, 0, 0.0); MAX_LIVE_LAYERS];
-        for (i, l) in self.layers.iter().enumerate() {
-            if let Some(l) = l {
-                order[i] = (l.order, l.posture, l.extent);
-            }
-        }
-        order.sort_unstable_by_key(|o| o.0);
-        order
-            .into_iter()
-            .take_while(|o| o.0 != u64::MAX)
-            .map(|o| (o.1, o.2))
+    pub fn live_postures(&self) -> impl Iterator<Item = (usize, f32)> + use<> {
+        in_press_order(&self.layers)
     }
 
     fn refresh_overlay(&mut self) {
@@ -249,17 +239,7 @@ impl EngineCore {
             return;
         }
         self.scratch.rotations.fill(Vec3::ZERO);
-        let mut order: [(u64, usize, f32); MAX_LIVE_LAYERS] = [(u64::MAX, 0, 0.0); MAX_LIVE_LAYERS];
-        for (i, l) in self.layers.iter().enumerate() {
-            if let Some(l) = l {
-                order[i] = (l.order, l.posture, l.extent);
-            }
-        }
-        order.sort_unstable_by_key(|o| o.0);
-        for &(o, posture, extent) in &order {
-            if o == u64::MAX {
-                break;
-            }
+        for (posture, extent) in in_press_order(&self.layers) {
             self.model.pool.postures()[posture].apply_layer(&mut self.scratch, extent);
         }
         self.performer.set_overlay(Some(&self.scratch.rotations));
@@ -317,6 +297,24 @@ impl EngineCore {
             _ => LiveEffect::None,
         }
     }
+}
+
+/// The live layers' postures and extents, oldest press first (a fixed array sorted on the stack:
+/// nothing allocates).
+fn in_press_order(
+    layers: &[Option<LiveLayer>; MAX_LIVE_LAYERS],
+) -> impl Iterator<Item = (usize, f32)> + use<> {
+    let mut order = [(u64::MAX, 0usize, 0.0f32); MAX_LIVE_LAYERS];
+    for (slot, layer) in order.iter_mut().zip(layers) {
+        if let Some(l) = layer {
+            *slot = (l.order, l.posture, l.extent);
+        }
+    }
+    order.sort_unstable_by_key(|o| o.0);
+    order
+        .into_iter()
+        .take_while(|o| o.0 != u64::MAX)
+        .map(|o| (o.1, o.2))
 }
 
 /// A controller value 0–127 as a scale `4^((v − 64)/64)`: ¼ at 0, 1 at 64, ≈ 4 at 127.
