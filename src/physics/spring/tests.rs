@@ -313,6 +313,23 @@ fn positions_to_rotations_round_trip() {
     }
 }
 
+/// The human with its hips fixed and its left hand settled on the start (angle 0) of a circle of
+/// `radius_m` around the hand's rest position plus `offset`, in the XY plane; returns the spring
+/// model and the circle's centre. The drags below (and the benchmark's) go round such circles.
+fn hand_on_circle(s: &Skeleton, offset: Vec3, radius_m: f32) -> (SpringModel, Vec3) {
+    let hand = id(s, "left_hand");
+    let centre = s.rest_positions()[hand.index()] + offset;
+    let mut springs = SpringModel::new(s, &Pose::rest(s.len()), SpringSettings::default());
+    springs.set_fixed(id(s, "hips"), true);
+    settle(
+        &mut springs,
+        s,
+        &[(hand, centre + Vec3::new(radius_m, 0.0, 0.0))],
+        500,
+    );
+    (springs, centre)
+}
+
 /// A long drag around a circle partly out of reach (the hand at the arm's full stretch, hips
 /// fixed), limits on: measured before this test, the old over-reach rule took over-stretched
 /// frames and, after about 7000 frames, the body tore (springs 3300 % long, the hand 13 m from the
@@ -321,15 +338,7 @@ fn positions_to_rotations_round_trip() {
 fn a_long_circular_drag_never_tears() {
     let s = human();
     let hand = id(&s, "left_hand");
-    let centre = s.rest_positions()[hand.index()] + Vec3::new(0.0, 0.05, 0.15);
-    let mut springs = SpringModel::new(&s, &Pose::rest(s.len()), SpringSettings::default());
-    springs.set_fixed(id(&s, "hips"), true);
-    settle(
-        &mut springs,
-        &s,
-        &[(hand, centre + Vec3::new(0.05, 0.0, 0.0))],
-        500,
-    );
+    let (mut springs, centre) = hand_on_circle(&s, Vec3::new(0.0, 0.05, 0.15), 0.05);
     let d_max = springs.settings().max_elongation;
     let mut angle = 0.0f32;
     let mut worst_off = 0.0f32;
@@ -356,15 +365,7 @@ fn a_long_circular_drag_never_tears() {
 fn a_reachable_circle_is_followed() {
     let s = human();
     let hand = id(&s, "left_hand");
-    let centre = s.rest_positions()[hand.index()] + Vec3::new(-0.05, 0.0, 0.05);
-    let mut springs = SpringModel::new(&s, &Pose::rest(s.len()), SpringSettings::default());
-    springs.set_fixed(id(&s, "hips"), true);
-    settle(
-        &mut springs,
-        &s,
-        &[(hand, centre + Vec3::new(0.02, 0.0, 0.0))],
-        500,
-    );
+    let (mut springs, centre) = hand_on_circle(&s, Vec3::new(-0.05, 0.0, 0.05), 0.02);
     let mut angle = 0.0f32;
     let mut total_off = 0.0f32;
     let frames = 3000;
@@ -393,15 +394,7 @@ fn a_reachable_circle_is_followed() {
 fn a_long_followed_circle_stays_within_limits() {
     let s = human();
     let (hand, elbow) = (id(&s, "left_hand"), id(&s, "left_elbow"));
-    let centre = s.rest_positions()[hand.index()] + Vec3::new(-0.05, 0.0, 0.05);
-    let mut springs = SpringModel::new(&s, &Pose::rest(s.len()), SpringSettings::default());
-    springs.set_fixed(id(&s, "hips"), true);
-    settle(
-        &mut springs,
-        &s,
-        &[(hand, centre + Vec3::new(0.02, 0.0, 0.0))],
-        500,
-    );
+    let (mut springs, centre) = hand_on_circle(&s, Vec3::new(-0.05, 0.0, 0.05), 0.02);
     let mut angle = 0.0f32;
     let mut worst_off = 0.0f32;
     let mut rounds = 0u32;
