@@ -68,7 +68,7 @@ fn film(song: &Path, output: &Path, size: UVec2, fps: f64, samples: u32) {
     let t = Instant::now();
     let mut writer = VideoWriter::create(output, size, fps, |wav| {
         let bytes = std::fs::read(song)?;
-        let sequence = Sequence::from_midi(&bytes, &score, song);
+        let sequence = Sequence::from_midi(&bytes, &score);
         let (synth, _) = Synth::best(None, 44_100);
         render_wav(Arc::new(sequence), synth, 44_100, 2.0, wav).map(|_| ())
     })

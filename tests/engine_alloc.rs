@@ -167,9 +167,8 @@ fn nothing_allocates_in_the_real_time_paths() {
     // 2. The audio callback: rendering, live notes, seeks, pause and play.
     let clock = Arc::new(PlaybackClock::new(48_000));
     let (tx, rx) = crossbeam_channel::bounded(64);
-    let (gtx, _grx) = crossbeam_channel::bounded(4);
     let player = Player::new(Synth::builtin(48_000), song(8), 48_000);
-    let mut callback = Callback::new(player, Arc::clone(&clock), rx, gtx);
+    let mut callback = Callback::new(player, Arc::clone(&clock), rx);
     let mut data = vec![0.0f32; 512];
     tx.send(AudioCommand::SetPlaying(true)).unwrap();
     callback.process(&mut data, 2, 0);
@@ -194,10 +193,9 @@ fn nothing_allocates_in_the_real_time_paths() {
     // 3. The running engine: real-time thread, service thread and virtual device together.
     let clock = Arc::new(PlaybackClock::new(48_000));
     let (tx, rx) = crossbeam_channel::bounded(1024);
-    let (gtx, _grx) = crossbeam_channel::bounded(16);
     let player = Player::new(Synth::builtin(48_000), song(4), 48_000);
     let device = VirtualAudio::start(
-        Callback::new(player, Arc::clone(&clock), rx, gtx),
+        Callback::new(player, Arc::clone(&clock), rx),
         256,
         2_000_000,
         None,

@@ -4,8 +4,8 @@
 //!
 //! The host is ALSA by default on Linux; built with the `jack` feature it is JACK
 //! (`cpal::HostId::Jack`, chosen explicitly). Commands reach the callback through a bounded
-//! crossbeam channel read with `try_recv`; songs it lets go of are sent back to be dropped
-//! elsewhere, so the callback neither blocks nor frees.
+//! crossbeam channel read with `try_recv`, so the callback never blocks; the song is fixed when
+//! the stream opens, so it never frees one either.
 
 use std::sync::Arc;
 
@@ -33,8 +33,6 @@ pub enum AudioCommand {
     Live([u8; 3]),
     /// Output gain, 0–2.
     Volume(f32),
-    /// A new song, paused at its start as epoch `epoch`.
-    Load(Arc<Sequence>, u64),
 }
 
 /// Capacity of the command channel into the callback.
@@ -109,24 +107,16 @@ pub fn open_default(
     let rate = device_rate()?;
     let (synth, which) = Synth::best(soundfont, rate);
     let (tx, rx) = crossbeam_channel::bounded(AUDIO_COMMAND_CAPACITY);
-    // Nothing loads songs into a running stream yet; one let go of is dropped with this end.
-    let (garbage, _) = crossbeam_channel::bounded(16);
-    let out = start(
-        Player::new(synth, sequence, rate),
-        Arc::clone(clock),
-        rx,
-        garbage,
-    )?;
+    let out = start(Player::new(synth, sequence, rate), Arc::clone(clock), rx)?;
     Ok((out, tx, which))
 }
 
 /// Opens the default output device and plays `player` in its callback, reading `commands` and
-/// publishing `clock`; sequences replaced are sent to `garbage`.
+/// publishing `clock`.
 pub fn start(
     player: Player,
     clock: Arc<PlaybackClock>,
     commands: Receiver<AudioCommand>,
-    garbage: Sender<Arc<Sequence>>,
 ) -> Result<AudioOutput, OutputError> {
     let host = host()?;
     let host_name = format!("{:?}", host.id());
@@ -156,7 +146,7 @@ pub fn start(
         ));
     }
     let config: cpal::StreamConfig = supported.into();
-    let mut callback = Callback::new(player, clock, commands, garbage);
+    let mut callback = Callback::new(player, clock, commands);
     let stream = device
         .build_output_stream(
             config,
@@ -188,7 +178,6 @@ pub struct Callback {
     player: Player,
     clock: Arc<PlaybackClock>,
     commands: Receiver<AudioCommand>,
-    garbage: Sender<Arc<Sequence>>,
     smoother: StampSmoother,
 }
 
@@ -207,7 +196,6 @@ impl Callback {
         player: Player,
         clock: Arc<PlaybackClock>,
         commands: Receiver<AudioCommand>,
-        garbage: Sender<Arc<Sequence>>,
     ) -> Self {
         let rate = player.rate_hz();
         clock.configure(rate, u64::from(rate) / 20);
@@ -216,7 +204,6 @@ impl Callback {
             player,
             clock,
             commands,
-            garbage,
             smoother: StampSmoother::default(),
         }
     }
@@ -236,10 +223,6 @@ impl Callback {
                 AudioCommand::Seek { time_s, epoch } => self.player.seek(time_s, epoch),
                 AudioCommand::Live([s, d1, d2]) => self.player.live_message(s, d1, d2),
                 AudioCommand::Volume(v) => self.player.set_volume(v),
-                AudioCommand::Load(seq, epoch) => {
-                    let old = self.player.replace_sequence(seq, epoch);
-                    let _ = self.garbage.try_send(old);
-                }
             }
         }
         let heard_ns = self.smoother.update(

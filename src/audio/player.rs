@@ -56,15 +56,6 @@ impl Player {
         &self.sequence
     }
 
-    /// Replaces the song (paused at its start); returns the old one, so the caller can drop it
-    /// off the audio thread.
-    pub fn replace_sequence(&mut self, sequence: Arc<Sequence>, epoch: u64) -> Arc<Sequence> {
-        let old = std::mem::replace(&mut self.sequence, sequence);
-        self.playing = false;
-        self.seek(0.0, epoch);
-        old
-    }
-
     /// Song position of the next frame, seconds.
     pub fn position_s(&self) -> f64 {
         self.frame as f64 / f64::from(self.rate_hz)

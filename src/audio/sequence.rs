@@ -2,8 +2,6 @@
 //! controllers, pitch bend) on one time line in seconds, with a cursor that seeks. Touch this to
 //! change what reaches the synth or how seeking restores channel state.
 
-use std::path::Path;
-
 use crate::midi::Score;
 use crate::midi::tempo::TempoMap;
 
@@ -48,7 +46,7 @@ impl Sequence {
     /// The messages of the MIDI file `bytes` (already read into `score`, which supplies the tempo
     /// map). If midly cannot decode the whole file (a damaged file the analysis read around),
     /// the score's notes alone are played.
-    pub fn from_midi(bytes: &[u8], score: &Score, _path: &Path) -> Self {
+    pub fn from_midi(bytes: &[u8], score: &Score) -> Self {
         match midly::Smf::parse(bytes) {
             Ok(smf) => Self::from_smf(&smf, score.tempo_map(), score.end_time_s()),
             Err(_) => Self::from_notes(score),

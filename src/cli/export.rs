@@ -230,7 +230,7 @@ pub(super) const WAV_RATE_HZ: u32 = 44_100;
 fn export_wav(args: &ExportArgs, score: &midi::Score) -> anyhow::Result<()> {
     let bytes = std::fs::read(&args.source.song)
         .with_context(|| format!("{}: cannot read", args.source.song.display()))?;
-    let sequence = Sequence::from_midi(&bytes, score, &args.source.song);
+    let sequence = Sequence::from_midi(&bytes, score);
     if let Some(sf) = &args.soundfont {
         synth::load_soundfont(sf)?;
     }

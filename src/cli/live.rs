@@ -110,7 +110,7 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
                 std::fs::read(song).with_context(|| format!("{}: cannot read", song.display()))?;
             let score = midi::parse_score(&bytes, song)?;
             let (timeline, _) = plan(&score, &model, Some(song), None)?;
-            (timeline, Sequence::from_midi(&bytes, &score, song))
+            (timeline, Sequence::from_midi(&bytes, &score))
         }
         None => (
             Timeline {

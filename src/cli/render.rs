@@ -96,7 +96,7 @@ fn write_song(
     wav: &Path,
 ) -> std::io::Result<String> {
     let bytes = std::fs::read(song)?;
-    let sequence = Sequence::from_midi(&bytes, score, song);
+    let sequence = Sequence::from_midi(&bytes, score);
     let (synth, which) = Synth::best(soundfont, WAV_RATE_HZ);
     render_wav(Arc::new(sequence), synth, WAV_RATE_HZ, 2.0, wav)?;
     Ok(which)

@@ -100,11 +100,9 @@ pub fn engine_audio(
 ) -> std::io::Result<(Arc<PlaybackClock>, super::ClockSource, Sender<AudioCommand>)> {
     let clock = Arc::new(PlaybackClock::new(rate_hz));
     let (tx, rx) = crossbeam_channel::bounded(AUDIO_COMMAND_CAPACITY);
-    // Songs the player lets go of are dropped with the channel's other end.
-    let (garbage, _) = crossbeam_channel::bounded(16);
     let player = Player::new(synth, sequence, rate_hz);
     let device = VirtualAudio::start(
-        Callback::new(player, Arc::clone(&clock), rx, garbage),
+        Callback::new(player, Arc::clone(&clock), rx),
         buffer_frames,
         latency_ns,
         capture,
