@@ -129,6 +129,24 @@ impl Timeline {
 
     /// Parses timeline text; `path` is only for messages.
     pub fn parse(text: &str, path: &Path) -> Result<Self, ModelFileError> {
+        Self::parse_with(text, path, None)
+    }
+
+    /// Parses timeline text and checks every posture name against `pool`, so that an unknown one
+    /// is reported at its line and column (with the nearest name as a suggestion).
+    pub fn parse_checked(
+        text: &str,
+        path: &Path,
+        pool: &PosturePool,
+    ) -> Result<Self, ModelFileError> {
+        Self::parse_with(text, path, Some(pool))
+    }
+
+    fn parse_with(
+        text: &str,
+        path: &Path,
+        pool: Option<&PosturePool>,
+    ) -> Result<Self, ModelFileError> {
         let file: TimelineToml =
             toml::from_str(text).map_err(|e| ModelFileError::from_toml(path, text, &e))?;
         let mut keyframes = Vec::with_capacity(file.keyframes.len());
@@ -154,7 +172,20 @@ impl Timeline {
             }
             let mut layers = Vec::with_capacity(k.postures.len());
             for p in &k.postures {
-                layers.push(parse_layer(p.get_ref()).map_err(|m| err(p.span().start, m))?);
+                let layer = parse_layer(p.get_ref()).map_err(|m| err(p.span().start, m))?;
+                if let Some(pool) = pool.filter(|pool| pool.get(&layer.posture).is_none()) {
+                    let hint = nearest(
+                        &layer.posture,
+                        pool.postures().iter().map(|p| p.name.as_str()),
+                    )
+                    .map(|s| format!(" (did you mean `{s}`?)"))
+                    .unwrap_or_default();
+                    return Err(err(
+                        p.span().start,
+                        format!("unknown posture `{}`{hint}", layer.posture),
+                    ));
+                }
+                layers.push(layer);
             }
             let style = match k.style.as_deref() {
                 None | Some("normal") => None,

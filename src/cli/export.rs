@@ -27,6 +27,7 @@ use pirouette::export::gltf::{self, SkinnedMesh};
 use pirouette::export::{self, bvh, json};
 use pirouette::midi;
 use pirouette::physics::wind::Wind;
+use pirouette::skeleton::model_file::ModelFileError;
 use pirouette::skeleton::{builtin, gltf_import};
 
 use super::models::ModelArg;
@@ -132,7 +133,10 @@ fn format_of(path: &Path) -> anyhow::Result<Format> {
 pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
     let format = format_of(&args.output)?;
     if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
-        bail!("--fps {} must be between 0 and 1000", args.fps);
+        bail!(
+            "--fps {}: give frames per second above 0 and at most 1000",
+            args.fps
+        );
     }
     if !(args.wind.is_finite() && args.wind >= 0.0) {
         bail!("--wind {} must be a speed ≥ 0 (m/s)", args.wind);
@@ -192,7 +196,22 @@ pub(super) fn performer_for(
     source: &DanceArgs,
     settings: PerformerSettings,
 ) -> anyhow::Result<Performer> {
-    let dance = source.dance.as_deref().map(Timeline::load).transpose()?;
+    // The dance is read once without its postures checked (its `model` may pick the model), then
+    // again against that model's pool, so an unknown posture is reported at its line.
+    let dance_text = match source.dance.as_deref() {
+        Some(path) => Some(
+            std::fs::read_to_string(path).map_err(|source| ModelFileError::Io {
+                path: path.to_owned(),
+                source,
+            })?,
+        ),
+        None => None,
+    };
+    let dance = dance_text
+        .as_deref()
+        .zip(source.dance.as_deref())
+        .map(|(text, path)| Timeline::parse(text, path))
+        .transpose()?;
     let model_name = source
         .model
         .clone()
@@ -209,10 +228,9 @@ pub(super) fn performer_for(
     }
     .load()?;
     let (timeline, origin) = match (dance, source.dance.as_deref()) {
-        (Some(timeline), Some(path)) => {
-            timeline
-                .check_postures(&model.pool)
-                .map_err(|m| anyhow::anyhow!("{}: {m}", path.display()))?;
+        (Some(_), Some(path)) => {
+            let text = dance_text.as_deref().unwrap_or_default();
+            let timeline = Timeline::parse_checked(text, path, &model.pool)?;
             (timeline, path.display().to_string())
         }
         _ => {

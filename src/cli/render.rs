@@ -112,7 +112,10 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     };
     let size = parse_size(&args.size, format)?;
     if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 240.0) {
-        bail!("--fps {} must be between 0 and 240", args.fps);
+        bail!(
+            "--fps {}: give frames per second above 0 and at most 240",
+            args.fps
+        );
     }
     if !(args.wind.is_finite() && args.wind >= 0.0) {
         bail!("--wind {} must be a speed ≥ 0 (m/s)", args.wind);

@@ -188,13 +188,13 @@ impl KeyMap {
                         name,
                         pool.postures().iter().map(|p| p.name.as_str()),
                     )
-                    .map(|n| format!(" (did you mean {n:?}?)"))
+                    .map(|n| format!(" (did you mean `{n}`?)"))
                     .unwrap_or_default();
                     ModelFileError::at(
                         path,
                         text,
                         k.posture.span().start,
-                        format!("unknown posture {name:?}{hint}"),
+                        format!("unknown posture `{name}`{hint}"),
                     )
                 })?;
             let extent = match &k.extent {
@@ -388,6 +388,6 @@ mod tests {
             .unwrap_err();
         let msg = err.to_string();
         assert!(msg.starts_with("keys.toml:3:"), "{msg}");
-        assert!(msg.contains("did you mean \"bow\""), "{msg}");
+        assert!(msg.contains("did you mean `bow`"), "{msg}");
     }
 }

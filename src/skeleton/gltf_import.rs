@@ -85,6 +85,21 @@ pub fn pool_path_for(path: &Path) -> PathBuf {
         .join(format!("{stem}.toml"))
 }
 
+/// One line on why `gltf::import` refused a file, in the user's terms (the crate's own messages
+/// for garbage, such as "expected value at line 1 column 1", do not say that the file is not glTF).
+fn describe_gltf_error(e: &gltf::Error) -> String {
+    use gltf::binary::Error as Glb;
+    match e {
+        gltf::Error::Deserialize(e) => {
+            format!("not glTF: neither binary glTF (`.glb`, starting `glTF`) nor glTF JSON ({e})")
+        }
+        gltf::Error::Binary(Glb::Io(e)) => format!("truncated binary glTF (`.glb`): {e}"),
+        gltf::Error::Binary(e) => format!("broken binary glTF (`.glb`): {e}"),
+        gltf::Error::Io(e) => format!("cannot read: {e}"),
+        e => e.to_string(),
+    }
+}
+
 /// Imports the character at `path` (see the module docs). `human` supplies the presets mapped by
 /// joint names (the built-in human's pool).
 pub fn load(path: &Path, human: &Model) -> Result<ImportedCharacter, ImportError> {
@@ -95,7 +110,7 @@ pub fn load(path: &Path, human: &Model) -> Result<ImportedCharacter, ImportError
     if path.is_dir() {
         return Err(read_err("is a directory".into()));
     }
-    let (doc, buffers, _) = gltf::import(path).map_err(|e| read_err(e.to_string()))?;
+    let (doc, buffers, _) = gltf::import(path).map_err(|e| read_err(describe_gltf_error(&e)))?;
     let skin = doc.skins().next().ok_or_else(|| ImportError::NoSkin {
         path: path.to_owned(),
     })?;
