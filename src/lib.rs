@@ -43,3 +43,4 @@ pub mod physics;
 pub mod pose;
 pub mod render;
 pub mod skeleton;
+pub mod studio;

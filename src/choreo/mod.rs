@@ -9,6 +9,7 @@ pub mod mapping;
 pub mod metrics;
 pub mod perform;
 pub mod schedule;
+pub mod take;
 pub mod timeline;
 
 use crate::physics::elastic::JointDynamics;

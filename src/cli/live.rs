@@ -10,7 +10,6 @@
 //! writes the take as `P.mid` (the messages) and `P.dance.toml` (the postures triggered, as an
 //! editable timeline).
 
-use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -25,12 +24,12 @@ use pirouette::audio::sequence::Sequence;
 use pirouette::audio::synth;
 use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::schedule::plan;
-use pirouette::choreo::timeline::{Keyframe, Timeline};
+use pirouette::choreo::take;
+use pirouette::choreo::timeline::Timeline;
 use pirouette::engine::{ClockSource, Engine, EngineCore, EngineSetup, LogRecord};
 use pirouette::midi;
 use pirouette::midi::keymap::{self, KeyMap};
 use pirouette::midi::live::LiveInputs;
-use pirouette::pose::Layer;
 
 use super::models::ModelArg;
 
@@ -254,7 +253,15 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
         }
     );
     if let Some(prefix) = &args.record {
-        write_take(prefix, &records, &model, &keymap)?;
+        let files = take::write_take(prefix, &records, &model, &keymap)
+            .with_context(|| format!("{}: cannot write the take", prefix.display()))?;
+        eprintln!(
+            "recorded {} messages to {} and {} keyframes to {}",
+            records.len(),
+            files.midi.display(),
+            files.keyframes,
+            files.dance.display()
+        );
     }
     Ok(())
 }
@@ -269,114 +276,4 @@ fn log_line(r: &LogRecord, pool: &pirouette::pose::PosturePool) -> String {
         "posture": r.posture.and_then(|p| pool.postures().get(p)).map(|p| p.name.clone()),
     })
     .to_string()
-}
-
-/// Writes `PREFIX.mid` (the messages, 120 BPM, 480 ticks a beat) and `PREFIX.dance.toml` (a
-/// keyframe at every press and release: the postures held then, sent when integrated and landing
-/// one rise time later).
-fn write_take(
-    prefix: &std::path::Path,
-    records: &[LogRecord],
-    model: &pirouette::skeleton::model_file::Model,
-    keymap: &KeyMap,
-) -> anyhow::Result<()> {
-    let t0 = records.first().map_or(0.0, |r| r.t_recv_s);
-    let mid = prefix.with_extension("mid");
-    let mut events = Vec::new();
-    let mut last_tick = 0u64;
-    for r in records {
-        let tick = ((r.t_recv_s - t0).max(0.0) * 960.0).round() as u64;
-        let delta = (tick - last_tick.min(tick)) as u32;
-        last_tick = tick.max(last_tick);
-        if let Ok(midly::live::LiveEvent::Midi { channel, message }) =
-            midly::live::LiveEvent::parse(&r.bytes[..message_len(r.bytes[0])])
-        {
-            events.push(midly::TrackEvent {
-                delta: delta.into(),
-                kind: midly::TrackEventKind::Midi { channel, message },
-            });
-        }
-    }
-    events.push(midly::TrackEvent {
-        delta: 0.into(),
-        kind: midly::TrackEventKind::Meta(midly::MetaMessage::EndOfTrack),
-    });
-    let smf = midly::Smf {
-        header: midly::Header::new(
-            midly::Format::SingleTrack,
-            midly::Timing::Metrical(480.into()),
-        ),
-        tracks: vec![events],
-    };
-    let mut bytes = Vec::new();
-    smf.write_std(&mut bytes)
-        .context("cannot encode the take")?;
-    pirouette::fsutil::write_atomic(&mid, &bytes)
-        .with_context(|| format!("{}: cannot write", mid.display()))?;
-
-    let rise_s = model.dynamics.rise_time_s();
-    let mut held: BTreeMap<u8, (usize, f32, u64)> = BTreeMap::new();
-    let mut keyframes = Vec::new();
-    for (i, r) in records.iter().enumerate() {
-        let [status, key, vel] = r.bytes;
-        let changed = match status & 0xF0 {
-            0x90 if vel > 0 => match keymap.binding(key) {
-                Some(b) => {
-                    held.insert(key, (b.posture, keymap.extent(b, vel), i as u64));
-                    true
-                }
-                None => false,
-            },
-            0x80 | 0x90 => held.remove(&key).is_some(),
-            _ => false,
-        };
-        if changed {
-            let mut layers: Vec<(u64, Layer)> = held
-                .values()
-                .map(|&(p, e, order)| {
-                    (
-                        order,
-                        Layer {
-                            posture: model.pool.postures()[p].name.clone(),
-                            extent: e,
-                        },
-                    )
-                })
-                .collect();
-            layers.sort_by_key(|l| l.0);
-            let send_s = (r.t_applied_s - t0).max(0.0);
-            keyframes.push(Keyframe {
-                time_s: send_s + rise_s,
-                send_s,
-                layers: layers.into_iter().map(|l| l.1).collect(),
-                style: None,
-                source: "live".into(),
-            });
-        }
-    }
-    let timeline = Timeline {
-        model: model.skeleton.name().to_owned(),
-        song: None,
-        keyframes,
-    };
-    let dance = PathBuf::from(format!("{}.dance.toml", prefix.display()));
-    timeline
-        .save(&dance)
-        .with_context(|| format!("{}: cannot write", dance.display()))?;
-    eprintln!(
-        "recorded {} messages to {} and {} keyframes to {}",
-        records.len(),
-        mid.display(),
-        timeline.keyframes.len(),
-        dance.display()
-    );
-    Ok(())
-}
-
-fn message_len(status: u8) -> usize {
-    if matches!(status & 0xF0, 0xC0 | 0xD0) {
-        2
-    } else {
-        3
-    }
 }

@@ -1,7 +1,7 @@
 //! Command-line interface (clap): one file per command, all with `--json` where they print data.
 //!
 //! Touch this to add a command: a variant in [`Command`], a file beside this one with its `Args`
-//! struct and `run`, and one arm in [`run`]. `anyhow` is used here and nowhere in the library.
+//! struct and `run`, and one arm in [`run`]. `anyhow` is used here and in the studio (the two applications), nowhere else in the library.
 //! Errors print as one line, `error: …`, and exit with status 1 (clap's usage errors: 2).
 
 pub mod analyze;
@@ -12,6 +12,7 @@ mod models;
 mod pose;
 mod render;
 mod score;
+mod studio;
 mod tour;
 
 use std::process::ExitCode;
@@ -22,7 +23,7 @@ use clap::{Parser, Subcommand};
 #[derive(Parser, Debug)]
 #[command(name = "pirouette", version, about, long_about = None)]
 pub struct Cli {
-    /// What to do; without one, a short tour of the commands and a demo.
+    /// What to do; without one, the studio window opens.
     #[command(subcommand)]
     pub command: Option<Command>,
 }
@@ -50,6 +51,10 @@ pub enum Command {
     Live(live::LiveArgs),
     /// Score a dance (BVH or JSON positions) against a song: beat alignment and RMS jerk.
     Score(score::ScoreArgs),
+    /// Open the studio window (what `pirouette` alone does).
+    Studio(studio::StudioArgs),
+    /// A short tour of the commands, and a small demo of the elastic model in the terminal.
+    Tour,
 }
 
 /// Parses the command line, runs the command, and turns errors into one line and exit status 1.
@@ -87,7 +92,9 @@ fn quiet_on_closed_stdout() {
 /// Runs one parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        None => tour::run(),
+        None => studio::run(&studio::StudioArgs::default()),
+        Some(Command::Studio(args)) => studio::run(&args),
+        Some(Command::Tour) => tour::run(),
         Some(Command::Models(args)) => models::run_models(&args),
         Some(Command::Skeleton(args)) => models::run_skeleton(&args),
         Some(Command::Postures(args)) => models::run_postures(&args),

@@ -26,6 +26,7 @@ pub mod camera;
 pub mod mesh;
 pub mod offscreen;
 pub mod renderer;
+pub mod target;
 #[cfg(test)]
 mod tests;
 
@@ -33,7 +34,8 @@ use glam::{Quat, Vec3};
 
 pub use camera::{Camera, CameraPreset};
 pub use offscreen::{Gpu, Offscreen, ReadbackError, RenderInitError};
-pub use renderer::{Renderer, RendererSettings, Scene};
+pub use renderer::{JOINT_COLOR, Renderer, RendererSettings, Scene};
+pub use target::TextureTarget;
 
 use crate::pose::Pose;
 use crate::skeleton::Skeleton;

@@ -39,6 +39,9 @@ pub struct Scene<'a> {
     pub floor_y_m: f32,
 }
 
+/// Colour of a joint's ball (linear RGB): a warm gold that stands out from every body.
+pub const JOINT_COLOR: [f32; 3] = [0.95, 0.72, 0.20];
+
 /// Background colour (linear RGB): a dim blue-grey the ground fades into.
 pub const BACKGROUND: [f32; 3] = [0.055, 0.062, 0.078];
 
@@ -92,6 +95,7 @@ pub struct Renderer {
     casters: Vec<[f32; 4]>,
     balls: Vec<BallInstance>,
     positions: Vec<Vec3>,
+    joint_colors: Vec<[f32; 3]>,
     ground_step_m: f32,
     fade_radius_m: f32,
 }
@@ -349,6 +353,7 @@ impl Renderer {
             casters: Vec::with_capacity(MAX_CASTERS * 2),
             balls: Vec::with_capacity(n),
             positions: skeleton.rest_positions().to_vec(),
+            joint_colors: vec![JOINT_COLOR; n],
             ground_step_m: grid_step_m(size),
             fade_radius_m,
             mesh,
@@ -373,6 +378,17 @@ impl Renderer {
     /// Radius of the ball drawn (and picked) at each joint, metres.
     pub fn joint_ball_radius_m(&self, id: JointId) -> f32 {
         (0.45 * self.mesh.joint_radii_m[id.index()]).clamp(0.008, 0.03)
+    }
+
+    /// Colours joint `id`'s ball (linear RGB) from the next [`Renderer::prepare`] on: the studio
+    /// marks hovered, dragged and fixed joints.
+    pub fn set_joint_color(&mut self, id: JointId, rgb: [f32; 3]) {
+        self.joint_colors[id.index()] = rgb;
+    }
+
+    /// Every joint's ball back to [`JOINT_COLOR`].
+    pub fn reset_joint_colors(&mut self) {
+        self.joint_colors.fill(JOINT_COLOR);
     }
 
     /// Writes `scene` seen by `camera` into the buffers [`Renderer::paint`] draws from.
@@ -402,7 +418,10 @@ impl Renderer {
                 let p = scene.positions[id.index()];
                 self.balls.push(BallInstance {
                     centre_radius: [p.x, p.y, p.z, self.joint_ball_radius_m(id)],
-                    color: [0.95, 0.72, 0.20, 0.0],
+                    color: {
+                        let [r, g, b] = self.joint_colors[id.index()];
+                        [r, g, b, 0.0]
+                    },
                 });
             }
             queue.write_buffer(

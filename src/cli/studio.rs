@@ -1,0 +1,55 @@
+//! `pirouette studio [SONG.mid] [--model M] [--play]` (also what `pirouette` alone runs): opens
+//! the studio window on a song (the last one, else the bundled groove) with a model (the last
+//! one, else the human).
+//!
+//! Touch this for the studio's command-line options; the window itself is `pirouette::studio`.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use pirouette::studio::{self, AudioMode, StudioOptions};
+
+/// Arguments of `pirouette studio`.
+#[derive(Args, Debug, Default)]
+pub struct StudioArgs {
+    /// The song to open (default: the last one, else songs/groove_44.mid).
+    #[arg(value_name = "SONG.mid")]
+    pub song: Option<PathBuf>,
+    /// A built-in model, a model file, or a skinned character (.glb/.gltf).
+    #[arg(long)]
+    pub model: Option<String>,
+    /// Start playing at once.
+    #[arg(long)]
+    pub play: bool,
+    /// No sound: the engine runs on the monotonic clock.
+    #[arg(long)]
+    pub no_audio: bool,
+    /// Do not connect to MIDI inputs.
+    #[arg(long)]
+    pub no_midi: bool,
+    /// Folder of the user's posture pools.
+    #[arg(long, value_name = "DIR")]
+    pub user_dir: Option<PathBuf>,
+}
+
+/// Runs `pirouette studio`.
+pub fn run(args: &StudioArgs) -> anyhow::Result<()> {
+    if let Some(song) = &args.song
+        && !song.is_file()
+    {
+        anyhow::bail!("{}: no such MIDI file", song.display());
+    }
+    studio::run(StudioOptions {
+        song: args.song.clone(),
+        model: args.model.clone(),
+        play: args.play,
+        audio: if args.no_audio {
+            AudioMode::Off
+        } else {
+            AudioMode::Device
+        },
+        user_dir: args.user_dir.clone(),
+        midi: !args.no_midi,
+    })
+}

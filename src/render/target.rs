@@ -1,0 +1,163 @@
+//! A texture to render a scene into on someone else's device: the studio's viewport and its
+//! posture thumbnails draw here with eframe's wgpu device, then egui shows the texture as an image.
+//!
+//! Touch this for what the studio's images are made of (formats, MSAA). Unlike
+//! [`super::Offscreen`] nothing is read back: the colour texture is sampled where it is.
+
+use glam::UVec2;
+
+use super::camera::Camera;
+use super::offscreen::{COLOR_FORMAT, DEPTH_FORMAT};
+use super::renderer::{BACKGROUND, Renderer, RendererSettings, Scene};
+
+/// A colour texture (sampled by whoever shows it), with MSAA and depth targets of the same size.
+pub struct TextureTarget {
+    size_px: UVec2,
+    samples: u32,
+    msaa_view: Option<wgpu::TextureView>,
+    color: wgpu::Texture,
+    color_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+}
+
+impl TextureTarget {
+    /// The settings a [`Renderer`] drawing into targets with `samples` per pixel needs.
+    pub fn renderer_settings(samples: u32, show_joints: bool) -> RendererSettings {
+        RendererSettings {
+            color_format: COLOR_FORMAT,
+            depth_format: DEPTH_FORMAT,
+            sample_count: samples,
+            show_joints,
+        }
+    }
+
+    /// Targets of `size_px` (each side at least 1) with `samples` per pixel (1 or 4).
+    pub fn new(device: &wgpu::Device, size_px: UVec2, samples: u32) -> Self {
+        let size_px = size_px.max(UVec2::ONE);
+        let extent = wgpu::Extent3d {
+            width: size_px.x,
+            height: size_px.y,
+            depth_or_array_layers: 1,
+        };
+        let texture = |label, format, samples, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: extent,
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let color = texture(
+            "view colour",
+            COLOR_FORMAT,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        );
+        let msaa_view = (samples > 1).then(|| {
+            texture(
+                "view colour (MSAA)",
+                COLOR_FORMAT,
+                samples,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+            )
+            .create_view(&Default::default())
+        });
+        let depth = texture(
+            "view depth",
+            DEPTH_FORMAT,
+            samples,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
+        Self {
+            size_px,
+            samples,
+            msaa_view,
+            color_view: color.create_view(&Default::default()),
+            color,
+            depth_view: depth.create_view(&Default::default()),
+        }
+    }
+
+    /// Size, pixels.
+    pub fn size_px(&self) -> UVec2 {
+        self.size_px
+    }
+
+    /// Samples per pixel.
+    pub fn samples(&self) -> u32 {
+        self.samples
+    }
+
+    /// The colour texture's view (to show it).
+    pub fn view(&self) -> &wgpu::TextureView {
+        &self.color_view
+    }
+
+    /// The colour texture.
+    pub fn texture(&self) -> &wgpu::Texture {
+        &self.color
+    }
+
+    /// Draws `scene` from `camera` with `renderer` (made with [`TextureTarget::renderer_settings`]
+    /// for this target's sample count) and submits the work.
+    pub fn render(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        renderer: &mut Renderer,
+        scene: &Scene<'_>,
+        camera: &Camera,
+    ) {
+        let mut camera = *camera;
+        camera.viewport_px = self.size_px;
+        renderer.prepare(queue, scene, &camera);
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("studio view"),
+        });
+        {
+            let bg = BACKGROUND.map(f64::from);
+            let (view, resolve_target) = match &self.msaa_view {
+                Some(msaa) => (msaa, Some(&self.color_view)),
+                None => (&self.color_view, None),
+            };
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("studio scene"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: bg[0],
+                            g: bg[1],
+                            b: bg[2],
+                            a: 1.0,
+                        }),
+                        store: if self.msaa_view.is_some() {
+                            wgpu::StoreOp::Discard
+                        } else {
+                            wgpu::StoreOp::Store
+                        },
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            renderer.paint(&mut pass);
+        }
+        queue.submit([encoder.finish()]);
+    }
+}

@@ -1,0 +1,59 @@
+//! The studio: an eframe (egui 0.37, wgpu) application for posing, posture pools, physics, the
+//! timeline and mapping rules, live MIDI and playback, with the 3-D view drawn by
+//! [`crate::render`] on eframe's own wgpu device.
+//!
+//! Touch this folder for anything the user sees in the window. The pieces: [`session`] is the
+//! document and the running engine (no UI: tests drive it directly); [`posing`] the pose editor
+//! and its spring-model drag; [`viewport`] the 3-D view, picking and thumbnails; [`app`] the
+//! window layout, shortcuts and settings; [`panels`], [`timeline_ui`], [`mapping_ui`] and
+//! [`midi_ui`] the panels. `anyhow` carries errors here, as in the CLI: every one ends in the
+//! status bar as one line.
+
+pub mod app;
+pub mod mapping_ui;
+pub mod midi_ui;
+pub mod panels;
+pub mod posing;
+pub mod session;
+pub mod timeline_ui;
+pub mod viewport;
+
+pub use app::{Settings, StudioApp, StudioOptions};
+pub use session::{AudioMode, Session};
+
+/// Opens the studio window and runs it until it is closed.
+pub fn run(options: StudioOptions) -> anyhow::Result<()> {
+    let native = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title("Pirouette")
+            .with_inner_size([1280.0, 800.0])
+            .with_min_inner_size([900.0, 560.0])
+            .with_drag_and_drop(true),
+        renderer: eframe::Renderer::Wgpu,
+        ..Default::default()
+    };
+    let result = eframe::run_native(
+        "pirouette",
+        native,
+        Box::new(|cc| {
+            let settings: Settings = cc
+                .storage
+                .and_then(|s| eframe::get_value(s, app::SETTINGS_KEY))
+                .unwrap_or_default();
+            style(&cc.egui_ctx);
+            let app = StudioApp::new(options, settings, cc.wgpu_render_state.clone())
+                .map_err(|e| -> Box<dyn std::error::Error + Send + Sync> { e.into() })?;
+            Ok(Box::new(app))
+        }),
+    );
+    result.map_err(|e| anyhow::anyhow!("cannot open the studio window: {e}"))
+}
+
+/// The studio's look: dark, a little roomier than egui's default.
+pub fn style(ctx: &egui::Context) {
+    ctx.set_visuals(egui::Visuals::dark());
+    ctx.global_style_mut(|s| {
+        s.spacing.item_spacing = egui::vec2(6.0, 5.0);
+        s.spacing.button_padding = egui::vec2(6.0, 3.0);
+    });
+}

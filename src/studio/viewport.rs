@@ -1,0 +1,535 @@
+//! The 3-D viewport and the thumbnails: the scene drawn by [`crate::render`] into a texture on
+//! eframe's wgpu device and shown as an egui image; orbit/zoom/pan; hovering and picking joints;
+//! turning a left-drag on a joint into drag targets on the plane facing the camera.
+//!
+//! Touch this for how the view looks or answers the mouse. Mouse: left-drag a joint to pose,
+//! click a joint (or hover it and press F) to fix/unfix it, left-drag empty space to orbit,
+//! right- or middle-drag (or Shift + left) to pan, scroll to zoom, Home to frame the model.
+//! Without a wgpu device (a test harness without a GPU) the same scene is drawn as a stick figure
+//! with egui's painter, and everything else works the same.
+
+use std::collections::HashMap;
+
+use egui::{Color32, Pos2, Rect, Sense, Stroke, TextureId, Vec2};
+use glam::{Quat, UVec2, Vec3};
+
+use super::posing::ray_plane;
+use crate::pose::Pose;
+use crate::render::{Camera, JOINT_COLOR, Renderer, Scene, TextureTarget};
+use crate::skeleton::{JointId, Skeleton};
+
+/// Hovered joint's colour (linear RGB).
+pub const HOVER_COLOR: [f32; 3] = [0.25, 0.75, 1.0];
+/// Fixed joints' colour.
+pub const FIXED_COLOR: [f32; 3] = [0.95, 0.18, 0.15];
+/// The dragged joint's colour.
+pub const DRAG_COLOR: [f32; 3] = [0.25, 0.95, 0.35];
+
+/// What the mouse did in the viewport this frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ViewEvent {
+    /// A left-drag started on this joint.
+    BeginDrag(JointId),
+    /// The dragged joint's target this frame (world, metres).
+    DragTo(Vec3),
+    /// The drag ended.
+    EndDrag,
+    /// Fix or unfix this joint.
+    ToggleFix(JointId),
+}
+
+/// The pose to show and how to mark its joints.
+pub struct ViewScene<'a> {
+    /// The skeleton.
+    pub skeleton: &'a Skeleton,
+    /// World joint positions, metres.
+    pub positions: &'a [Vec3],
+    /// World joint rotations.
+    pub rotations: &'a [Quat],
+    /// The floor's height, metres.
+    pub floor_y_m: f32,
+    /// Joints fixed in place.
+    pub fixed: &'a [JointId],
+    /// The joint being dragged.
+    pub dragging: Option<JointId>,
+    /// Whether joints can be picked and dragged (posing).
+    pub interactive: bool,
+}
+
+struct GpuView {
+    skeleton_name: String,
+    joint_count: usize,
+    samples: u32,
+    renderer: Renderer,
+    target: TextureTarget,
+    texture: TextureId,
+}
+
+/// The viewport's camera, hover and GPU resources.
+pub struct Viewport {
+    /// The camera.
+    pub camera: Camera,
+    /// Samples per pixel of the 3-D view (1, or 4 for smoother edges; software GPUs pay 4×).
+    pub samples: u32,
+    /// The joint under the mouse.
+    pub hovered: Option<JointId>,
+    /// Time the last frame of the 3-D view took to record and submit, milliseconds.
+    pub render_ms: f32,
+    /// Where the view was last drawn, points.
+    pub rect: Rect,
+    framed: Option<String>,
+    drag_plane: Option<(Vec3, Vec3)>,
+    gpu: Option<GpuView>,
+}
+
+impl Default for Viewport {
+    fn default() -> Self {
+        Self {
+            camera: Camera {
+                target: Vec3::new(0.0, 1.0, 0.0),
+                yaw_rad: 0.5,
+                pitch_rad: 0.2,
+                distance_m: 4.0,
+                fov_y_rad: 32f32.to_radians(),
+                viewport_px: UVec2::new(800, 600),
+            },
+            samples: 1,
+            hovered: None,
+            render_ms: 0.0,
+            rect: Rect::NOTHING,
+            framed: None,
+            drag_plane: None,
+            gpu: None,
+        }
+    }
+}
+
+impl Viewport {
+    /// Frames `skeleton` (keeping the yaw).
+    pub fn frame(&mut self, skeleton: &Skeleton) {
+        let size = self.camera.viewport_px;
+        self.camera = Camera::framing(skeleton, size, self.camera.yaw_rad);
+        self.framed = Some(skeleton.name().to_owned());
+    }
+
+    /// Looks from `yaw_rad` (0: the front), framing the model.
+    pub fn look_from(&mut self, skeleton: &Skeleton, yaw_rad: f32) {
+        self.camera.yaw_rad = yaw_rad;
+        self.frame(skeleton);
+    }
+
+    /// Where `point` appears on screen (points), as last drawn.
+    pub fn screen_pos(&self, point: Vec3) -> Option<Pos2> {
+        self.camera
+            .project(point)
+            .map(|p| self.rect.min + Vec2::new(p.x, p.y))
+    }
+
+    /// Draws the scene in all of `ui`'s room and answers the mouse.
+    pub fn show(
+        &mut self,
+        ui: &mut egui::Ui,
+        render_state: Option<&eframe::egui_wgpu::RenderState>,
+        scene: &ViewScene<'_>,
+    ) -> Vec<ViewEvent> {
+        let rect = ui.available_rect_before_wrap();
+        let response = ui.allocate_rect(rect, Sense::click_and_drag());
+        self.rect = rect;
+        let size_pt = rect.size().max(Vec2::splat(1.0));
+        self.camera.viewport_px = UVec2::new(size_pt.x as u32, size_pt.y as u32).max(UVec2::ONE);
+        if self.framed.as_deref() != Some(scene.skeleton.name()) {
+            self.frame(scene.skeleton);
+        }
+        let mut events = Vec::new();
+        let local = |p: Pos2| glam::Vec2::new(p.x - rect.min.x, p.y - rect.min.y);
+        let radii: Vec<f32> = scene
+            .skeleton
+            .ids()
+            .map(|id| pick_ball_radius_m(scene.skeleton, id))
+            .collect();
+
+        // Hover and picking.
+        self.hovered = if scene.interactive && scene.dragging.is_none() {
+            response.hover_pos().and_then(|p| {
+                crate::render::camera::pick(&self.camera, local(p), scene.positions, &radii)
+            })
+        } else {
+            None
+        };
+        let (shift, scroll, keys_f, key_home) = ui.input(|i| {
+            (
+                i.modifiers.shift,
+                i.smooth_scroll_delta.y,
+                i.key_pressed(egui::Key::F),
+                i.key_pressed(egui::Key::Home),
+            )
+        });
+        if key_home {
+            self.frame(scene.skeleton);
+        }
+        if keys_f
+            && let Some(j) = self.hovered
+            && scene.interactive
+        {
+            events.push(ViewEvent::ToggleFix(j));
+        }
+        if response.clicked()
+            && let Some(j) = self.hovered
+        {
+            events.push(ViewEvent::ToggleFix(j));
+        }
+
+        // Dragging: a joint, else the camera.
+        let primary = response.dragged_by(egui::PointerButton::Primary) && !shift;
+        if response.drag_started_by(egui::PointerButton::Primary) && !shift && scene.interactive {
+            let origin = ui.input(|i| i.pointer.press_origin()).map(local);
+            if let Some(o) = origin
+                && let Some(j) =
+                    crate::render::camera::pick(&self.camera, o, scene.positions, &radii)
+            {
+                let forward = (self.camera.target - self.camera.eye()).normalize_or(-Vec3::Z);
+                self.drag_plane = Some((scene.positions[j.index()], forward));
+                events.push(ViewEvent::BeginDrag(j));
+            }
+        }
+        if let Some((point, normal)) = self.drag_plane {
+            if primary {
+                if let Some(p) = response.interact_pointer_pos().or(response.hover_pos()) {
+                    let (origin, dir) = self.camera.ray(local(p));
+                    if let Some(target) = ray_plane(origin, dir, point, normal) {
+                        events.push(ViewEvent::DragTo(target));
+                    }
+                }
+                ui.ctx().request_repaint();
+            } else {
+                self.drag_plane = None;
+                events.push(ViewEvent::EndDrag);
+            }
+        } else if primary {
+            let d = response.drag_delta();
+            self.camera.yaw_rad -= d.x * 0.01;
+            self.camera.pitch_rad = (self.camera.pitch_rad + d.y * 0.01).clamp(-1.4, 1.5);
+        }
+        let pan = response.dragged_by(egui::PointerButton::Secondary)
+            || response.dragged_by(egui::PointerButton::Middle)
+            || (response.dragged_by(egui::PointerButton::Primary) && shift);
+        if pan {
+            let d = response.drag_delta();
+            let eye = self.camera.eye();
+            let forward = (self.camera.target - eye).normalize_or(-Vec3::Z);
+            let right = forward.cross(Vec3::Y).normalize_or(Vec3::X);
+            let up = right.cross(forward);
+            let metres_per_pt =
+                2.0 * self.camera.distance_m * (0.5 * self.camera.fov_y_rad).tan() / size_pt.y;
+            self.camera.target += (-right * d.x + up * d.y) * metres_per_pt;
+        }
+        if response.hovered() && scroll != 0.0 {
+            self.camera.distance_m =
+                (self.camera.distance_m * (-scroll * 0.002).exp()).clamp(0.1, 200.0);
+        }
+
+        // Drawing.
+        let colors = self.joint_colors(scene);
+        let painter = ui.painter_at(rect);
+        match render_state {
+            Some(rs) => {
+                let started = std::time::Instant::now();
+                let ppp = ui.ctx().pixels_per_point();
+                let px = UVec2::new(
+                    (size_pt.x * ppp).round() as u32,
+                    (size_pt.y * ppp).round() as u32,
+                )
+                .max(UVec2::ONE);
+                let texture = self.render_gpu(rs, scene, &colors, px);
+                painter.image(
+                    texture,
+                    rect,
+                    Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0)),
+                    Color32::WHITE,
+                );
+                self.render_ms = started.elapsed().as_secs_f32() * 1000.0;
+            }
+            None => draw_stick_figure(&painter, rect, &self.camera, scene, &colors),
+        }
+        if let Some(j) = self.hovered {
+            let name = &scene.skeleton.joint(j).name;
+            if let Some(p) = self.camera.project(scene.positions[j.index()]) {
+                let at = rect.min + Vec2::new(p.x, p.y) + Vec2::new(12.0, -18.0);
+                painter.text(
+                    at,
+                    egui::Align2::LEFT_BOTTOM,
+                    name,
+                    egui::FontId::proportional(13.0),
+                    Color32::from_rgb(200, 230, 255),
+                );
+            }
+        }
+        events
+    }
+
+    fn joint_colors(&self, scene: &ViewScene<'_>) -> Vec<[f32; 3]> {
+        let mut colors = vec![JOINT_COLOR; scene.skeleton.len()];
+        for j in scene.fixed {
+            colors[j.index()] = FIXED_COLOR;
+        }
+        if let Some(j) = self.hovered {
+            colors[j.index()] = HOVER_COLOR;
+        }
+        if let Some(j) = scene.dragging {
+            colors[j.index()] = DRAG_COLOR;
+        }
+        colors
+    }
+
+    fn render_gpu(
+        &mut self,
+        rs: &eframe::egui_wgpu::RenderState,
+        scene: &ViewScene<'_>,
+        colors: &[[f32; 3]],
+        px: UVec2,
+    ) -> TextureId {
+        let stale = self.gpu.as_ref().is_none_or(|g| {
+            g.skeleton_name != scene.skeleton.name()
+                || g.joint_count != scene.skeleton.len()
+                || g.samples != self.samples
+        });
+        if stale {
+            if let Some(old) = self.gpu.take() {
+                rs.renderer.write().free_texture(&old.texture);
+            }
+            let renderer = Renderer::new(
+                &rs.device,
+                scene.skeleton,
+                TextureTarget::renderer_settings(self.samples, true),
+            );
+            let target = TextureTarget::new(&rs.device, px, self.samples);
+            let texture = rs.renderer.write().register_native_texture(
+                &rs.device,
+                target.view(),
+                wgpu::FilterMode::Linear,
+            );
+            self.gpu = Some(GpuView {
+                skeleton_name: scene.skeleton.name().to_owned(),
+                joint_count: scene.skeleton.len(),
+                samples: self.samples,
+                renderer,
+                target,
+                texture,
+            });
+        }
+        let gpu = self.gpu.as_mut().expect("made above");
+        if gpu.target.size_px() != px {
+            gpu.target = TextureTarget::new(&rs.device, px, self.samples);
+            rs.renderer.write().update_egui_texture_from_wgpu_texture(
+                &rs.device,
+                gpu.target.view(),
+                wgpu::FilterMode::Linear,
+                gpu.texture,
+            );
+        }
+        for (i, c) in colors.iter().enumerate() {
+            gpu.renderer.set_joint_color(JointId(i as u16), *c);
+        }
+        let s = Scene {
+            positions: scene.positions,
+            rotations: scene.rotations,
+            floor_y_m: scene.floor_y_m,
+        };
+        gpu.target
+            .render(&rs.device, &rs.queue, &mut gpu.renderer, &s, &self.camera);
+        gpu.texture
+    }
+}
+
+/// The ball picked around a joint (what the renderer draws, at least a couple of centimetres).
+/// The pickable radius of every joint, metres.
+pub fn pick_radii_m(skeleton: &Skeleton) -> Vec<f32> {
+    skeleton
+        .ids()
+        .map(|id| pick_ball_radius_m(skeleton, id))
+        .collect()
+}
+
+fn pick_ball_radius_m(skeleton: &Skeleton, id: JointId) -> f32 {
+    (0.45 * skeleton.joint(id).radius_m * 1.6).clamp(0.012, 0.035)
+}
+
+fn to_color(rgb: [f32; 3]) -> Color32 {
+    let c = |v: f32| (v.clamp(0.0, 1.0).powf(1.0 / 2.2) * 255.0) as u8;
+    Color32::from_rgb(c(rgb[0]), c(rgb[1]), c(rgb[2]))
+}
+
+/// The scene as lines and dots with egui's painter (no GPU): floor grid, bones, joints.
+pub fn draw_stick_figure(
+    painter: &egui::Painter,
+    rect: Rect,
+    camera: &Camera,
+    scene: &ViewScene<'_>,
+    colors: &[[f32; 3]],
+) {
+    let bg = crate::render::renderer::BACKGROUND;
+    painter.rect_filled(rect, 0.0, to_color(bg));
+    let to_screen = |p: Vec3| camera.project(p).map(|q| rect.min + Vec2::new(q.x, q.y));
+    // Floor grid around the root.
+    let centre = scene.positions.first().copied().unwrap_or(Vec3::ZERO);
+    let step = crate::render::renderer::grid_step_m(scene.skeleton.size_m());
+    let grid = Stroke::new(1.0, Color32::from_rgb(45, 52, 64));
+    for i in -6..=6 {
+        let o = i as f32 * step;
+        let cx = (centre.x / step).round() * step;
+        let cz = (centre.z / step).round() * step;
+        let y = scene.floor_y_m;
+        let lines = [
+            (
+                Vec3::new(cx + o, y, cz - 6.0 * step),
+                Vec3::new(cx + o, y, cz + 6.0 * step),
+            ),
+            (
+                Vec3::new(cx - 6.0 * step, y, cz + o),
+                Vec3::new(cx + 6.0 * step, y, cz + o),
+            ),
+        ];
+        for (a, b) in lines {
+            if let (Some(a), Some(b)) = (to_screen(a), to_screen(b)) {
+                painter.line_segment([a, b], grid);
+            }
+        }
+    }
+    let px_per_m = rect.height() / (2.0 * camera.distance_m * (0.5 * camera.fov_y_rad).tan());
+    for id in scene.skeleton.ids().skip(1) {
+        let parent = scene.skeleton.parent(id).expect("not the root");
+        if let (Some(a), Some(b)) = (
+            to_screen(scene.positions[parent.index()]),
+            to_screen(scene.positions[id.index()]),
+        ) {
+            let w = (scene.skeleton.joint(id).radius_m * px_per_m * 1.2).clamp(1.5, 14.0);
+            painter.line_segment([a, b], Stroke::new(w, Color32::from_rgb(150, 160, 180)));
+        }
+    }
+    for id in scene.skeleton.ids() {
+        if let Some(p) = to_screen(scene.positions[id.index()]) {
+            let r = (pick_ball_radius_m(scene.skeleton, id) * px_per_m).clamp(2.0, 9.0);
+            painter.circle_filled(p, r, to_color(colors[id.index()]));
+        }
+    }
+}
+
+/// Thumbnails of poses (postures, models), rendered once each on the GPU and kept.
+#[derive(Default)]
+pub struct Thumbnails {
+    renderers: HashMap<String, Renderer>,
+    images: HashMap<String, (TextureTarget, TextureId)>,
+    /// Thumbnails still to render this frame (a few per frame keep the first frame quick).
+    budget: usize,
+}
+
+/// Side of a thumbnail, pixels.
+pub const THUMBNAIL_PX: u32 = 96;
+
+impl Thumbnails {
+    /// Allows `n` more renders this frame.
+    pub fn new_frame(&mut self, n: usize) {
+        self.budget = n;
+    }
+
+    /// Forgets every thumbnail whose key starts with `prefix` (a posture changed).
+    pub fn forget(&mut self, rs: Option<&eframe::egui_wgpu::RenderState>, prefix: &str) {
+        let keys: Vec<String> = self
+            .images
+            .keys()
+            .filter(|k| k.starts_with(prefix))
+            .cloned()
+            .collect();
+        for k in keys {
+            if let Some((_, id)) = self.images.remove(&k)
+                && let Some(rs) = rs
+            {
+                rs.renderer.write().free_texture(&id);
+            }
+        }
+    }
+
+    /// Shows the thumbnail `key` of `pose` on `skeleton` in `ui` (`size` points square):
+    /// rendered on the GPU (once), else a stick figure.
+    pub fn show(
+        &mut self,
+        ui: &mut egui::Ui,
+        rs: Option<&eframe::egui_wgpu::RenderState>,
+        key: &str,
+        skeleton: &Skeleton,
+        pose: &Pose,
+        size: f32,
+    ) -> egui::Response {
+        let (rect, response) = ui.allocate_exact_size(Vec2::splat(size), Sense::click());
+        if !ui.is_rect_visible(rect) {
+            return response;
+        }
+        let n = skeleton.len();
+        let (mut positions, mut rotations) = (vec![Vec3::ZERO; n], vec![Quat::IDENTITY; n]);
+        skeleton.forward_kinematics(pose, &mut positions, &mut rotations);
+        let mut camera = Camera::framing(skeleton, UVec2::splat(THUMBNAIL_PX), 0.45);
+        let floor_y_m = skeleton
+            .rest_positions()
+            .iter()
+            .map(|p| p.y)
+            .fold(f32::INFINITY, f32::min)
+            .min(0.0);
+        let painter = ui.painter_at(rect);
+        match rs {
+            Some(rs) => {
+                if !self.images.contains_key(key) {
+                    if self.budget == 0 {
+                        painter.rect_filled(rect, 4.0, Color32::from_rgb(20, 22, 28));
+                        ui.ctx().request_repaint();
+                        return response;
+                    }
+                    self.budget -= 1;
+                    let renderer = self
+                        .renderers
+                        .entry(format!("{}/{n}", skeleton.name()))
+                        .or_insert_with(|| {
+                            Renderer::new(
+                                &rs.device,
+                                skeleton,
+                                TextureTarget::renderer_settings(4, false),
+                            )
+                        });
+                    let target = TextureTarget::new(&rs.device, UVec2::splat(THUMBNAIL_PX), 4);
+                    let scene = Scene {
+                        positions: &positions,
+                        rotations: &rotations,
+                        floor_y_m: 0.0,
+                    };
+                    target.render(&rs.device, &rs.queue, renderer, &scene, &camera);
+                    let id = rs.renderer.write().register_native_texture(
+                        &rs.device,
+                        target.view(),
+                        wgpu::FilterMode::Linear,
+                    );
+                    self.images.insert(key.to_owned(), (target, id));
+                }
+                let (_, id) = &self.images[key];
+                painter.image(
+                    *id,
+                    rect,
+                    Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0)),
+                    Color32::WHITE,
+                );
+            }
+            None => {
+                camera.viewport_px = UVec2::new(size as u32, size as u32);
+                let scene = ViewScene {
+                    skeleton,
+                    positions: &positions,
+                    rotations: &rotations,
+                    floor_y_m,
+                    fixed: &[],
+                    dragging: None,
+                    interactive: false,
+                };
+                draw_stick_figure(&painter, rect, &camera, &scene, &vec![JOINT_COLOR; n]);
+            }
+        }
+        response
+    }
+}

@@ -1,0 +1,265 @@
+//! The studio driven headless with `egui_kittest`, as a user would: open a song and play it, drag
+//! a joint and see the body follow, put a posture on a beat and find it in the saved dance, move
+//! a slider and see the engine's dancer change. Sound off (the engine runs on the monotonic
+//! clock), MIDI off, a temporary folder for the song copy and the user's files; no GPU needed
+//! (the viewport draws its stick figure when there is no wgpu device).
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use egui::{Event, Modifiers, PointerButton, Pos2, Vec2};
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use pirouette::choreo::perform::Performer;
+use pirouette::choreo::timeline::Timeline;
+use pirouette::studio::app::{Mode, Settings};
+use pirouette::studio::{AudioMode, StudioApp, StudioOptions};
+
+fn songs_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("songs")
+}
+
+/// A studio on a copy of the groove (so saves land in a temporary folder).
+fn studio(dir: &Path) -> Harness<'static, StudioApp> {
+    for f in ["groove_44.mid", "groove_44.map.toml"] {
+        std::fs::copy(songs_dir().join(f), dir.join(f)).unwrap();
+    }
+    let app = StudioApp::new(
+        StudioOptions {
+            song: Some(dir.join("groove_44.mid")),
+            model: Some("human".into()),
+            play: false,
+            audio: AudioMode::Off,
+            user_dir: Some(dir.join("user/postures")),
+            midi: false,
+        },
+        Settings::default(),
+        None,
+    )
+    .unwrap();
+    let mut harness = Harness::builder()
+        .with_size(Vec2::new(1280.0, 800.0))
+        .build_ui_state(|ui, app: &mut StudioApp| app.ui(ui), app);
+    harness.run_steps(3);
+    harness
+}
+
+/// Steps the UI for `seconds` of real time.
+fn run_for(harness: &mut Harness<'static, StudioApp>, seconds: f64) {
+    let until = Instant::now() + Duration::from_secs_f64(seconds);
+    while Instant::now() < until {
+        harness.step();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+fn press(harness: &Harness<'static, StudioApp>, at: Pos2, pressed: bool) {
+    harness.event(Event::PointerButton {
+        pos: at,
+        button: PointerButton::Primary,
+        pressed,
+        modifiers: Modifiers::NONE,
+    });
+}
+
+/// The engine's pose against the same dance performed offline to the same time: the largest
+/// joint angle between them, radians.
+fn engine_vs_offline(app: &mut StudioApp) -> (f64, f32) {
+    let frame = app.session.engine().latest().clone();
+    let mut offline = Performer::new(
+        &app.session.model,
+        &app.session.timeline,
+        app.session.settings,
+    )
+    .unwrap();
+    offline.step_to(frame.time_s);
+    (frame.time_s, frame.pose.max_angle_to(&offline.pose()))
+}
+
+#[test]
+fn opens_a_song_and_plays_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = studio(dir.path());
+    assert_eq!(
+        harness.state().session.song.as_ref().unwrap().name(),
+        "groove_44"
+    );
+    let start = harness.state().session.position_s();
+
+    harness.get_by_label("▶ Play").click();
+    run_for(&mut harness, 0.8);
+    let app = harness.state_mut();
+    assert!(app.session.is_playing());
+    let played = app.session.position_s() - start;
+    assert!(played > 0.4, "the song moved only {played} s in 0.8 s");
+    assert!(app.session.stats().steps > 300, "{:?}", app.session.stats());
+    // The dancer is dancing: not at rest.
+    let frame = app.session.engine().latest().clone();
+    let rest = pirouette::pose::Pose::rest(frame.pose.rotations.len());
+    assert!(frame.pose.max_angle_to(&rest) > 0.05);
+
+    // Space pauses.
+    harness.key_press(egui::Key::Space);
+    harness.run_steps(2);
+    assert!(!harness.state().session.is_playing());
+
+    // Open another bundled song from the File menu.
+    harness.get_by_label("File").click();
+    harness.run_steps(2);
+    harness.get_by_label("Bundled songs").hover();
+    harness.run_steps(2);
+    harness.get_by_label("waltz_34.mid").click();
+    harness.run_steps(3);
+    let app = harness.state();
+    assert_eq!(app.session.song.as_ref().unwrap().name(), "waltz_34");
+    assert!(!app.session.timeline.keyframes.is_empty());
+    assert_eq!(app.session.position_s(), 0.0);
+}
+
+#[test]
+fn dragging_a_joint_poses_the_body() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = studio(dir.path());
+    let skeleton = harness.state().session.model.skeleton.clone();
+    harness.run_steps(2);
+    let app = harness.state();
+    let rest_positions = skeleton.rest_positions().to_vec();
+    let wrist = skeleton.find("left_wrist").unwrap();
+    let start = app
+        .viewport
+        .screen_pos(rest_positions[wrist.index()])
+        .unwrap();
+    assert!(app.viewport.rect.contains(start));
+    // What the cursor grabs there: a joint of the left hand.
+    let hand = pirouette::render::camera::pick(
+        &app.viewport.camera,
+        glam::Vec2::new(
+            start.x - app.viewport.rect.min.x,
+            start.y - app.viewport.rect.min.y,
+        ),
+        &app.dance_positions(),
+        &pirouette::studio::viewport::pick_radii_m(&skeleton),
+    )
+    .expect("a joint under the cursor");
+    let name = &skeleton.joint(hand).name;
+    assert!(name.starts_with("left_"), "grabbed {name}");
+    let before = app.dance_positions();
+    let start = app.viewport.screen_pos(before[hand.index()]).unwrap();
+
+    harness.event(Event::PointerMoved(start));
+    harness.step();
+    press(&harness, start, true);
+    harness.step();
+    // Up and out (away from the body) by 57 points, a little at a time, then hold still while the body catches up.
+    let goal = start + Vec2::new(35.0, -45.0);
+    for i in 1..=30 {
+        let p = start + (goal - start) * (i as f32 / 30.0);
+        harness.event(Event::PointerMoved(p));
+        harness.step();
+    }
+    for _ in 0..60 {
+        harness.step();
+    }
+    let app = harness.state();
+    assert_eq!(app.mode, Mode::Pose);
+    assert_eq!(app.editor.dragging(), Some(hand));
+    let (posed, _) = app.editor.world(&skeleton);
+    let moved = posed[hand.index()].distance(before[hand.index()]);
+    assert!(moved > 0.1, "the hand moved only {moved} m");
+    let on_screen = app.viewport.screen_pos(posed[hand.index()]).unwrap();
+    assert!(
+        on_screen.distance(goal) < 12.0,
+        "the hand is {} points from the cursor",
+        on_screen.distance(goal)
+    );
+    // The fixed hips stayed; the elbow came along.
+    assert!(posed[0].distance(before[0]) < 1e-3);
+    let elbow = skeleton.find("left_elbow").unwrap();
+    assert!(posed[elbow.index()].distance(before[elbow.index()]) > 0.02);
+    press(&harness, goal, false);
+    harness.run_steps(2);
+    assert_eq!(harness.state().editor.dragging(), None);
+
+    // Undo (Ctrl+Z) puts the hand back.
+    harness.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
+    harness.run_steps(2);
+    let (undone, _) = harness.state().editor.world(&skeleton);
+    assert!(undone[hand.index()].distance(before[hand.index()]) < 0.02);
+}
+
+#[test]
+fn a_posture_put_on_a_beat_is_in_the_saved_dance() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = studio(dir.path());
+    harness.get_by_label("nod_head").click();
+    harness.run_steps(2);
+    assert_eq!(
+        harness.state().postures.selected.as_deref(),
+        Some("nod_head")
+    );
+    let app = harness.state();
+    let beat = app.session.song.as_ref().unwrap().score.beats_s()[9];
+    let at = Pos2::new(
+        app.timeline.x_of(beat) + 3.0,
+        app.timeline.keys_rect.center().y,
+    );
+    assert!(app.timeline.keys_rect.contains(at));
+    harness.event(Event::PointerMoved(at));
+    harness.step();
+    press(&harness, at, true);
+    harness.step();
+    press(&harness, at, false);
+    harness.run_steps(2);
+    let app = harness.state();
+    let k = app
+        .session
+        .timeline
+        .keyframes
+        .iter()
+        .find(|k| (k.time_s - beat).abs() < 1e-9)
+        .expect("a keyframe on the beat");
+    assert_eq!(k.layers[0].posture, "nod_head");
+    assert_eq!(k.source, "override");
+    assert!(app.session.timeline_dirty);
+
+    harness.key_press_modifiers(Modifiers::COMMAND, egui::Key::S);
+    harness.run_steps(2);
+    let saved = Timeline::load(&dir.path().join("groove_44.dance.toml")).unwrap();
+    let k = saved
+        .keyframes
+        .iter()
+        .find(|k| (k.time_s - beat).abs() < 1e-6)
+        .expect("the keyframe is in the saved file");
+    assert_eq!(k.layers[0].posture, "nod_head");
+    assert!(!harness.state().session.timeline_dirty);
+    // The saved dance is what the studio opens next time.
+    assert_eq!(saved.keyframes, harness.state().session.timeline.keyframes);
+}
+
+#[test]
+fn a_wind_slider_reaches_the_engine() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = studio(dir.path());
+    harness.get_by_label("▶ Play").click();
+    run_for(&mut harness, 0.4);
+    let (t, before) = engine_vs_offline(harness.state_mut());
+    assert!(t > 0.1);
+    assert!(
+        before < 1e-5,
+        "without edits the engine dances the offline performance ({before} rad apart)"
+    );
+
+    harness.get_by_label("Physics").click();
+    harness.run_steps(2);
+    harness
+        .get_by_role_and_label(egui::accesskit::Role::Slider, "strength")
+        .set_value_accesskit(18.0);
+    harness.run_steps(2);
+    assert_eq!(harness.state().session.wind.strength_m_s, 18.0);
+    run_for(&mut harness, 0.8);
+    let (_, after) = engine_vs_offline(harness.state_mut());
+    assert!(
+        after > 0.01,
+        "with 18 m/s of wind the dancer should move off the calm performance ({after} rad)"
+    );
+}
