@@ -118,6 +118,8 @@ fn nothing_allocates_in_the_real_time_paths() {
         KeyMap::default_for(&model.pool),
     );
     let held = Pose::rest(model.skeleton.len());
+    let mut broken = Pose::rest(model.skeleton.len());
+    broken.rotations[3].x = f32::NAN;
     let mut pose = Pose::rest(model.skeleton.len());
     // Warm up (lazy statics, first-use paths).
     for _ in 0..10 {
@@ -158,10 +160,21 @@ fn nothing_allocates_in_the_real_time_paths() {
         if i == 2500 {
             swapped_out = Some(core.replace_performer(spare.take().unwrap()));
         }
+        // A NaN pose let go of: the elastic model's NaN guard resets its joints.
+        if i == 3000 {
+            core.hold_pose(Some(&broken));
+        }
+        if i == 3001 {
+            core.hold_pose(None);
+        }
         core.step();
         core.write_pose(&mut pose);
     }
     let core_allocations = count() - before;
+    assert!(
+        core.performer().body().elastic.stats().nan_resets > 0,
+        "the NaN guard's path was taken"
+    );
     drop(swapped_out);
 
     // 2. The audio callback: rendering, live notes, seeks, pause and play.

@@ -131,6 +131,9 @@ pub struct EngineStats {
     pub epoch: AtomicU64,
     /// Whether the engine thread got real-time scheduling (SCHED_FIFO), else raised priority.
     pub realtime: AtomicBool,
+    /// Joints the elastic model reset because their state became NaN or infinite, in the
+    /// performance now playing (a seek or loop starts a new one).
+    pub nan_resets: AtomicU64,
 }
 
 /// A snapshot of [`EngineStats`].
@@ -152,6 +155,8 @@ pub struct StatsSnapshot {
     pub epoch: u64,
     /// Whether the engine thread runs with real-time scheduling.
     pub realtime: bool,
+    /// NaN resets of the elastic model in the performance now playing.
+    pub nan_resets: u64,
 }
 
 impl EngineStats {
@@ -166,6 +171,7 @@ impl EngineStats {
             time_s: self.time_us.load(Ordering::Relaxed) as f64 / 1e6,
             epoch: self.epoch.load(Ordering::Relaxed),
             realtime: self.realtime.load(Ordering::Relaxed),
+            nan_resets: self.nan_resets.load(Ordering::Relaxed),
         }
     }
 }
@@ -684,6 +690,8 @@ impl RtLoop {
             self.stats.last_step_ns.store(took, Ordering::Relaxed);
             self.stats.max_step_ns.fetch_max(took, Ordering::Relaxed);
             self.stats.steps.fetch_add(1, Ordering::Relaxed);
+            let resets = self.core.performer().body().elastic.stats().nan_resets;
+            self.stats.nan_resets.store(resets, Ordering::Relaxed);
             k += 1;
             stepped = true;
         }

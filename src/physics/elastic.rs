@@ -249,10 +249,22 @@ impl Transition {
     }
 }
 
+/// The same rotation as the rotation vector `phi`, with its angle wrapped into `[−π, π]`.
+fn principal_rotation(phi: DVec3) -> DVec3 {
+    let angle = phi.length();
+    if angle <= std::f64::consts::PI {
+        return phi;
+    }
+    let wrapped = angle - std::f64::consts::TAU * (angle / std::f64::consts::TAU).round();
+    phi * (wrapped / angle)
+}
+
 /// What the integrator reports about its last steps.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ElasticStats {
-    /// Joints reset because their state became NaN or infinite (each reset counted once).
+    /// Joints reset because their state became NaN or infinite (a NaN or infinite target, torque
+    /// or parameter): the joint goes back to its target (to rest if the target is not finite)
+    /// with zero velocity, and each such joint-step counts once.
     pub nan_resets: u64,
     /// Joint-steps spent pressing against a limit.
     pub limit_steps: u64,
@@ -428,6 +440,12 @@ impl ElasticModel {
         for i in 0..self.len() {
             let d = self.dynamics[i];
             let mut target = targets[i];
+            if !target.is_finite() {
+                // Before the limit projection, which could turn it into a finite but meaningless
+                // rotation.
+                self.quarantine(i, DVec3::ZERO);
+                continue;
+            }
             let limit = if self.limits_enabled {
                 self.limits[i].as_ref()
             } else {
@@ -452,12 +470,17 @@ impl ElasticModel {
                 && self.phi[i].length_squared() > f64::from(test.inner_radius_sq())
                 && !test.contains_quat(self.local[i])
             {
-                let phi32 = self.phi[i].as_vec3();
+                // The limit sees rotations as quaternions, so it answers with a rotation vector
+                // of at most half a turn; a joint wound further (pushed by a strong torque) is
+                // pulled by the difference only, not kicked back across whole turns.
+                let principal = principal_rotation(self.phi[i]);
+                let phi32 = principal.as_vec3();
                 let allowed = test.project(phi32);
                 if allowed != phi32 {
                     // Soft limit: an extra spring towards the nearest allowed rotation for this step.
                     let k_lim = LIMIT_STIFFNESS_FACTOR * d.stiffness;
-                    equilibrium = (drive + k_lim * allowed.as_dvec3()) / (d.stiffness + k_lim);
+                    let anchor = self.phi[i] + (allowed.as_dvec3() - principal);
+                    equilibrium = (drive + k_lim * anchor) / (d.stiffness + k_lim);
                     transition = self.limit_transitions[i];
                     self.stats.limit_steps += 1;
                 }
@@ -467,14 +490,20 @@ impl ElasticModel {
             if phi.is_finite() && v.is_finite() {
                 self.phi[i] = phi;
                 self.velocity[i] = v;
+                self.local[i] = Quat::from_scaled_axis(phi.as_vec3());
             } else {
-                // Quarantine: never let one bad joint poison the pose.
-                self.phi[i] = target.as_dvec3();
-                self.velocity[i] = DVec3::ZERO;
-                self.stats.nan_resets += 1;
+                self.quarantine(i, target.as_dvec3());
             }
-            self.local[i] = Quat::from_scaled_axis(self.phi[i].as_vec3());
         }
+    }
+
+    /// Resets joint `i` to `angle` at rest and counts it: a joint whose state went NaN or infinite
+    /// must not poison the pose (nor, through forward kinematics and wind, other joints).
+    fn quarantine(&mut self, i: usize, angle: DVec3) {
+        self.phi[i] = angle;
+        self.velocity[i] = DVec3::ZERO;
+        self.local[i] = Quat::from_scaled_axis(angle.as_vec3());
+        self.stats.nan_resets += 1;
     }
 
     /// Local rotation of a joint as a quaternion (kept in step with the state, so forward
