@@ -5,7 +5,9 @@
 //! The host is ALSA by default on Linux; built with the `jack` feature it is JACK
 //! (`cpal::HostId::Jack`, chosen explicitly). Commands reach the callback through a bounded
 //! crossbeam channel read with `try_recv`, so the callback never blocks; the song is fixed when
-//! the stream opens, so it never frees one either.
+//! the stream opens, so it never frees one either. A device that vanishes mid-song is reported
+//! (one warning line) and the clock is set free to run on, so the dance goes on silently
+//! ([`on_stream_error`]); seeks and pauses after that reach no one (the stream is not reopened).
 
 use std::sync::Arc;
 
@@ -146,6 +148,8 @@ pub fn start(
         ));
     }
     let config: cpal::StreamConfig = supported.into();
+    let clock_for_errors = Arc::clone(&clock);
+    let description_for_errors = description.clone();
     let mut callback = Callback::new(player, clock, commands);
     let stream = device
         .build_output_stream(
@@ -158,7 +162,16 @@ pub fn start(
                     .map_or(0, |d| d.as_nanos() as u64);
                 callback.process(data, channels, latency_ns);
             },
-            |err| eprintln!("warning: audio stream: {err}"),
+            {
+                let clock = Arc::clone(&clock_for_errors);
+                move |err: cpal::Error| {
+                    if let Some(message) = on_stream_error(&clock, rate, err.kind()) {
+                        eprintln!(
+                            "warning: audio device {description_for_errors}: {err}; {message}"
+                        );
+                    }
+                }
+            },
             None,
         )
         .map_err(|e| OutputError::Stream(description.clone(), e.to_string()))?;
@@ -170,6 +183,30 @@ pub fn start(
         description,
         sample_rate_hz: rate,
     })
+}
+
+/// What a stream error means for the clock, and the words for the user (`None`: not worth a
+/// line, such as a reroute the stream followed by itself).
+///
+/// A device that is gone (unplugged, its server stopped, its stream invalidated) calls back no
+/// more, and the clock, which runs at most a buffer or two past its last publication, would stop
+/// the dance with the sound. So the clock is set free to run on from that publication on the
+/// monotonic clock (`max_ahead` unlimited, as the wall-clock transport does): the dance plays on
+/// silently. An xrun or other hiccup only gets its warning; callbacks go on.
+pub fn on_stream_error(
+    clock: &PlaybackClock,
+    sample_rate_hz: u32,
+    kind: cpal::ErrorKind,
+) -> Option<&'static str> {
+    use cpal::ErrorKind as K;
+    match kind {
+        K::DeviceChanged => None,
+        K::DeviceNotAvailable | K::HostUnavailable | K::StreamInvalidated => {
+            clock.configure(sample_rate_hz, u64::MAX);
+            Some("the dance goes on with the monotonic clock, without sound")
+        }
+        _ => Some("playing on"),
+    }
 }
 
 /// The body of an audio callback: commands in, the clock published, the player rendered. The
@@ -280,3 +317,6 @@ impl StampSmoother {
         out
     }
 }
+
+#[cfg(test)]
+mod tests;
