@@ -91,7 +91,7 @@ fn killed_saves_leave_the_old_or_the_new_pool() {
         // A third of the kills anywhere from the start to a little past the usual end of the
         // run, the rest near its end, where the save is.
         let unit = (random() % 1000) as f64 / 1000.0;
-        let at = if random() % 3 == 0 {
+        let at = if random().is_multiple_of(3) {
             1.1 * unit
         } else {
             0.8 + 0.25 * unit

@@ -275,7 +275,11 @@ fn bit_flipped_songs_never_panic() {
         let mut bytes = originals[i % originals.len()].clone();
         for _ in 0..1 + next() % 8 {
             // Flips land mostly near the start, where the header and the chunk lengths are.
-            let limit = if next() % 2 == 0 { 64 } else { bytes.len() };
+            let limit = if next().is_multiple_of(2) {
+                64
+            } else {
+                bytes.len()
+            };
             let at = (next() << 8 | next()) % limit.min(bytes.len());
             bytes[at] ^= 1 << (next() % 8);
         }
@@ -316,7 +320,7 @@ fn bit_flipped_songs_never_panic_in_process() {
             let at = (next() << 16 | next() << 8 | next()) % bytes.len();
             bytes[at] ^= 1 << (next() % 8);
         }
-        if next() % 8 == 0 {
+        if next().is_multiple_of(8) {
             bytes.truncate(next() << 8 | next());
         }
         if let Ok(score) = midi::parse_score(&bytes, Path::new("flipped.mid")) {
