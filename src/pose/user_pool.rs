@@ -52,11 +52,16 @@ pub fn load(path: &Path, skeleton: &Skeleton) -> Result<PosturePool, ModelFileEr
             });
         }
     };
+    parse(&text, path, skeleton)
+}
+
+/// Parses user pool text for `skeleton`; `path` names the file in errors (with line and column).
+pub fn parse(text: &str, path: &Path, skeleton: &Skeleton) -> Result<PosturePool, ModelFileError> {
     let file: UserPoolToml =
-        toml::from_str(&text).map_err(|e| ModelFileError::from_toml(path, &text, &e))?;
+        toml::from_str(text).map_err(|e| ModelFileError::from_toml(path, text, &e))?;
     let mut pool = PosturePool::default();
     for posture in file.postures {
-        pool.insert(posture.resolve(skeleton, path, &text)?);
+        pool.insert(posture.resolve(skeleton, path, text)?);
     }
     Ok(pool)
 }
