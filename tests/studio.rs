@@ -32,6 +32,7 @@ fn studio(dir: &Path) -> Harness<'static, StudioApp> {
             audio: AudioMode::Off,
             user_dir: Some(dir.join("user/postures")),
             midi: false,
+            measure_s: None,
         },
         Settings::default(),
         None,
@@ -131,7 +132,7 @@ fn dragging_a_joint_poses_the_body() {
         .unwrap();
     assert!(app.viewport.rect.contains(start));
     // What the cursor grabs there: a joint of the left hand.
-    let hand = pirouette::render::camera::pick(
+    let hand = pirouette::studio::viewport::pick_near(
         &app.viewport.camera,
         glam::Vec2::new(
             start.x - app.viewport.rect.min.x,
@@ -262,4 +263,30 @@ fn a_wind_slider_reaches_the_engine() {
         after > 0.01,
         "with 18 m/s of wind the dancer should move off the calm performance ({after} rad)"
     );
+}
+
+#[test]
+fn the_computer_keyboard_plays_postures_while_dancing() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = studio(dir.path());
+    harness.get_by_label("▶ Play").click();
+    run_for(&mut harness, 0.2);
+    // A = middle C, bound to the pool's first posture by the default key map.
+    harness.event(Event::Key {
+        key: egui::Key::A,
+        physical_key: None,
+        pressed: true,
+        repeat: false,
+        modifiers: Modifiers::NONE,
+    });
+    run_for(&mut harness, 0.3);
+    let app = harness.state();
+    let first = app.session.model.pool.postures()[0].name.clone();
+    let seen = app
+        .midi
+        .activity
+        .iter()
+        .find(|a| a.bytes == [0x90, 60, 100])
+        .expect("the engine received middle C");
+    assert_eq!(seen.posture.as_deref(), Some(first.as_str()));
 }

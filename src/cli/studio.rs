@@ -31,6 +31,10 @@ pub struct StudioArgs {
     /// Folder of the user's posture pools.
     #[arg(long, value_name = "DIR")]
     pub user_dir: Option<PathBuf>,
+    /// Play for this many seconds with vsync off, print frame times and the time to the first
+    /// frame, and close.
+    #[arg(long, value_name = "SECONDS")]
+    pub measure: Option<f64>,
 }
 
 /// Runs `pirouette studio`.
@@ -39,6 +43,11 @@ pub fn run(args: &StudioArgs) -> anyhow::Result<()> {
         && !song.is_file()
     {
         anyhow::bail!("{}: no such MIDI file", song.display());
+    }
+    if let Some(s) = args.measure
+        && !(s.is_finite() && s > 0.0)
+    {
+        anyhow::bail!("--measure {s} must be a positive number of seconds");
     }
     studio::run(StudioOptions {
         song: args.song.clone(),
@@ -51,5 +60,6 @@ pub fn run(args: &StudioArgs) -> anyhow::Result<()> {
         },
         user_dir: args.user_dir.clone(),
         midi: !args.no_midi,
+        measure_s: args.measure,
     })
 }

@@ -92,6 +92,8 @@ pub struct Settings {
     pub keyboard_always: bool,
     /// Camera yaw, radians.
     pub camera_yaw_rad: f32,
+    /// glTF characters opened before (offered in the model pool).
+    pub characters: Vec<String>,
 }
 
 impl Default for Settings {
@@ -106,6 +108,7 @@ impl Default for Settings {
             right_tab: RightTab::Mapping,
             keyboard_always: false,
             camera_yaw_rad: 0.5,
+            characters: Vec::new(),
         }
     }
 }
@@ -154,6 +157,8 @@ pub struct StudioOptions {
     pub user_dir: Option<PathBuf>,
     /// Connect to MIDI inputs.
     pub midi: bool,
+    /// Measure frame times for this many seconds (playing), print them and close.
+    pub measure_s: Option<f64>,
 }
 
 impl Default for StudioOptions {
@@ -165,6 +170,7 @@ impl Default for StudioOptions {
             audio: AudioMode::Device,
             user_dir: None,
             midi: true,
+            measure_s: None,
         }
     }
 }
@@ -205,6 +211,8 @@ pub struct StudioApp {
     pub postures: panels::PosturePanel,
     /// The physics panel's state.
     pub physics: panels::PhysicsPanel,
+    /// The model pool's entries.
+    pub models: panels::ModelPanel,
     /// The mapping panel's state.
     pub mapping: mapping_ui::MappingPanel,
     /// The MIDI panel's state.
@@ -228,6 +236,52 @@ pub struct StudioApp {
     dance_positions: Vec<Vec3>,
     dance_rotations: Vec<Quat>,
     quit_requested: bool,
+    measure: Option<Measure>,
+}
+
+/// Frame times gathered for `--measure`.
+#[derive(Clone, Debug)]
+struct Measure {
+    seconds: f64,
+    start: Option<Instant>,
+    last: Option<Instant>,
+    intervals_ms: Vec<f64>,
+    work_ms: Vec<f64>,
+}
+
+/// What `--measure` found: frame intervals (vsync off, so the time a whole frame takes), the
+/// CPU time of the UI and 3-D view per frame, and the time to the first frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameFigures {
+    /// Frames measured.
+    pub frames: usize,
+    /// Mean frame interval, ms.
+    pub mean_ms: f64,
+    /// 95th percentile frame interval, ms.
+    pub p95_ms: f64,
+    /// Mean CPU time in the studio's own code per frame, ms.
+    pub work_ms: f64,
+    /// From start to the first frame, s.
+    pub first_frame_s: f64,
+}
+
+impl Measure {
+    fn figures(&self, first_frame_s: f64) -> FrameFigures {
+        let mut v = self.intervals_ms.clone();
+        v.sort_by(f64::total_cmp);
+        let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
+        let p95 = v
+            .get(((v.len() as f64 - 1.0) * 0.95).round() as usize)
+            .copied()
+            .unwrap_or(0.0);
+        FrameFigures {
+            frames: v.len(),
+            mean_ms: mean,
+            p95_ms: p95,
+            work_ms: self.work_ms.iter().sum::<f64>() / self.work_ms.len().max(1) as f64,
+            first_frame_s,
+        }
+    }
 }
 
 /// Something waiting for "discard unsaved edits?".
@@ -289,6 +343,7 @@ impl StudioApp {
             timeline: timeline_ui::TimelineView::default(),
             postures: panels::PosturePanel::default(),
             physics: panels::PhysicsPanel::default(),
+            models: panels::ModelPanel::default(),
             mapping: mapping_ui::MappingPanel::default(),
             midi,
             thumbnails: Thumbnails::default(),
@@ -306,10 +361,17 @@ impl StudioApp {
             dance_positions: vec![Vec3::ZERO; n],
             dance_rotations: vec![Quat::IDENTITY; n],
             quit_requested: false,
+            measure: options.measure_s.map(|seconds| Measure {
+                seconds,
+                start: None,
+                last: None,
+                intervals_ms: Vec::new(),
+                work_ms: Vec::new(),
+            }),
             settings,
             session,
         };
-        if options.play {
+        if options.play || options.measure_s.is_some() {
             app.session.set_playing(true);
         }
         Ok(app)
@@ -382,6 +444,11 @@ impl StudioApp {
             Pending::SetModel(source) => self.attempt(|app| {
                 app.session.set_model(&source)?;
                 app.settings.model = source.clone();
+                if crate::skeleton::gltf_import::is_gltf_path(Path::new(&source))
+                    && !app.settings.characters.contains(&source)
+                {
+                    app.settings.characters.push(source.clone());
+                }
                 app.editor = PoseEditor::new(&app.session.model.skeleton);
                 app.editor.hops = app.settings.hops;
                 app.mode = Mode::Dance;
@@ -533,6 +600,7 @@ impl StudioApp {
         if self.first_frame_s.is_none() {
             self.first_frame_s = Some(self.started.elapsed().as_secs_f64());
         }
+        self.measure_frame(&ctx);
         if self.quit_requested {
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
         }
@@ -692,6 +760,11 @@ impl StudioApp {
                     }
                     ui.label("bones");
                     self.settings.hops = self.editor.hops;
+                    ui.checkbox(&mut self.editor.limits, "limits")
+                        .on_hover_text(
+                            "joint limits hold while dragging (off: any rotation, e.g. to raise an \
+                         arm past what the skeleton file allows)",
+                        );
                     ui.separator();
                     if ui
                         .add_enabled(self.editor.can_undo(), egui::Button::new("⟲ Undo"))
@@ -712,21 +785,6 @@ impl StudioApp {
                         self.editor.reset();
                         self.pose_edited();
                     }
-                    ui.separator();
-                    let fixed: Vec<String> = self
-                        .editor
-                        .fixed()
-                        .map(|j| self.session.model.skeleton.joint(j).name.clone())
-                        .collect();
-                    ui.label(
-                        RichText::new(if fixed.is_empty() {
-                            "fixed: none".to_owned()
-                        } else {
-                            format!("fixed: {}", fixed.join(", "))
-                        })
-                        .color(Color32::from_rgb(240, 110, 100)),
-                    )
-                    .on_hover_text("click a joint (or hover it and press F) to fix or free it");
                 });
             });
         let skeleton = self.session.model.skeleton.clone();
@@ -747,9 +805,33 @@ impl StudioApp {
             fixed: &fixed,
             dragging: self.editor.dragging(),
             interactive: true,
+            fix_key: self.mode == Mode::Pose,
         };
         let rs = self.render_state.clone();
         let events = self.viewport.show(ui, rs.as_ref(), &scene);
+        let names: Vec<&str> = fixed
+            .iter()
+            .map(|j| skeleton.joint(*j).name.as_str())
+            .collect();
+        let hint = match self.mode {
+            Mode::Dance => "drag a joint to pose · click a joint to fix it".to_owned(),
+            Mode::Pose => "drag a joint to pose · click (or F) to fix/free · Tab: dance".to_owned(),
+        };
+        let corner = self.viewport.rect.left_bottom() + egui::vec2(10.0, -10.0);
+        ui.painter().text(
+            corner,
+            egui::Align2::LEFT_BOTTOM,
+            format!(
+                "fixed (red): {}\n{hint}",
+                if names.is_empty() {
+                    "none".to_owned()
+                } else {
+                    names.join(", ")
+                }
+            ),
+            egui::FontId::proportional(12.0),
+            Color32::from_rgb(235, 150, 140),
+        );
         self.settings.camera_yaw_rad = self.viewport.camera.yaw_rad;
         for event in events {
             match event {
@@ -872,6 +954,41 @@ impl StudioApp {
         if self.mode != Mode::Pose {
             self.mode = Mode::Pose;
         }
+    }
+
+    fn measure_frame(&mut self, ctx: &egui::Context) {
+        let first = self.first_frame_s.unwrap_or(0.0);
+        let work_ms = f64::from(self.frame_ms);
+        let Some(m) = &mut self.measure else {
+            return;
+        };
+        let now = Instant::now();
+        // The first second warms up (shader compilation, thumbnails).
+        let start = *m.start.get_or_insert(now + Duration::from_secs(1));
+        if now >= start {
+            if let Some(last) = m.last {
+                m.intervals_ms.push((now - last).as_secs_f64() * 1000.0);
+                m.work_ms.push(work_ms);
+            }
+            m.last = Some(now);
+        }
+        if now >= start + Duration::from_secs_f64(m.seconds) {
+            let f = m.figures(first);
+            println!(
+                "{} frames at {}: frame interval mean {:.2} ms, p95 {:.2} ms ({:.0} fps); \
+                 studio CPU work {:.2} ms a frame; first frame {:.2} s after start",
+                f.frames,
+                self.viewport.rect.size().round(),
+                f.mean_ms,
+                f.p95_ms,
+                1000.0 / f.mean_ms.max(1e-6),
+                f.work_ms,
+                f.first_frame_s
+            );
+            self.measure = None;
+            self.quit_requested = true;
+        }
+        ctx.request_repaint();
     }
 
     /// Opens the file dialog for a MIDI file.

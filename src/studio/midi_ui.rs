@@ -216,7 +216,7 @@ pub fn panel(app: &mut StudioApp, ui: &mut egui::Ui) {
             for a in &app.midi.activity {
                 let fresh = a.at.elapsed() < Duration::from_millis(400);
                 let text = match &a.posture {
-                    Some(p) => format!("{} → {p}", describe(a.bytes)),
+                    Some(p) => format!("{}  => {p}", describe(a.bytes)),
                     None => describe(a.bytes),
                 };
                 ui.label(RichText::new(text).monospace().small().color(if fresh {

@@ -23,7 +23,13 @@ pub use session::{AudioMode, Session};
 
 /// Opens the studio window and runs it until it is closed.
 pub fn run(options: StudioOptions) -> anyhow::Result<()> {
+    let mut wgpu_options = eframe::egui_wgpu::WgpuConfiguration::default();
+    if options.measure_s.is_some() {
+        // Measure what a frame costs, not the display's refresh.
+        wgpu_options.surface.present_mode = wgpu::PresentMode::AutoNoVsync;
+    }
     let native = eframe::NativeOptions {
+        wgpu_options,
         viewport: egui::ViewportBuilder::default()
             .with_title("Pirouette")
             .with_inner_size([1280.0, 800.0])

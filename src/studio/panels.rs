@@ -56,26 +56,45 @@ pub struct PhysicsPanel {
     pub style: Option<Style>,
 }
 
-/// glTF characters offered in the model pool (the test rigs shipped with the sources, and any
-/// `.glb` in the user's `characters/` folder).
+/// glTF characters offered in the model pool: those opened before, and any `.glb`/`.gltf` in
+/// the user's `characters/` folder (beside `postures/`).
 pub fn gltf_characters(app: &StudioApp) -> Vec<String> {
-    let mut found = Vec::new();
-    let dirs = [
-        app.session.user_dir.parent().map(|d| d.join("characters")),
-        Some(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/rigs")),
-    ];
-    for dir in dirs.into_iter().flatten() {
-        if let Ok(entries) = std::fs::read_dir(&dir) {
-            let mut here: Vec<String> = entries
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| p.extension().is_some_and(|e| e == "glb"))
-                .map(|p| p.display().to_string())
-                .collect();
-            here.sort();
-            found.extend(here);
-        }
+    let mut found = app.settings.characters.clone();
+    if let Some(dir) = app.session.user_dir.parent().map(|d| d.join("characters"))
+        && let Ok(entries) = std::fs::read_dir(&dir)
+    {
+        let mut here: Vec<String> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| crate::skeleton::gltf_import::is_gltf_path(p))
+            .map(|p| p.display().to_string())
+            .collect();
+        here.sort();
+        found.extend(
+            here.into_iter()
+                .filter(|h| !app.settings.characters.contains(h)),
+        );
     }
     found
+}
+
+/// One entry of the model pool, loaded once.
+#[derive(Clone, Debug)]
+pub struct ModelEntry {
+    /// Built-in name or file.
+    pub source: String,
+    /// For people.
+    pub name: String,
+    /// The skeleton (for the thumbnail).
+    pub skeleton: crate::skeleton::Skeleton,
+    /// Postures in its pool.
+    pub postures: usize,
+}
+
+/// The model pool's entries, loaded once (a character that no longer loads is left out).
+#[derive(Clone, Debug, Default)]
+pub struct ModelPanel {
+    entries: Vec<ModelEntry>,
+    loaded_for: Vec<String>,
 }
 
 /// The model pool.
@@ -84,22 +103,42 @@ pub fn models(app: &mut StudioApp, ui: &mut egui::Ui) {
     let rs = app.render_state().cloned();
     let current = app.session.model_source.clone();
     let mut choice = None;
+    let mut sources: Vec<String> = builtin::names().map(str::to_owned).collect();
+    sources.extend(gltf_characters(app));
+    if app.models.loaded_for != sources {
+        app.models.entries = sources
+            .iter()
+            .filter_map(|source| {
+                let model = builtin::resolve(source).ok()?;
+                Some(ModelEntry {
+                    source: source.clone(),
+                    name: std::path::Path::new(source)
+                        .file_name()
+                        .map_or(source.clone(), |n| n.to_string_lossy().into_owned()),
+                    postures: model.pool.len(),
+                    skeleton: model.skeleton,
+                })
+            })
+            .collect();
+        app.models.loaded_for = sources;
+    }
+    if ui.button("Open a character (.glb, .gltf)…").clicked()
+        && let Some(path) = rfd::FileDialog::new()
+            .add_filter("glTF characters", &["glb", "gltf"])
+            .pick_file()
+    {
+        choice = Some(path.display().to_string());
+    }
+    let entries = app.models.entries.clone();
     egui::ScrollArea::vertical().show(ui, |ui| {
-        let mut sources: Vec<String> = builtin::names().map(str::to_owned).collect();
-        sources.extend(gltf_characters(app));
         egui::Grid::new("models").num_columns(2).show(ui, |ui| {
-            for source in sources {
-                let Ok(model) = builtin::resolve(&source) else {
-                    continue;
-                };
-                let pose = crate::pose::Pose::rest(model.skeleton.len());
+            for entry in entries {
+                let (source, name) = (entry.source.clone(), entry.name.clone());
+                let pose = crate::pose::Pose::rest(entry.skeleton.len());
                 let key = format!("model:{source}");
                 let r = app
                     .thumbnails
-                    .show(ui, rs.as_ref(), &key, &model.skeleton, &pose, 72.0);
-                let name = std::path::Path::new(&source)
-                    .file_name()
-                    .map_or(source.clone(), |n| n.to_string_lossy().into_owned());
+                    .show(ui, rs.as_ref(), &key, &entry.skeleton, &pose, 72.0);
                 let selected = source == current;
                 let label = ui.vertical(|ui| {
                     let text = RichText::new(&name).strong();
@@ -107,8 +146,8 @@ pub fn models(app: &mut StudioApp, ui: &mut egui::Ui) {
                     ui.label(
                         RichText::new(format!(
                             "{} joints, {} postures",
-                            model.skeleton.len(),
-                            model.pool.len()
+                            entry.skeleton.len(),
+                            entry.postures
                         ))
                         .small()
                         .weak(),

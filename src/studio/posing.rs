@@ -27,6 +27,8 @@ pub struct PoseEditor {
     pub mirrored: bool,
     /// Springs join joints up to this many bones apart (1–3).
     pub hops: u8,
+    /// Whether joint limits hold while dragging (off: any rotation, for free posing).
+    pub limits: bool,
     fixed: Vec<bool>,
     springs: Option<SpringModel>,
     dragging: Option<JointId>,
@@ -45,6 +47,7 @@ impl PoseEditor {
             layers: Vec::new(),
             mirrored: false,
             hops: 3,
+            limits: true,
             fixed,
             springs: None,
             dragging: None,
@@ -90,6 +93,7 @@ impl PoseEditor {
         self.push_undo();
         let settings = SpringSettings {
             hops: self.hops.clamp(1, 3),
+            limits: self.limits,
             ..SpringSettings::default()
         };
         let mut springs = SpringModel::new(skeleton, &self.pose, settings);
@@ -106,8 +110,31 @@ impl PoseEditor {
     /// as the springs can follow, and the pose is read back. Call every frame while the button
     /// is down, even when the mouse rests, so the body catches up.
     pub fn drag_to(&mut self, skeleton: &Skeleton, target: Vec3) -> Option<DragReport> {
-        let (springs, joint) = (self.springs.as_mut()?, self.dragging?);
-        let report = springs.drag(skeleton, joint, target);
+        let joint = self.dragging?;
+        let springs = self.springs.as_mut()?;
+        let from = springs.positions()[joint.index()];
+        let mut report = springs.drag(skeleton, joint, target);
+        // Springs across 2–3 bones can lock a straight chain pulled sideways (an arm hanging
+        // at rest, raised out): the body cannot follow a step within `d_max`, so the grabbed
+        // joint is stopped short every frame. Then this drag goes on with springs along the
+        // bones only, rebuilt on the pose reached, which bend the chain instead.
+        if report.reached_fraction == 0.0
+            && from.distance(target) > 1e-3
+            && springs.settings().hops > 1
+        {
+            let settings = SpringSettings {
+                hops: 1,
+                ..*springs.settings()
+            };
+            let mut fresh = SpringModel::new(skeleton, &self.pose, settings);
+            for (i, &fixed) in self.fixed.iter().enumerate() {
+                if fixed && i != joint.index() {
+                    fresh.set_fixed(JointId(i as u16), true);
+                }
+            }
+            report = fresh.drag(skeleton, joint, target);
+            *springs = fresh;
+        }
         self.pose = springs.to_pose(skeleton);
         self.last_report = Some(report);
         Some(report)
@@ -273,6 +300,25 @@ mod tests {
         }
         let moved = editor.world(sk).0[elbow.index()].distance(elbow_at);
         assert!(moved < 0.01, "the fixed elbow moved {moved} m");
+    }
+
+    #[test]
+    fn a_hanging_arm_is_raised_sideways() {
+        let model = builtin::load("human").unwrap();
+        let sk = &model.skeleton;
+        let wrist = sk.find("left_wrist").unwrap();
+        let mut editor = PoseEditor::new(sk);
+        let target = editor.world(sk).0[wrist.index()] + Vec3::new(0.3, 0.4, 0.0);
+        editor.begin_drag(sk, wrist);
+        for _ in 0..200 {
+            editor.drag_to(sk, target);
+        }
+        let at = editor.world(sk).0[wrist.index()];
+        assert!(
+            at.distance(target) < 0.05,
+            "wrist {} m from the target",
+            at.distance(target)
+        );
     }
 
     #[test]

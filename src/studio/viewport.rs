@@ -54,6 +54,8 @@ pub struct ViewScene<'a> {
     pub dragging: Option<JointId>,
     /// Whether joints can be picked and dragged (posing).
     pub interactive: bool,
+    /// Whether F over a joint fixes it (posing; while dancing F plays a posture).
+    pub fix_key: bool,
 }
 
 struct GpuView {
@@ -150,9 +152,9 @@ impl Viewport {
 
         // Hover and picking.
         self.hovered = if scene.interactive && scene.dragging.is_none() {
-            response.hover_pos().and_then(|p| {
-                crate::render::camera::pick(&self.camera, local(p), scene.positions, &radii)
-            })
+            response
+                .hover_pos()
+                .and_then(|p| pick_near(&self.camera, local(p), scene.positions, &radii))
         } else {
             None
         };
@@ -169,7 +171,7 @@ impl Viewport {
         }
         if keys_f
             && let Some(j) = self.hovered
-            && scene.interactive
+            && scene.fix_key
         {
             events.push(ViewEvent::ToggleFix(j));
         }
@@ -184,8 +186,7 @@ impl Viewport {
         if response.drag_started_by(egui::PointerButton::Primary) && !shift && scene.interactive {
             let origin = ui.input(|i| i.pointer.press_origin()).map(local);
             if let Some(o) = origin
-                && let Some(j) =
-                    crate::render::camera::pick(&self.camera, o, scene.positions, &radii)
+                && let Some(j) = pick_near(&self.camera, o, scene.positions, &radii)
             {
                 let forward = (self.camera.target - self.camera.eye()).normalize_or(-Vec3::Z);
                 self.drag_plane = Some((scene.positions[j.index()], forward));
@@ -231,6 +232,7 @@ impl Viewport {
         // Drawing.
         let colors = self.joint_colors(scene);
         let painter = ui.painter_at(rect);
+        let render_state = render_state.filter(|_| std::env::var_os("HACK_NO3D").is_none());
         match render_state {
             Some(rs) => {
                 let started = std::time::Instant::now();
@@ -342,6 +344,38 @@ impl Viewport {
 }
 
 /// The ball picked around a joint (what the renderer draws, at least a couple of centimetres).
+/// Cursor distance, points, within which a joint is picked even off its ball.
+pub const PICK_SLOP_PT: f32 = 16.0;
+
+/// The joint nearest `cursor` (points from the view's corner) on screen: one whose ball covers
+/// the cursor, or whose centre is within [`PICK_SLOP_PT`]; of several, the one whose centre is
+/// nearest relative to its reach, the nearer to the camera on ties.
+pub fn pick_near(
+    camera: &Camera,
+    cursor: glam::Vec2,
+    positions: &[Vec3],
+    radii_m: &[f32],
+) -> Option<JointId> {
+    let pt_per_m = camera.viewport_px.y as f32 / (2.0 * (0.5 * camera.fov_y_rad).tan());
+    let eye = camera.eye();
+    let mut best: Option<(f32, f32, usize)> = None;
+    for (i, (&p, &r)) in positions.iter().zip(radii_m).enumerate() {
+        let Some(q) = camera.project(p) else {
+            continue;
+        };
+        let depth = (p - eye).length().max(1e-3);
+        let reach = (r * pt_per_m / depth).max(PICK_SLOP_PT);
+        let d = q.distance(cursor);
+        if d <= reach {
+            let score = d / reach;
+            if best.is_none_or(|(s, z, _)| score < s - 1e-3 || (score <= s + 1e-3 && depth < z)) {
+                best = Some((score, depth, i));
+            }
+        }
+    }
+    best.map(|(_, _, i)| JointId(i as u16))
+}
+
 /// The pickable radius of every joint, metres.
 pub fn pick_radii_m(skeleton: &Skeleton) -> Vec<f32> {
     skeleton
@@ -526,6 +560,7 @@ impl Thumbnails {
                     fixed: &[],
                     dragging: None,
                     interactive: false,
+                    fix_key: false,
                 };
                 draw_stick_figure(&painter, rect, &camera, &scene, &vec![JOINT_COLOR; n]);
             }
