@@ -290,3 +290,119 @@ fn the_computer_keyboard_plays_postures_while_dancing() {
         .expect("the engine received middle C");
     assert_eq!(seen.posture.as_deref(), Some(first.as_str()));
 }
+
+#[test]
+fn half_tempo_plays_the_song_at_half_speed() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = studio(dir.path());
+    let app = harness.state_mut();
+    app.session.set_tempo_scale(0.5).unwrap();
+    app.session.set_playing(true);
+    let started = Instant::now();
+    run_for(&mut harness, 1.0);
+    let app = harness.state_mut();
+    let wall_s = started.elapsed().as_secs_f64();
+    let song_s = app.session.position_s();
+    assert!(
+        (song_s / wall_s - 0.5).abs() < 0.12,
+        "{song_s} s of song in {wall_s} s"
+    );
+    // The engine dances the scaled timeline: a keyframe landing at song time t lands at 2t.
+    let frame = app.session.engine().latest().clone();
+    let scaled = pirouette::studio::session::scaled_timeline(&app.session.timeline, 0.5);
+    let mut offline = Performer::new(&app.session.model, &scaled, app.session.settings).unwrap();
+    offline.step_to(frame.time_s);
+    assert!(frame.pose.max_angle_to(&offline.pose()) < 1e-5);
+}
+
+#[test]
+fn postures_are_saved_renamed_and_deleted_in_the_users_pool() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = studio(dir.path());
+    let app = harness.state_mut();
+    let mut pose = pirouette::pose::Pose::rest(app.session.model.skeleton.len());
+    let elbow = app.session.model.skeleton.find("left_elbow").unwrap();
+    pose.rotations[elbow.index()] = glam::Vec3::new(0.0, 0.0, 1.2);
+    let file = app.session.save_posture("my_bend", &pose).unwrap();
+    assert!(app.session.model.pool.get("my_bend").is_some());
+    let beat = app.session.song.as_ref().unwrap().score.beats_s()[4];
+    app.session
+        .assign(
+            beat,
+            vec![pirouette::pose::Layer {
+                posture: "my_bend".into(),
+                extent: 1.0,
+            }],
+            None,
+        )
+        .unwrap();
+    let on_disk = pirouette::pose::user_pool::load(&file, &app.session.model.skeleton).unwrap();
+    assert!(on_disk.get("my_bend").is_some());
+
+    app.session.rename_posture("my_bend", "elbow_up").unwrap();
+    let on_disk = pirouette::pose::user_pool::load(&file, &app.session.model.skeleton).unwrap();
+    assert!(on_disk.get("my_bend").is_none() && on_disk.get("elbow_up").is_some());
+    assert!(
+        app.session
+            .timeline
+            .keyframes
+            .iter()
+            .any(|k| k.layers[0].posture == "elbow_up")
+    );
+    // Presets are not the user's to rename.
+    assert!(app.session.rename_posture("raise_arms", "x").is_err());
+
+    app.session.delete_posture("elbow_up").unwrap();
+    assert!(app.session.model.pool.get("elbow_up").is_none());
+    let on_disk = pirouette::pose::user_pool::load(&file, &app.session.model.skeleton).unwrap();
+    assert!(on_disk.get("elbow_up").is_none());
+    assert!(
+        app.session
+            .timeline
+            .keyframes
+            .iter()
+            .all(|k| k.layers.iter().all(|l| l.posture != "elbow_up"))
+    );
+}
+
+#[test]
+fn regenerating_keeps_your_keyframes_and_unsaved_edits_are_guarded() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = studio(dir.path());
+    let app = harness.state_mut();
+    let beat = app.session.song.as_ref().unwrap().score.beats_s()[6];
+    let layers = vec![pirouette::pose::Layer {
+        posture: "nod_head".into(),
+        extent: 1.5,
+    }];
+    app.session.assign(beat, layers.clone(), None).unwrap();
+    let end = app.session.song_end_s();
+    app.session.regenerate(0.0..end).unwrap();
+    let k = app
+        .session
+        .timeline
+        .keyframes
+        .iter()
+        .find(|k| (k.time_s - beat).abs() < 1e-9)
+        .expect("the manual keyframe survives");
+    assert_eq!(k.layers, layers);
+
+    // Unsaved: opening another song asks first, and the recovery copy holds the edit.
+    let recovery = app.autosave_now().unwrap();
+    let copy = Timeline::load(&recovery).unwrap();
+    assert!(
+        copy.keyframes
+            .iter()
+            .any(|k| (k.time_s - beat).abs() < 1e-6)
+    );
+    let waltz = songs_dir().join("waltz_34.mid");
+    app.request(pirouette::studio::app::Pending::OpenSong(waltz));
+    assert!(app.confirm.is_some());
+    assert_eq!(app.session.song.as_ref().unwrap().name(), "groove_44");
+    harness.run_steps(2);
+    harness.get_by_label("Discard edits").click();
+    harness.run_steps(3);
+    let app = harness.state();
+    assert_eq!(app.session.song.as_ref().unwrap().name(), "waltz_34");
+    assert!(!recovery.exists(), "discarding removes the recovery copy");
+}

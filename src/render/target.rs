@@ -10,6 +10,9 @@ use super::camera::Camera;
 use super::offscreen::{COLOR_FORMAT, DEPTH_FORMAT};
 use super::renderer::{BACKGROUND, Renderer, RendererSettings, Scene};
 
+/// The format the colour texture is read through (its bytes, not decoded from sRGB).
+pub const RAW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
 /// A colour texture (sampled by whoever shows it), with MSAA and depth targets of the same size.
 pub struct TextureTarget {
     size_px: UVec2,
@@ -17,6 +20,7 @@ pub struct TextureTarget {
     msaa_view: Option<wgpu::TextureView>,
     color: wgpu::Texture,
     color_view: wgpu::TextureView,
+    raw_view: wgpu::TextureView,
     depth_view: wgpu::TextureView,
 }
 
@@ -51,12 +55,18 @@ impl TextureTarget {
                 view_formats: &[],
             })
         };
-        let color = texture(
-            "view colour",
-            COLOR_FORMAT,
-            1,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-        );
+        // Rendered through an sRGB view; read through a plain one, so that whoever samples it
+        // (egui, whose textures hold gamma-encoded bytes) gets the bytes as they are.
+        let color = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("view colour"),
+            size: extent,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: COLOR_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[RAW_FORMAT],
+        });
         let msaa_view = (samples > 1).then(|| {
             texture(
                 "view colour (MSAA)",
@@ -77,6 +87,10 @@ impl TextureTarget {
             samples,
             msaa_view,
             color_view: color.create_view(&Default::default()),
+            raw_view: color.create_view(&wgpu::TextureViewDescriptor {
+                format: Some(RAW_FORMAT),
+                ..Default::default()
+            }),
             color,
             depth_view: depth.create_view(&Default::default()),
         }
@@ -92,9 +106,10 @@ impl TextureTarget {
         self.samples
     }
 
-    /// The colour texture's view (to show it).
+    /// The colour texture's view with the sRGB bytes as they are (`Rgba8Unorm`), for showing it
+    /// with something that expects gamma-encoded textures (egui).
     pub fn view(&self) -> &wgpu::TextureView {
-        &self.color_view
+        &self.raw_view
     }
 
     /// The colour texture.

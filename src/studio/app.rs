@@ -82,6 +82,9 @@ pub struct Settings {
     pub volume: f32,
     /// MSAA samples of the viewport.
     pub samples: u32,
+    /// Resolution of the 3-D view relative to the screen (`None`: full on a GPU, half on a
+    /// software renderer).
+    pub render_scale: Option<f32>,
     /// Springs across this many bones.
     pub hops: u8,
     /// Left panel tab.
@@ -103,6 +106,7 @@ impl Default for Settings {
             song: None,
             volume: 0.8,
             samples: 1,
+            render_scale: None,
             hops: 3,
             left_tab: LeftTab::Postures,
             right_tab: RightTab::Mapping,
@@ -333,6 +337,12 @@ impl StudioApp {
         editor.hops = settings.hops;
         let mut viewport = Viewport::default();
         viewport.samples = settings.samples;
+        let software = render_state
+            .as_ref()
+            .is_some_and(|rs| rs.adapter.get_info().device_type == wgpu::DeviceType::Cpu);
+        viewport.render_scale = settings
+            .render_scale
+            .unwrap_or(if software { 0.5 } else { 1.0 });
         viewport.camera.yaw_rad = settings.camera_yaw_rad;
         let n = session.model.skeleton.len();
         let midi = MidiPanel::new(&session, options.midi);
@@ -543,6 +553,14 @@ impl StudioApp {
         self.midi.poll(&mut self.session);
         self.handle_files(&ctx);
         self.handle_keys(&ctx);
+        // Closing the window with unsaved edits asks first.
+        if ctx.input(|i| i.viewport().close_requested())
+            && self.has_unsaved_edits()
+            && !self.quit_requested
+        {
+            ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
+            self.confirm = Some(Pending::Quit);
+        }
 
         egui::Panel::top("menu").show(ui, |ui| self.menu_bar(ui));
         egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
@@ -682,6 +700,14 @@ impl StudioApp {
                 ui.radio_value(&mut self.settings.samples, 1, "off (fastest)");
                 ui.radio_value(&mut self.settings.samples, 4, "4× (smooth edges)");
                 self.viewport.samples = self.settings.samples;
+                ui.label("3-D resolution");
+                let mut scale = self.viewport.render_scale;
+                ui.radio_value(&mut scale, 1.0, "full");
+                ui.radio_value(&mut scale, 0.5, "half (fast on software renderers)");
+                if scale != self.viewport.render_scale {
+                    self.viewport.render_scale = scale;
+                    self.settings.render_scale = Some(scale);
+                }
             });
             ui.menu_button("Help", |ui| {
                 if ui.button("Keyboard shortcuts  (F1)").clicked() {

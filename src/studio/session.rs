@@ -121,6 +121,8 @@ pub struct Session {
     pub wind: Wind,
     /// Live stiffness and damping scales (the physics panel's global sliders).
     pub live_scales: (f64, f64),
+    /// Playback tempo relative to the song's (0.25–2; see [`Session::set_tempo_scale`]).
+    pub tempo_scale: f64,
     engine: Engine,
     audio_state: AudioState,
     playing: bool,
@@ -176,7 +178,7 @@ impl Session {
             &timeline,
             settings,
             &keymap,
-            song.as_ref(),
+            song_sequence(song.as_ref(), 1.0),
             audio_mode,
         )?;
         Ok(Session {
@@ -198,6 +200,7 @@ impl Session {
             loop_range: None,
             wind: Wind::default(),
             live_scales: (1.0, 1.0),
+            tempo_scale: 1.0,
             engine,
             audio_state,
             playing: false,
@@ -222,7 +225,7 @@ impl Session {
 
     /// The song position the listener hears now, seconds.
     pub fn position_s(&self) -> f64 {
-        self.engine.clock().read().position_s
+        self.engine.clock().read().position_s * self.tempo_scale
     }
 
     /// Length of the song (0 without one), seconds.
@@ -251,13 +254,32 @@ impl Session {
     /// Loops `[a, b)` or stops looping.
     pub fn set_loop(&mut self, range: Option<(f64, f64)>) {
         self.loop_range = range;
-        self.engine.set_loop(range);
+        let s = self.tempo_scale;
+        self.engine.set_loop(range.map(|(a, b)| (a / s, b / s)));
     }
 
     /// Output gain 0–2.
     pub fn set_volume(&mut self, volume: f32) {
         self.volume = volume.clamp(0.0, 2.0);
         self.engine.send(Command::Volume(self.volume));
+    }
+
+    /// Plays the song at `scale` times its tempo (0.25–2), from where it is: the synth plays the
+    /// notes that much sooner or later (same pitch) and the dance is performed to the scaled
+    /// timeline, so the moves still land on the beats — with the physics in real time, they
+    /// are fitted to the longer or shorter beats. Song times everywhere else stay the song's own.
+    pub fn set_tempo_scale(&mut self, scale: f64) -> anyhow::Result<()> {
+        let scale = if scale.is_finite() {
+            scale.clamp(0.25, 2.0)
+        } else {
+            1.0
+        };
+        if scale != self.tempo_scale {
+            let position_s = self.position_s();
+            self.tempo_scale = scale;
+            self.restart_engine_at(position_s)?;
+        }
+        Ok(())
     }
 
     /// Wind from now on.
@@ -303,7 +325,8 @@ impl Session {
     /// Rebuilds the performer from the timeline, model and settings and hands it to the engine
     /// (no jump: it takes over where the song is).
     pub fn reload_performer(&mut self) -> anyhow::Result<()> {
-        let performer = Performer::new(&self.model, &self.timeline, self.settings)?;
+        let timeline = scaled_timeline(&self.timeline, self.tempo_scale);
+        let performer = Performer::new(&self.model, &timeline, self.settings)?;
         self.engine.load_performer(performer);
         Ok(())
     }
@@ -312,12 +335,17 @@ impl Session {
     /// the same transport state.
     pub fn restart_engine(&mut self) -> anyhow::Result<()> {
         let position_s = self.position_s();
+        self.restart_engine_at(position_s)
+    }
+
+    /// Restarts the engine at song time `position_s`.
+    fn restart_engine_at(&mut self, position_s: f64) -> anyhow::Result<()> {
         let (engine, audio_state) = start_engine(
             &self.model,
-            &self.timeline,
+            &scaled_timeline(&self.timeline, self.tempo_scale),
             self.settings,
             &self.keymap,
-            self.song.as_ref(),
+            song_sequence(self.song.as_ref(), self.tempo_scale),
             self.audio_mode,
         )?;
         let old = std::mem::replace(&mut self.engine, engine);
@@ -329,10 +357,11 @@ impl Session {
             self.engine.send(Command::LiveDynamics(k, c));
         }
         if position_s > 0.0 {
-            self.engine.seek(position_s);
+            self.engine.seek(position_s / self.tempo_scale);
         }
-        if let Some(range) = self.loop_range {
-            self.engine.set_loop(Some(range));
+        if let Some((a, b)) = self.loop_range {
+            let s = self.tempo_scale;
+            self.engine.set_loop(Some((a / s, b / s)));
         }
         if self.playing {
             self.engine.send(Command::SetPlaying(true));
@@ -355,10 +384,10 @@ impl Session {
         self.playing = false;
         let (engine, audio_state) = start_engine(
             &self.model,
-            &self.timeline,
+            &scaled_timeline(&self.timeline, self.tempo_scale),
             self.settings,
             &self.keymap,
-            self.song.as_ref(),
+            song_sequence(self.song.as_ref(), self.tempo_scale),
             self.audio_mode,
         )?;
         let old = std::mem::replace(&mut self.engine, engine);
@@ -763,6 +792,41 @@ fn plan_for(
     Ok((timeline, rules, Some(dance), rules_path))
 }
 
+/// The song's messages at `scale` times its tempo (none without a song).
+fn song_sequence(song: Option<&Song>, scale: f64) -> Arc<Sequence> {
+    match song {
+        None => Arc::new(Sequence::empty()),
+        Some(s) if scale == 1.0 => Arc::clone(&s.sequence),
+        Some(s) => {
+            let messages = s
+                .sequence
+                .messages()
+                .iter()
+                .map(|m| crate::audio::sequence::TimedMessage {
+                    time_s: m.time_s / scale,
+                    ..*m
+                })
+                .collect();
+            Arc::new(Sequence::from_messages(
+                messages,
+                s.sequence.end_s() / scale,
+            ))
+        }
+    }
+}
+
+/// The dance at `scale` times its tempo: every landing and send time divided by `scale`.
+pub fn scaled_timeline(timeline: &Timeline, scale: f64) -> Timeline {
+    let mut t = timeline.clone();
+    if scale != 1.0 {
+        for k in &mut t.keyframes {
+            k.time_s /= scale;
+            k.send_s /= scale;
+        }
+    }
+    t
+}
+
 fn load_keymap(model: &Model) -> KeyMap {
     let own = keymap::user_keymap_path(model.skeleton.name());
     if own.is_file()
@@ -778,12 +842,11 @@ fn start_engine(
     timeline: &Timeline,
     settings: PerformerSettings,
     keymap: &KeyMap,
-    song: Option<&Song>,
+    sequence: Arc<Sequence>,
     audio_mode: AudioMode,
 ) -> anyhow::Result<(Engine, AudioState)> {
     let performer = Box::new(Performer::new(model, timeline, settings)?);
     let core = EngineCore::new(Arc::clone(model), performer, keymap.clone());
-    let sequence = song.map_or_else(|| Arc::new(Sequence::empty()), |s| Arc::clone(&s.sequence));
     let clock = Arc::new(PlaybackClock::new(FALLBACK_RATE_HZ));
     let (audio, state) = match audio_mode {
         AudioMode::Off => (None, AudioState::Wall("sound off".into())),

@@ -33,6 +33,8 @@ pub struct TimelineView {
     pub dragging: Option<(usize, f64)>,
     /// Keep the playhead in view while playing.
     pub follow: bool,
+    /// The tempo scale being edited (applied when the drag ends).
+    pub tempo: f64,
     /// Where the lanes were last drawn (for tests and hit testing).
     pub ruler_rect: Rect,
     /// Where the keyframe lane was last drawn.
@@ -52,6 +54,7 @@ impl Default for TimelineView {
             selection: None,
             dragging: None,
             follow: true,
+            tempo: 1.0,
             ruler_rect: Rect::NOTHING,
             keys_rect: Rect::NOTHING,
             notes_rect: Rect::NOTHING,
@@ -137,6 +140,26 @@ pub fn transport(app: &mut StudioApp, ui: &mut egui::Ui) {
             .clicked()
         {
             toggle_loop(app);
+        }
+        ui.separator();
+        ui.label("Tempo");
+        let scale = &mut app.timeline.tempo;
+        let r = ui
+            .add(
+                egui::DragValue::new(scale)
+                    .range(0.25..=2.0)
+                    .speed(0.01)
+                    .fixed_decimals(2)
+                    .suffix("×"),
+            )
+            .on_hover_text("play the song slower or faster (same pitch); double-click to type");
+        let scale = *scale;
+        if (r.changed() && !r.dragged()) || r.drag_stopped() {
+            app.attempt(|app| app.session.set_tempo_scale(scale));
+        }
+        if scale != 1.0 && ui.small_button("1×").clicked() {
+            app.timeline.tempo = 1.0;
+            app.attempt(|app| app.session.set_tempo_scale(1.0));
         }
         ui.separator();
         ui.label("Volume");
@@ -445,7 +468,7 @@ pub fn timeline(app: &mut StudioApp, ui: &mut egui::Ui) {
             color,
             Stroke::NONE,
         ));
-        if x > last_label_x + 4.0 || hot {
+        if x > last_label_x + 4.0 || hot || manual {
             let label = if k.layers.is_empty() {
                 "rest".to_owned()
             } else {

@@ -73,6 +73,9 @@ pub struct Viewport {
     pub camera: Camera,
     /// Samples per pixel of the 3-D view (1, or 4 for smoother edges; software GPUs pay 4×).
     pub samples: u32,
+    /// Resolution of the 3-D view relative to the screen's (1: full; ½ costs a software GPU a
+    /// quarter, shown a little soft).
+    pub render_scale: f32,
     /// The joint under the mouse.
     pub hovered: Option<JointId>,
     /// Time the last frame of the 3-D view took to record and submit, milliseconds.
@@ -96,6 +99,7 @@ impl Default for Viewport {
                 viewport_px: UVec2::new(800, 600),
             },
             samples: 1,
+            render_scale: 1.0,
             hovered: None,
             render_ms: 0.0,
             rect: Rect::NOTHING,
@@ -232,11 +236,10 @@ impl Viewport {
         // Drawing.
         let colors = self.joint_colors(scene);
         let painter = ui.painter_at(rect);
-        let render_state = render_state.filter(|_| std::env::var_os("HACK_NO3D").is_none());
         match render_state {
             Some(rs) => {
                 let started = std::time::Instant::now();
-                let ppp = ui.ctx().pixels_per_point();
+                let ppp = ui.ctx().pixels_per_point() * self.render_scale.clamp(0.25, 1.0);
                 let px = UVec2::new(
                     (size_pt.x * ppp).round() as u32,
                     (size_pt.y * ppp).round() as u32,
