@@ -33,6 +33,7 @@ fn studio(dir: &Path) -> Harness<'static, StudioApp> {
             user_dir: Some(dir.join("user/postures")),
             midi: false,
             measure_s: None,
+            started: None,
         },
         Settings::default(),
         None,

@@ -61,5 +61,6 @@ pub fn run(args: &StudioArgs) -> anyhow::Result<()> {
         user_dir: args.user_dir.clone(),
         midi: !args.no_midi,
         measure_s: args.measure,
+        started: None,
     })
 }

@@ -82,8 +82,7 @@ pub struct Settings {
     pub volume: f32,
     /// MSAA samples of the viewport.
     pub samples: u32,
-    /// Resolution of the 3-D view relative to the screen (`None`: full on a GPU, half on a
-    /// software renderer).
+    /// Resolution of the 3-D view relative to the screen (`None`: full).
     pub render_scale: Option<f32>,
     /// Springs across this many bones.
     pub hops: u8,
@@ -163,6 +162,8 @@ pub struct StudioOptions {
     pub midi: bool,
     /// Measure frame times for this many seconds (playing), print them and close.
     pub measure_s: Option<f64>,
+    /// When the studio was asked for (the first frame is timed from here).
+    pub started: Option<Instant>,
 }
 
 impl Default for StudioOptions {
@@ -175,6 +176,7 @@ impl Default for StudioOptions {
             user_dir: None,
             midi: true,
             measure_s: None,
+            started: None,
         }
     }
 }
@@ -337,12 +339,7 @@ impl StudioApp {
         editor.hops = settings.hops;
         let mut viewport = Viewport::default();
         viewport.samples = settings.samples;
-        let software = render_state
-            .as_ref()
-            .is_some_and(|rs| rs.adapter.get_info().device_type == wgpu::DeviceType::Cpu);
-        viewport.render_scale = settings
-            .render_scale
-            .unwrap_or(if software { 0.5 } else { 1.0 });
+        viewport.render_scale = settings.render_scale.unwrap_or(1.0);
         viewport.camera.yaw_rad = settings.camera_yaw_rad;
         let n = session.model.skeleton.len();
         let midi = MidiPanel::new(&session, options.midi);
@@ -364,7 +361,7 @@ impl StudioApp {
             notice: None,
             frame_started: Instant::now(),
             last_autosave: Instant::now(),
-            started: Instant::now(),
+            started: options.started.unwrap_or_else(Instant::now),
             first_frame_s: None,
             keys_down: Vec::new(),
             dance_pose: Pose::rest(n),

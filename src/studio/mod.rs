@@ -22,7 +22,8 @@ pub use app::{Settings, StudioApp, StudioOptions};
 pub use session::{AudioMode, Session};
 
 /// Opens the studio window and runs it until it is closed.
-pub fn run(options: StudioOptions) -> anyhow::Result<()> {
+pub fn run(mut options: StudioOptions) -> anyhow::Result<()> {
+    options.started.get_or_insert_with(std::time::Instant::now);
     let mut wgpu_options = eframe::egui_wgpu::WgpuConfiguration::default();
     if options.measure_s.is_some() {
         // Measure what a frame costs, not the display's refresh.

@@ -478,13 +478,14 @@ pub fn timeline(app: &mut StudioApp, ui: &mut egui::Ui) {
                     .collect::<Vec<_>>()
                     .join("+")
             };
-            let r = painter.text(
-                Pos2::new(x + 2.0, view.keys_rect.min.y + 2.0),
-                Align2::LEFT_TOP,
-                label,
-                FontId::proportional(10.5),
-                color,
-            );
+            let at = Pos2::new(x + 2.0, view.keys_rect.min.y + 2.0);
+            let galley = painter.layout_no_wrap(label, FontId::proportional(10.5), color);
+            let r = Rect::from_min_size(at, galley.size());
+            if manual || hot {
+                // Your own keyframes' names stay readable over the planned ones'.
+                painter.rect_filled(r.expand(1.0), 2.0, Color32::from_rgb(18, 20, 26));
+            }
+            painter.galley(at, galley, color);
             last_label_x = r.max.x;
         }
     }
