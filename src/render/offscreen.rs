@@ -156,16 +156,7 @@ impl Offscreen {
             depth_or_array_layers: 1,
         };
         let texture = |label, format, samples, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: extent,
-                mip_level_count: 1,
-                sample_count: samples,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
+            super::target::texture_2d(device, label, extent, format, samples, usage)
         };
         let msaa = texture(
             "colour (MSAA)",

@@ -10,6 +10,27 @@ use super::camera::Camera;
 use super::offscreen::{COLOR_FORMAT, DEPTH_FORMAT};
 use super::renderer::{BACKGROUND, Renderer, RendererSettings, Scene};
 
+/// A 2-D texture of `extent` with `samples` per pixel, one mip level.
+pub(crate) fn texture_2d(
+    device: &wgpu::Device,
+    label: &str,
+    extent: wgpu::Extent3d,
+    format: wgpu::TextureFormat,
+    samples: u32,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: extent,
+        mip_level_count: 1,
+        sample_count: samples,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
+}
+
 /// The format the colour texture is read through (its bytes, not decoded from sRGB).
 pub const RAW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
@@ -44,16 +65,7 @@ impl TextureTarget {
             depth_or_array_layers: 1,
         };
         let texture = |label, format, samples, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: extent,
-                mip_level_count: 1,
-                sample_count: samples,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
+            super::target::texture_2d(device, label, extent, format, samples, usage)
         };
         // Rendered through an sRGB view; read through a plain one, so that whoever samples it
         // (egui, whose textures hold gamma-encoded bytes) gets the bytes as they are.

@@ -382,19 +382,7 @@ impl Session {
         self.rules_dirty = false;
         self.loop_range = None;
         self.playing = false;
-        let (engine, audio_state) = start_engine(
-            &self.model,
-            &scaled_timeline(&self.timeline, self.tempo_scale),
-            self.settings,
-            &self.keymap,
-            song_sequence(self.song.as_ref(), self.tempo_scale),
-            self.audio_mode,
-        )?;
-        let old = std::mem::replace(&mut self.engine, engine);
-        old.stop();
-        self.audio_state = audio_state;
-        self.engine.send(Command::Volume(self.volume));
-        Ok(())
+        self.restart_engine_at(0.0)
     }
 
     /// Switches to another model: its own plan for the song (the dance names postures of the
