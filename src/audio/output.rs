@@ -7,9 +7,11 @@
 //! crossbeam channel read with `try_recv`, so the callback never blocks; the song is fixed when
 //! the stream opens, so it never frees one either. A device that vanishes mid-song is reported
 //! (one warning line) and the clock is set free to run on, so the dance goes on silently
-//! ([`on_stream_error`]); seeks and pauses after that reach no one (the stream is not reopened).
+//! ([`on_stream_error`]) and [`AudioOutput::is_lost`] says so, for whoever owns the stream to open
+//! a device again (the studio does, at the same song position).
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use cpal::traits::{DeviceTrait, HostTrait, StreamTrait};
 use crossbeam_channel::{Receiver, Sender};
@@ -56,11 +58,50 @@ pub enum OutputError {
 
 /// A running output stream (dropping it stops the sound).
 pub struct AudioOutput {
-    _stream: cpal::Stream,
+    /// The stream (`None` only while dropping).
+    stream: Option<cpal::Stream>,
     /// Host and device, for the user.
     pub description: String,
     /// Frames a second.
     pub sample_rate_hz: u32,
+    lost: Arc<AtomicBool>,
+}
+
+impl Drop for AudioOutput {
+    /// A stream whose device is gone is let go of without closing it: closing a JACK client
+    /// after its server shut down crashes inside libjack (`jack_deactivate` on a dead
+    /// connection). What it holds is lost once per vanished device.
+    fn drop(&mut self) {
+        if self.is_lost()
+            && let Some(stream) = self.stream.take()
+        {
+            std::mem::forget(stream);
+        }
+    }
+}
+
+impl AudioOutput {
+    /// Whether the device went away mid-stream (see [`device_gone`]): the stream calls back no
+    /// more, and the clock runs on by itself.
+    pub fn is_lost(&self) -> bool {
+        self.lost.load(Ordering::Relaxed)
+    }
+}
+
+/// Whether a stream error means the device is gone (unplugged, its server stopped, its stream
+/// invalidated), not a hiccup the stream goes on after.
+pub fn device_gone(kind: cpal::ErrorKind) -> bool {
+    matches!(
+        kind,
+        cpal::ErrorKind::DeviceNotAvailable
+            | cpal::ErrorKind::HostUnavailable
+            | cpal::ErrorKind::StreamInvalidated
+    )
+}
+
+/// Whether the build's host has a default output device now (cheap: opens nothing).
+pub fn device_available() -> bool {
+    host().is_ok_and(|h| h.default_output_device().is_some())
 }
 
 impl std::fmt::Debug for AudioOutput {
@@ -149,6 +190,8 @@ pub fn start(
     }
     let config: cpal::StreamConfig = supported.into();
     let clock_for_errors = Arc::clone(&clock);
+    let lost = Arc::new(AtomicBool::new(false));
+    let lost_for_errors = Arc::clone(&lost);
     let description_for_errors = description.clone();
     let mut callback = Callback::new(player, clock, commands);
     let stream = device
@@ -165,6 +208,9 @@ pub fn start(
             {
                 let clock = Arc::clone(&clock_for_errors);
                 move |err: cpal::Error| {
+                    if device_gone(err.kind()) {
+                        lost_for_errors.store(true, Ordering::Relaxed);
+                    }
                     if let Some(message) = on_stream_error(&clock, rate, err.kind()) {
                         eprintln!(
                             "warning: audio device {description_for_errors}: {err}; {message}"
@@ -179,9 +225,10 @@ pub fn start(
         .play()
         .map_err(|e| OutputError::Stream(description.clone(), e.to_string()))?;
     Ok(AudioOutput {
-        _stream: stream,
+        stream: Some(stream),
         description,
         sample_rate_hz: rate,
+        lost,
     })
 }
 
@@ -201,7 +248,7 @@ pub fn on_stream_error(
     use cpal::ErrorKind as K;
     match kind {
         K::DeviceChanged => None,
-        K::DeviceNotAvailable | K::HostUnavailable | K::StreamInvalidated => {
+        k if device_gone(k) => {
             clock.configure(sample_rate_hz, u64::MAX);
             Some("the dance goes on with the monotonic clock, without sound")
         }

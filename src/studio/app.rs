@@ -243,6 +243,7 @@ pub struct StudioApp {
     dance_rotations: Vec<Quat>,
     quit_requested: bool,
     measure: Option<Measure>,
+    next_audio_check: Instant,
 }
 
 /// Frame times gathered for `--measure`.
@@ -368,6 +369,7 @@ impl StudioApp {
             dance_positions: vec![Vec3::ZERO; n],
             dance_rotations: vec![Quat::IDENTITY; n],
             quit_requested: false,
+            next_audio_check: Instant::now(),
             measure: options.measure_s.map(|seconds| Measure {
                 seconds,
                 start: None,
@@ -548,6 +550,12 @@ impl StudioApp {
         let ctx = ui.ctx().clone();
         self.thumbnails.new_frame(4);
         self.midi.poll(&mut self.session);
+        if Instant::now() >= self.next_audio_check {
+            self.next_audio_check = Instant::now() + Duration::from_secs(1);
+            if let Some(what) = self.session.check_audio() {
+                self.notify(what);
+            }
+        }
         self.handle_files(&ctx);
         self.handle_keys(&ctx);
         // Closing the window with unsaved edits asks first.

@@ -123,6 +123,8 @@ pub struct Session {
     pub live_scales: (f64, f64),
     /// Playback tempo relative to the song's (0.25–2; see [`Session::set_tempo_scale`]).
     pub tempo_scale: f64,
+    /// The sound device went away and has not been reopened yet.
+    audio_lost: bool,
     engine: Engine,
     audio_state: AudioState,
     playing: bool,
@@ -201,6 +203,7 @@ impl Session {
             wind: Wind::default(),
             live_scales: (1.0, 1.0),
             tempo_scale: 1.0,
+            audio_lost: false,
             engine,
             audio_state,
             playing: false,
@@ -262,6 +265,37 @@ impl Session {
     pub fn set_volume(&mut self, volume: f32) {
         self.volume = volume.clamp(0.0, 2.0);
         self.engine.send(Command::Volume(self.volume));
+    }
+
+    /// Reopens the sound device when the one playing went away (unplugged, its server stopped),
+    /// or when one is back after that: the engine restarts on it at the same song position,
+    /// playing on. Returns what happened, for the status bar. Call it every second or so.
+    pub fn check_audio(&mut self) -> Option<String> {
+        if self.audio_mode != AudioMode::Device {
+            return None;
+        }
+        let lost = matches!(self.engine.source(), ClockSource::Audio(out) if out.is_lost());
+        if lost {
+            self.audio_lost = true;
+            let restarted = self.restart_engine();
+            return Some(match (restarted, &self.audio_state) {
+                (Ok(()), AudioState::Device(d)) => format!("audio device lost; reconnected: {d}"),
+                _ => "audio device lost: playing on silently, reconnecting when it is back".into(),
+            });
+        }
+        if self.audio_lost
+            && matches!(self.audio_state, AudioState::Wall(_))
+            && output::device_available()
+        {
+            let restarted = self.restart_engine();
+            if restarted.is_ok()
+                && let AudioState::Device(d) = &self.audio_state
+            {
+                self.audio_lost = false;
+                return Some(format!("audio device back: {d}"));
+            }
+        }
+        None
     }
 
     /// Plays the song at `scale` times its tempo (0.25–2), from where it is: the synth plays the

@@ -48,3 +48,14 @@ fn hiccups_keep_the_stall_guard() {
     );
     assert!((clock.read_at(3_000_000_000).position_s - 1.05).abs() < 1e-9);
 }
+
+#[test]
+fn a_gone_device_is_told_from_a_hiccup() {
+    use cpal::ErrorKind as K;
+    assert!(device_gone(K::DeviceNotAvailable));
+    assert!(device_gone(K::HostUnavailable));
+    assert!(device_gone(K::StreamInvalidated));
+    assert!(!device_gone(K::DeviceChanged));
+    assert!(!device_gone(K::Xrun));
+    assert!(!device_gone(K::BackendError));
+}
