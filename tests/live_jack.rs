@@ -1,7 +1,10 @@
 //! End to end with a real MIDI client (the `jack` build): `jack_midiseq` from jackd2 plays notes
 //! into a JACK server (CI starts `jackd --no-realtime -d dummy`), `pirouette live --headless`
 //! receives every one, triggers postures, and integrates each within 1 ms (p99). The sender comes
-//! and goes during the run, so hot-plug is exercised too.
+//! and goes during the run, so hot-plug is exercised too. A second test kills a private JACK
+//! server under `pirouette live --song` and starts it again: the dance plays on through the
+//! outage on the monotonic clock and the sound device is reopened where the song is. CI runs
+//! these one at a time (`--test-threads=1`): the latency test wants the machine to itself.
 #![cfg(feature = "jack")]
 
 use std::process::{Child, Command, Stdio};
@@ -156,4 +159,83 @@ fn jack_midiseq_notes_trigger_postures_within_a_millisecond() {
             >= ons.len()
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A private JACK server (its own name, so the other tests' server is left alone).
+fn private_jackd(name: &str) -> Child {
+    let child = Command::new("jackd")
+        .args([
+            "-n",
+            name,
+            "--no-realtime",
+            "-d",
+            "dummy",
+            "-r",
+            "48000",
+            "-p",
+            "256",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("jackd (package jackd2) runs");
+    let _ = Command::new("timeout")
+        .args(["10", "jack_wait", "-w", "-s", name])
+        .env("JACK_DEFAULT_SERVER", name)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status();
+    child
+}
+
+#[test]
+fn the_sound_server_dies_and_comes_back_while_the_dance_plays_on() {
+    let server = format!("pirouette-loss-{}", std::process::id());
+    let mut jackd = private_jackd(&server);
+    let song = concat!(env!("CARGO_MANIFEST_DIR"), "/songs/groove_44.mid");
+    let live = Command::new(env!("CARGO_BIN_EXE_pirouette"))
+        .args(["live", "--headless", "--song", song, "--seconds", "8"])
+        .env("JACK_DEFAULT_SERVER", &server)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(2500));
+    let _ = jackd.kill();
+    let _ = jackd.wait();
+    std::thread::sleep(Duration::from_millis(2000));
+    let mut jackd = private_jackd(&server);
+    let out = live.wait_with_output().unwrap();
+    let _ = jackd.kill();
+    let _ = jackd.wait();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "live failed: {:?}\n{stderr}",
+        out.status
+    );
+    assert!(stderr.contains("audio device lost"), "{stderr}");
+    assert!(stderr.contains("audio device back"), "{stderr}");
+    // The dance played on through the outage: at the end the engine is at the 8 s mark and on
+    // the clock of the reopened device.
+    let summary = stderr
+        .lines()
+        .find(|l| l.contains("steps,"))
+        .expect("the summary line");
+    let nums: Vec<f64> = summary
+        .split("engine ")
+        .nth(1)
+        .unwrap()
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    let (engine_s, clock_s) = (nums[0], nums[1]);
+    assert!(
+        (engine_s - clock_s).abs() < 0.05,
+        "engine and clock apart: {summary}"
+    );
+    assert!(
+        (7.0..9.5).contains(&engine_s),
+        "the engine is at {engine_s} s after 8 s: {summary}"
+    );
 }

@@ -69,10 +69,12 @@ pub struct AudioOutput {
 
 impl Drop for AudioOutput {
     /// A stream whose device is gone is let go of without closing it: closing a JACK client
-    /// after its server shut down crashes inside libjack (`jack_deactivate` on a dead
-    /// connection). What it holds is lost once per vanished device.
+    /// after its server shut down crashes inside libjack (`jack_deactivate`), and so does
+    /// closing one opened on a restarted server later in the same process. So once a device has
+    /// vanished, streams are no longer closed (the engine has paused them, so they play
+    /// silence): one client per reconnection is left to the end of the process.
     fn drop(&mut self) {
-        if self.is_lost()
+        if (self.is_lost() || DEVICE_LOST_ONCE.load(Ordering::Relaxed))
             && let Some(stream) = self.stream.take()
         {
             std::mem::forget(stream);
@@ -86,6 +88,16 @@ impl AudioOutput {
     pub fn is_lost(&self) -> bool {
         self.lost.load(Ordering::Relaxed)
     }
+}
+
+/// Set when a device vanished in this process (see [`AudioOutput`]'s `Drop`).
+static DEVICE_LOST_ONCE: AtomicBool = AtomicBool::new(false);
+
+/// Whether a sound device vanished earlier in this process. After a JACK server died, libjack
+/// crashes when a client of this process is closed, so owners of JACK clients (the streams
+/// here, midir's MIDI connections) leave them open from then on.
+pub fn device_lost_once() -> bool {
+    DEVICE_LOST_ONCE.load(Ordering::Relaxed)
 }
 
 /// Whether a stream error means the device is gone (unplugged, its server stopped, its stream
@@ -210,6 +222,7 @@ pub fn start(
                 move |err: cpal::Error| {
                     if device_gone(err.kind()) {
                         lost_for_errors.store(true, Ordering::Relaxed);
+                        DEVICE_LOST_ONCE.store(true, Ordering::Relaxed);
                     }
                     if let Some(message) = on_stream_error(&clock, rate, err.kind()) {
                         eprintln!(

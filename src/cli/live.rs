@@ -12,7 +12,7 @@
 
 use std::io::Write;
 use std::path::PathBuf;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
@@ -122,43 +122,58 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
     };
     let sequence = Arc::new(sequence);
     let settings = PerformerSettings::default();
-    let performer = Box::new(Performer::new(&model, &timeline, settings)?);
-    let core = EngineCore::new(Arc::clone(&model), performer, keymap.clone());
-
     let clock = Arc::new(PlaybackClock::new(FALLBACK_RATE_HZ));
-    let audio = if args.no_audio {
-        eprintln!("audio off (--no-audio): the engine runs on the monotonic clock");
-        None
-    } else {
-        match output::open_default(Arc::clone(&sequence), args.soundfont.as_deref(), &clock) {
-            Ok((out, tx, which)) => {
-                eprintln!("synth: {which}");
-                Some((ClockSource::Audio(out), tx))
+    let start = |quiet: bool| -> anyhow::Result<Engine> {
+        let performer = Box::new(Performer::new(&model, &timeline, settings)?);
+        let core = EngineCore::new(Arc::clone(&model), performer, keymap.clone());
+        let audio = if args.no_audio {
+            if !quiet {
+                eprintln!("audio off (--no-audio): the engine runs on the monotonic clock");
             }
-            Err(e) => {
-                eprintln!("no audio device ({e}): the engine runs on the monotonic clock");
-                None
+            None
+        } else {
+            match output::open_default(Arc::clone(&sequence), args.soundfont.as_deref(), &clock) {
+                Ok((out, tx, which)) => {
+                    if !quiet {
+                        eprintln!("synth: {which}");
+                    }
+                    Some((ClockSource::Audio(out), tx))
+                }
+                Err(e) => {
+                    if !quiet {
+                        eprintln!("no audio device ({e}): the engine runs on the monotonic clock");
+                    }
+                    None
+                }
             }
+        };
+        let engine = Engine::start(
+            EngineSetup {
+                core,
+                sequence: Arc::clone(&sequence),
+                rate_hz: settings.rate_hz,
+            },
+            Arc::clone(&clock),
+            audio,
+        )
+        .context("cannot start the engine thread")?;
+        if let ClockSource::Audio(out) = engine.source() {
+            eprintln!("audio: {} at {} Hz", out.description, out.sample_rate_hz);
         }
+        Ok(engine)
     };
-    let engine = Engine::start(
-        EngineSetup {
-            core,
-            sequence: Arc::clone(&sequence),
-            rate_hz: settings.rate_hz,
-        },
-        Arc::clone(&clock),
-        audio,
-    )
-    .context("cannot start the engine thread")?;
-    if let ClockSource::Audio(out) = engine.source() {
-        eprintln!("audio: {} at {} Hz", out.description, out.sample_rate_hz);
-    }
-    let sender = engine.sender();
+    let mut engine = start(false)?;
+    // The inputs send to whichever engine runs (a new one after the sound device came back).
+    let sender = Arc::new(Mutex::new(engine.sender()));
+    let sink_sender = Arc::clone(&sender);
     let mut inputs = match LiveInputs::new(
         args.port.as_deref(),
         clock.origin(),
-        Arc::new(move |m| sender.live(m)),
+        Arc::new(move |m| {
+            if let Ok(s) = sink_sender.lock() {
+                s.live(m);
+            }
+        }),
     ) {
         Ok(i) => Some(i),
         Err(e) => {
@@ -183,7 +198,39 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
     let started = Instant::now();
     let mut records: Vec<LogRecord> = Vec::new();
     let mut next_poll = started;
+    let mut audio_lost = false;
+    let mut next_audio_check = started;
     loop {
+        // A sound device that went away: play on silently, and reopen it (here, or when it is
+        // back) at the same song position.
+        if !args.no_audio && Instant::now() >= next_audio_check {
+            next_audio_check = Instant::now() + Duration::from_secs(1);
+            let lost_now = matches!(engine.source(), ClockSource::Audio(out) if out.is_lost());
+            if lost_now && !audio_lost {
+                eprintln!("audio device lost: playing on silently, reconnecting when it is back");
+                audio_lost = true;
+            }
+            if audio_lost && output::device_available() {
+                let position_s = clock.read().position_s;
+                let fresh = start(true)?;
+                if matches!(fresh.source(), ClockSource::Audio(_)) {
+                    while let Ok(r) = engine.log().try_recv() {
+                        records.push(r);
+                    }
+                    let old = std::mem::replace(&mut engine, fresh);
+                    old.stop();
+                    if let Ok(mut s) = sender.lock() {
+                        *s = engine.sender();
+                    }
+                    engine.seek(position_s);
+                    engine.play();
+                    audio_lost = false;
+                    eprintln!("audio device back: reconnected at {position_s:.2} s");
+                } else {
+                    fresh.stop();
+                }
+            }
+        }
         if Instant::now() >= next_poll {
             if let Some(inputs) = &mut inputs {
                 let changes = inputs.poll();

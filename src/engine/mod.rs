@@ -436,6 +436,10 @@ impl Engine {
     }
 
     fn shutdown(&mut self) {
+        // Silence first: a stream that cannot be closed (see `AudioOutput`) plays on paused.
+        if let Some(tx) = &self.audio_commands {
+            let _ = tx.try_send(AudioCommand::SetPlaying(false));
+        }
         let _ = self.commands.try_send(Command::Shutdown);
         let _ = self.service.try_send(ServiceRequest::Shutdown);
         self.rt_thread.unpark();

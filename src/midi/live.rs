@@ -71,10 +71,25 @@ pub const CLIENT_NAME: &str = "pirouette";
 /// The set of live input connections.
 pub struct LiveInputs {
     filter: Option<String>,
-    scanner: MidiInput,
+    /// The client that lists ports (`None` only once dropped).
+    scanner: Option<MidiInput>,
     connections: Vec<(String, MidiInputConnection<()>)>,
     sink: LiveSink,
     origin: Instant,
+}
+
+impl Drop for LiveInputs {
+    /// After a JACK server died in this process, closing a JACK client crashes inside libjack
+    /// (see [`crate::audio::output::device_lost_once`]): the connections are left open then,
+    /// to go with the process.
+    fn drop(&mut self) {
+        if cfg!(feature = "jack") && crate::audio::output::device_lost_once() {
+            for c in self.connections.drain(..) {
+                std::mem::forget(c);
+            }
+            std::mem::forget(self.scanner.take());
+        }
+    }
 }
 
 impl std::fmt::Debug for LiveInputs {
@@ -97,7 +112,7 @@ impl LiveInputs {
             })?;
         Ok(Self {
             filter: filter.map(str::to_lowercase),
-            scanner,
+            scanner: Some(scanner),
             connections: Vec::new(),
             sink,
             origin,
@@ -106,10 +121,13 @@ impl LiveInputs {
 
     /// Names of the input ports there are now (whether connected or not).
     pub fn available(&self) -> Vec<String> {
-        self.scanner
+        let Some(scanner) = &self.scanner else {
+            return Vec::new();
+        };
+        scanner
             .ports()
             .iter()
-            .filter_map(|p| self.scanner.port_name(p).ok())
+            .filter_map(|p| scanner.port_name(p).ok())
             .filter(|n| !n.to_lowercase().starts_with(CLIENT_NAME))
             .collect()
     }
@@ -122,11 +140,14 @@ impl LiveInputs {
     /// Connects ports that appeared (and match), lets go of ports that vanished.
     pub fn poll(&mut self) -> PortChanges {
         let mut changes = PortChanges::default();
-        let ports = self.scanner.ports();
+        let Some(scanner) = &self.scanner else {
+            return changes;
+        };
+        let ports = scanner.ports();
         let names: Vec<(String, usize)> = ports
             .iter()
             .enumerate()
-            .filter_map(|(i, p)| self.scanner.port_name(p).ok().map(|n| (n, i)))
+            .filter_map(|(i, p)| scanner.port_name(p).ok().map(|n| (n, i)))
             .collect();
         self.connections.retain(|(name, _)| {
             let present = names.iter().any(|(n, _)| n == name);
