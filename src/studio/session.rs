@@ -406,14 +406,9 @@ impl Session {
     /// Opens another song: its saved dance and rules if it has them, else a new plan.
     pub fn open_song(&mut self, path: &Path) -> anyhow::Result<()> {
         let song = Song::load(path)?;
-        let (timeline, rules, timeline_path, rules_path) = plan_for(&self.model, Some(&song))?;
+        let plan = plan_for(&self.model, Some(&song))?;
         self.song = Some(song);
-        self.timeline = timeline;
-        self.rules = rules;
-        self.timeline_path = timeline_path;
-        self.rules_path = rules_path;
-        self.timeline_dirty = false;
-        self.rules_dirty = false;
+        self.take_plan(plan);
         self.loop_range = None;
         self.playing = false;
         self.restart_engine_at(0.0)
@@ -423,19 +418,25 @@ impl Session {
     /// old pool), same position.
     pub fn set_model(&mut self, source: &str) -> anyhow::Result<()> {
         let model = Arc::new(load_model(source, &self.user_dir)?);
-        let (timeline, rules, timeline_path, rules_path) = plan_for(&model, self.song.as_ref())?;
+        let plan = plan_for(&model, self.song.as_ref())?;
         self.model_source = source.to_owned();
         self.model_defaults = Arc::clone(&model);
         self.model = model;
         self.keymap = load_keymap(&self.model);
+        self.take_plan(plan);
+        self.holding = false;
+        self.restart_engine()
+    }
+
+    /// A fresh dance and its rules, with nothing unsaved.
+    fn take_plan(&mut self, plan: Plan) {
+        let (timeline, rules, timeline_path, rules_path) = plan;
         self.timeline = timeline;
         self.rules = rules;
         self.timeline_path = timeline_path;
         self.rules_path = rules_path;
         self.timeline_dirty = false;
         self.rules_dirty = false;
-        self.holding = false;
-        self.restart_engine()
     }
 
     /// The model's default dynamics (every joint without an override).
@@ -782,13 +783,12 @@ impl Session {
     }
 }
 
+/// A dance, its rules, and the files they are saved to.
+type Plan = (Timeline, MappingRules, Option<PathBuf>, Option<PathBuf>);
+
 /// The dance for `song` on `model`: its saved dance if one exists and suits the model, else a
 /// plan from its rules (or the auto-choreographer's).
-#[allow(clippy::type_complexity)]
-fn plan_for(
-    model: &Model,
-    song: Option<&Song>,
-) -> anyhow::Result<(Timeline, MappingRules, Option<PathBuf>, Option<PathBuf>)> {
+fn plan_for(model: &Model, song: Option<&Song>) -> anyhow::Result<Plan> {
     let Some(song) = song else {
         return Ok((
             Timeline {
