@@ -52,7 +52,7 @@ pub struct LiveArgs {
     /// A song to dance and play while the keys layer postures over it.
     #[arg(long, value_name = "SONG.mid")]
     pub song: Option<PathBuf>,
-    /// Run without a window (the studio is not built yet, so this is what happens anyway).
+    /// Run without a window (`live` always does; the studio's MIDI panel is the windowed way).
     #[arg(long)]
     pub headless: bool,
     /// Stop after this many seconds (default: run until interrupted, or the song's end + 1 s).
@@ -189,7 +189,7 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
         None => None,
     };
     if !args.headless {
-        eprintln!("(the studio window is not built yet: running headless)");
+        eprintln!("(live runs headless; `pirouette studio` plays postures live in a window)");
     }
     let until_s = args
         .seconds

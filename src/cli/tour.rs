@@ -1,5 +1,5 @@
-//! What `pirouette` (or `cargo run --release`) prints with no command: a short tour of the
-//! commands and a small live demo of the elastic model, until the studio window takes this over.
+//! `pirouette tour`: a short tour of the commands and a small demo of the elastic model in the
+//! terminal (`pirouette` alone opens the studio window).
 
 use pirouette::physics::Body;
 use pirouette::skeleton::builtin;
