@@ -2,9 +2,10 @@
 //! [--seconds N] [--log FILE.jsonl] [--record PREFIX]`: plays postures from a MIDI keyboard, over
 //! a song's dance or alone, with the song (and the keys) heard through the synth.
 //!
-//! Touch this for the live command's options and outputs. Until the studio exists this runs
-//! headless: it connects to every MIDI input (or those matching `--port`), keeps connecting as
-//! ports come and go, and prints what it does on stderr. `--log` writes one JSON line per message
+//! Touch this for the live command's options and outputs. It runs headless (the studio's MIDI
+//! panel is the windowed way): it connects to every MIDI input (or those matching `--port`), keeps
+//! connecting as ports come and go, reopens a sound device that went away, and prints what it does
+//! on stderr. `--log` writes one JSON line per message
 //! received: `{"t_recv_s", "t_applied_s", "status", "data1", "data2", "posture"}` (seconds on the
 //! engine's clock: when midir delivered it, and when the integrator first used it). `--record P`
 //! writes the take as `P.mid` (the messages) and `P.dance.toml` (the postures triggered, as an
