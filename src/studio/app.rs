@@ -608,7 +608,11 @@ impl StudioApp {
                 ui.separator();
                 match self.settings.right_tab {
                     RightTab::Mapping => mapping_ui::panel(self, ui),
-                    RightTab::Midi => super::midi_ui::panel(self, ui),
+                    RightTab::Midi => {
+                        egui::ScrollArea::vertical()
+                            .id_salt("midi panel")
+                            .show(ui, |ui| super::midi_ui::panel(self, ui));
+                    }
                 }
             });
         egui::CentralPanel::no_frame().show(ui, |ui| self.central(ui));
