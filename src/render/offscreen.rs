@@ -10,7 +10,8 @@ use glam::UVec2;
 
 use super::camera::Camera;
 use super::mesh::BodyMesh;
-use super::renderer::{BACKGROUND, Renderer, RendererSettings, Scene};
+use super::renderer::{Renderer, RendererSettings, Scene};
+use super::target::paint_scene;
 use crate::skeleton::Skeleton;
 
 /// Samples per pixel of the offscreen target with MSAA.
@@ -237,46 +238,23 @@ impl Offscreen {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("frame"),
             });
-        {
-            let bg = BACKGROUND.map(f64::from);
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("scene"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    // Without MSAA the pass draws straight into the read-back texture.
-                    view: if self.resolve_direct {
-                        &self.resolve_view
-                    } else {
-                        &self.msaa_view
-                    },
-                    depth_slice: None,
-                    resolve_target: if self.resolve_direct {
-                        None
-                    } else {
-                        Some(&self.resolve_view)
-                    },
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: bg[0],
-                            g: bg[1],
-                            b: bg[2],
-                            a: 1.0,
-                        }),
-                        store: wgpu::StoreOp::Discard,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            self.renderer.paint(&mut pass);
+        // Without MSAA the pass draws straight into the read-back texture.
+        if self.resolve_direct {
+            paint_scene(
+                &mut encoder,
+                &self.renderer,
+                &self.resolve_view,
+                None,
+                &self.depth_view,
+            );
+        } else {
+            paint_scene(
+                &mut encoder,
+                &self.renderer,
+                &self.msaa_view,
+                Some(&self.resolve_view),
+                &self.depth_view,
+            );
         }
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {

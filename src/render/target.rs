@@ -31,6 +31,52 @@ pub(crate) fn texture_2d(
     })
 }
 
+/// Records `renderer`'s draws (as last prepared) into a pass that clears `color` to the
+/// background and `depth` to far. With `resolve`, `color` is the multisampled target resolved
+/// into it and its own samples are discarded; without, `color` keeps what was drawn.
+pub(crate) fn paint_scene(
+    encoder: &mut wgpu::CommandEncoder,
+    renderer: &Renderer,
+    color: &wgpu::TextureView,
+    resolve: Option<&wgpu::TextureView>,
+    depth: &wgpu::TextureView,
+) {
+    let bg = BACKGROUND.map(f64::from);
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("scene"),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: color,
+            depth_slice: None,
+            resolve_target: resolve,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color {
+                    r: bg[0],
+                    g: bg[1],
+                    b: bg[2],
+                    a: 1.0,
+                }),
+                store: if resolve.is_some() {
+                    wgpu::StoreOp::Discard
+                } else {
+                    wgpu::StoreOp::Store
+                },
+            },
+        })],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: depth,
+            depth_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Clear(1.0),
+                store: wgpu::StoreOp::Discard,
+            }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    renderer.paint(&mut pass);
+}
+
 /// The format the colour texture is read through (its bytes, not decoded from sRGB).
 pub const RAW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
@@ -145,45 +191,21 @@ impl TextureTarget {
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("studio view"),
         });
-        {
-            let bg = BACKGROUND.map(f64::from);
-            let (view, resolve_target) = match &self.msaa_view {
-                Some(msaa) => (msaa, Some(&self.color_view)),
-                None => (&self.color_view, None),
-            };
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("studio scene"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view,
-                    depth_slice: None,
-                    resolve_target,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: bg[0],
-                            g: bg[1],
-                            b: bg[2],
-                            a: 1.0,
-                        }),
-                        store: if self.msaa_view.is_some() {
-                            wgpu::StoreOp::Discard
-                        } else {
-                            wgpu::StoreOp::Store
-                        },
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            renderer.paint(&mut pass);
+        match &self.msaa_view {
+            Some(msaa) => paint_scene(
+                &mut encoder,
+                renderer,
+                msaa,
+                Some(&self.color_view),
+                &self.depth_view,
+            ),
+            None => paint_scene(
+                &mut encoder,
+                renderer,
+                &self.color_view,
+                None,
+                &self.depth_view,
+            ),
         }
         queue.submit([encoder.finish()]);
     }
