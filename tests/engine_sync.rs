@@ -242,10 +242,40 @@ fn seeking_looping_and_pausing_keep_pose_and_sound_in_step() {
     );
     in_step(&rig);
     let buffers: Vec<CapturedBuffer> = rig.capture.try_iter().filter(|b| b.playing).collect();
+    // The sound wraps by itself, sample-exactly: every buffer starts inside the loop (or at its
+    // end, held, had a pass not been ready), and each follows the one before without a frame
+    // lost or doubled: 256 frames on, less the loop's length where it wrapped.
+    let (start, end) = (5.8 * f64::from(RATE), 6.3 * f64::from(RATE));
     for b in &buffers {
         let t0 = b.first_frame as f64 / f64::from(RATE);
-        assert!((5.79..6.31).contains(&t0), "sound outside the loop at {t0}");
+        assert!((5.8..=6.3).contains(&t0), "sound outside the loop at {t0}");
     }
+    let mut wraps = 0;
+    for w in buffers.windows(2) {
+        let next = w[0].first_frame + BUFFER as u64;
+        if w[1].first_frame != next {
+            // A wrap inside buffer w[0] (which already counts as the new pass's epoch).
+            wraps += 1;
+            assert!(
+                next as f64 > end,
+                "a jump at {} before the loop end",
+                w[0].first_frame
+            );
+            assert_eq!(
+                w[1].first_frame as f64,
+                start + (next as f64 - end),
+                "the wrap lost or doubled frames"
+            );
+        }
+    }
+    let mut passes: Vec<u64> = buffers.iter().map(|b| b.epoch).collect();
+    passes.dedup();
+    assert_eq!(
+        passes.len(),
+        wraps + 1,
+        "an epoch for every pass, and a pass for every epoch"
+    );
+    assert!(wraps >= 2, "{wraps} wraps");
     // Every pass sounds the note: loud buffers in each epoch that played through 6.0 s.
     let mut epochs: Vec<u64> = buffers.iter().map(|b| b.epoch).collect();
     epochs.dedup();

@@ -8,7 +8,8 @@
 //! A publication is `(epoch, frame F, instant T, playing)`: frame `F` of the song is heard at
 //! monotonic instant `T`. Read at `now`, the position is `F + (now − T)·rate` while playing
 //! (limited to `max_ahead_frames` past `F`, so a late callback stalls the clock instead of running
-//! past the sound), and `F` while paused. `epoch` counts seeks and loop wraps, so the engine knows
+//! past the sound), and `F` while paused, and never past the publication's `end` frame (the loop
+//! end, where the sound wraps or holds). `epoch` counts seeks and loop wraps, so the engine knows
 //! a jump from a late sample.
 
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
@@ -23,6 +24,7 @@ pub struct PlaybackClock {
     frame: AtomicU64,
     stamp_ns: AtomicU64,
     playing: AtomicBool,
+    end_frame: AtomicU64,
     sample_rate_hz: AtomicU32,
     max_ahead_frames: AtomicU64,
     /// Epochs handed out by [`PlaybackClock::next_epoch`].
@@ -50,6 +52,7 @@ impl PlaybackClock {
             frame: AtomicU64::new(0),
             stamp_ns: AtomicU64::new(0),
             playing: AtomicBool::new(false),
+            end_frame: AtomicU64::new(u64::MAX),
             sample_rate_hz: AtomicU32::new(sample_rate_hz.max(1)),
             max_ahead_frames: AtomicU64::new(u64::MAX),
             epochs: AtomicU64::new(0),
@@ -94,16 +97,36 @@ impl PlaybackClock {
     /// Publishes: song frame `frame` is heard at `stamp_ns` (monotonic, see
     /// [`PlaybackClock::now_ns`]). Only one thread may publish at a time.
     pub fn publish(&self, epoch: u64, frame: u64, stamp_ns: u64, playing: bool) {
+        self.publish_until(epoch, frame, stamp_ns, playing, u64::MAX);
+    }
+
+    /// Publishes as [`PlaybackClock::publish`] does, with readings going no further than
+    /// `end_frame` (the loop end: this epoch's sound stops there, to wrap or to hold).
+    pub fn publish_until(
+        &self,
+        epoch: u64,
+        frame: u64,
+        stamp_ns: u64,
+        playing: bool,
+        end_frame: u64,
+    ) {
         self.seq.fetch_add(1, Ordering::AcqRel);
         self.epoch.store(epoch, Ordering::Release);
         self.frame.store(frame, Ordering::Release);
         self.stamp_ns.store(stamp_ns, Ordering::Release);
         self.playing.store(playing, Ordering::Release);
+        self.end_frame.store(end_frame, Ordering::Release);
         self.seq.fetch_add(1, Ordering::AcqRel);
     }
 
     /// The raw publication `(epoch, frame, stamp_ns, playing)`, consistent.
     pub fn publication(&self) -> (u64, u64, u64, bool) {
+        let (epoch, frame, stamp_ns, playing, _) = self.publication_until();
+        (epoch, frame, stamp_ns, playing)
+    }
+
+    /// The raw publication with its end frame, consistent.
+    fn publication_until(&self) -> (u64, u64, u64, bool, u64) {
         loop {
             let s1 = self.seq.load(Ordering::Acquire);
             if s1 % 2 == 1 {
@@ -114,21 +137,23 @@ impl PlaybackClock {
             let frame = self.frame.load(Ordering::Acquire);
             let stamp_ns = self.stamp_ns.load(Ordering::Acquire);
             let playing = self.playing.load(Ordering::Acquire);
+            let end_frame = self.end_frame.load(Ordering::Acquire);
             if self.seq.load(Ordering::Acquire) == s1 {
-                return (epoch, frame, stamp_ns, playing);
+                return (epoch, frame, stamp_ns, playing, end_frame);
             }
         }
     }
 
     /// The position heard at monotonic instant `now_ns`.
     pub fn read_at(&self, now_ns: u64) -> ClockReading {
-        let (epoch, frame, stamp_ns, playing) = self.publication();
+        let (epoch, frame, stamp_ns, playing, end_frame) = self.publication_until();
         let rate = f64::from(self.sample_rate_hz());
         let mut position = frame as f64;
         if playing {
             let ahead = (now_ns as f64 - stamp_ns as f64) * 1e-9 * rate;
             let max_ahead = self.max_ahead_frames.load(Ordering::Relaxed) as f64;
             position += ahead.min(max_ahead);
+            position = position.min((end_frame as f64).max(frame as f64));
         }
         ClockReading {
             epoch,
@@ -151,6 +176,11 @@ pub struct WallTransport {
     frame: u64,
     stamp_ns: u64,
     playing: bool,
+    /// Loop end frame and the armed wrap `(start_s, epoch)`, as the audio player has them.
+    loop_end: Option<u64>,
+    wrap: Option<(f64, u64)>,
+    /// Held at the loop end, waiting to be armed.
+    holding: bool,
 }
 
 impl WallTransport {
@@ -162,13 +192,17 @@ impl WallTransport {
             frame: 0,
             stamp_ns: clock.now_ns(),
             playing: false,
+            loop_end: None,
+            wrap: None,
+            holding: false,
         };
         t.publish(clock);
         t
     }
 
     fn publish(&self, clock: &PlaybackClock) {
-        clock.publish(self.epoch, self.frame, self.stamp_ns, self.playing);
+        let end = self.loop_end.unwrap_or(u64::MAX);
+        clock.publish_until(self.epoch, self.frame, self.stamp_ns, self.playing, end);
     }
 
     fn rebase(&mut self, clock: &PlaybackClock) {
@@ -193,6 +227,48 @@ impl WallTransport {
         self.rebase(clock);
         self.frame = seconds_to_frames(time_s, clock.sample_rate_hz());
         self.epoch = epoch;
+        self.holding = false;
+        self.publish(clock);
+    }
+
+    /// Sets the loop end (`None`: no loop), keeping the armed wrap, as
+    /// [`crate::audio::player::Player::set_loop_end`] does.
+    pub fn set_loop_end(&mut self, clock: &PlaybackClock, end_s: Option<f64>) {
+        self.rebase(clock);
+        self.loop_end = end_s.map(|t| seconds_to_frames(t, clock.sample_rate_hz()));
+        self.holding = false;
+        self.publish(clock);
+    }
+
+    /// Arms the next wrap (`(start_s, epoch)`, used once) or disarms.
+    pub fn arm_wrap(&mut self, wrap: Option<(f64, u64)>) {
+        self.wrap = wrap;
+    }
+
+    /// Wraps or holds at the loop end: whoever owns the transport calls this before reading the
+    /// clock. A wrap carries the time run past the end into the loop's start (none after a hold),
+    /// so the loop is seamless when polled often.
+    pub fn poll(&mut self, clock: &PlaybackClock) {
+        let Some(end) = self.loop_end else { return };
+        if !self.playing {
+            return;
+        }
+        self.rebase(clock);
+        if self.frame < end {
+            return;
+        }
+        let past = if self.holding { 0 } else { self.frame - end };
+        match self.wrap.take() {
+            Some((start_s, epoch)) => {
+                self.frame = seconds_to_frames(start_s, clock.sample_rate_hz()) + past;
+                self.epoch = epoch;
+                self.holding = false;
+            }
+            None => {
+                self.frame = end;
+                self.holding = true;
+            }
+        }
         self.publish(clock);
     }
 }
@@ -243,5 +319,37 @@ mod tests {
         let a = clock.read().position_s;
         std::thread::sleep(std::time::Duration::from_millis(5));
         assert_eq!(clock.read().position_s, a);
+    }
+
+    #[test]
+    fn wall_transport_wraps_a_loop_when_armed_and_holds_when_not() {
+        let clock = PlaybackClock::new(48_000);
+        let mut t = WallTransport::new(&clock);
+        t.seek(&clock, 1.0, 1);
+        t.set_loop_end(&clock, Some(1.05));
+        t.arm_wrap(Some((1.0, 2)));
+        t.set_playing(&clock, true);
+        std::thread::sleep(std::time::Duration::from_millis(70));
+        // Before the poll the reading stops at the loop end.
+        assert!(clock.read().position_s <= 1.05 + 1e-9);
+        t.poll(&clock);
+        let r = clock.read();
+        assert_eq!(r.epoch, 2);
+        // 70 ms from 1.0 s is 20 ms past the end: 1.02 s, carried into the start (plus the
+        // scheduler's slack).
+        assert!((1.015..1.045).contains(&r.position_s), "{r:?}");
+        // Not armed again: holds at the end, however long it is left.
+        std::thread::sleep(std::time::Duration::from_millis(60));
+        t.poll(&clock);
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        t.poll(&clock);
+        let r = clock.read();
+        assert_eq!((r.epoch, r.position_s), (2, 1.05), "held");
+        // Armed while holding: wraps to exactly the start.
+        t.arm_wrap(Some((1.0, 3)));
+        t.poll(&clock);
+        let r = clock.read();
+        assert_eq!(r.epoch, 3);
+        assert!((1.0..1.005).contains(&r.position_s), "{r:?}");
     }
 }

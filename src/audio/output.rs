@@ -37,6 +37,10 @@ pub enum AudioCommand {
     Live([u8; 3]),
     /// Output gain, 0–2.
     Volume(f32),
+    /// The loop end, seconds (`None`: no loop); see [`Player::set_loop_end`].
+    LoopEnd(Option<f64>),
+    /// The next wrap at the loop end, `(start_s, epoch)`, or none; see [`Player::arm_wrap`].
+    ArmWrap(Option<(f64, u64)>),
 }
 
 /// Capacity of the command channel into the callback.
@@ -320,6 +324,8 @@ impl Callback {
                 AudioCommand::Seek { time_s, epoch } => self.player.seek(time_s, epoch),
                 AudioCommand::Live([s, d1, d2]) => self.player.live_message(s, d1, d2),
                 AudioCommand::Volume(v) => self.player.set_volume(v),
+                AudioCommand::LoopEnd(end_s) => self.player.set_loop_end(end_s),
+                AudioCommand::ArmWrap(wrap) => self.player.arm_wrap(wrap),
             }
         }
         let heard_ns = self.smoother.update(

@@ -1,5 +1,5 @@
 //! The song player: a [`Sequence`] fed to a [`Synth`] at exact sample positions, with play,
-//! pause, seek and live notes. The audio callback and the offline WAV renderer drive the same
+//! pause, seek, a sample-exact loop and live notes. The audio callback and the offline WAV renderer drive the same
 //! struct, so what plays live is what renders offline. Touch this to change transport behaviour
 //! on the audio side. Nothing here allocates after construction.
 
@@ -24,6 +24,12 @@ pub struct Player {
     cursor: usize,
     playing: bool,
     epoch: u64,
+    /// Loop end frame: the song goes no further (it wraps, or holds until armed).
+    loop_end: Option<u64>,
+    /// The next wrap, `(start_s, epoch)`: used once.
+    wrap: Option<(f64, u64)>,
+    /// Song frame of the first frame of the last render (before any wrap in it).
+    rendered_from: u64,
     volume: f32,
     left: Vec<f32>,
     right: Vec<f32>,
@@ -40,6 +46,9 @@ impl Player {
             cursor: 0,
             playing: false,
             epoch: 0,
+            loop_end: None,
+            wrap: None,
+            rendered_from: 0,
             volume: 1.0,
             left: vec![0.0; RENDER_BLOCK_FRAMES],
             right: vec![0.0; RENDER_BLOCK_FRAMES],
@@ -64,6 +73,12 @@ impl Player {
     /// Song position of the next frame, frames.
     pub fn position_frames(&self) -> u64 {
         self.frame
+    }
+
+    /// Song frame of the first frame the last [`Player::render_interleaved`] rendered (the
+    /// position before it, unless a wrap came first).
+    pub fn rendered_from_frames(&self) -> u64 {
+        self.rendered_from
     }
 
     /// The seek count this position belongs to.
@@ -106,6 +121,24 @@ impl Player {
         self.chase();
     }
 
+    /// Sets the loop end (`None`: no loop). Playing reaches it and goes no further: it wraps
+    /// there, sample-exactly, if a wrap is armed ([`Player::arm_wrap`]), and otherwise holds
+    /// (sounding notes ring, the position stays) until one is. The armed wrap is kept.
+    pub fn set_loop_end(&mut self, end_s: Option<f64>) {
+        self.loop_end = end_s.map(|t| seconds_to_frames(t, self.rate_hz));
+    }
+
+    /// Arms the next wrap at the loop end: to `start_s` as seek number `epoch` (once; the engine
+    /// arms each pass when it has the dance ready for it), or disarms (`None`).
+    pub fn arm_wrap(&mut self, wrap: Option<(f64, u64)>) {
+        self.wrap = wrap;
+    }
+
+    /// The loop end, frames.
+    pub fn loop_end_frames(&self) -> Option<u64> {
+        self.loop_end
+    }
+
     fn chase(&mut self) {
         let synth = &mut self.synth;
         self.sequence
@@ -123,10 +156,25 @@ impl Player {
     pub fn render_interleaved(&mut self, out: &mut [f32], channels: usize) {
         let channels = channels.max(1);
         let frames = out.len() / channels;
+        self.rendered_from = self.frame;
         let mut done = 0;
         while done < frames {
-            let n = (frames - done).min(RENDER_BLOCK_FRAMES);
-            self.render_block(n);
+            let mut n = (frames - done).min(RENDER_BLOCK_FRAMES);
+            let mut advance = self.playing;
+            if self.playing
+                && let Some(end) = self.loop_end
+            {
+                if self.frame >= end {
+                    match self.wrap.take() {
+                        Some((start_s, epoch)) => self.wrap_to(start_s, epoch),
+                        None => advance = false,
+                    }
+                }
+                if advance && self.frame < end {
+                    n = n.min((end - self.frame) as usize);
+                }
+            }
+            self.render_block(n, advance);
             for i in 0..n {
                 let frame = &mut out[(done + i) * channels..(done + i + 1) * channels];
                 match channels {
@@ -144,9 +192,20 @@ impl Player {
         }
     }
 
-    /// Renders `n ≤ RENDER_BLOCK_FRAMES` frames into the player's own left/right buffers.
-    fn render_block(&mut self, n: usize) {
-        if self.playing {
+    /// The loop's wrap: notes sounding at the loop end are released (their tails ring into the
+    /// loop's start, as a sequencer's loop sounds), the channel state at `start_s` restored.
+    fn wrap_to(&mut self, start_s: f64, epoch: u64) {
+        self.frame = seconds_to_frames(start_s, self.rate_hz);
+        self.cursor = self.sequence.index_at(self.position_s());
+        self.epoch = epoch;
+        self.synth.all_off(false);
+        self.chase();
+    }
+
+    /// Renders `n ≤ RENDER_BLOCK_FRAMES` frames into the player's own left/right buffers, moving
+    /// the song on if `advance`.
+    fn render_block(&mut self, n: usize, advance: bool) {
+        if advance {
             // Messages due before the block's end start with it.
             let end_s = (self.frame + n as u64) as f64 / f64::from(self.rate_hz);
             let messages = self.sequence.messages();
@@ -168,7 +227,8 @@ impl Player {
 
     /// Publishes to `clock` that the frame rendered next is heard at `heard_at_ns`.
     pub fn publish(&self, clock: &PlaybackClock, heard_at_ns: u64) {
-        clock.publish(self.epoch, self.frame, heard_at_ns, self.playing);
+        let end = self.loop_end.unwrap_or(u64::MAX);
+        clock.publish_until(self.epoch, self.frame, heard_at_ns, self.playing, end);
     }
 }
 
@@ -263,5 +323,82 @@ mod tests {
             before,
             "paused: the song does not advance"
         );
+    }
+
+    /// First frame of `out` (stereo) louder than a whisper.
+    fn onset(out: &[f32]) -> Option<usize> {
+        out.chunks(2).position(|f| f[0].abs() > 1e-4)
+    }
+
+    #[test]
+    fn a_loop_wraps_sample_exactly_when_armed_and_holds_at_its_end_when_not() {
+        // Loop [0.4, 0.6) s around the note's start at 0.5 s; buffers of 1000 frames, which do
+        // not divide the loop's 9600.
+        let mut p = Player::new(Synth::builtin(48_000), beep_sequence(), 48_000);
+        p.seek(0.4, 1);
+        p.set_loop_end(Some(0.6));
+        p.arm_wrap(Some((0.4, 2)));
+        p.set_playing(true);
+        let mut song = Vec::new();
+        let mut buf = vec![0.0; 2 * 1000];
+        let mut epoch = 2;
+        for _ in 0..29 {
+            p.render_interleaved(&mut buf, 2);
+            song.extend_from_slice(&buf);
+            if p.epoch() == epoch {
+                // Wrapped: the engine arms the next pass.
+                epoch += 1;
+                p.arm_wrap(Some((0.4, epoch)));
+            }
+        }
+        // 29 000 frames from 0.4 s: three whole passes of 9600 and 200 frames into the fourth,
+        // with no frame lost or doubled at the wraps.
+        assert_eq!(p.position_frames(), 19_200 + 29_000 - 3 * 9_600);
+        assert_eq!(p.epoch(), 4, "three wraps, each with its armed epoch");
+        // The note starts at 0.5 s, 4800 frames into the pass (to the 64-frame block)…
+        let at = onset(&song[..2 * 9_600]).expect("the note");
+        assert!((4_800 - 64..=4_800).contains(&at), "onset at {at}");
+        let window = |from: usize, to: usize| rms(&song[2 * from..2 * to]);
+        for pass in 1..3 {
+            let start = pass * 9_600;
+            // …and comes again in every pass.
+            assert!(
+                window(start + 4_800, start + 5_760) > 2.0 * window(start + 3_840, start + 4_736),
+                "pass {pass}: no note at 0.5 s"
+            );
+            // Released at the wrap: the tail that rings into the pass decays (a held note would
+            // sound on as it does within a pass).
+            let (first, later) = (
+                window(start, start + 960),
+                window(start + 3_840, start + 4_736),
+            );
+            assert!(later < 0.7 * first, "pass {pass}: {first} then {later}");
+        }
+
+        // Not armed: the song reaches the end and holds there.
+        p.arm_wrap(None);
+        for _ in 0..12 {
+            p.render_interleaved(&mut buf, 2);
+        }
+        assert_eq!(p.position_frames(), 28_800, "held at the loop end");
+        assert_eq!(p.epoch(), 4);
+        let clock = PlaybackClock::new(48_000);
+        p.publish(&clock, 1_000_000_000);
+        assert_eq!(
+            clock.read_at(2_000_000_000).position_s,
+            0.6,
+            "the clock goes no further than the loop end"
+        );
+        // Armed late: it wraps at once.
+        p.arm_wrap(Some((0.4, 9)));
+        p.render_interleaved(&mut buf, 2);
+        assert_eq!(p.position_frames(), 19_200 + 1_000);
+        assert_eq!(p.epoch(), 9);
+        // No loop: the song plays through.
+        p.set_loop_end(None);
+        for _ in 0..12 {
+            p.render_interleaved(&mut buf, 2);
+        }
+        assert_eq!(p.position_frames(), 19_200 + 13_000);
     }
 }

@@ -17,7 +17,10 @@
 //! at song position `p`), two right after a live trigger, so a key is integrated the moment it
 //! arrives. A step run more than [`LATE_AFTER_PERIODS`] periods after it fell due counts as late. Seeks and loop
 //! wraps change the clock's *epoch*: the engine swaps in a performer prepared at the new time and
-//! steps again once the clock shows that epoch, so pose and sound jump together.
+//! steps again once the clock shows that epoch, so pose and sound jump together. A loop wraps on
+//! the audio side, sample-exactly: the engine arms each pass with an epoch once it holds the
+//! performer for the loop's start, and swaps it in when the clock shows that epoch; not armed in
+//! time, the sound holds at the loop end rather than play past it.
 
 pub mod core;
 pub mod virtual_audio;
@@ -317,6 +320,8 @@ impl Engine {
             epoch: 0,
             loop_range: None,
             loop_start: None,
+            armed: None,
+            disarmed: None,
             pending: [None; PENDING_LOGS],
             lead_steps: 1,
             catching_up: false,
@@ -480,6 +485,31 @@ impl Transport {
         }
     }
 
+    fn loop_end(&mut self, clock: &PlaybackClock, end_s: Option<f64>) {
+        match self {
+            Transport::Audio(tx) => {
+                let _ = tx.try_send(AudioCommand::LoopEnd(end_s));
+            }
+            Transport::Wall(w) => w.set_loop_end(clock, end_s),
+        }
+    }
+
+    fn arm_wrap(&mut self, wrap: Option<(f64, u64)>) {
+        match self {
+            Transport::Audio(tx) => {
+                let _ = tx.try_send(AudioCommand::ArmWrap(wrap));
+            }
+            Transport::Wall(w) => w.arm_wrap(wrap),
+        }
+    }
+
+    /// The wall clock's loop wrap (the audio side wraps by itself).
+    fn poll(&mut self, clock: &PlaybackClock) {
+        if let Transport::Wall(w) = self {
+            w.poll(clock);
+        }
+    }
+
     fn volume(&mut self, volume: f32) {
         if let Transport::Audio(tx) = self {
             let _ = tx.try_send(AudioCommand::Volume(volume));
@@ -502,6 +532,11 @@ struct RtLoop {
     epoch: u64,
     loop_range: Option<(f64, f64)>,
     loop_start: Option<(Box<Performer>, f64)>,
+    /// The epoch the transport's next loop wrap will show (armed with `loop_start`'s time).
+    armed: Option<u64>,
+    /// A wrap disarmed by a loop change that the sound may still have taken: its performer and
+    /// epoch, swapped in if the clock shows that epoch.
+    disarmed: Option<(Box<Performer>, u64)>,
     pending: [Option<LogRecord>; PENDING_LOGS],
     lead_steps: u64,
     /// A new dance was swapped in: the steps up to the clock are a catch-up, not late.
@@ -594,9 +629,26 @@ impl RtLoop {
                 let _ = self.service.try_send(ServiceRequest::DropKeyMap(old));
             }
             Command::SetLoop(range) => {
+                let same_start = matches!((self.loop_range, range),
+                    (Some((a0, _)), Some((a1, _))) if (a0 - a1).abs() < 1e-9);
                 self.loop_range = range;
-                if let Some((p, _)) = self.loop_start.take() {
-                    let _ = self.service.try_send(ServiceRequest::DropPerformer(p));
+                self.transport
+                    .loop_end(&self.clock, range.map(|(_, end_s)| end_s));
+                if !same_start {
+                    self.transport.arm_wrap(None);
+                    if let Some((p, _)) = self.loop_start.take() {
+                        match self.armed.take() {
+                            Some(epoch) => {
+                                if let Some((old, _)) = self.disarmed.replace((p, epoch)) {
+                                    let _ =
+                                        self.service.try_send(ServiceRequest::DropPerformer(old));
+                                }
+                            }
+                            None => {
+                                let _ = self.service.try_send(ServiceRequest::DropPerformer(p));
+                            }
+                        }
+                    }
                 }
             }
             Command::Replace {
@@ -613,12 +665,10 @@ impl RtLoop {
                         self.stats.epoch.store(epoch, Ordering::Relaxed);
                     }
                     None => {
-                        // A new dance: the loop start must be prepared from it, and the steps
-                        // that catch it up to the clock are not late.
+                        // A new dance: the loop start must be prepared from it (the armed wrap
+                        // keeps the old one until it arrives), and the steps that catch it up
+                        // to the clock are not late.
                         self.catching_up = true;
-                        if let Some((p, _)) = self.loop_start.take() {
-                            let _ = self.service.try_send(ServiceRequest::DropPerformer(p));
-                        }
                         if let Some((a, _)) = self.loop_range {
                             let _ = self.service.try_send(ServiceRequest::LoopStart(a));
                         }
@@ -628,8 +678,14 @@ impl RtLoop {
             }
             Command::LoopStart(p, a) => {
                 if self.loop_range.is_some_and(|(la, _)| (la - a).abs() < 1e-9) {
+                    let start_s = p.time_s();
                     if let Some((old, _)) = self.loop_start.replace((p, a)) {
                         let _ = self.service.try_send(ServiceRequest::DropPerformer(old));
+                    }
+                    if self.armed.is_none() {
+                        let epoch = self.clock.next_epoch();
+                        self.armed = Some(epoch);
+                        self.transport.arm_wrap(Some((start_s, epoch)));
                     }
                 } else {
                     let _ = self.service.try_send(ServiceRequest::DropPerformer(p));
@@ -648,26 +704,12 @@ impl RtLoop {
     /// Runs the steps that are due; returns seconds until the next one is.
     fn step_due(&mut self) -> f64 {
         let period = 1.0 / self.rate_hz;
+        self.transport.poll(&self.clock);
         let reading = self.clock.read();
-        if reading.epoch != self.epoch {
+        if reading.epoch != self.epoch && !self.follow_wrap(reading.epoch) {
             return 50e-6; // the audio has not jumped yet
         }
         let position = reading.position_s;
-        // Loop wrap.
-        if let Some((a, b)) = self.loop_range
-            && position >= b
-            && let Some((p, _)) = self.loop_start.take()
-        {
-            let start = p.time_s();
-            let old = self.core.replace_performer(p);
-            let _ = self.service.try_send(ServiceRequest::DropPerformer(old));
-            let _ = self.service.try_send(ServiceRequest::LoopStart(a));
-            self.epoch = self.clock.next_epoch();
-            self.transport.seek(&self.clock, start, self.epoch);
-            self.stats.epoch.store(self.epoch, Ordering::Relaxed);
-            self.publish_pose();
-            return 50e-6;
-        }
         let steps_done = (self.core.time_s() * self.rate_hz).round() as i64;
         let goal = (position * self.rate_hz).floor() as i64 + self.lead_steps as i64;
         let mut stepped = false;
@@ -713,6 +755,36 @@ impl RtLoop {
         // The next step falls due when the position reaches (k + 1 − lead)·period.
         let next_due_s = (k + 1 - self.lead_steps as i64) as f64 * period;
         next_due_s - position
+    }
+
+    /// The sound wrapped the loop as `epoch` (armed, or armed and then disarmed too late): the
+    /// performer prepared for the loop's start takes over. False for any other epoch (a seek the
+    /// audio has not taken yet).
+    fn follow_wrap(&mut self, epoch: u64) -> bool {
+        let performer = if self.armed == Some(epoch) {
+            self.armed = None;
+            let Some((p, a)) = self.loop_start.take() else {
+                return false;
+            };
+            let _ = self.service.try_send(ServiceRequest::LoopStart(a));
+            p
+        } else if self.disarmed.as_ref().is_some_and(|(_, e)| *e == epoch) {
+            let Some((p, _)) = self.disarmed.take() else {
+                return false;
+            };
+            p
+        } else {
+            return false;
+        };
+        let old = self.core.replace_performer(performer);
+        let _ = self.service.try_send(ServiceRequest::DropPerformer(old));
+        self.epoch = epoch;
+        self.stats.epoch.store(epoch, Ordering::Relaxed);
+        // The clock shows a wrap inside a buffer at the next buffer: the steps up to it are a
+        // catch-up.
+        self.catching_up = true;
+        self.publish_pose();
+        true
     }
 
     fn publish_pose(&mut self) {

@@ -19,7 +19,7 @@ use crate::audio::synth::Synth;
 /// One rendered buffer, as captured.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CapturedBuffer {
-    /// Seek epoch the buffer belongs to.
+    /// Seek epoch the buffer belongs to (after a loop wrap inside it: the wrap's).
     pub epoch: u64,
     /// Song frame of its first sample (after the callback's commands were applied).
     pub first_frame: u64,
@@ -60,18 +60,14 @@ impl VirtualAudio {
                     callback.process(&mut data, 2, latency_ns);
                     if let Some(tx) = &capture {
                         let p = callback.player();
-                        let frames = data.len() as u64 / 2;
                         let rms =
                             (data.iter().map(|s| s * s).sum::<f32>() / data.len() as f32).sqrt();
-                        let _ =
-                            tx.try_send(CapturedBuffer {
-                                epoch: p.epoch(),
-                                first_frame: p
-                                    .position_frames()
-                                    .saturating_sub(if p.is_playing() { frames } else { 0 }),
-                                playing: p.is_playing(),
-                                rms,
-                            });
+                        let _ = tx.try_send(CapturedBuffer {
+                            epoch: p.epoch(),
+                            first_frame: p.rendered_from_frames(),
+                            playing: p.is_playing(),
+                            rms,
+                        });
                     }
                     n += 1;
                     let next = start + period * n;
