@@ -10,8 +10,9 @@ use std::time::{Duration, Instant};
 use egui::{Event, Modifiers, PointerButton, Pos2, Vec2};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use pirouette::choreo::perform::Performer;
+use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::timeline::Timeline;
+use pirouette::physics::wind::Wind;
 use pirouette::studio::app::{Mode, Settings};
 use pirouette::studio::{AudioMode, StudioApp, StudioOptions};
 
@@ -258,10 +259,24 @@ fn a_wind_slider_reaches_the_engine() {
         .set_value_accesskit(18.0);
     harness.run_steps(2);
     assert_eq!(harness.state().session.wind.strength_m_s, 18.0);
-    run_for(&mut harness, 0.8);
-    let (_, after) = engine_vs_offline(harness.state_mut());
+    // The push builds up as the elastic joints give: the largest swing off the calm dance over
+    // the next second (sampled every 0.1 s).
+    // (The session's settings now carry the wind: the calm reference is made without it.)
+    let mut after = 0.0f32;
+    for _ in 0..10 {
+        run_for(&mut harness, 0.1);
+        let app = harness.state_mut();
+        let frame = app.session.engine().latest().clone();
+        let calm = PerformerSettings {
+            wind: Wind::default(),
+            ..app.session.settings
+        };
+        let mut offline = Performer::new(&app.session.model, &app.session.timeline, calm).unwrap();
+        offline.step_to(frame.time_s);
+        after = after.max(frame.pose.max_angle_to(&offline.pose()));
+    }
     assert!(
-        after > 0.01,
+        after > 0.1,
         "with 18 m/s of wind the dancer should move off the calm performance ({after} rad)"
     );
 }

@@ -109,12 +109,15 @@ impl EngineCore {
     }
 
     /// Swaps in another performer (a seek, a loop wrap, a new timeline), keeping the live layers,
-    /// controllers and held pose; returns the old one (to be dropped elsewhere).
+    /// controllers, wind and held pose; returns the old one (to be dropped elsewhere).
     pub fn replace_performer(&mut self, mut performer: Box<Performer>) -> Box<Performer> {
+        // The wind is live, as the controllers are: it blows on through seeks and new dances
+        // (whose settings may predate the last change).
+        let wind = self.performer.body().wind;
         std::mem::swap(&mut self.performer, &mut performer);
         self.performer
             .set_live_dynamics(self.stiffness_scale, self.damping_scale);
-        self.apply_wind(self.performer.body().wind);
+        self.apply_wind(wind);
         self.refresh_overlay();
         performer
     }
@@ -443,5 +446,27 @@ mod tests {
         assert!(w.strength_m_s > 11.0 && w.direction.x > 0.0, "{w:?}");
         core.midi([0xE0, 0, 0x40]);
         assert!(core.performer().body().wind.is_calm());
+    }
+
+    #[test]
+    fn the_wind_blows_on_through_a_seek() {
+        let mut core = core();
+        let wind = Wind::new(glam::Vec3::Z, 9.0, 0.2);
+        core.set_wind(wind);
+        let calm = Box::new(
+            Performer::new(
+                &Arc::clone(core.model()),
+                &Timeline {
+                    model: "human".into(),
+                    song: None,
+                    keyframes: Vec::new(),
+                },
+                PerformerSettings::default(),
+            )
+            .unwrap(),
+        );
+        assert!(calm.body().wind.is_calm());
+        core.replace_performer(calm);
+        assert_eq!(core.performer().body().wind, wind);
     }
 }
