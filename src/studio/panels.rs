@@ -95,7 +95,12 @@ pub struct ModelEntry {
 pub struct ModelPanel {
     entries: Vec<ModelEntry>,
     loaded_for: Vec<String>,
+    /// The last look into the `characters/` folder, and what it found.
+    scanned: Option<(std::time::Instant, Vec<String>)>,
 }
+
+/// Seconds between looks into the `characters/` folder while the model pool is shown.
+pub const CHARACTER_RESCAN_S: f64 = 2.0;
 
 /// The model pool.
 pub fn models(app: &mut StudioApp, ui: &mut egui::Ui) {
@@ -104,7 +109,19 @@ pub fn models(app: &mut StudioApp, ui: &mut egui::Ui) {
     let current = app.session.model_source.clone();
     let mut choice = None;
     let mut sources: Vec<String> = builtin::names().map(str::to_owned).collect();
-    sources.extend(gltf_characters(app));
+    let fresh = app.models.scanned.as_ref().is_some_and(|(at, found)| {
+        // Rescanned now and then, and at once when a character was opened.
+        at.elapsed().as_secs_f64() < CHARACTER_RESCAN_S
+            && app.settings.characters.iter().all(|c| found.contains(c))
+    });
+    if !fresh {
+        app.models.scanned = Some((std::time::Instant::now(), gltf_characters(app)));
+        ui.ctx()
+            .request_repaint_after(std::time::Duration::from_secs_f64(CHARACTER_RESCAN_S));
+    }
+    if let Some((_, found)) = &app.models.scanned {
+        sources.extend(found.iter().cloned());
+    }
     if app.models.loaded_for != sources {
         app.models.entries = sources
             .iter()

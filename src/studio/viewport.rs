@@ -502,6 +502,16 @@ impl Thumbnails {
             return response;
         }
         let n = skeleton.len();
+        if let (Some(_), Some((_, id))) = (rs, self.images.get(key)) {
+            // Rendered before: nothing to pose.
+            ui.painter_at(rect).image(
+                *id,
+                rect,
+                Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0)),
+                Color32::WHITE,
+            );
+            return response;
+        }
         let (mut positions, mut rotations) = (vec![Vec3::ZERO; n], vec![Quat::IDENTITY; n]);
         skeleton.forward_kinematics(pose, &mut positions, &mut rotations);
         let mut camera = Camera::framing(skeleton, UVec2::splat(THUMBNAIL_PX), 0.45);
