@@ -15,7 +15,9 @@ use std::path::PathBuf;
 use glam::UVec2;
 use pirouette::pose::Layer;
 use pirouette::render::mesh::BodyMesh;
-use pirouette::render::{Camera, Offscreen, PosedJoints};
+use pirouette::render::{
+    Camera, Offscreen, PosedJoints, Renderer, Scene, TextureTarget, required_limits,
+};
 use pirouette::skeleton::model_file::Model;
 use pirouette::skeleton::{builtin, gltf_import};
 
@@ -52,7 +54,28 @@ fn load(model: &str) -> (Model, BodyMesh) {
     }
 }
 
+/// How a snapshot is rendered.
+#[derive(Clone, Copy, PartialEq)]
+enum Via {
+    /// [`Offscreen`] on the default adapter (lavapipe in CI).
+    Offscreen,
+    /// The studio's [`TextureTarget`] on an OpenGL device (no view formats: the bytes are
+    /// copied out of the sRGB texture), read back through the texture egui would sample.
+    StudioViewOnGl,
+}
+
 fn snapshot(name: &str, model: &str, postures: &[(&str, f32)], yaw_deg: f32, joints: bool) {
+    snapshot_via(Via::Offscreen, name, model, postures, yaw_deg, joints);
+}
+
+fn snapshot_via(
+    via: Via,
+    name: &str,
+    model: &str,
+    postures: &[(&str, f32)],
+    yaw_deg: f32,
+    joints: bool,
+) {
     let (model, body) = load(model);
     let skeleton = &model.skeleton;
     let layers: Vec<Layer> = postures
@@ -69,15 +92,23 @@ fn snapshot(name: &str, model: &str, postures: &[(&str, f32)], yaw_deg: f32, joi
         .contacts()
         .map(|c| posed.positions[c.index()].y)
         .fold(f32::INFINITY, f32::min);
-    let mut target = match Offscreen::with_mesh(skeleton, body, SIZE, 4, joints) {
-        Ok(t) => t,
-        Err(e) => panic!("snapshot tests need a GPU adapter (CI installs lavapipe): {e}"),
-    };
     let camera = Camera::framing(skeleton, SIZE, yaw_deg.to_radians());
-    let rgba = target
-        .render(&posed.scene(floor_y_m), &camera)
-        .unwrap()
-        .to_vec();
+    let (rgba, adapter) = match via {
+        Via::Offscreen => {
+            let mut target = match Offscreen::with_mesh(skeleton, body, SIZE, 4, joints) {
+                Ok(t) => t,
+                Err(e) => panic!("snapshot tests need a GPU adapter (CI installs lavapipe): {e}"),
+            };
+            let rgba = target
+                .render(&posed.scene(floor_y_m), &camera)
+                .unwrap()
+                .to_vec();
+            (rgba, target.adapter().to_owned())
+        }
+        Via::StudioViewOnGl => {
+            studio_view_on_gl(skeleton, &posed.scene(floor_y_m), &camera, joints)
+        }
+    };
     let stored = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("tests/data/snapshots")
         .join(format!("{name}.png"));
@@ -91,7 +122,7 @@ fn snapshot(name: &str, model: &str, postures: &[(&str, f32)], yaw_deg: f32, joi
             image::ExtendedColorType::Rgba8,
         )
         .unwrap();
-        eprintln!("{name}: wrote {} on {}", stored.display(), target.adapter());
+        eprintln!("{name}: wrote {} on {adapter}", stored.display());
         return;
     }
     let expected = image::open(&stored)
@@ -133,10 +164,90 @@ fn snapshot(name: &str, model: &str, postures: &[(&str, f32)], yaw_deg: f32, joi
              (allowed {MEAN_TOLERANCE}); rendered on {}; what was seen: {}",
             100.0 * share,
             100.0 * DIFFERING_SHARE,
-            target.adapter(),
+            adapter,
             seen.display()
         );
     }
+}
+
+/// Renders `scene` as the studio's viewport does, on an OpenGL adapter (Mesa's llvmpipe in CI),
+/// and reads back the bytes egui would show.
+fn studio_view_on_gl(
+    skeleton: &pirouette::skeleton::Skeleton,
+    scene: &Scene<'_>,
+    camera: &Camera,
+    joints: bool,
+) -> (Vec<u8>, String) {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    desc.backends = wgpu::Backends::GL;
+    let instance = wgpu::Instance::new(desc);
+    let adapter = pollster::block_on(instance.request_adapter(&Default::default()))
+        .unwrap_or_else(|e| panic!("no OpenGL adapter (CI installs Mesa's libgl1-mesa-dri): {e}"));
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        required_limits: required_limits(&adapter),
+        ..Default::default()
+    }))
+    .unwrap();
+    assert!(Renderer::supported_by(&device));
+    let mut renderer = Renderer::new(
+        &device,
+        skeleton,
+        TextureTarget::renderer_settings(4, joints),
+    );
+    let target = TextureTarget::new(&device, &adapter, SIZE, 4);
+    target.render(&device, &queue, &mut renderer, scene, camera);
+    let row = (SIZE.x * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+        * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: None,
+        size: u64::from(row * SIZE.y),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    encoder.copy_texture_to_buffer(
+        target.bytes_texture().as_image_copy(),
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(row),
+                rows_per_image: None,
+            },
+        },
+        target.bytes_texture().size(),
+    );
+    queue.submit([encoder.finish()]);
+    buffer
+        .slice(..)
+        .map_async(wgpu::MapMode::Read, |r| r.unwrap());
+    device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+    let mapped = buffer.slice(..).get_mapped_range().unwrap();
+    let rgba = mapped
+        .chunks_exact(row as usize)
+        .flat_map(|r| &r[..(SIZE.x * 4) as usize])
+        .copied()
+        .collect();
+    let info = adapter.get_info();
+    (rgba, format!("{} on {:?}", info.name, info.backend))
+}
+
+/// The studio's viewport on OpenGL (the `WGPU_BACKEND=gl` path, where textures cannot be viewed
+/// in another format) shows what the offscreen renderer draws: the human snapshot again.
+#[test]
+fn human_snapshot_through_the_studio_view_on_gl() {
+    snapshot_via(
+        Via::StudioViewOnGl,
+        "human",
+        "human",
+        &[
+            ("raise_arms", 0.6),
+            ("bend_knees", 0.5),
+            ("twist_torso", 0.4),
+        ],
+        30.0,
+        false,
+    );
 }
 
 /// The human, arms raised halfway and knees bent, seen three-quarter front.

@@ -38,6 +38,17 @@ pub use renderer::{JOINT_COLOR, Renderer, RendererSettings, Scene};
 pub use target::TextureTarget;
 
 use crate::pose::Pose;
+
+/// The device limits the renderer asks for on `adapter`: WebGPU's downlevel set (storage buffers
+/// in the vertex stage among them, which the GL backend's WebGL2 defaults lack), with textures
+/// as large as the adapter allows up to 8192 px (a window's surface on a 4k+ display).
+pub fn required_limits(adapter: &wgpu::Adapter) -> wgpu::Limits {
+    let supported = adapter.limits();
+    wgpu::Limits {
+        max_texture_dimension_2d: supported.max_texture_dimension_2d.min(8192),
+        ..wgpu::Limits::downlevel_defaults().using_resolution(supported)
+    }
+}
 use crate::skeleton::Skeleton;
 
 /// World positions and rotations of every joint for one pose (what a [`Scene`] borrows), for

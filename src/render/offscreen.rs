@@ -82,7 +82,7 @@ impl Gpu {
         let name = format!("{} on {:?}", info.name, info.backend);
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("pirouette"),
-            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            required_limits: super::required_limits(&adapter),
             ..Default::default()
         }))
         .map_err(|e| RenderInitError::Device {

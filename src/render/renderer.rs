@@ -101,6 +101,12 @@ pub struct Renderer {
 }
 
 impl Renderer {
+    /// Whether `device` can run the renderer: it reads the joints and the shadow casters from
+    /// two storage buffers in the vertex and fragment stages.
+    pub fn supported_by(device: &wgpu::Device) -> bool {
+        device.limits().max_storage_buffers_per_shader_stage >= 2
+    }
+
     /// Builds the body of `skeleton` and every pipeline for `settings`.
     pub fn new(device: &wgpu::Device, skeleton: &Skeleton, settings: RendererSettings) -> Self {
         Self::with_mesh(device, skeleton, BodyMesh::new(skeleton), settings)

@@ -87,6 +87,9 @@ pub struct TextureTarget {
     msaa_view: Option<wgpu::TextureView>,
     color: wgpu::Texture,
     color_view: wgpu::TextureView,
+    /// Where a device without view formats (GL) gets the bytes: a plain texture the colour is
+    /// copied into after each render.
+    raw_copy: Option<wgpu::Texture>,
     raw_view: wgpu::TextureView,
     depth_view: wgpu::TextureView,
 }
@@ -102,8 +105,14 @@ impl TextureTarget {
         }
     }
 
-    /// Targets of `size_px` (each side at least 1) with `samples` per pixel (1 or 4).
-    pub fn new(device: &wgpu::Device, size_px: UVec2, samples: u32) -> Self {
+    /// Targets of `size_px` (each side at least 1) with `samples` per pixel (1 or 4), on
+    /// `device` of `adapter`.
+    pub fn new(
+        device: &wgpu::Device,
+        adapter: &wgpu::Adapter,
+        size_px: UVec2,
+        samples: u32,
+    ) -> Self {
         let size_px = size_px.max(UVec2::ONE);
         let extent = wgpu::Extent3d {
             width: size_px.x,
@@ -114,7 +123,12 @@ impl TextureTarget {
             super::target::texture_2d(device, label, extent, format, samples, usage)
         };
         // Rendered through an sRGB view; read through a plain one, so that whoever samples it
-        // (egui, whose textures hold gamma-encoded bytes) gets the bytes as they are.
+        // (egui, whose textures hold gamma-encoded bytes) gets the bytes as they are. A device
+        // that cannot view a texture in another format gets the bytes copied instead.
+        let views = adapter
+            .get_downlevel_capabilities()
+            .flags
+            .contains(wgpu::DownlevelFlags::VIEW_FORMATS);
         let color = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("view colour"),
             size: extent,
@@ -122,8 +136,20 @@ impl TextureTarget {
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format: COLOR_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[RAW_FORMAT],
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: if views { &[RAW_FORMAT] } else { &[] },
+        });
+        let raw_copy = (!views).then(|| {
+            texture(
+                "view colour (bytes)",
+                RAW_FORMAT,
+                1,
+                wgpu::TextureUsages::COPY_DST
+                    | wgpu::TextureUsages::COPY_SRC
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
+            )
         });
         let msaa_view = (samples > 1).then(|| {
             texture(
@@ -145,10 +171,14 @@ impl TextureTarget {
             samples,
             msaa_view,
             color_view: color.create_view(&Default::default()),
-            raw_view: color.create_view(&wgpu::TextureViewDescriptor {
-                format: Some(RAW_FORMAT),
-                ..Default::default()
-            }),
+            raw_view: match &raw_copy {
+                Some(raw) => raw.create_view(&Default::default()),
+                None => color.create_view(&wgpu::TextureViewDescriptor {
+                    format: Some(RAW_FORMAT),
+                    ..Default::default()
+                }),
+            },
+            raw_copy,
             color,
             depth_view: depth.create_view(&Default::default()),
         }
@@ -173,6 +203,12 @@ impl TextureTarget {
     /// The colour texture.
     pub fn texture(&self) -> &wgpu::Texture {
         &self.color
+    }
+
+    /// The texture behind [`TextureTarget::view`]: the colour texture, or on a device without
+    /// view formats the copy of its bytes (either can be copied from).
+    pub fn bytes_texture(&self) -> &wgpu::Texture {
+        self.raw_copy.as_ref().unwrap_or(&self.color)
     }
 
     /// Draws `scene` from `camera` with `renderer` (made with [`TextureTarget::renderer_settings`]
@@ -206,6 +242,14 @@ impl TextureTarget {
                 None,
                 &self.depth_view,
             ),
+        }
+        if let Some(raw) = &self.raw_copy {
+            // Copies between formats differing only in sRGB-ness keep the bytes.
+            encoder.copy_texture_to_texture(
+                self.color.as_image_copy(),
+                raw.as_image_copy(),
+                self.color.size(),
+            );
         }
         queue.submit([encoder.finish()]);
     }

@@ -311,6 +311,17 @@ impl StudioApp {
         mut settings: Settings,
         render_state: Option<eframe::egui_wgpu::RenderState>,
     ) -> anyhow::Result<Self> {
+        // A device the 3-D renderer cannot run on gets the stick-figure view instead.
+        let render_state = render_state.filter(|rs| {
+            let ok = crate::render::Renderer::supported_by(&rs.device);
+            if !ok {
+                eprintln!(
+                    "pirouette: the GPU device lacks storage buffers in vertex shaders; \
+                     the studio draws stick figures"
+                );
+            }
+            ok
+        });
         let model = options
             .model
             .clone()

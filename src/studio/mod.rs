@@ -25,6 +25,15 @@ pub use session::{AudioMode, Session};
 pub fn run(mut options: StudioOptions) -> anyhow::Result<()> {
     options.started.get_or_insert_with(std::time::Instant::now);
     let mut wgpu_options = eframe::egui_wgpu::WgpuConfiguration::default();
+    if let eframe::egui_wgpu::WgpuSetup::CreateNew(setup) = &mut wgpu_options.wgpu_setup {
+        // The 3-D view's limits, not egui's WebGL2 defaults on the GL backend (they leave out
+        // the vertex-stage storage buffers it reads the joints from).
+        setup.device_descriptor = std::sync::Arc::new(|adapter| wgpu::DeviceDescriptor {
+            label: Some("pirouette studio"),
+            required_limits: crate::render::required_limits(adapter),
+            ..Default::default()
+        });
+    }
     if options.measure_s.is_some() {
         // Measure what a frame costs, not the display's refresh.
         wgpu_options.surface.present_mode = wgpu::PresentMode::AutoNoVsync;
