@@ -85,15 +85,15 @@ fn jack_midiseq_notes_trigger_postures_within_a_millisecond() {
     let text = std::fs::read_to_string(&log).unwrap();
     let lines: Vec<Line> = text
         .lines()
-        .map(|l| {
-            let v: serde_json::Value = serde_json::from_str(l).unwrap();
-            Line {
-                t_recv_s: v["t_recv_s"].as_f64().unwrap(),
-                t_applied_s: v["t_applied_s"].as_f64().unwrap(),
-                status: v["status"].as_u64().unwrap() as u8,
-                key: v["data1"].as_u64().unwrap() as u8,
-                posture: v["posture"].as_str().map(str::to_owned),
-            }
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        // Message lines only (not the sound device's events).
+        .filter(|v| v.get("event").is_none())
+        .map(|v| Line {
+            t_recv_s: v["t_recv_s"].as_f64().unwrap(),
+            t_applied_s: v["t_applied_s"].as_f64().unwrap(),
+            status: v["status"].as_u64().unwrap() as u8,
+            key: v["data1"].as_u64().unwrap() as u8,
+            posture: v["posture"].as_str().map(str::to_owned),
         })
         .collect();
     let ons: Vec<&Line> = lines.iter().filter(|l| l.status == 0x90).collect();
@@ -191,10 +191,20 @@ fn private_jackd(name: &str) -> Child {
 #[test]
 fn the_sound_server_dies_and_comes_back_while_the_dance_plays_on() {
     let server = format!("pirouette-loss-{}", std::process::id());
+    let log = std::env::temp_dir().join(format!("{server}.jsonl"));
     let mut jackd = private_jackd(&server);
     let song = concat!(env!("CARGO_MANIFEST_DIR"), "/songs/groove_44.mid");
     let live = Command::new(env!("CARGO_BIN_EXE_pirouette"))
-        .args(["live", "--headless", "--song", song, "--seconds", "8"])
+        .args([
+            "live",
+            "--headless",
+            "--song",
+            song,
+            "--seconds",
+            "8",
+            "--log",
+        ])
+        .arg(&log)
         .env("JACK_DEFAULT_SERVER", &server)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -238,4 +248,23 @@ fn the_sound_server_dies_and_comes_back_while_the_dance_plays_on() {
         (7.0..9.5).contains(&engine_s),
         "the engine is at {engine_s} s after 8 s: {summary}"
     );
+    // The log has the outage: lost while the song was about 2.5 s in, back 2 s or more later,
+    // at a later song position (the dance went on).
+    let events: Vec<serde_json::Value> = std::fs::read_to_string(&log)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter(|v| v.get("event").is_some())
+        .collect();
+    let _ = std::fs::remove_file(&log);
+    let names: Vec<&str> = events
+        .iter()
+        .map(|v| v["event"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["audio_lost", "audio_back"], "{events:?}");
+    let (lost, back) = (&events[0], &events[1]);
+    let song_lost = lost["song_s"].as_f64().unwrap();
+    assert!((1.5..4.5).contains(&song_lost), "{lost}");
+    assert!(back["t_s"].as_f64().unwrap() - lost["t_s"].as_f64().unwrap() >= 1.5);
+    assert!(back["song_s"].as_f64().unwrap() > song_lost + 1.5, "{back}");
 }

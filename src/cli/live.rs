@@ -7,7 +7,9 @@
 //! connecting as ports come and go, reopens a sound device that went away, and prints what it does
 //! on stderr. `--log` writes one JSON line per message
 //! received: `{"t_recv_s", "t_applied_s", "status", "data1", "data2", "posture"}` (seconds on the
-//! engine's clock: when midir delivered it, and when the integrator first used it). `--record P`
+//! engine's clock: when midir delivered it, and when the integrator first used it), and one line
+//! per sound-device event, `{"event": "audio_lost" | "audio_back", "t_s", "song_s"}` (when, on
+//! the same clock, and where in the song). `--record P`
 //! writes the take as `P.mid` (the messages) and `P.dance.toml` (the postures triggered, as an
 //! editable timeline).
 
@@ -210,12 +212,19 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
             if lost_now && !audio_lost {
                 eprintln!("audio device lost: playing on silently, reconnecting when it is back");
                 audio_lost = true;
+                if let Some(log) = &mut log {
+                    let song_s = clock.read().position_s;
+                    writeln!(log, "{}", event_line("audio_lost", clock.now_s(), song_s))?;
+                }
             }
             if audio_lost && output::device_available() {
                 let position_s = clock.read().position_s;
                 let fresh = start(true)?;
                 if matches!(fresh.source(), ClockSource::Audio(_)) {
                     while let Ok(r) = engine.log().try_recv() {
+                        if let Some(log) = &mut log {
+                            writeln!(log, "{}", log_line(&r, &model.pool))?;
+                        }
                         records.push(r);
                     }
                     let old = std::mem::replace(&mut engine, fresh);
@@ -227,6 +236,10 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
                     engine.play();
                     audio_lost = false;
                     eprintln!("audio device back: reconnected at {position_s:.2} s");
+                    if let Some(log) = &mut log {
+                        let line = event_line("audio_back", clock.now_s(), position_s);
+                        writeln!(log, "{line}")?;
+                    }
                 } else {
                     fresh.stop();
                 }
@@ -312,6 +325,16 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// A sound-device event for the log: what, when on the engine's clock, where in the song.
+fn event_line(event: &str, t_s: f64, song_s: f64) -> String {
+    serde_json::json!({
+        "event": event,
+        "t_s": t_s,
+        "song_s": song_s,
+    })
+    .to_string()
 }
 
 fn log_line(r: &LogRecord, pool: &pirouette::pose::PosturePool) -> String {
