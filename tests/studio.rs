@@ -33,6 +33,10 @@ fn studio(dir: &Path) -> Harness<'static, StudioApp> {
             audio: AudioMode::Off,
             user_dir: Some(dir.join("user/postures")),
             midi: false,
+            midi_port: None,
+            live: false,
+            keymap: None,
+            soundfont: None,
             measure_s: None,
             started: None,
         },
@@ -307,6 +311,79 @@ fn the_computer_keyboard_plays_postures_while_dancing() {
     assert_eq!(seen.posture.as_deref(), Some(first.as_str()));
 }
 
+/// `pirouette live` without `--headless`: the studio with no song (the keys drive the dancer
+/// alone), the MIDI panel in front, and the `--keymap` file's bindings playing.
+#[test]
+fn live_mode_plays_the_given_key_map_without_a_song() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = pirouette::skeleton::builtin::load("human").unwrap();
+    let star = model
+        .pool
+        .postures()
+        .iter()
+        .position(|p| p.name == "star")
+        .expect("the human has a star");
+    let mut keymap = pirouette::midi::keymap::KeyMap::default_for(&model.pool);
+    keymap.bind(
+        60,
+        Some(pirouette::midi::keymap::KeyBinding {
+            posture: star,
+            extent: None,
+        }),
+    );
+    let app = StudioApp::new(
+        StudioOptions {
+            song: None,
+            model: Some("human".into()),
+            play: false,
+            audio: AudioMode::Off,
+            user_dir: Some(dir.path().join("user/postures")),
+            midi: false,
+            midi_port: None,
+            live: true,
+            keymap: Some(keymap),
+            soundfont: None,
+            measure_s: None,
+            started: None,
+        },
+        Settings::default(),
+        None,
+    )
+    .unwrap();
+    let mut harness = Harness::builder()
+        .with_size(Vec2::new(1280.0, 800.0))
+        .build_ui_state(|ui, app: &mut StudioApp| app.ui(ui), app);
+    harness.run_steps(2);
+    assert!(
+        harness.state().session.song.is_none(),
+        "no song: the keys alone"
+    );
+    assert_eq!(
+        harness.state().settings.right_tab,
+        pirouette::studio::app::RightTab::Midi
+    );
+    // Middle C (the computer keyboard's A) plays the star the key map gives it, not the pool's
+    // first posture.
+    harness.event(Event::Key {
+        key: egui::Key::A,
+        physical_key: None,
+        pressed: true,
+        repeat: false,
+        modifiers: Modifiers::NONE,
+    });
+    run_for(&mut harness, 0.3);
+    let seen = harness
+        .state()
+        .midi
+        .activity
+        .iter()
+        .find(|a| a.bytes == [0x90, 60, 100])
+        .expect("the engine received middle C")
+        .posture
+        .clone();
+    assert_eq!(seen.as_deref(), Some("star"));
+}
+
 #[test]
 fn half_tempo_plays_the_song_at_half_speed() {
     let dir = tempfile::tempdir().unwrap();
@@ -421,4 +498,49 @@ fn regenerating_keeps_your_keyframes_and_unsaved_edits_are_guarded() {
     let app = harness.state();
     assert_eq!(app.session.song.as_ref().unwrap().name(), "waltz_34");
     assert!(!recovery.exists(), "discarding removes the recovery copy");
+}
+
+/// Every character beyond ASCII in the studio's strings has a glyph in its fonts (egui shows a
+/// missing one as a box, and panics on it in debug builds).
+#[test]
+fn every_character_the_studio_writes_has_a_glyph() {
+    let sources = [
+        include_str!("../src/studio/app.rs"),
+        include_str!("../src/studio/panels.rs"),
+        include_str!("../src/studio/timeline_ui.rs"),
+        include_str!("../src/studio/mapping_ui.rs"),
+        include_str!("../src/studio/midi_ui.rs"),
+        include_str!("../src/studio/viewport.rs"),
+        include_str!("../src/studio/posing.rs"),
+        include_str!("../src/studio/session.rs"),
+    ];
+    let mut chars: Vec<char> = Vec::new();
+    for source in sources {
+        for line in source.lines() {
+            let code = line.trim_start();
+            if code.starts_with("//") {
+                continue;
+            }
+            // Inside string literals only.
+            for (i, part) in code.split('"').enumerate() {
+                if i % 2 == 1 {
+                    chars.extend(part.chars().filter(|c| !c.is_ascii()));
+                }
+            }
+        }
+    }
+    chars.sort_unstable();
+    chars.dedup();
+    assert!(chars.len() > 10, "the studio's strings: {chars:?}");
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = studio(dir.path());
+    harness.run_steps(1);
+    let missing: Vec<char> = harness.ctx.fonts_mut(|f| {
+        chars
+            .iter()
+            .copied()
+            .filter(|&c| !f.has_glyph(&egui::FontId::proportional(14.0), c))
+            .collect()
+    });
+    assert!(missing.is_empty(), "no glyph for {missing:?}");
 }

@@ -2,10 +2,12 @@
 //! [--seconds N] [--log FILE.jsonl] [--record PREFIX]`: plays postures from a MIDI keyboard, over
 //! a song's dance or alone, with the song (and the keys) heard through the synth.
 //!
-//! Touch this for the live command's options and outputs. It runs headless (the studio's MIDI
-//! panel is the windowed way): it connects to every MIDI input (or those matching `--port`), keeps
-//! connecting as ports come and go, reopens a sound device that went away, and prints what it does
-//! on stderr. `--log` writes one JSON line per message
+//! Touch this for the live command's options and outputs. Without `--headless` (or a headless
+//! option: `--seconds`, `--log`, `--record`) it opens the studio in live mode: the MIDI panel in
+//! front, the song playing (or the dancer alone), the key map and port filter given. Headless, it
+//! connects to every MIDI input (or those matching `--port`), keeps connecting as ports come and
+//! go, reopens a sound device that went away, and prints what it does on stderr. `--log` writes
+//! one JSON line per message
 //! received: `{"t_recv_s", "t_applied_s", "status", "data1", "data2", "posture"}` (seconds on the
 //! engine's clock: when midir delivered it, and when the integrator first used it), and one line
 //! per sound-device event, `{"event": "audio_lost" | "audio_back", "t_s", "song_s"}` (when, on
@@ -55,10 +57,12 @@ pub struct LiveArgs {
     /// A song to dance and play while the keys layer postures over it.
     #[arg(long, value_name = "SONG.mid")]
     pub song: Option<PathBuf>,
-    /// Run without a window (`live` always does; the studio's MIDI panel is the windowed way).
+    /// Run without a window (else the studio opens in live mode; `--seconds`, `--log` and
+    /// `--record` run headless too).
     #[arg(long)]
     pub headless: bool,
-    /// Stop after this many seconds (default: run until interrupted, or the song's end + 1 s).
+    /// Headless: stop after this many seconds (default: run until interrupted, or the song's
+    /// end + 1 s).
     #[arg(long, value_name = "N")]
     pub seconds: Option<f64>,
     /// Write one JSON line per received MIDI message here.
@@ -123,6 +127,27 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
             Sequence::empty(),
         ),
     };
+    if !(args.headless || args.seconds.is_some() || args.log.is_some() || args.record.is_some()) {
+        // Everything given has loaded: the studio takes it from here.
+        return pirouette::studio::run(pirouette::studio::StudioOptions {
+            song: args.song.clone(),
+            model: Some(args.model.clone()),
+            play: args.song.is_some(),
+            audio: if args.no_audio {
+                pirouette::studio::AudioMode::Off
+            } else {
+                pirouette::studio::AudioMode::Device
+            },
+            user_dir: args.user_dir.clone(),
+            midi: true,
+            midi_port: args.port.clone(),
+            live: true,
+            keymap: args.keymap.as_ref().map(|_| keymap.clone()),
+            soundfont: args.soundfont.clone(),
+            measure_s: None,
+            started: None,
+        });
+    }
     let sequence = Arc::new(sequence);
     let settings = PerformerSettings::default();
     let clock = Arc::new(PlaybackClock::new(FALLBACK_RATE_HZ));
@@ -191,9 +216,6 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
         )),
         None => None,
     };
-    if !args.headless {
-        eprintln!("(live runs headless; `pirouette studio` plays postures live in a window)");
-    }
     let until_s = args
         .seconds
         .or_else(|| args.song.as_ref().map(|_| sequence.end_s() + 1.0));

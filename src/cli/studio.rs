@@ -28,6 +28,10 @@ pub struct StudioArgs {
     /// Do not connect to MIDI inputs.
     #[arg(long)]
     pub no_midi: bool,
+    /// SoundFont for the song's sound (default: `$PIROUETTE_SOUNDFONT`, else the first in the
+    /// usual places).
+    #[arg(long, value_name = "SF2")]
+    pub soundfont: Option<PathBuf>,
     /// Folder of the user's posture pools.
     #[arg(long, value_name = "DIR")]
     pub user_dir: Option<PathBuf>,
@@ -43,6 +47,9 @@ pub fn run(args: &StudioArgs) -> anyhow::Result<()> {
         && !song.is_file()
     {
         anyhow::bail!("{}: no such MIDI file", song.display());
+    }
+    if let Some(sf) = &args.soundfont {
+        pirouette::audio::synth::load_soundfont(sf)?;
     }
     if let Some(s) = args.measure
         && !(s.is_finite() && s > 0.0)
@@ -60,6 +67,10 @@ pub fn run(args: &StudioArgs) -> anyhow::Result<()> {
         },
         user_dir: args.user_dir.clone(),
         midi: !args.no_midi,
+        midi_port: None,
+        live: false,
+        keymap: None,
+        soundfont: args.soundfont.clone(),
         measure_s: args.measure,
         started: None,
     })

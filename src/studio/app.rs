@@ -16,6 +16,7 @@ use super::posing::PoseEditor;
 use super::session::{AudioMode, AudioState, Session};
 use super::viewport::{Thumbnails, ViewEvent, ViewScene, Viewport};
 use super::{mapping_ui, panels, timeline_ui};
+use crate::midi::keymap::KeyMap;
 use crate::pose::Pose;
 
 /// Every keyboard shortcut, for the help window.
@@ -28,7 +29,7 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("Tab", "switch between dancing and posing"),
     ("F (pose mode, over a joint)", "fix / unfix the joint"),
     ("1 2 3 (pose mode)", "springs across 1, 2 or 3 bones"),
-    ("← →", "seek 5 s back / forward"),
+    ("Left / Right arrow", "seek 5 s back / forward"),
     (
         "L",
         "loop the bar range selected in the timeline (again: stop looping)",
@@ -160,6 +161,15 @@ pub struct StudioOptions {
     pub user_dir: Option<PathBuf>,
     /// Connect to MIDI inputs.
     pub midi: bool,
+    /// Only MIDI inputs whose name contains this (case-insensitive); `None`: every input.
+    pub midi_port: Option<String>,
+    /// Opened by `pirouette live`: the MIDI panel in front and playing at once; without a song
+    /// (none given) the keys drive the dancer alone.
+    pub live: bool,
+    /// The key map for the first model (a `--keymap` file), instead of the user's own.
+    pub keymap: Option<KeyMap>,
+    /// The SoundFont for the song's sound (default: the first found).
+    pub soundfont: Option<PathBuf>,
     /// Measure frame times for this many seconds (playing), print them and close.
     pub measure_s: Option<f64>,
     /// When the studio was asked for (the first frame is timed from here).
@@ -175,6 +185,10 @@ impl Default for StudioOptions {
             audio: AudioMode::Device,
             user_dir: None,
             midi: true,
+            midi_port: None,
+            live: false,
+            keymap: None,
+            soundfont: None,
             measure_s: None,
             started: None,
         }
@@ -326,26 +340,53 @@ impl StudioApp {
             .model
             .clone()
             .unwrap_or_else(|| settings.model.clone());
-        let song = options
-            .song
-            .clone()
-            .or_else(|| settings.song.clone().filter(|p| p.is_file()))
-            .unwrap_or_else(bundled_song);
+        // `live` without a song dances to the keys alone; otherwise the last song, else the groove.
+        let song = match (&options.song, options.live) {
+            (Some(song), _) => Some(song.clone()),
+            (None, true) => None,
+            (None, false) => Some(
+                settings
+                    .song
+                    .clone()
+                    .filter(|p| p.is_file())
+                    .unwrap_or_else(bundled_song),
+            ),
+        };
         let user_dir = options
             .user_dir
             .clone()
             .unwrap_or_else(crate::pose::user_pool::default_dir);
-        let mut session = match Session::new(&model, Some(&song), user_dir.clone(), options.audio) {
+        let mut session = match Session::new(
+            &model,
+            song.as_deref(),
+            user_dir.clone(),
+            options.audio,
+            options.soundfont.clone(),
+        ) {
             Ok(s) => s,
             // A remembered model or song that no longer loads: start on the defaults.
             Err(_) if options.model.is_none() && options.song.is_none() => {
                 settings = Settings::default();
-                Session::new("human", Some(&bundled_song()), user_dir, options.audio)?
+                Session::new(
+                    "human",
+                    Some(&bundled_song()),
+                    user_dir,
+                    options.audio,
+                    options.soundfont.clone(),
+                )?
             }
             Err(e) => return Err(e),
         };
         settings.model = session.model_source.clone();
-        settings.song = session.song.as_ref().map(|s| s.path.clone());
+        if !options.live || session.song.is_some() {
+            settings.song = session.song.as_ref().map(|s| s.path.clone());
+        }
+        if let Some(keymap) = options.keymap.clone() {
+            session.use_keymap(keymap);
+        }
+        if options.live {
+            settings.right_tab = RightTab::Midi;
+        }
         session.set_volume(settings.volume);
         let mut editor = PoseEditor::new(&session.model.skeleton);
         editor.hops = settings.hops;
@@ -354,7 +395,7 @@ impl StudioApp {
         viewport.render_scale = settings.render_scale.unwrap_or(1.0);
         viewport.camera.yaw_rad = settings.camera_yaw_rad;
         let n = session.model.skeleton.len();
-        let midi = MidiPanel::new(&session, options.midi);
+        let midi = MidiPanel::new(&session, options.midi, options.midi_port.as_deref());
         let mut app = Self {
             editor,
             mode: Mode::Dance,
@@ -391,7 +432,9 @@ impl StudioApp {
             settings,
             session,
         };
-        if options.play || options.measure_s.is_some() {
+        // Live: the clock runs from the start, with a song or without (the keys' dancer moves
+        // only while it does).
+        if options.play || options.measure_s.is_some() || options.live {
             app.session.set_playing(true);
         }
         Ok(app)

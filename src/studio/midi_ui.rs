@@ -55,14 +55,15 @@ pub struct MidiPanel {
 }
 
 impl MidiPanel {
-    /// Opens the MIDI system (if `enabled`) and connects to every input port.
-    pub fn new(session: &Session, enabled: bool) -> Self {
+    /// Opens the MIDI system (if `enabled`) and connects to every input port (or those whose
+    /// name contains `port_filter`).
+    pub fn new(session: &Session, enabled: bool, port_filter: Option<&str>) -> Self {
         let sender: Arc<Mutex<Option<CommandSender>>> = Arc::new(Mutex::new(None));
         let sink_sender = Arc::clone(&sender);
         let (inputs, unavailable) = if enabled {
             let origin = Instant::now();
             match LiveInputs::new(
-                None,
+                port_filter,
                 origin,
                 Arc::new(move |m| {
                     if let Ok(s) = sink_sender.lock()
@@ -177,7 +178,7 @@ pub fn panel(app: &mut StudioApp, ui: &mut egui::Ui) {
             for p in available {
                 let on = connected.contains(&p);
                 ui.label(
-                    RichText::new(format!("{} {p}", if on { "●" } else { "○" })).color(if on {
+                    RichText::new(format!("{} {p}", if on { "⏺" } else { "○" })).color(if on {
                         Color32::from_rgb(120, 220, 120)
                     } else {
                         Color32::GRAY
@@ -296,7 +297,7 @@ pub fn panel(app: &mut StudioApp, ui: &mut egui::Ui) {
         }
         Some(take) => {
             ui.label(
-                RichText::new(format!("● recording: {} messages", take.len()))
+                RichText::new(format!("⏺ recording: {} messages", take.len()))
                     .color(Color32::from_rgb(255, 90, 90)),
             );
             if ui.button("⏹ Stop and save").clicked() {
@@ -347,7 +348,7 @@ fn learn(app: &mut StudioApp, key: u8) {
     app.attempt(|app| {
         let path = app.session.bind_key(key, Some(index))?;
         app.notify(format!(
-            "{} → `{name}` (saved in {})",
+            "{} plays `{name}` (saved in {})",
             key_name(key),
             path.display()
         ));

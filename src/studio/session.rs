@@ -113,6 +113,8 @@ pub struct Session {
     pub user_dir: PathBuf,
     /// Sound on or off.
     pub audio_mode: AudioMode,
+    /// The SoundFont asked for (`--soundfont`), if any.
+    pub soundfont: Option<PathBuf>,
     /// Output gain, 0–2.
     pub volume: f32,
     /// Loop range, seconds.
@@ -162,12 +164,14 @@ pub fn timeline_path_for(song: &Path) -> PathBuf {
 }
 
 impl Session {
-    /// Opens `model_source` dancing `song` (none: posing only).
+    /// Opens `model_source` dancing `song` (none: posing only), the song's sound from
+    /// `soundfont` (none: the first found, see [`crate::audio::synth::find_soundfont`]).
     pub fn new(
         model_source: &str,
         song: Option<&Path>,
         user_dir: PathBuf,
         audio_mode: AudioMode,
+        soundfont: Option<PathBuf>,
     ) -> anyhow::Result<Session> {
         let model = Arc::new(load_model(model_source, &user_dir)?);
         let model_defaults = Arc::clone(&model);
@@ -182,6 +186,7 @@ impl Session {
             &keymap,
             song_sequence(song.as_ref(), 1.0),
             audio_mode,
+            soundfont.as_deref(),
         )?;
         Ok(Session {
             model_source: model_source.to_owned(),
@@ -198,6 +203,7 @@ impl Session {
             keymap,
             user_dir,
             audio_mode,
+            soundfont,
             volume: 1.0,
             loop_range: None,
             wind: Wind::default(),
@@ -381,6 +387,7 @@ impl Session {
             &self.keymap,
             song_sequence(self.song.as_ref(), self.tempo_scale),
             self.audio_mode,
+            self.soundfont.as_deref(),
         )?;
         let old = std::mem::replace(&mut self.engine, engine);
         old.stop();
@@ -746,6 +753,13 @@ impl Session {
         Ok(path)
     }
 
+    /// Plays the keys through `keymap` (a `--keymap` file) from now on, without saving it.
+    pub fn use_keymap(&mut self, keymap: KeyMap) {
+        self.keymap = keymap;
+        self.engine
+            .send(Command::KeyMap(Box::new(self.keymap.clone())));
+    }
+
     /// Where this model's key map is saved.
     pub fn keymap_path(&self) -> PathBuf {
         self.user_dir
@@ -866,13 +880,14 @@ fn start_engine(
     keymap: &KeyMap,
     sequence: Arc<Sequence>,
     audio_mode: AudioMode,
+    soundfont: Option<&Path>,
 ) -> anyhow::Result<(Engine, AudioState)> {
     let performer = Box::new(Performer::new(model, timeline, settings)?);
     let core = EngineCore::new(Arc::clone(model), performer, keymap.clone());
     let clock = Arc::new(PlaybackClock::new(FALLBACK_RATE_HZ));
     let (audio, state) = match audio_mode {
         AudioMode::Off => (None, AudioState::Wall("sound off".into())),
-        AudioMode::Device => match output::open_default(Arc::clone(&sequence), None, &clock) {
+        AudioMode::Device => match output::open_default(Arc::clone(&sequence), soundfont, &clock) {
             Ok((out, tx, synth)) => {
                 let state = AudioState::Device(format!(
                     "{} at {} Hz, {synth}",

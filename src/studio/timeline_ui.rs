@@ -101,15 +101,23 @@ pub fn transport(app: &mut StudioApp, ui: &mut egui::Ui) {
         {
             app.session.set_playing(!playing);
         }
-        ui.label(RichText::new(format!("{} / {}", fmt_time(position), fmt_time(end))).monospace());
-        let mut seek = position as f32;
-        let slider = ui.add(
-            egui::Slider::new(&mut seek, 0.0..=end.max(0.1) as f32)
-                .show_value(false)
-                .trailing_fill(true),
-        );
-        if slider.changed() {
-            app.session.seek(f64::from(seek));
+        if app.session.song.is_some() {
+            ui.label(
+                RichText::new(format!("{} / {}", fmt_time(position), fmt_time(end))).monospace(),
+            );
+            let mut seek = position as f32;
+            let slider = ui.add(
+                egui::Slider::new(&mut seek, 0.0..=end.max(0.1) as f32)
+                    .show_value(false)
+                    .trailing_fill(true),
+            );
+            if slider.changed() {
+                app.session.seek(f64::from(seek));
+            }
+        } else {
+            // No song to seek in: the time the keys have been dancing.
+            ui.label(RichText::new(fmt_time(position)).monospace())
+                .on_hover_text("no song: the dancer follows the keys");
         }
         if let Some(song) = &app.session.song {
             let score = &song.score;
@@ -299,7 +307,7 @@ pub fn timeline(app: &mut StudioApp, ui: &mut egui::Ui) {
         painter.text(
             rect.center(),
             Align2::CENTER_CENTER,
-            "Open a MIDI file (File → Open, or drop one on the window)",
+            "No song: the keys play postures. Open a MIDI file (File menu, or drop one here)",
             FontId::proportional(14.0),
             Color32::GRAY,
         );
