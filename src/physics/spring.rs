@@ -11,7 +11,10 @@
 //! `d_max` this frame is not forced: the dragged joint stops on the line towards it, as far as the
 //! body can follow.
 //!
-//! With limits on, each round ends by projecting every joint onto its range: a violating joint's
+//! With limits on, rounds end by projecting every joint onto its range: the first round of a
+//! frame, every round after a projection that turned some joint by more than
+//! [`LIMIT_TOLERANCE_RAD`], and the frame's last round (rounds in between, when the body is within
+//! its ranges, skip the projection and the positions→rotations reading it needs). A violating joint's
 //! subtree turns back about the joint, except that a subtree holding a pin turns only about the
 //! line to that pin (so the chain from a fixed joint to a dragged one is held too, without tearing
 //! it from its pins). Positions become rotations by swinging each bone onto its new direction and
@@ -401,25 +404,51 @@ impl SpringModel {
 
     /// Places pins at `fraction` of the way to their targets and relaxes: one round, then more
     /// while a spring is stretched over `goal` (`d_max`, or half of it when a frame over-reached,
-    /// so the body regains room to follow), at most `N` more. Returns the rounds run.
+    /// so the body regains room to follow), at most `N` more. With limits on, a round projects
+    /// them when it is the frame's first or the last projection turned a joint by more than
+    /// [`LIMIT_TOLERANCE_RAD`], and the frame ends projected (relaxing on if that projection turned
+    /// a joint so far and stretched a spring over `goal`). Returns the rounds run.
     fn relax_toward(&mut self, skeleton: &Skeleton, fraction: f32, goal: f32) -> u32 {
         self.predict(fraction);
         for &(joint, from, to) in &self.pin_targets {
             self.positions[joint.index()] = from.lerp(to, fraction);
         }
+        let limits = self.settings.limits;
         let mut rounds = 0;
+        // Whether the next round must project: the last projection turned a joint by more than
+        // the tolerance (the first round of a frame always projects).
+        let mut must_project = limits;
         loop {
             self.round();
-            if self.settings.limits {
-                self.project_limits(skeleton);
-            }
             rounds += 1;
-            // Measured after the round: the stretch seen while sweeping lags the moves it made.
-            let worst = self.max_elongation();
-            if worst <= goal || rounds > self.settings.elongation_rounds {
-                return rounds;
+            let projected = must_project;
+            if projected {
+                must_project = self.project_limits(skeleton) > LIMIT_TOLERANCE_RAD;
             }
+            // Measured after the round: the stretch seen while sweeping lags the moves it made.
+            let last = rounds > self.settings.elongation_rounds;
+            if !last && self.stretched_beyond(goal) {
+                continue;
+            }
+            if limits && !projected && self.project_limits(skeleton) > LIMIT_TOLERANCE_RAD {
+                // The frame would end with a joint turned back this far: relax across it again.
+                must_project = true;
+                if !last && self.stretched_beyond(goal) {
+                    continue;
+                }
+            }
+            return rounds;
         }
+    }
+
+    /// Whether any spring is longer than `(1 + stretch) · rest` (or NaN long): the relaxation's
+    /// stop test, `max_elongation() > stretch` without a square root, stopping at the first.
+    fn stretched_beyond(&self, stretch: f32) -> bool {
+        let scale_sq = (1.0 + stretch) * (1.0 + stretch);
+        self.springs.iter().any(|s| {
+            let len_sq = self.positions[s.a.index()].distance_squared(self.positions[s.b.index()]);
+            len_sq > scale_sq * s.rest_m * s.rest_m || len_sq.is_nan()
+        })
     }
 
     /// The first guess before relaxing: when nothing is fixed and every dragged joint moves by the
@@ -512,9 +541,10 @@ impl SpringModel {
     /// (and every distance inside the subtree): on the chain from a fixed joint to a dragged one
     /// this is the swivel the springs leave free (an elbow about the shoulder–hand line, the chest
     /// about the line to the hand), the very motion that drifts over a long drag. A subtree with
-    /// two or more pins is left alone.
-    fn project_limits(&mut self, skeleton: &Skeleton) {
+    /// two or more pins is left alone. Returns the largest turn given to one joint, radians.
+    fn project_limits(&mut self, skeleton: &Skeleton) -> f32 {
         self.solve_rotations(skeleton);
+        let mut largest_rad = 0.0f32;
         for id in skeleton.ids() {
             let i = id.index();
             let Some(test) = &self.limit_tests[i] else {
@@ -549,11 +579,13 @@ impl SpringModel {
             }
             // A bounded turn per round: a big correction at once would stretch the springs past
             // what the next round can undo; over rounds and frames the joint comes into range.
-            let correction =
-                Quat::from_scaled_axis(turn.clamp_length_max(MAX_LIMIT_CORRECTION_RAD));
+            let turn = turn.clamp_length_max(MAX_LIMIT_CORRECTION_RAD);
+            largest_rad = largest_rad.max(turn.length());
+            let correction = Quat::from_scaled_axis(turn);
             self.turn_subtree(skeleton, id, correction);
             self.local[i] = (parent_world.inverse() * self.world[i]).normalize();
         }
+        largest_rad
     }
 
     /// Turns the subtree of `id` by the world rotation `correction` about the joint: its free
