@@ -285,10 +285,9 @@ impl SpringModel {
         }
         let d_max = self.settings.max_elongation;
         let mut rounds = self.relax_toward(skeleton, 1.0, RELAX_GOAL * d_max);
-        if self.settings.reach_limit
-            && !self.pin_targets.is_empty()
-            && self.max_elongation() > d_max
-        {
+        // Measured once for both the over-reach test and the report, where nothing moves between.
+        let mut elongation = self.max_elongation();
+        if self.settings.reach_limit && !self.pin_targets.is_empty() && elongation > d_max {
             // The body cannot follow this far this frame: try shorter steps along the same line,
             // then a step back, then holding the pins where they are. A frame never ends more
             // stretched than it began (above `d_max`): of the candidates, the first within
@@ -296,7 +295,7 @@ impl SpringModel {
             // out-of-reach target stops the joint instead of tearing the body.
             let before = max_elongation(&self.springs, &self.saved);
             let bound = d_max.max(before);
-            let mut best_elongation = self.max_elongation();
+            let mut best_elongation = elongation;
             let mut best_reached = 1.0f32;
             self.best.copy_from_slice(&self.positions);
             let mut accepted = best_elongation <= bound;
@@ -339,6 +338,7 @@ impl SpringModel {
                 }
             }
             reached *= best_reached;
+            elongation = self.max_elongation();
         }
         let max_move_m = self
             .positions
@@ -349,7 +349,7 @@ impl SpringModel {
         DragReport {
             rounds,
             reached_fraction: reached,
-            max_elongation: self.max_elongation(),
+            max_elongation: elongation,
             max_move_m,
         }
     }
@@ -473,10 +473,9 @@ impl SpringModel {
         }
     }
 
-    /// One round over every spring; returns the largest relative elongation seen before moving.
-    fn round(&mut self) -> f32 {
+    /// One round over every spring.
+    fn round(&mut self) {
         let h = self.settings.step;
-        let mut worst = 0.0f32;
         match self.settings.solver {
             SpringSolver::GaussSeidel => {
                 for s in &self.springs {
@@ -491,7 +490,6 @@ impl SpringModel {
                         continue;
                     }
                     let ext = len - s.rest_m;
-                    worst = worst.max(ext / s.rest_m);
                     let dx = d * (ext / len);
                     match (free_a, free_b) {
                         (true, true) => {
@@ -514,7 +512,6 @@ impl SpringModel {
                         continue;
                     }
                     let ext = len - s.rest_m;
-                    worst = worst.max(ext / s.rest_m);
                     let dx = d * (ext / len);
                     self.sums[a] += h * dx;
                     self.sums[b] -= h * dx;
@@ -532,7 +529,6 @@ impl SpringModel {
                 }
             }
         }
-        worst
     }
 
     /// Projects every joint's local rotation (read off the positions) onto its limit, turning the
