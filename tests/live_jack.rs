@@ -268,3 +268,167 @@ fn the_sound_server_dies_and_comes_back_while_the_dance_plays_on() {
     assert!(back["t_s"].as_f64().unwrap() - lost["t_s"].as_f64().unwrap() >= 1.5);
     assert!(back["song_s"].as_f64().unwrap() > song_lost + 1.5, "{back}");
 }
+
+/// `--midi-out`: the song goes out to an external synth's input (here a virtual JACK MIDI port
+/// this test opens) in order and in time with the song, and all notes off at the end.
+#[test]
+fn the_song_goes_out_to_an_external_synth_in_time() {
+    use midir::os::unix::VirtualInput;
+    use std::sync::{Arc, Mutex};
+    assert!(
+        jack_running(),
+        "no JACK server: start `jackd --no-realtime -d dummy -r 48000 -p 256 &` first (CI does)"
+    );
+    /// Messages as received: midir's stamp (µs) and the bytes.
+    type Received = Arc<Mutex<Vec<(u64, [u8; 3])>>>;
+    let received: Received = Arc::default();
+    let sink = Arc::clone(&received);
+    let input = midir::MidiInput::new("synthtest").unwrap();
+    let _port = input
+        .create_virtual(
+            "synth-in",
+            move |stamp_us, bytes, _| {
+                if let [a, b, c] = *bytes {
+                    sink.lock().unwrap().push((stamp_us, [a, b, c]));
+                }
+            },
+            (),
+        )
+        .unwrap();
+    let song = concat!(env!("CARGO_MANIFEST_DIR"), "/songs/groove_44.mid");
+    let out = Command::new(env!("CARGO_BIN_EXE_pirouette"))
+        // On the monotonic clock: the JACK audio clock stalls through the xruns the dummy
+        // driver has while clients start, which the test's wall-clock stamps would count.
+        .args([
+            "live",
+            "--headless",
+            "--song",
+            song,
+            "--seconds",
+            "3",
+            "--no-audio",
+        ])
+        .args(["--midi-out", "synth-in"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "live failed\n{stderr}");
+    assert!(stderr.contains("MIDI out: synthtest:synth-in"), "{stderr}");
+    std::thread::sleep(Duration::from_millis(100));
+    let got = received.lock().unwrap().clone();
+
+    // What the song says for its first 2.8 s.
+    let bytes = std::fs::read(song).unwrap();
+    let score = pirouette::midi::parse_score(&bytes, std::path::Path::new(song)).unwrap();
+    let sequence = pirouette::audio::sequence::Sequence::from_midi(&bytes, &score);
+    let is_on = |b: &[u8; 3]| b[0] & 0xF0 == 0x90 && b[2] > 0;
+    let expected: Vec<(f64, [u8; 3])> = sequence
+        .messages()
+        .iter()
+        .map(|m| (m.time_s, [m.status, m.data1, m.data2]))
+        .filter(|(t, b)| is_on(b) && *t < 2.8)
+        .collect();
+    let ons: Vec<(u64, [u8; 3])> = got.iter().copied().filter(|(_, b)| is_on(b)).collect();
+    assert!(expected.len() > 20, "{} notes", expected.len());
+    assert!(
+        ons.len() >= expected.len(),
+        "{} of {} notes",
+        ons.len(),
+        expected.len()
+    );
+    for (i, ((_, want), (_, seen))) in expected.iter().zip(&ons).enumerate() {
+        assert_eq!(want, seen, "note {i}");
+    }
+    // In time: each note as far after the first as the song has it, within a JACK period (5.3 ms)
+    // and the sender's 1 ms poll, give or take the scheduler.
+    let errors_ms: Vec<f64> = expected
+        .iter()
+        .zip(&ons)
+        .map(|((t, _), (us, _))| ((*us - ons[0].0) as f64 * 1e-6 - (t - expected[0].0)) * 1e3)
+        .collect();
+    let worst = errors_ms.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+    assert!(worst <= 8.0, "timing errors (ms): {errors_ms:?}");
+    // The end: all notes off on every channel.
+    for channel in 0..16u8 {
+        assert!(
+            got.iter().any(|(_, b)| *b == [0xB0 | channel, 123, 0]),
+            "no all-notes-off on channel {channel}"
+        );
+    }
+    eprintln!(
+        "{} notes out, timing error max {worst:.2} ms",
+        ons.len().min(expected.len())
+    );
+}
+
+/// The studio's MIDI out (the MIDI panel's output picker): the session sends the song to the
+/// external synth, mutes the internal one, keeps sending after the engine restarts (a new dance
+/// or model), and stops when set back to the internal synth.
+#[test]
+fn the_studio_sends_the_song_to_an_external_synth() {
+    use midir::os::unix::VirtualInput;
+    use pirouette::studio::{AudioMode, Session};
+    use std::sync::{Arc, Mutex};
+    assert!(jack_running(), "no JACK server (CI starts one)");
+    let received: Arc<Mutex<Vec<[u8; 3]>>> = Arc::default();
+    let sink = Arc::clone(&received);
+    let input = midir::MidiInput::new("studiosynth").unwrap();
+    let _port = input
+        .create_virtual(
+            "studio-synth-in",
+            move |_, bytes, _| {
+                if let [a, b, c] = *bytes {
+                    sink.lock().unwrap().push([a, b, c]);
+                }
+            },
+            (),
+        )
+        .unwrap();
+    let dir = std::env::temp_dir().join(format!("pirouette-studio-out-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let song = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/songs/groove_44.mid"));
+    std::fs::copy(song, dir.join("groove_44.mid")).unwrap();
+    let mut session = Session::new(
+        "human",
+        Some(&dir.join("groove_44.mid")),
+        dir.join("postures"),
+        AudioMode::Off,
+        None,
+    )
+    .unwrap();
+    let ons = |r: &Arc<Mutex<Vec<[u8; 3]>>>| {
+        r.lock()
+            .unwrap()
+            .iter()
+            .filter(|b| b[0] & 0xF0 == 0x90 && b[2] > 0)
+            .count()
+    };
+    session.set_midi_out(Some("studio-synth-in")).unwrap();
+    assert_eq!(
+        session.midi_out.as_deref(),
+        Some("studiosynth:studio-synth-in")
+    );
+    assert_eq!(session.volume, 0.0, "the internal synth is muted");
+    session.set_playing(true);
+    std::thread::sleep(Duration::from_millis(1200));
+    let first = ons(&received);
+    assert!(first > 5, "{first} notes in 1.2 s");
+    // A restart (what a new model or dance does) keeps the external synth.
+    session.restart_engine().unwrap();
+    std::thread::sleep(Duration::from_millis(1000));
+    let second = ons(&received);
+    assert!(second > first + 5, "{first} then {second} notes");
+    // Back to the internal synth: nothing more goes out, the sound is back.
+    session.set_midi_out(None).unwrap();
+    assert_eq!(session.volume, 1.0);
+    std::thread::sleep(Duration::from_millis(100));
+    let stopped = ons(&received);
+    std::thread::sleep(Duration::from_millis(800));
+    assert_eq!(
+        ons(&received),
+        stopped,
+        "notes after the MIDI out was turned off"
+    );
+    session.set_playing(false);
+    let _ = std::fs::remove_dir_all(&dir);
+}

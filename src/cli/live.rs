@@ -31,10 +31,11 @@ use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::schedule::plan;
 use pirouette::choreo::take;
 use pirouette::choreo::timeline::Timeline;
-use pirouette::engine::{ClockSource, Engine, EngineCore, EngineSetup, LogRecord};
+use pirouette::engine::{ClockSource, Command, Engine, EngineCore, EngineSetup, LogRecord};
 use pirouette::midi;
 use pirouette::midi::keymap::{self, KeyMap};
 use pirouette::midi::live::LiveInputs;
+use pirouette::midi::out::MidiOut;
 
 use super::models::ModelArg;
 
@@ -77,6 +78,10 @@ pub struct LiveArgs {
     /// No sound: the engine runs on the monotonic clock.
     #[arg(long)]
     pub no_audio: bool,
+    /// Send the song and the keys to the first MIDI output port whose name contains this (an
+    /// external synth), muting the internal one.
+    #[arg(long, value_name = "SUBSTRING")]
+    pub midi_out: Option<String>,
 }
 
 /// Sample rate used when there is no device to ask, Hz.
@@ -128,6 +133,10 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
         ),
     };
     if !(args.headless || args.seconds.is_some() || args.log.is_some() || args.record.is_some()) {
+        if let Some(wanted) = &args.midi_out {
+            // Said here, before a window opens, if the port is not there.
+            drop(MidiOut::connect(wanted)?);
+        }
         // Everything given has loaded: the studio takes it from here.
         return pirouette::studio::run(pirouette::studio::StudioOptions {
             song: args.song.clone(),
@@ -144,6 +153,7 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
             live: true,
             keymap: args.keymap.as_ref().map(|_| keymap.clone()),
             soundfont: args.soundfont.clone(),
+            midi_out: args.midi_out.clone(),
             measure_s: None,
             started: None,
         });
@@ -187,6 +197,20 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
         .context("cannot start the engine thread")?;
         if let ClockSource::Audio(out) = engine.source() {
             eprintln!("audio: {} at {} Hz", out.description, out.sample_rate_hz);
+        }
+        let mut engine = engine;
+        if let Some(wanted) = &args.midi_out {
+            let out = MidiOut::connect(wanted)?;
+            if !quiet {
+                eprintln!(
+                    "MIDI out: {} (the song and the keys; the internal synth is muted)",
+                    out.port()
+                );
+            }
+            engine
+                .attach_midi_out(out)
+                .context("cannot start the MIDI-out thread")?;
+            engine.send(Command::Volume(0.0));
         }
         Ok(engine)
     };

@@ -28,6 +28,10 @@ pub struct StudioArgs {
     /// Do not connect to MIDI inputs.
     #[arg(long)]
     pub no_midi: bool,
+    /// Send the song and the keys to the first MIDI output port whose name contains this (an
+    /// external synth), muting the internal one; the MIDI panel changes it.
+    #[arg(long, value_name = "SUBSTRING")]
+    pub midi_out: Option<String>,
     /// SoundFont for the song's sound (default: `$PIROUETTE_SOUNDFONT`, else the first in the
     /// usual places).
     #[arg(long, value_name = "SF2")]
@@ -51,6 +55,10 @@ pub fn run(args: &StudioArgs) -> anyhow::Result<()> {
     if let Some(sf) = &args.soundfont {
         pirouette::audio::synth::load_soundfont(sf)?;
     }
+    if let Some(wanted) = &args.midi_out {
+        // Said here, before a window opens, if the port is not there.
+        drop(pirouette::midi::out::MidiOut::connect(wanted)?);
+    }
     if let Some(s) = args.measure
         && !(s.is_finite() && s > 0.0)
     {
@@ -71,6 +79,7 @@ pub fn run(args: &StudioArgs) -> anyhow::Result<()> {
         live: false,
         keymap: None,
         soundfont: args.soundfont.clone(),
+        midi_out: args.midi_out.clone(),
         measure_s: args.measure,
         started: None,
     })

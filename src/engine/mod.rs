@@ -40,6 +40,7 @@ use crate::audio::sequence::Sequence;
 use crate::choreo::perform::Performer;
 use crate::midi::keymap::KeyMap;
 use crate::midi::live::LiveMessage;
+use crate::midi::out::{MidiFollower, MidiOut};
 use crate::physics::wind::Wind;
 use crate::pose::Pose;
 
@@ -56,6 +57,8 @@ pub const COMMAND_CAPACITY: usize = 4096;
 pub const LOG_CAPACITY: usize = 8192;
 /// Seconds between the service thread's seek checkpoints.
 pub const CHECKPOINT_INTERVAL_S: f64 = 2.0;
+/// How often the MIDI-out thread looks at the clock (a message goes out at most this late).
+pub const MIDI_OUT_PERIOD: Duration = Duration::from_millis(1);
 
 /// What the engine thread can be told.
 #[derive(Debug)]
@@ -237,6 +240,9 @@ pub struct Engine {
     source: ClockSource,
     audio_commands: Option<Sender<AudioCommand>>,
     song_end_s: f64,
+    sequence: Arc<Sequence>,
+    /// The MIDI-out thread's live-key channel and stop flag, once attached.
+    midi_out: Option<(Sender<[u8; 3]>, Arc<AtomicBool>)>,
 }
 
 impl std::fmt::Debug for Engine {
@@ -254,6 +260,7 @@ pub struct CommandSender {
     thread: Thread,
     stats: Arc<EngineStats>,
     audio: Option<Sender<AudioCommand>>,
+    midi_out: Option<Sender<[u8; 3]>>,
 }
 
 impl CommandSender {
@@ -265,10 +272,15 @@ impl CommandSender {
         self.thread.unpark();
     }
 
-    /// A live message: to the engine, and to the synth so the key is heard.
+    /// A live message: to the engine, and to the synth (and the MIDI out) so the key is heard.
     pub fn live(&self, message: LiveMessage) {
         if let Some(audio) = &self.audio {
             let _ = audio.try_send(AudioCommand::Live(message.bytes));
+        }
+        if let Some(out) = &self.midi_out
+            && (0x80..0xF0).contains(&message.bytes[0])
+        {
+            let _ = out.try_send(message.bytes);
         }
         self.send(Command::Midi(message));
     }
@@ -336,6 +348,7 @@ impl Engine {
             thread: rt_thread.clone(),
             stats: Arc::clone(&stats),
             audio: None,
+            midi_out: None,
         };
         let service_clock = Arc::clone(&clock);
         let service_handle = thread::Builder::new()
@@ -353,7 +366,52 @@ impl Engine {
             source,
             audio_commands,
             song_end_s,
+            sequence: setup.sequence,
+            midi_out: None,
         })
+    }
+
+    /// Stops sending to the MIDI out (after all notes off), if there is one.
+    pub fn detach_midi_out(&mut self) {
+        if let Some((_, stop)) = self.midi_out.take() {
+            stop.store(true, Ordering::Relaxed);
+        }
+    }
+
+    /// Sends the song to `out` in step with the clock (see [`MidiFollower`]), and the keys played
+    /// live through senders taken from now on, from a thread of its own until the engine stops.
+    pub fn attach_midi_out(&mut self, mut out: MidiOut) -> std::io::Result<()> {
+        let (keys, keys_rx) = bounded::<[u8; 3]>(COMMAND_CAPACITY);
+        let stop = Arc::new(AtomicBool::new(false));
+        let (clock, sequence, stop2) = (
+            Arc::clone(&self.clock),
+            Arc::clone(&self.sequence),
+            Arc::clone(&stop),
+        );
+        let handle = thread::Builder::new()
+            .name("pirouette-midi-out".into())
+            .spawn(move || {
+                let mut follower = MidiFollower::new(sequence);
+                while !stop2.load(Ordering::Relaxed) {
+                    while let Ok(bytes) = keys_rx.try_recv() {
+                        out.send(&bytes);
+                    }
+                    follower.follow(clock.read(), &mut |b: &[u8]| out.send(b));
+                    thread::sleep(MIDI_OUT_PERIOD);
+                }
+                out.all_notes_off();
+                // Give the last messages time to leave: a JACK client sends in its next cycle.
+                thread::sleep(Duration::from_millis(30));
+                if crate::audio::output::device_lost_once() {
+                    // See `AudioOutput`: a JACK client cannot be closed after its server died.
+                    std::mem::forget(out);
+                }
+            })?;
+        if let Some((_, old)) = self.midi_out.replace((keys, stop)) {
+            old.store(true, Ordering::Relaxed);
+        }
+        self.threads.push(handle);
+        Ok(())
     }
 
     /// A sender for other threads (MIDI callbacks).
@@ -363,6 +421,7 @@ impl Engine {
             thread: self.rt_thread.clone(),
             stats: Arc::clone(&self.stats),
             audio: self.audio_commands.clone(),
+            midi_out: self.midi_out.as_ref().map(|(keys, _)| keys.clone()),
         }
     }
 
@@ -447,6 +506,9 @@ impl Engine {
         }
         let _ = self.commands.try_send(Command::Shutdown);
         let _ = self.service.try_send(ServiceRequest::Shutdown);
+        if let Some((_, stop)) = &self.midi_out {
+            stop.store(true, Ordering::Relaxed);
+        }
         self.rt_thread.unpark();
         for t in self.threads.drain(..) {
             let _ = t.join();

@@ -20,6 +20,7 @@
 mod file;
 pub mod keymap;
 pub mod live;
+pub mod out;
 pub mod tempo;
 #[cfg(test)]
 mod tests;

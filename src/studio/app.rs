@@ -170,6 +170,8 @@ pub struct StudioOptions {
     pub keymap: Option<KeyMap>,
     /// The SoundFont for the song's sound (default: the first found).
     pub soundfont: Option<PathBuf>,
+    /// Send the song and the keys to the first MIDI output port whose name contains this.
+    pub midi_out: Option<String>,
     /// Measure frame times for this many seconds (playing), print them and close.
     pub measure_s: Option<f64>,
     /// When the studio was asked for (the first frame is timed from here).
@@ -189,6 +191,7 @@ impl Default for StudioOptions {
             live: false,
             keymap: None,
             soundfont: None,
+            midi_out: None,
             measure_s: None,
             started: None,
         }
@@ -384,10 +387,15 @@ impl StudioApp {
         if let Some(keymap) = options.keymap.clone() {
             session.use_keymap(keymap);
         }
+
         if options.live {
             settings.right_tab = RightTab::Midi;
         }
         session.set_volume(settings.volume);
+        if let Some(port) = &options.midi_out {
+            // Mutes the internal synth for this run (the remembered volume stays).
+            session.set_midi_out(Some(port))?;
+        }
         let mut editor = PoseEditor::new(&session.model.skeleton);
         editor.hops = settings.hops;
         let mut viewport = Viewport::default();

@@ -18,6 +18,7 @@ use super::session::Session;
 use crate::engine::{CommandSender, LogRecord};
 use crate::midi::keymap::key_name;
 use crate::midi::live::LiveInputs;
+use crate::midi::out::OutputPorts;
 
 /// Messages kept in the activity monitor.
 pub const ACTIVITY_LEN: usize = 64;
@@ -38,6 +39,10 @@ pub struct Activity {
 /// The panel's state and the live inputs.
 pub struct MidiPanel {
     inputs: Option<LiveInputs>,
+    /// Lists the output ports (external synths), when MIDI is on.
+    output_ports: Option<OutputPorts>,
+    /// The output ports last listed.
+    pub outputs: Vec<String>,
     /// Why there are no inputs, if so.
     pub unavailable: Option<String>,
     sender: Arc<Mutex<Option<CommandSender>>>,
@@ -83,7 +88,17 @@ impl MidiPanel {
             .user_dir
             .parent()
             .map_or_else(|| PathBuf::from("takes"), |d| d.join("takes"));
+        let output_ports = if enabled {
+            OutputPorts::new().ok()
+        } else {
+            None
+        };
         Self {
+            outputs: output_ports
+                .as_ref()
+                .map(OutputPorts::names)
+                .unwrap_or_default(),
+            output_ports,
             inputs,
             unavailable,
             sender,
@@ -117,6 +132,9 @@ impl MidiPanel {
             if let Some(inputs) = &mut self.inputs {
                 inputs.poll();
             }
+            if let Some(ports) = &self.output_ports {
+                self.outputs = ports.names();
+            }
         }
         let pool = session.model.pool.clone();
         let records: Vec<LogRecord> = session.engine().log().try_iter().collect();
@@ -140,6 +158,49 @@ impl MidiPanel {
                 at: Instant::now(),
             });
         }
+    }
+}
+
+/// Where the song sounds: the internal synth, or an external one on a MIDI output port.
+fn output_picker(app: &mut StudioApp, ui: &mut egui::Ui) {
+    const INTERNAL: &str = "internal synth";
+    let current = app.session.midi_out.clone();
+    let mut choice: Option<Option<String>> = None;
+    egui::ComboBox::from_id_salt("midi out")
+        .selected_text(current.clone().unwrap_or_else(|| INTERNAL.into()))
+        .width(ui.available_width() - 8.0)
+        .show_ui(ui, |ui| {
+            if ui.selectable_label(current.is_none(), INTERNAL).clicked() {
+                choice = Some(None);
+            }
+            for port in &app.midi.outputs {
+                if ui
+                    .selectable_label(current.as_deref() == Some(port.as_str()), port)
+                    .clicked()
+                {
+                    choice = Some(Some(port.clone()));
+                }
+            }
+        });
+    ui.label(
+        RichText::new(if current.is_some() {
+            "the song and the keys go to this MIDI port; the internal synth is muted"
+        } else if app.midi.outputs.is_empty() {
+            "no MIDI output ports: an external synth's input shows up here"
+        } else {
+            "or send the song and the keys to an external synth"
+        })
+        .small(),
+    );
+    if let Some(choice) = choice {
+        app.attempt(|app| {
+            app.session.set_midi_out(choice.as_deref())?;
+            app.notify(match &app.session.midi_out {
+                Some(port) => format!("the song goes to {port}"),
+                None => "the song sounds on the internal synth".into(),
+            });
+            Ok(())
+        });
     }
 }
 
@@ -203,6 +264,10 @@ pub fn panel(app: &mut StudioApp, ui: &mut egui::Ui) {
         &mut app.settings.keyboard_always,
         "computer keyboard plays even with a device",
     );
+
+    ui.separator();
+    ui.label(RichText::new("Output").strong());
+    output_picker(app, ui);
 
     ui.separator();
     ui.label(RichText::new("Activity").strong());

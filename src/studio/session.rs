@@ -115,6 +115,8 @@ pub struct Session {
     pub audio_mode: AudioMode,
     /// The SoundFont asked for (`--soundfont`), if any.
     pub soundfont: Option<PathBuf>,
+    /// The MIDI output port the song and the keys go to (an external synth), if any.
+    pub midi_out: Option<String>,
     /// Output gain, 0–2.
     pub volume: f32,
     /// Loop range, seconds.
@@ -204,6 +206,7 @@ impl Session {
             user_dir,
             audio_mode,
             soundfont,
+            midi_out: None,
             volume: 1.0,
             loop_range: None,
             wind: Wind::default(),
@@ -406,6 +409,14 @@ impl Session {
         }
         if self.playing {
             self.engine.send(Command::SetPlaying(true));
+        }
+        // The external synth follows the new engine (the port it was on, if it is still there).
+        if let Some(port) = self.midi_out.clone()
+            && let Ok(out) = crate::midi::out::MidiOut::connect(&port)
+        {
+            self.engine
+                .attach_midi_out(out)
+                .context("cannot start the MIDI-out thread")?;
         }
         Ok(())
     }
@@ -766,6 +777,28 @@ impl Session {
             .parent()
             .map_or_else(|| PathBuf::from("keymaps"), |d| d.join("keymaps"))
             .join(format!("{}.toml", self.model.skeleton.name()))
+    }
+
+    /// Sends the song and the keys to the first MIDI output port whose name contains `wanted`
+    /// (an external synth), muting the internal synth; `None` stops and unmutes it.
+    pub fn set_midi_out(&mut self, wanted: Option<&str>) -> anyhow::Result<()> {
+        match wanted {
+            Some(wanted) => {
+                let out = crate::midi::out::MidiOut::connect(wanted)?;
+                self.midi_out = Some(out.port().to_owned());
+                self.engine
+                    .attach_midi_out(out)
+                    .context("cannot start the MIDI-out thread")?;
+                self.set_volume(0.0);
+            }
+            None => {
+                self.engine.detach_midi_out();
+                if self.midi_out.take().is_some() && self.volume == 0.0 {
+                    self.set_volume(1.0);
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Sends a live MIDI message (from an input port or the computer keyboard).
