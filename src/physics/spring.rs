@@ -150,6 +150,9 @@ pub struct SpringModel {
     base: Vec<Quat>,
     world: Vec<Quat>,
     local: Vec<Quat>,
+    /// Limit projections run since the interaction started (for tests of how often rounds skip
+    /// them).
+    projections: u64,
 }
 
 impl SpringModel {
@@ -206,6 +209,7 @@ impl SpringModel {
                 .collect(),
             world: vec![Quat::IDENTITY; n],
             local: vec![Quat::IDENTITY; n],
+            projections: 0,
         }
     }
 
@@ -539,6 +543,7 @@ impl SpringModel {
     /// about the line to the hand), the very motion that drifts over a long drag. A subtree with
     /// two or more pins is left alone. Returns the largest turn given to one joint, radians.
     fn project_limits(&mut self, skeleton: &Skeleton) -> f32 {
+        self.projections += 1;
         self.solve_rotations(skeleton);
         let mut largest_rad = 0.0f32;
         for id in skeleton.ids() {

@@ -423,3 +423,32 @@ fn a_long_followed_circle_stays_within_limits() {
     let per_frame = rounds as f32 / frames as f32;
     assert!(per_frame < 4.0, "{per_frame} rounds a frame");
 }
+
+/// With limits on, rounds between a frame's first and last skip the projection while the last one
+/// turned no joint past the tolerance: on the followed circle (about 3 rounds a frame, a quarter
+/// of the frames at the `N + 1` cap) fewer projections run than rounds, yet every frame projects
+/// at least once, and a_long_followed_circle_stays_within_limits holds the joints in range.
+#[test]
+fn rounds_within_tolerance_skip_the_projection() {
+    let s = human();
+    let hand = id(&s, "left_hand");
+    let (mut springs, centre) = hand_on_circle(&s, Vec3::new(-0.05, 0.0, 0.05), 0.02);
+    let before = springs.projections;
+    let mut angle = 0.0f32;
+    let mut rounds = 0u64;
+    let frames = 4000u64;
+    for _ in 0..frames {
+        angle += 0.05;
+        let target = centre + 0.02 * Vec3::new(angle.cos(), angle.sin(), 0.0);
+        rounds += u64::from(springs.drag(&s, hand, target).rounds);
+    }
+    let projections = springs.projections - before;
+    assert!(
+        projections >= frames,
+        "{projections} projections in {frames} frames"
+    );
+    assert!(
+        (projections as f64) < 0.8 * rounds as f64,
+        "{projections} projections in {rounds} rounds"
+    );
+}
