@@ -259,6 +259,22 @@ fn principal_rotation(phi: DVec3) -> DVec3 {
     phi * (wrapped / angle)
 }
 
+/// Rotation-vector components smaller than this (radians) are left out of a joint's `f32`
+/// quaternion. A joint easing back to rest passes through ever tinier angles (1e-25 rad after a
+/// few held beats); in `f32`, their squares and the forward-kinematics products of such quaternions
+/// underflow into subnormals, which the CPU computes in microcode, ~100× slower: that doubled the
+/// export's time. 1e-18 rad moves a point a metre away by 1e-18 m, ten orders below what an `f32`
+/// position resolves; the `f64` state `φ` keeps every digit. The 10-minute export benchmark's
+/// recording is bit-identical with and without it.
+const TINY_RAD: f64 = 1e-18;
+
+/// The `f32` quaternion of rotation vector `phi`, components under [`TINY_RAD`] dropped.
+#[inline]
+fn local_rotation(phi: DVec3) -> Quat {
+    let keep = |c: f64| if c.abs() < TINY_RAD { 0.0 } else { c };
+    Quat::from_scaled_axis(DVec3::new(keep(phi.x), keep(phi.y), keep(phi.z)).as_vec3())
+}
+
 /// What the integrator reports about its last steps.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ElasticStats {
@@ -278,6 +294,10 @@ pub struct ElasticModel {
     phi: Vec<DVec3>,
     velocity: Vec<DVec3>,
     limits: Vec<Option<LimitTest>>,
+    /// Half of each limit's inner radius (radians): a target with every component within it lies
+    /// inside the inner ball (`|φ*|² ≤ ¾ r²`), so the limit passes it unchanged, and no squares of
+    /// the tiny components an eased target decays through are taken (subnormals are slow).
+    target_box_rad: Vec<f32>,
     /// `φ` of every joint as a quaternion.
     local: Vec<Quat>,
     /// The last target each joint was given, and its projection onto the joint's limit.
@@ -304,6 +324,7 @@ impl ElasticModel {
             phi: vec![DVec3::ZERO; n],
             velocity: vec![DVec3::ZERO; n],
             limits: vec![None; n],
+            target_box_rad: vec![0.0; n],
             local: vec![Quat::IDENTITY; n],
             target_seen: vec![Vec3::ZERO; n],
             target_allowed: vec![Vec3::ZERO; n],
@@ -332,6 +353,11 @@ impl ElasticModel {
                     .limit
                     .map(|l| LimitTest::new(l, skeleton.bone_axis(id)))
             })
+            .collect();
+        model.target_box_rad = model
+            .limits
+            .iter()
+            .map(|l| l.map_or(0.0, |t| 0.5 * t.inner_radius_sq().sqrt()))
             .collect();
         model.limits_enabled = model.limits.iter().any(Option::is_some);
         model
@@ -388,7 +414,7 @@ impl ElasticModel {
     pub fn set_state(&mut self, joint: usize, angle: DVec3, velocity: DVec3) {
         self.phi[joint] = angle;
         self.velocity[joint] = velocity;
-        self.local[joint] = Quat::from_scaled_axis(angle.as_vec3());
+        self.local[joint] = local_rotation(angle);
     }
 
     /// Puts every joint at `pose` with zero velocity.
@@ -455,7 +481,12 @@ impl ElasticModel {
                 // Targets change far less often than steps: project each one once.
                 if target != self.target_seen[i] {
                     self.target_seen[i] = target;
-                    self.target_allowed[i] = test.project(target);
+                    self.target_allowed[i] = if target.abs().max_element() <= self.target_box_rad[i]
+                    {
+                        target
+                    } else {
+                        test.project(target)
+                    };
                 }
                 target = self.target_allowed[i];
             }
@@ -490,7 +521,7 @@ impl ElasticModel {
             if phi.is_finite() && v.is_finite() {
                 self.phi[i] = phi;
                 self.velocity[i] = v;
-                self.local[i] = Quat::from_scaled_axis(phi.as_vec3());
+                self.local[i] = local_rotation(phi);
             } else {
                 self.quarantine(i, target.as_dvec3());
             }
@@ -502,7 +533,7 @@ impl ElasticModel {
     fn quarantine(&mut self, i: usize, angle: DVec3) {
         self.phi[i] = angle;
         self.velocity[i] = DVec3::ZERO;
-        self.local[i] = Quat::from_scaled_axis(angle.as_vec3());
+        self.local[i] = local_rotation(angle);
         self.stats.nan_resets += 1;
     }
 
