@@ -49,31 +49,78 @@ pub fn write(recording: &Recording) -> String {
     out.push_str("Frame Time: ");
     fixed(1.0 / recording.fps, 8, &mut out);
     out.push('\n');
-    let mut previous = vec![DVec3::ZERO; n];
-    for f in 0..recording.frame_count() {
-        let root = (s.rest_positions()[0] + recording.root_translations[f]).as_dvec3() * CM_PER_M;
-        for v in root.to_array() {
-            fixed(v, DECIMALS, &mut out);
-            out.push(' ');
-        }
-        for j in 0..n {
-            let r = recording.rotations[f * n + j].as_dvec3();
-            let (z, x, y) = DQuat::from_scaled_axis(r).to_euler(EulerRot::ZXY);
-            let mut zxy = DVec3::new(z, x, y) * (180.0 / std::f64::consts::PI);
-            if f > 0 {
-                zxy = unwrap_degrees(zxy, previous[j]);
-            }
-            previous[j] = zxy;
-            for (i, v) in zxy.to_array().into_iter().enumerate() {
-                fixed(v, DECIMALS, &mut out);
-                if j + 1 < n || i < 2 {
-                    out.push(' ');
+    let frames = recording.frame_count();
+    let threads = writer_threads(frames);
+    let per_thread = frames.div_ceil(threads).max(1);
+    // Every joint's Euler angles, degrees, frame by frame: computed in parallel, then unwrapped in
+    // order (each frame's angles stay nearest the previous frame's), then formatted in parallel.
+    let mut angles = vec![DVec3::ZERO; frames * n];
+    std::thread::scope(|scope| {
+        for (c, chunk) in angles.chunks_mut(per_thread * n.max(1)).enumerate() {
+            let rotations = &recording.rotations[c * per_thread * n..];
+            scope.spawn(move || {
+                for (out, r) in chunk.iter_mut().zip(rotations) {
+                    let (z, x, y) = DQuat::from_scaled_axis(r.as_dvec3()).to_euler(EulerRot::ZXY);
+                    *out = DVec3::new(z, x, y) * (180.0 / std::f64::consts::PI);
                 }
-            }
+            });
         }
-        out.push('\n');
+    });
+    for i in n..frames * n {
+        angles[i] = unwrap_degrees(angles[i], angles[i - n]);
+    }
+    let lines: Vec<String> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..frames)
+            .step_by(per_thread)
+            .map(|first| {
+                let angles = &angles;
+                scope.spawn(move || {
+                    let last = (first + per_thread).min(frames);
+                    let mut text = String::with_capacity((last - first) * (n * 3 + 3) * 10);
+                    for f in first..last {
+                        write_frame(recording, &angles[f * n..(f + 1) * n], f, &mut text);
+                    }
+                    text
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .map(|w| w.join().expect("a BVH writer thread panicked"))
+            .collect()
+    });
+    for text in &lines {
+        out.push_str(text);
     }
     out
+}
+
+/// Threads formatting the MOTION section: the machine's cores, fewer for short recordings.
+fn writer_threads(frames: usize) -> usize {
+    const MIN_FRAMES_PER_THREAD: usize = 512;
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    cores.min(frames / MIN_FRAMES_PER_THREAD).max(1)
+}
+
+/// Appends frame `f`'s line: the root position, centimetres, then every joint's unwrapped
+/// `angles_deg` (`Z X Y`, degrees).
+fn write_frame(recording: &Recording, angles_deg: &[DVec3], f: usize, out: &mut String) {
+    let s = &recording.skeleton;
+    let n = angles_deg.len();
+    let root = (s.rest_positions()[0] + recording.root_translations[f]).as_dvec3() * CM_PER_M;
+    for v in root.to_array() {
+        fixed(v, DECIMALS, out);
+        out.push(' ');
+    }
+    for (j, zxy) in angles_deg.iter().enumerate() {
+        for (i, v) in zxy.to_array().into_iter().enumerate() {
+            fixed(v, DECIMALS, out);
+            if j + 1 < n || i < 2 {
+                out.push(' ');
+            }
+        }
+    }
+    out.push('\n');
 }
 
 /// Writes a recording as BVH to `path`, atomically.

@@ -180,7 +180,12 @@ fn fixed_exact(x: f64, decimals: usize, out: &mut String) -> bool {
     };
     let mut buf = [0u8; 32];
     let mut at = buf.len();
-    let mut frac = (scaled % scale) as u64;
+    // Split in 64 bits where the value allows (every number a BVH or JSON file holds): 128-bit
+    // division is a slow library call.
+    let (int, mut frac) = match u64::try_from(scaled) {
+        Ok(s) => (s / POW10[decimals], s % POW10[decimals]),
+        Err(_) => ((scaled / scale) as u64, (scaled % scale) as u64),
+    };
     for _ in 0..decimals {
         at -= 1;
         buf[at] = b'0' + (frac % 10) as u8;
@@ -190,7 +195,7 @@ fn fixed_exact(x: f64, decimals: usize, out: &mut String) -> bool {
         at -= 1;
         buf[at] = b'.';
     }
-    let mut int = (scaled / scale) as u64;
+    let mut int = int;
     loop {
         at -= 1;
         buf[at] = b'0' + (int % 10) as u8;
