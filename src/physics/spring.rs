@@ -35,6 +35,9 @@ use crate::skeleton::{JointId, Skeleton};
 /// pose as within limits.
 pub const LIMIT_TOLERANCE_RAD: f32 = 0.01;
 
+/// Bends below this (radians, 2°) leave a hinge's parent its twist: the bend plane is noise.
+const HINGE_MIN_BEND_RAD: f32 = 0.035;
+
 /// [`SpringModel`]'s `pin_below` for a joint with no pinned joint below it.
 const NO_PIN: u32 = u32::MAX;
 /// [`SpringModel`]'s `pin_below` for a joint with two or more pinned joints below it.
@@ -150,6 +153,9 @@ pub struct SpringModel {
     base: Vec<Quat>,
     world: Vec<Quat>,
     local: Vec<Quat>,
+    /// Per joint, the cosine of the bend under which its parent keeps its twist in
+    /// [`twist_for_hinge`] (`max(swing_max, 2°)` for a hinge, unused otherwise).
+    hinge_slack_cos: Vec<f32>,
     /// Limit projections run since the interaction started (for tests of how often rounds skip
     /// them).
     projections: u64,
@@ -209,6 +215,16 @@ impl SpringModel {
                 .collect(),
             world: vec![Quat::IDENTITY; n],
             local: vec![Quat::IDENTITY; n],
+            hinge_slack_cos: skeleton
+                .ids()
+                .map(|id| {
+                    let slack = skeleton
+                        .joint(id)
+                        .limit
+                        .map_or(0.0, |l| l.swing_max_rad.max(HINGE_MIN_BEND_RAD));
+                    slack.min(std::f32::consts::PI).cos()
+                })
+                .collect(),
             projections: 0,
         }
     }
@@ -640,7 +656,15 @@ impl SpringModel {
                     if children.len() >= 2 {
                         world = twist_to_spread(skeleton, children, &self.positions, p, v, world);
                     } else {
-                        world = twist_for_hinge(skeleton, children[0], &self.positions, v, world);
+                        let c = children[0];
+                        world = twist_for_hinge(
+                            skeleton,
+                            c,
+                            &self.positions,
+                            v,
+                            world,
+                            self.hinge_slack_cos[c.index()],
+                        );
                     }
                 }
             }
@@ -677,13 +701,15 @@ impl SpringModel {
 /// within the hinge's slack (`swing_max_rad` off the plane) on the side its range allows (two-way
 /// hinges either side). A bend within the slack needs no turn, so a nearly straight child (whose
 /// bend plane is noise) leaves the twist as it was; a bend far beyond it turns the hinge axis
-/// nearly onto the bend's.
+/// nearly onto the bend's. `slack_cos` is the cosine of that threshold (`max(slack, 2°)`), so
+/// the common case, a bend within it, costs no trigonometry.
 fn twist_for_hinge(
     skeleton: &Skeleton,
     child: JointId,
     positions: &[Vec3],
     axis: Vec3,
     world: Quat,
+    slack_cos: f32,
 ) -> Quat {
     let Some(limit) = skeleton.joint(child).limit else {
         return world;
@@ -702,11 +728,16 @@ fn twist_for_hinge(
         .sum();
     // The child's bone where it would point unbent, under this joint's rotation.
     let unbent = world * skeleton.bone_axis(child);
+    // Within the slack (or bent less than 2°), any bend plane is allowed: the bend angle is at
+    // most the threshold `T` exactly when `unbent · bone ≥ cos T · |bone|` (`unbent` is unit).
+    let cos_bend_len = unbent.dot(bone);
+    if cos_bend_len >= slack_cos * bone.length() {
+        return world;
+    }
     let normal = unbent.cross(bone);
     let sin_bend = normal.length();
-    let bend = sin_bend.atan2(unbent.dot(bone));
-    if bend <= limit.swing_max_rad.max(0.035) {
-        // Within the slack (or bent less than 2°): any bend plane is allowed.
+    let bend = sin_bend.atan2(cos_bend_len);
+    if bend <= limit.swing_max_rad.max(HINGE_MIN_BEND_RAD) {
         return world;
     }
     let target = normal / sin_bend;
@@ -753,10 +784,24 @@ fn twist_to_spread(
         sin += from.cross(to).dot(axis);
         cos += from.dot(to);
     }
-    if sin * sin + cos * cos < 1e-12 {
+    let r_sq = sin * sin + cos * cos;
+    if r_sq < 1e-12 {
         return world;
     }
-    Quat::from_axis_angle(axis, sin.atan2(cos)) * world
+    turn_by(axis, sin, cos, r_sq.sqrt()) * world
+}
+
+/// The turn about the unit `axis` by the angle `θ = atan2(sin, cos)`, `r = √(sin² + cos²)`,
+/// without trigonometry: `(cos θ/2, sin θ/2 · axis)` is `(r + cos, sin · axis)` normalised (the
+/// half-angle formulas), away from a half turn, where that vanishes.
+#[inline]
+fn turn_by(axis: Vec3, sin: f32, cos: f32, r: f32) -> Quat {
+    let w = r + cos;
+    if w <= 1e-4 * r {
+        return Quat::from_axis_angle(axis, sin.atan2(cos));
+    }
+    let v = axis * sin;
+    Quat::from_xyzw(v.x, v.y, v.z, w).normalize()
 }
 
 /// All-pairs shortest paths (Floyd–Warshall) over the springs, each `(1 + d_max) · rest` long.

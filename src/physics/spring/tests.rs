@@ -452,3 +452,25 @@ fn rounds_within_tolerance_skip_the_projection() {
         "{projections} projections in {rounds} rounds"
     );
 }
+
+/// The trigonometry-free turn used to read twists off positions matches `from_axis_angle` of
+/// `atan2(sin, cos)` for any angle (half turns included, where it falls back) and any scale of
+/// `(sin, cos)`, as a rotation (up to the quaternion's sign).
+#[test]
+fn turn_by_matches_the_angle_it_stands_for() {
+    let axis = Vec3::new(0.3, -0.5, 0.8).normalize();
+    for k in -400..=400 {
+        let angle = k as f32 / 400.0 * std::f32::consts::PI;
+        for scale in [1e-5f32, 0.7, 3.0, 250.0] {
+            let (sin, cos) = (scale * angle.sin(), scale * angle.cos());
+            let r = (sin * sin + cos * cos).sqrt();
+            let got = turn_by(axis, sin, cos, r);
+            let want = Quat::from_axis_angle(axis, sin.atan2(cos));
+            assert!(got.is_normalized(), "{angle}: {got}");
+            assert!(
+                got.dot(want).abs() > 1.0 - 1e-6,
+                "angle {angle}, scale {scale}: {got} vs {want}"
+            );
+        }
+    }
+}
