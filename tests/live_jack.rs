@@ -269,24 +269,19 @@ fn the_sound_server_dies_and_comes_back_while_the_dance_plays_on() {
     assert!(back["song_s"].as_f64().unwrap() > song_lost + 1.5, "{back}");
 }
 
-/// `--midi-out`: the song goes out to an external synth's input (here a virtual JACK MIDI port
-/// this test opens) in order and in time with the song, and all notes off at the end.
-#[test]
-fn the_song_goes_out_to_an_external_synth_in_time() {
+/// Messages an external synth received: midir's stamp (µs) and the bytes.
+type Received = std::sync::Arc<std::sync::Mutex<Vec<(u64, [u8; 3])>>>;
+
+/// A virtual JACK MIDI input `client:port` (an external synth's, as far as we can tell) and
+/// what it receives; the port lives as long as the connection returned.
+fn virtual_synth(client: &str, port: &str) -> (midir::MidiInputConnection<()>, Received) {
     use midir::os::unix::VirtualInput;
-    use std::sync::{Arc, Mutex};
-    assert!(
-        jack_running(),
-        "no JACK server: start `jackd --no-realtime -d dummy -r 48000 -p 256 &` first (CI does)"
-    );
-    /// Messages as received: midir's stamp (µs) and the bytes.
-    type Received = Arc<Mutex<Vec<(u64, [u8; 3])>>>;
-    let received: Received = Arc::default();
-    let sink = Arc::clone(&received);
-    let input = midir::MidiInput::new("synthtest").unwrap();
-    let _port = input
+    let received: Received = Received::default();
+    let sink = std::sync::Arc::clone(&received);
+    let connection = midir::MidiInput::new(client)
+        .unwrap()
         .create_virtual(
-            "synth-in",
+            port,
             move |stamp_us, bytes, _| {
                 if let [a, b, c] = *bytes {
                     sink.lock().unwrap().push((stamp_us, [a, b, c]));
@@ -295,6 +290,18 @@ fn the_song_goes_out_to_an_external_synth_in_time() {
             (),
         )
         .unwrap();
+    (connection, received)
+}
+
+/// `--midi-out`: the song goes out to an external synth's input (here a virtual JACK MIDI port
+/// this test opens) in order and in time with the song, and all notes off at the end.
+#[test]
+fn the_song_goes_out_to_an_external_synth_in_time() {
+    assert!(
+        jack_running(),
+        "no JACK server: start `jackd --no-realtime -d dummy -r 48000 -p 256 &` first (CI does)"
+    );
+    let (_port, received) = virtual_synth("synthtest", "synth-in");
     let song = concat!(env!("CARGO_MANIFEST_DIR"), "/songs/groove_44.mid");
     let out = Command::new(env!("CARGO_BIN_EXE_pirouette"))
         // On the monotonic clock: the JACK audio clock stalls through the xruns the dummy
@@ -366,24 +373,9 @@ fn the_song_goes_out_to_an_external_synth_in_time() {
 /// or model), and stops when set back to the internal synth.
 #[test]
 fn the_studio_sends_the_song_to_an_external_synth() {
-    use midir::os::unix::VirtualInput;
     use pirouette::studio::{AudioMode, Session};
-    use std::sync::{Arc, Mutex};
     assert!(jack_running(), "no JACK server (CI starts one)");
-    let received: Arc<Mutex<Vec<[u8; 3]>>> = Arc::default();
-    let sink = Arc::clone(&received);
-    let input = midir::MidiInput::new("studiosynth").unwrap();
-    let _port = input
-        .create_virtual(
-            "studio-synth-in",
-            move |_, bytes, _| {
-                if let [a, b, c] = *bytes {
-                    sink.lock().unwrap().push([a, b, c]);
-                }
-            },
-            (),
-        )
-        .unwrap();
+    let (_port, received) = virtual_synth("studiosynth", "studio-synth-in");
     let dir = std::env::temp_dir().join(format!("pirouette-studio-out-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let song = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/songs/groove_44.mid"));
@@ -396,11 +388,11 @@ fn the_studio_sends_the_song_to_an_external_synth() {
         None,
     )
     .unwrap();
-    let ons = |r: &Arc<Mutex<Vec<[u8; 3]>>>| {
+    let ons = |r: &Received| {
         r.lock()
             .unwrap()
             .iter()
-            .filter(|b| b[0] & 0xF0 == 0x90 && b[2] > 0)
+            .filter(|(_, b)| b[0] & 0xF0 == 0x90 && b[2] > 0)
             .count()
     };
     session.set_midi_out(Some("studio-synth-in")).unwrap();

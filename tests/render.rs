@@ -240,30 +240,23 @@ fn human_snapshot_through_the_studio_view_on_gl() {
         Via::StudioViewOnGl,
         "human",
         "human",
-        &[
-            ("raise_arms", 0.6),
-            ("bend_knees", 0.5),
-            ("twist_torso", 0.4),
-        ],
+        HUMAN_POSE,
         30.0,
         false,
     );
 }
 
+/// The human snapshot's pose: arms raised halfway, knees bent, torso twisted.
+const HUMAN_POSE: &[(&str, f32)] = &[
+    ("raise_arms", 0.6),
+    ("bend_knees", 0.5),
+    ("twist_torso", 0.4),
+];
+
 /// The human, arms raised halfway and knees bent, seen three-quarter front.
 #[test]
 fn human_snapshot() {
-    snapshot(
-        "human",
-        "human",
-        &[
-            ("raise_arms", 0.6),
-            ("bend_knees", 0.5),
-            ("twist_torso", 0.4),
-        ],
-        30.0,
-        false,
-    );
+    snapshot("human", "human", HUMAN_POSE, 30.0, false);
 }
 
 /// The human in a star, from the front, with its joints drawn as balls for posing.

@@ -25,31 +25,31 @@ fn studio(dir: &Path) -> Harness<'static, StudioApp> {
     for f in ["groove_44.mid", "groove_44.map.toml"] {
         std::fs::copy(songs_dir().join(f), dir.join(f)).unwrap();
     }
-    let app = StudioApp::new(
-        StudioOptions {
-            song: Some(dir.join("groove_44.mid")),
-            model: Some("human".into()),
-            play: false,
-            audio: AudioMode::Off,
-            user_dir: Some(dir.join("user/postures")),
-            midi: false,
-            midi_port: None,
-            live: false,
-            keymap: None,
-            soundfont: None,
-            midi_out: None,
-            measure_s: None,
-            started: None,
-        },
-        Settings::default(),
-        None,
-    )
-    .unwrap();
-    let mut harness = Harness::builder()
-        .with_size(Vec2::new(1280.0, 800.0))
-        .build_ui_state(|ui, app: &mut StudioApp| app.ui(ui), app);
+    let mut harness = harness(StudioOptions {
+        song: Some(dir.join("groove_44.mid")),
+        ..options(dir)
+    });
     harness.run_steps(3);
     harness
+}
+
+/// Options for a silent studio without MIDI, with the human and its user folder in `dir`.
+fn options(dir: &Path) -> StudioOptions {
+    StudioOptions {
+        model: Some("human".into()),
+        audio: AudioMode::Off,
+        user_dir: Some(dir.join("user/postures")),
+        midi: false,
+        ..StudioOptions::default()
+    }
+}
+
+/// The studio on `options`, headless at 1280×800.
+fn harness(options: StudioOptions) -> Harness<'static, StudioApp> {
+    let app = StudioApp::new(options, Settings::default(), None).unwrap();
+    Harness::builder()
+        .with_size(Vec2::new(1280.0, 800.0))
+        .build_ui_state(|ui, app: &mut StudioApp| app.ui(ui), app)
 }
 
 /// Steps the UI for `seconds` of real time.
@@ -332,29 +332,11 @@ fn live_mode_plays_the_given_key_map_without_a_song() {
             extent: None,
         }),
     );
-    let app = StudioApp::new(
-        StudioOptions {
-            song: None,
-            model: Some("human".into()),
-            play: false,
-            audio: AudioMode::Off,
-            user_dir: Some(dir.path().join("user/postures")),
-            midi: false,
-            midi_port: None,
-            live: true,
-            keymap: Some(keymap),
-            soundfont: None,
-            midi_out: None,
-            measure_s: None,
-            started: None,
-        },
-        Settings::default(),
-        None,
-    )
-    .unwrap();
-    let mut harness = Harness::builder()
-        .with_size(Vec2::new(1280.0, 800.0))
-        .build_ui_state(|ui, app: &mut StudioApp| app.ui(ui), app);
+    let mut harness = harness(StudioOptions {
+        live: true,
+        keymap: Some(keymap),
+        ..options(dir.path())
+    });
     harness.run_steps(2);
     assert!(
         harness.state().session.song.is_none(),
