@@ -263,10 +263,13 @@ fn principal_rotation(phi: DVec3) -> DVec3 {
 /// quaternion. A joint easing back to rest passes through ever tinier angles (1e-25 rad after a
 /// few held beats); in `f32`, their squares and the forward-kinematics products of such quaternions
 /// underflow into subnormals, which the CPU computes in microcode, ~100× slower: that doubled the
-/// export's time. 1e-18 rad moves a point a metre away by 1e-18 m, ten orders below what an `f32`
-/// position resolves; the `f64` state `φ` keeps every digit. The 10-minute export benchmark's
-/// recording is bit-identical with and without it.
-const TINY_RAD: f64 = 1e-18;
+/// export's time. 1e-12 rad moves a point a metre away by 1e-12 m, five orders below what an `f32`
+/// position near a metre resolves (6e-8 m); the `f64` state `φ` keeps every digit. At 1e-18 the
+/// 10-minute export benchmark's recording was bit-identical with and without it, but products of
+/// such components still underflowed in forward kinematics; at 1e-12 about 4 300 of its 8.5 M
+/// recorded values move, by at most 7e-12, the BVH files of the bundled songs are byte-identical,
+/// and the benchmark takes 0.94–0.97 s instead of 1.04–1.09 s.
+const TINY_RAD: f64 = 1e-12;
 
 /// The `f32` quaternion of rotation vector `phi`, components under [`TINY_RAD`] dropped.
 #[inline]
