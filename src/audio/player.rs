@@ -114,10 +114,16 @@ impl Player {
     /// set before `time_s` (programs, controllers, bends) is restored, and notes starting at or
     /// after it will play.
     pub fn seek(&mut self, time_s: f64, epoch: u64) {
+        self.jump(time_s, epoch, true);
+    }
+
+    /// Goes to `time_s` as epoch `epoch`: sounding notes stop (`immediate`: at once, else with
+    /// their release) and the channel state the song set before `time_s` is restored.
+    fn jump(&mut self, time_s: f64, epoch: u64, immediate: bool) {
         self.frame = seconds_to_frames(time_s, self.rate_hz);
         self.cursor = self.sequence.index_at(self.position_s());
         self.epoch = epoch;
-        self.synth.all_off(true);
+        self.synth.all_off(immediate);
         self.chase();
     }
 
@@ -132,11 +138,6 @@ impl Player {
     /// arms each pass when it has the dance ready for it), or disarms (`None`).
     pub fn arm_wrap(&mut self, wrap: Option<(f64, u64)>) {
         self.wrap = wrap;
-    }
-
-    /// The loop end, frames.
-    pub fn loop_end_frames(&self) -> Option<u64> {
-        self.loop_end
     }
 
     fn chase(&mut self) {
@@ -166,7 +167,9 @@ impl Player {
             {
                 if self.frame >= end {
                     match self.wrap.take() {
-                        Some((start_s, epoch)) => self.wrap_to(start_s, epoch),
+                        // Notes sounding at the loop end are released: their tails ring into
+                        // the loop's start, as a sequencer's loop sounds.
+                        Some((start_s, epoch)) => self.jump(start_s, epoch, false),
                         None => advance = false,
                     }
                 }
@@ -190,16 +193,6 @@ impl Player {
             }
             done += n;
         }
-    }
-
-    /// The loop's wrap: notes sounding at the loop end are released (their tails ring into the
-    /// loop's start, as a sequencer's loop sounds), the channel state at `start_s` restored.
-    fn wrap_to(&mut self, start_s: f64, epoch: u64) {
-        self.frame = seconds_to_frames(start_s, self.rate_hz);
-        self.cursor = self.sequence.index_at(self.position_s());
-        self.epoch = epoch;
-        self.synth.all_off(false);
-        self.chase();
     }
 
     /// Renders `n ≤ RENDER_BLOCK_FRAMES` frames into the player's own left/right buffers, moving

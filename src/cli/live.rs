@@ -185,7 +185,7 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
                 }
             }
         };
-        let engine = Engine::start(
+        let mut engine = Engine::start(
             EngineSetup {
                 core,
                 sequence: Arc::clone(&sequence),
@@ -198,7 +198,6 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
         if let ClockSource::Audio(out) = engine.source() {
             eprintln!("audio: {} at {} Hz", out.description, out.sample_rate_hz);
         }
-        let mut engine = engine;
         if let Some(wanted) = &args.midi_out {
             let out = MidiOut::connect(wanted)?;
             if !quiet {

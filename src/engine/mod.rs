@@ -239,7 +239,6 @@ pub struct Engine {
     log: Receiver<LogRecord>,
     source: ClockSource,
     audio_commands: Option<Sender<AudioCommand>>,
-    song_end_s: f64,
     sequence: Arc<Sequence>,
     /// The MIDI-out thread's live-key channel and stop flag, once attached.
     midi_out: Option<(Sender<[u8; 3]>, Arc<AtomicBool>)>,
@@ -365,7 +364,6 @@ impl Engine {
             log,
             source,
             audio_commands,
-            song_end_s,
             sequence: setup.sequence,
             midi_out: None,
         })
@@ -486,7 +484,7 @@ impl Engine {
 
     /// The song's length, seconds.
     pub fn song_end_s(&self) -> f64 {
-        self.song_end_s
+        self.sequence.end_s()
     }
 
     /// Live messages received, with when they were integrated.
@@ -830,10 +828,7 @@ impl RtLoop {
             };
             let _ = self.service.try_send(ServiceRequest::LoopStart(a));
             p
-        } else if self.disarmed.as_ref().is_some_and(|(_, e)| *e == epoch) {
-            let Some((p, _)) = self.disarmed.take() else {
-                return false;
-            };
+        } else if let Some((p, _)) = self.disarmed.take_if(|(_, e)| *e == epoch) {
             p
         } else {
             return false;

@@ -11,7 +11,7 @@
 
 use std::sync::Arc;
 
-use midir::{MidiOutput, MidiOutputConnection};
+use midir::{MidiOutput, MidiOutputConnection, MidiOutputPort};
 
 use super::live::{BACKEND, CLIENT_NAME};
 use crate::audio::clock::ClockReading;
@@ -58,12 +58,6 @@ impl std::fmt::Debug for MidiOut {
     }
 }
 
-/// Names of the MIDI output ports there are now (ours left out).
-pub fn output_ports() -> Result<Vec<String>, MidiOutError> {
-    let output = open_client()?;
-    Ok(port_names(&output))
-}
-
 /// A client kept open to list the output ports again and again (a panel polling for ports).
 pub struct OutputPorts {
     /// `None` only once dropped.
@@ -107,13 +101,19 @@ fn open_client() -> Result<MidiOutput, MidiOutError> {
     })
 }
 
-fn port_names(output: &MidiOutput) -> Vec<String> {
+/// The output ports there are now with their names, ours left out.
+fn ports(output: &MidiOutput) -> Vec<(MidiOutputPort, String)> {
     output
         .ports()
-        .iter()
-        .filter_map(|p| output.port_name(p).ok())
-        .filter(|n| !n.to_lowercase().starts_with(CLIENT_NAME))
+        .into_iter()
+        .filter_map(|p| Some((output.port_name(&p).ok()?, p)))
+        .filter(|(n, _)| !n.to_lowercase().starts_with(CLIENT_NAME))
+        .map(|(n, p)| (p, n))
         .collect()
+}
+
+fn port_names(output: &MidiOutput) -> Vec<String> {
+    ports(output).into_iter().map(|(_, n)| n).collect()
 }
 
 impl MidiOut {
@@ -121,12 +121,9 @@ impl MidiOut {
     pub fn connect(wanted: &str) -> Result<Self, MidiOutError> {
         let output = open_client()?;
         let needle = wanted.to_lowercase();
-        let ports = output.ports();
-        let found = ports.iter().find_map(|p| {
-            let name = output.port_name(p).ok()?;
-            (!name.to_lowercase().starts_with(CLIENT_NAME) && name.to_lowercase().contains(&needle))
-                .then(|| (p.clone(), name))
-        });
+        let found = ports(&output)
+            .into_iter()
+            .find(|(_, name)| name.to_lowercase().contains(&needle));
         let Some((port, name)) = found else {
             let names = port_names(&output);
             return Err(MidiOutError::NoPort {
