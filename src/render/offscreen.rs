@@ -239,23 +239,18 @@ impl Offscreen {
                 label: Some("frame"),
             });
         // Without MSAA the pass draws straight into the read-back texture.
-        if self.resolve_direct {
-            paint_scene(
-                &mut encoder,
-                &self.renderer,
-                &self.resolve_view,
-                None,
-                &self.depth_view,
-            );
+        let (color, resolve) = if self.resolve_direct {
+            (&self.resolve_view, None)
         } else {
-            paint_scene(
-                &mut encoder,
-                &self.renderer,
-                &self.msaa_view,
-                Some(&self.resolve_view),
-                &self.depth_view,
-            );
-        }
+            (&self.msaa_view, Some(&self.resolve_view))
+        };
+        paint_scene(
+            &mut encoder,
+            &self.renderer,
+            color,
+            resolve,
+            &self.depth_view,
+        );
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &self.resolve,

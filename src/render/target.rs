@@ -227,22 +227,11 @@ impl TextureTarget {
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("studio view"),
         });
-        match &self.msaa_view {
-            Some(msaa) => paint_scene(
-                &mut encoder,
-                renderer,
-                msaa,
-                Some(&self.color_view),
-                &self.depth_view,
-            ),
-            None => paint_scene(
-                &mut encoder,
-                renderer,
-                &self.color_view,
-                None,
-                &self.depth_view,
-            ),
-        }
+        let (color, resolve) = match &self.msaa_view {
+            Some(msaa) => (msaa, Some(&self.color_view)),
+            None => (&self.color_view, None),
+        };
+        paint_scene(&mut encoder, renderer, color, resolve, &self.depth_view);
         if let Some(raw) = &self.raw_copy {
             // Copies between formats differing only in sRGB-ness keep the bytes.
             encoder.copy_texture_to_texture(
