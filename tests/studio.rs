@@ -286,13 +286,9 @@ fn a_wind_slider_reaches_the_engine() {
     );
 }
 
-#[test]
-fn the_computer_keyboard_plays_postures_while_dancing() {
-    let dir = tempfile::tempdir().unwrap();
-    let mut harness = studio(dir.path());
-    harness.get_by_label("▶ Play").click();
-    run_for(&mut harness, 0.2);
-    // A = middle C, bound to the pool's first posture by the default key map.
+/// Presses the computer keyboard's A (middle C) and returns the posture the engine says it
+/// triggered, as the MIDI panel's activity shows it.
+fn play_middle_c(harness: &mut Harness<'static, StudioApp>) -> Option<String> {
     harness.event(Event::Key {
         key: egui::Key::A,
         physical_key: None,
@@ -300,16 +296,30 @@ fn the_computer_keyboard_plays_postures_while_dancing() {
         repeat: false,
         modifiers: Modifiers::NONE,
     });
-    run_for(&mut harness, 0.3);
-    let app = harness.state();
-    let first = app.session.model.pool.postures()[0].name.clone();
-    let seen = app
+    run_for(harness, 0.3);
+    harness
+        .state()
         .midi
         .activity
         .iter()
         .find(|a| a.bytes == [0x90, 60, 100])
-        .expect("the engine received middle C");
-    assert_eq!(seen.posture.as_deref(), Some(first.as_str()));
+        .expect("the engine received middle C")
+        .posture
+        .clone()
+}
+
+#[test]
+fn the_computer_keyboard_plays_postures_while_dancing() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = studio(dir.path());
+    harness.get_by_label("▶ Play").click();
+    run_for(&mut harness, 0.2);
+    // A = middle C, bound to the pool's first posture by the default key map.
+    let seen = play_middle_c(&mut harness);
+    let first = harness.state().session.model.pool.postures()[0]
+        .name
+        .clone();
+    assert_eq!(seen.as_deref(), Some(first.as_str()));
 }
 
 /// `pirouette live` without `--headless`: the studio with no song (the keys drive the dancer
@@ -348,24 +358,7 @@ fn live_mode_plays_the_given_key_map_without_a_song() {
     );
     // Middle C (the computer keyboard's A) plays the star the key map gives it, not the pool's
     // first posture.
-    harness.event(Event::Key {
-        key: egui::Key::A,
-        physical_key: None,
-        pressed: true,
-        repeat: false,
-        modifiers: Modifiers::NONE,
-    });
-    run_for(&mut harness, 0.3);
-    let seen = harness
-        .state()
-        .midi
-        .activity
-        .iter()
-        .find(|a| a.bytes == [0x90, 60, 100])
-        .expect("the engine received middle C")
-        .posture
-        .clone();
-    assert_eq!(seen.as_deref(), Some("star"));
+    assert_eq!(play_middle_c(&mut harness).as_deref(), Some("star"));
 }
 
 #[test]
