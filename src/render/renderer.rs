@@ -1,12 +1,13 @@
 //! The renderer: pipelines and buffers for one skeleton's body, its joint balls and the ground;
-//! [`Renderer::prepare`] writes a pose and a camera into buffers, [`Renderer::paint`] records the
-//! draws into a render pass that someone else owns.
+//! [`Renderer::prepare`] writes a pose and a camera into buffers, [`Renderer::paint_shadow`]
+//! records the pass that draws the floor's contact-shadow map (its own small texture), and
+//! [`Renderer::paint`] records the draws into a render pass that someone else owns.
 //!
 //! Touch this to draw something new in the scene. It knows nothing about surfaces: the offscreen
-//! target ([`super::Offscreen`]) and, later, the studio's egui paint callback (whose
-//! `prepare`/`paint` split this mirrors) each bring their own pass, colour format, depth format and
-//! sample count. Every pipeline is created once in [`Renderer::new`]; per frame only buffers are
-//! written (bone matrices, shadow casters, joint balls, the frame uniform).
+//! target ([`super::Offscreen`]) and the studio's view texture ([`super::TextureTarget`]) each
+//! bring their own pass, colour format, depth format and sample count. Every pipeline is created
+//! once in [`Renderer::new`]; per frame only buffers are written (bone matrices, shadow casters,
+//! joint balls, the frame uniform).
 
 use glam::{Quat, Vec3};
 use wgpu::util::DeviceExt;
@@ -48,6 +49,17 @@ pub const BACKGROUND: [f32; 3] = [0.055, 0.062, 0.078];
 /// Most shadow casters drawn (the bones nearest the floor).
 const MAX_CASTERS: usize = 16;
 
+/// Side of the contact-shadow map, texels. The map covers the floor's inner square
+/// (`±0.9·size + 0.6` m: 3.5 cm a texel for the human); the softest blob a bone casts is
+/// `1.8·r` wide (≥ 5 cm), so bilinear sampling hides the texels. Computing the shadow once per
+/// texel instead of per pixel (and per sample, with MSAA) is what keeps it cheap on a software
+/// rasteriser.
+pub const SHADOW_MAP_PX: u32 = 128;
+
+/// Format of the contact-shadow map: the floor's light factor (1 lit … 0.2 fully shadowed),
+/// renderable and filterable everywhere, OpenGL ES included.
+const SHADOW_MAP_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
+
 #[repr(C)]
 #[derive(Copy, Clone, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 struct FrameUniform {
@@ -77,7 +89,11 @@ pub struct Renderer {
     blade_pipeline: wgpu::RenderPipeline,
     ball_pipeline: wgpu::RenderPipeline,
     ground_pipeline: wgpu::RenderPipeline,
+    shadow_pipeline: wgpu::RenderPipeline,
     bind_group: wgpu::BindGroup,
+    /// The contact-shadow map the shadow pass draws and the floor samples (group 1).
+    shadow_view: wgpu::TextureView,
+    shadow_bind_group: wgpu::BindGroup,
     frame_buffer: wgpu::Buffer,
     bone_buffer: wgpu::Buffer,
     caster_buffer: wgpu::Buffer,
@@ -98,6 +114,8 @@ pub struct Renderer {
     joint_colors: Vec<[f32; 3]>,
     ground_step_m: f32,
     fade_radius_m: f32,
+    /// Half the side of the floor's inner square (the shadow map's extent), metres.
+    inner_m: f32,
 }
 
 impl Renderer {
@@ -216,6 +234,7 @@ impl Renderer {
         ];
         let skin_layouts = [Some(skin_layout)];
         let pipeline = |label: &str,
+                        layout: &wgpu::PipelineLayout,
                         vs: &str,
                         fs: &str,
                         buffers: &[Option<wgpu::VertexBufferLayout<'_>>],
@@ -223,7 +242,7 @@ impl Renderer {
                         depth_compare: wgpu::CompareFunction| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
-                layout: Some(&pipeline_layout),
+                layout: Some(layout),
                 vertex: wgpu::VertexState {
                     module: &shader,
                     entry_point: Some(vs),
@@ -264,16 +283,26 @@ impl Renderer {
         let less = wgpu::CompareFunction::Less;
         let skin_pipeline = pipeline(
             "capsules",
+            &pipeline_layout,
             "vs_skin",
             "fs_surface",
             &skin_layouts,
             Some(wgpu::Face::Back),
             less,
         );
-        let blade_pipeline = pipeline("blades", "vs_skin", "fs_surface", &skin_layouts, None, less);
+        let blade_pipeline = pipeline(
+            "blades",
+            &pipeline_layout,
+            "vs_skin",
+            "fs_surface",
+            &skin_layouts,
+            None,
+            less,
+        );
         // Joint balls for posing show through the body.
         let ball_pipeline = pipeline(
             "joint balls",
+            &pipeline_layout,
             "vs_ball",
             "fs_surface",
             &ball_layouts,
@@ -286,14 +315,103 @@ impl Renderer {
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: &ground_attributes,
         })];
+        // The contact shadow: drawn into a small map once per frame (the casters' loop runs per
+        // texel), then sampled by the floor.
+        let shadow_texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("contact shadow"),
+            size: wgpu::Extent3d {
+                width: SHADOW_MAP_PX,
+                height: SHADOW_MAP_PX,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: SHADOW_MAP_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let shadow_view = shadow_texture.create_view(&Default::default());
+        let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("contact shadow"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        let shadow_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("contact shadow"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let shadow_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("contact shadow"),
+            layout: &shadow_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&shadow_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Sampler(&shadow_sampler),
+                },
+            ],
+        });
+        let ground_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("ground"),
+            bind_group_layouts: &[Some(&layout), Some(&shadow_layout)],
+            immediate_size: 0,
+        });
         let ground_pipeline = pipeline(
             "ground",
+            &ground_layout,
             "vs_ground",
             "fs_ground",
             &ground_layouts,
             None,
             less,
         );
+        let shadow_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("contact shadow"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_shadow"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: Default::default(),
+            depth_stencil: None,
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_shadow"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: SHADOW_MAP_FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
 
         let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("skin vertices"),
@@ -326,8 +444,9 @@ impl Renderer {
         });
         let size = skeleton.size_m().max(0.1);
         let fade_radius_m = 2.5 * size + 1.0;
+        let inner_m = 0.9 * size + 0.6;
         let (ground_vertices, ground_indices) =
-            ground_mesh(0.9 * size + 0.6, 4.0 * fade_radius_m.max(4.0 * size));
+            ground_mesh(inner_m, 4.0 * fade_radius_m.max(4.0 * size));
         let ground_vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("ground vertices"),
             contents: bytemuck::cast_slice(&ground_vertices),
@@ -344,7 +463,10 @@ impl Renderer {
             blade_pipeline,
             ball_pipeline,
             ground_pipeline,
+            shadow_pipeline,
             bind_group,
+            shadow_view,
+            shadow_bind_group,
             frame_buffer,
             bone_buffer,
             caster_buffer,
@@ -362,6 +484,7 @@ impl Renderer {
             joint_colors: vec![JOINT_COLOR; n],
             ground_step_m: grid_step_m(size),
             fade_radius_m,
+            inner_m,
             mesh,
         }
     }
@@ -457,7 +580,7 @@ impl Renderer {
                 self.fade_radius_m,
                 (self.casters.len() / 2) as f32,
             ],
-            ground_centre: [centre.x, floor_y, centre.z, 0.0],
+            ground_centre: [centre.x, floor_y, centre.z, self.inner_m],
             fog: [BACKGROUND[0], BACKGROUND[1], BACKGROUND[2], 1.0],
         };
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniform));
@@ -502,8 +625,32 @@ impl Renderer {
         }
     }
 
+    /// Records the pass that draws the contact-shadow map (as last prepared); it must come
+    /// before the pass [`Renderer::paint`] records into, in the same or an earlier submission.
+    pub fn paint_shadow(&self, encoder: &mut wgpu::CommandEncoder) {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("contact shadow"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &self.shadow_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::WHITE),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.shadow_pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+
     /// Records the scene's draws (as last prepared) into `pass`, whose targets match the
-    /// [`RendererSettings`].
+    /// [`RendererSettings`]; [`Renderer::paint_shadow`] must have been recorded before it.
     pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>) {
         pass.set_bind_group(0, &self.bind_group, &[]);
         pass.set_vertex_buffer(0, self.vertex_buffer.slice(..));
@@ -522,6 +669,7 @@ impl Renderer {
         }
         // The floor after the body, so the body hides it early (cheap on software rasterisers).
         pass.set_pipeline(&self.ground_pipeline);
+        pass.set_bind_group(1, &self.shadow_bind_group, &[]);
         pass.set_vertex_buffer(0, self.ground_vertex_buffer.slice(..));
         pass.set_index_buffer(
             self.ground_index_buffer.slice(..),

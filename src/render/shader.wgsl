@@ -11,7 +11,8 @@ struct Frame {
     rim_dir: vec4<f32>,
     // x: floor height (m), y: grid step (m), z: fade radius (m), w: number of shadow casters.
     ground: vec4<f32>,
-    // xyz: the point the ground fades around, w unused.
+    // xyz: the point the ground fades around (and the shadow map's centre), w: half the side of
+    // the floor's inner square, the shadow map's extent (m).
     ground_centre: vec4<f32>,
     // rgb: the background (fog) colour.
     fog: vec4<f32>,
@@ -21,6 +22,9 @@ struct Frame {
 @group(0) @binding(1) var<storage, read> bones: array<mat4x4<f32>>;
 // Shadow casters, two entries each: (start.xyz, start radius), (end.xyz, end radius).
 @group(0) @binding(2) var<storage, read> casters: array<vec4<f32>>;
+// The contact-shadow map over the floor's inner square (light factor), drawn by fs_shadow.
+@group(1) @binding(0) var shadow_map: texture_2d<f32>;
+@group(1) @binding(1) var shadow_sampler: sampler;
 
 const KEY_COLOUR: vec3<f32> = vec3<f32>(1.00, 0.94, 0.84);
 const FILL_COLOUR: vec3<f32> = vec3<f32>(0.45, 0.55, 0.75);
@@ -138,6 +142,44 @@ fn ball_shadow(p: vec3<f32>, c: vec3<f32>, r: f32) -> f32 {
     return strength * exp(-rho2 / (2.0 * sigma * sigma));
 }
 
+struct ShadowOut {
+    @builtin(position) clip: vec4<f32>,
+    // Offset (x, z) from the map's centre on the floor, metres.
+    @location(0) offset: vec2<f32>,
+};
+
+// One triangle covering the shadow map: clip (x, y) is the floor offset (x·inner, −y·inner),
+// so texel row 0 (clip y = +1) lies at −inner in z, as the floor's lookup expects.
+@vertex
+fn vs_shadow(@builtin(vertex_index) i: u32) -> ShadowOut {
+    let corner = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0;
+    var out: ShadowOut;
+    out.clip = vec4<f32>(corner, 0.0, 1.0);
+    out.offset = vec2<f32>(corner.x, -corner.y) * frame.ground_centre.w;
+    return out;
+}
+
+// The floor's light factor under every shadow caster: 1 − 0.8·(1 − e^(−1.6·Σ blob)).
+@fragment
+fn fs_shadow(in: ShadowOut) -> @location(0) vec4<f32> {
+    let p = vec3<f32>(
+        frame.ground_centre.x + in.offset.x,
+        frame.ground.x,
+        frame.ground_centre.z + in.offset.y,
+    );
+    var occlusion = 0.0;
+    let count = u32(frame.ground.w);
+    for (var i = 0u; i < count; i = i + 1u) {
+        let a = casters[2u * i];
+        let b = casters[2u * i + 1u];
+        let ab = b.xyz - a.xyz;
+        let t = clamp(dot(p - a.xyz, ab) / max(dot(ab, ab), 1e-8), 0.0, 1.0);
+        occlusion += ball_shadow(p, a.xyz + ab * t, mix(a.w, b.w, t));
+    }
+    let light = 1.0 - 0.8 * (1.0 - exp(-1.6 * occlusion));
+    return vec4<f32>(light, light, light, 1.0);
+}
+
 @fragment
 fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
     let p = in.world;
@@ -151,19 +193,10 @@ fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
     let major = 1.0 - min(min(g5.x, g5.y) * 0.6, 1.0);
     var albedo = vec3<f32>(0.24, 0.245, 0.26);
     albedo = mix(albedo, vec3<f32>(0.38, 0.39, 0.42), max(minor * 0.45, major * 0.85));
-    // Soft contact shadow, within the inner squares (where `in.shadow` is 1).
-    var occlusion = 0.0;
-    if (in.shadow > 0.0) {
-        let count = u32(frame.ground.w);
-        for (var i = 0u; i < count; i = i + 1u) {
-            let a = casters[2u * i];
-            let b = casters[2u * i + 1u];
-            let ab = b.xyz - a.xyz;
-            let t = clamp(dot(p - a.xyz, ab) / max(dot(ab, ab), 1e-8), 0.0, 1.0);
-            occlusion += ball_shadow(p, a.xyz + ab * t, mix(a.w, b.w, t));
-        }
-    }
-    let shadow = 1.0 - 0.8 * (1.0 - exp(-1.6 * occlusion));
+    // Soft contact shadow from the map, within the inner square (where `in.shadow` is 1).
+    let uv = (p.xz - frame.ground_centre.xz) / (2.0 * frame.ground_centre.w) + 0.5;
+    let lit = textureSampleLevel(shadow_map, shadow_sampler, uv, 0.0).r;
+    let shadow = mix(1.0, lit, step(0.5, in.shadow));
     let key = max(frame.key_dir.y, 0.0);
     var c = albedo * (SKY * 0.9 + KEY_COLOUR * key * 0.75) * shadow;
     let fade = smoothstep(frame.ground.z * 0.3, frame.ground.z, length(p.xz - frame.ground_centre.xz));

@@ -31,7 +31,7 @@ pub(crate) fn texture_2d(
     })
 }
 
-/// Records `renderer`'s draws (as last prepared) into a pass that clears `color` to the
+/// Records `renderer`'s contact-shadow pass, then its draws (as last prepared) into a pass that clears `color` to the
 /// background and `depth` to far. With `resolve`, `color` is the multisampled target resolved
 /// into it and its own samples are discarded; without, `color` keeps what was drawn.
 pub(crate) fn paint_scene(
@@ -41,6 +41,7 @@ pub(crate) fn paint_scene(
     resolve: Option<&wgpu::TextureView>,
     depth: &wgpu::TextureView,
 ) {
+    renderer.paint_shadow(encoder);
     let bg = BACKGROUND.map(f64::from);
     let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some("scene"),
