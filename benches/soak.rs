@@ -1,7 +1,9 @@
 //! Soak benchmark: ten minutes of song time at 1 kHz on the audio clock; prints the share of late
 //! steps (goal ≤ 0.1 %) and how far apart engine and audio are at the end (goal ≤ 1 ms). Run with
 //! `cargo bench --features jack --bench soak` against `jackd -d dummy` (a real audio clock; CI
-//! does), or without `jack` on the paced virtual device. `PIROUETTE_SOAK_S` shortens it. A
+//! does), or without `jack` on the paced virtual device. `PIROUETTE_SOAK_S` shortens it. It
+//! also says why the late steps were late (the engine thread woke late, or the audio clock jumped
+//! ahead) and how long the hypervisor held the vCPUs meanwhile (steal time). A
 //! benchmark, not a test: the figures depend on the machine, and the project's timing goals are
 //! measured in `benches/`.
 
@@ -94,6 +96,7 @@ fn main() {
         Some((source, tx)),
     )
     .unwrap();
+    let steal_before = steal_ms();
     engine.play();
     let mut last_report = 0.0;
     while clock.read().position_s < seconds - 0.5 {
@@ -131,4 +134,31 @@ fn main() {
         late_share * 100.0,
         s.max_step_us
     );
+    println!(
+        "soak: of the late steps, {} came after the engine thread overslept by more than a period, {} after the audio clock jumped ahead, {} otherwise",
+        s.late_after_oversleep,
+        s.late_after_clock_jump,
+        s.late_steps - s.late_after_oversleep - s.late_after_clock_jump
+    );
+    if let (Some(before), Some(after)) = (steal_before, steal_ms()) {
+        println!(
+            "soak: the hypervisor held this machine's vCPUs for {} ms during the run (steal time, all CPUs)",
+            after - before
+        );
+    }
+}
+
+/// The machine's steal time so far (time the hypervisor ran something else while a vCPU wanted
+/// to run), milliseconds summed over CPUs: the `steal` column of `/proc/stat`'s `cpu` line, in
+/// clock ticks (USER_HZ, 100 a second on Linux). `None` where there is no such file.
+fn steal_ms() -> Option<u64> {
+    let stat = std::fs::read_to_string("/proc/stat").ok()?;
+    let ticks: u64 = stat
+        .lines()
+        .next()?
+        .split_whitespace()
+        .nth(8)?
+        .parse()
+        .ok()?;
+    Some(ticks * 10)
 }

@@ -123,8 +123,15 @@ enum ServiceRequest {
 pub struct EngineStats {
     /// Steps taken.
     pub steps: AtomicU64,
-    /// Steps run more than one period after they fell due.
+    /// Steps run more than [`LATE_AFTER_PERIODS`] periods after they fell due.
     pub late_steps: AtomicU64,
+    /// Of the late steps, those run when the engine thread woke more than a period after it
+    /// asked to (the thread was not run in time: the machine, not the clock).
+    pub late_after_oversleep: AtomicU64,
+    /// Of the late steps, those run in time by the thread's own schedule but after the playback
+    /// clock ran more than a period ahead of the monotonic clock since its last reading (the audio
+    /// side's clock jumping forward, as after an xrun).
+    pub late_after_clock_jump: AtomicU64,
     /// Commands or log lines dropped because a channel was full.
     pub dropped: AtomicU64,
     /// Duration of the last step, nanoseconds.
@@ -149,6 +156,10 @@ pub struct StatsSnapshot {
     pub steps: u64,
     /// Late steps.
     pub late_steps: u64,
+    /// Late steps after the engine thread overslept (see [`EngineStats`]).
+    pub late_after_oversleep: u64,
+    /// Late steps after the playback clock jumped ahead (see [`EngineStats`]).
+    pub late_after_clock_jump: u64,
     /// Dropped commands and log lines.
     pub dropped: u64,
     /// Last step, µs.
@@ -171,6 +182,8 @@ impl EngineStats {
         StatsSnapshot {
             steps: self.steps.load(Ordering::Relaxed),
             late_steps: self.late_steps.load(Ordering::Relaxed),
+            late_after_oversleep: self.late_after_oversleep.load(Ordering::Relaxed),
+            late_after_clock_jump: self.late_after_clock_jump.load(Ordering::Relaxed),
             dropped: self.dropped.load(Ordering::Relaxed),
             last_step_us: self.last_step_ns.load(Ordering::Relaxed) as f64 / 1e3,
             max_step_us: self.max_step_ns.load(Ordering::Relaxed) as f64 / 1e3,
@@ -336,6 +349,8 @@ impl Engine {
             pending: [None; PENDING_LOGS],
             lead_steps: 1,
             catching_up: false,
+            wake_due_ns: 0,
+            last_reading: None,
             shutdown: Arc::clone(&shutdown),
         };
         let rt_handle = thread::Builder::new()
@@ -601,6 +616,10 @@ struct RtLoop {
     lead_steps: u64,
     /// A new dance was swapped in: the steps up to the clock are a catch-up, not late.
     catching_up: bool,
+    /// When the thread asked to wake (monotonic ns), to tell an oversleep from a clock jump.
+    wake_due_ns: u64,
+    /// The last clock reading while playing: (epoch, position s, monotonic ns).
+    last_reading: Option<(u64, f64, u64)>,
     shutdown: Arc<AtomicBool>,
 }
 
@@ -619,6 +638,7 @@ impl RtLoop {
             let wait_s = self.step_due();
             // Sleep until the next step falls due (or a command wakes us).
             let wait = Duration::from_secs_f64(wait_s.clamp(20e-6, 2e-3));
+            self.wake_due_ns = self.clock.now_ns() + wait.as_nanos() as u64;
             thread::park_timeout(wait);
         }
     }
@@ -765,11 +785,19 @@ impl RtLoop {
     fn step_due(&mut self) -> f64 {
         let period = 1.0 / self.rate_hz;
         self.transport.poll(&self.clock);
-        let reading = self.clock.read();
+        let now_ns = self.clock.now_ns();
+        let reading = self.clock.read_at(now_ns);
         if reading.epoch != self.epoch && !self.follow_wrap(reading.epoch) {
             return 50e-6; // the audio has not jumped yet
         }
         let position = reading.position_s;
+        // Why steps would be late now: the thread woke late, or the clock ran ahead of time.
+        let overslept = now_ns.saturating_sub(self.wake_due_ns) as f64 * 1e-9 > period;
+        let clock_jumped = self.last_reading.is_some_and(|(epoch, p, t)| {
+            epoch == reading.epoch
+                && (position - p) - now_ns.saturating_sub(t) as f64 * 1e-9 > period
+        });
+        self.last_reading = reading.playing.then_some((reading.epoch, position, now_ns));
         let steps_done = (self.core.time_s() * self.rate_hz).round() as i64;
         let goal = (position * self.rate_hz).floor() as i64 + self.lead_steps as i64;
         let mut stepped = false;
@@ -790,6 +818,15 @@ impl RtLoop {
             let due_s = (k + 1 - self.lead_steps as i64) as f64 * period;
             if position - due_s > LATE_AFTER_PERIODS * period && !self.catching_up {
                 self.stats.late_steps.fetch_add(1, Ordering::Relaxed);
+                if overslept {
+                    self.stats
+                        .late_after_oversleep
+                        .fetch_add(1, Ordering::Relaxed);
+                } else if clock_jumped {
+                    self.stats
+                        .late_after_clock_jump
+                        .fetch_add(1, Ordering::Relaxed);
+                }
             }
             self.core.step();
             let took = self.clock.now_ns().saturating_sub(started_ns);
