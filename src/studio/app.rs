@@ -1245,6 +1245,10 @@ impl eframe::App for StudioApp {
         StudioApp::ui(self, ui);
     }
 
+    fn clear_color(&self, _visuals: &egui::Visuals) -> [f32; 4] {
+        super::panel_colour().to_normalized_gamma_f32()
+    }
+
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         eframe::set_value(storage, SETTINGS_KEY, &self.settings);
         if self.has_unsaved_edits() {
