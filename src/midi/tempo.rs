@@ -153,6 +153,28 @@ impl TempoMap {
             + (ticks - c.tick as f64) * f64::from(c.us_per_quarter) / (1e6 * self.ticks_per_quarter)
     }
 
+    /// [`TempoMap::seconds_at`] for a walk through increasing ticks: `cursor` (0 at first) keeps the
+    /// index of the tempo found last and moves forward from there instead of searching the whole
+    /// map. The same result as `seconds_at` for any `ticks`, in any order (a step back searches).
+    pub(crate) fn seconds_at_from(&self, cursor: &mut usize, ticks: f64) -> f64 {
+        let changes = &self.changes;
+        let behind = changes
+            .get(*cursor)
+            .is_none_or(|c| ticks.is_nan() || c.tick as f64 > ticks);
+        if behind {
+            *cursor = changes
+                .partition_point(|c| c.tick as f64 <= ticks)
+                .saturating_sub(1);
+        } else {
+            while *cursor + 1 < changes.len() && changes[*cursor + 1].tick as f64 <= ticks {
+                *cursor += 1;
+            }
+        }
+        let c = &changes[*cursor];
+        c.time_s
+            + (ticks - c.tick as f64) * f64::from(c.us_per_quarter) / (1e6 * self.ticks_per_quarter)
+    }
+
     /// Ticks (fractional) at `time_s` seconds from the start; the inverse of [`TempoMap::seconds_at`].
     pub fn ticks_at(&self, time_s: f64) -> f64 {
         let c = self.tempo_at_s(time_s);
@@ -282,6 +304,7 @@ pub fn beat_grid(
         return Err(total);
     }
     let mut beats = Vec::with_capacity(total as usize);
+    let mut cursor = 0;
     for (i, (start, stop, beat_ticks, count)) in spans.into_iter().enumerate() {
         let per_bar = signatures[i].beats_per_bar().max(1);
         // `count` is a ceiling computed in floating point: check each beat against `stop` anyway.
@@ -292,7 +315,7 @@ pub fn beat_grid(
             }
             beats.push(GridBeat {
                 ticks,
-                time_s: tempo.seconds_at(ticks),
+                time_s: tempo.seconds_at_from(&mut cursor, ticks),
                 signature: i,
                 beat_in_bar: (k % u64::from(per_bar)) as u32,
             });

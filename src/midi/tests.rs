@@ -488,3 +488,24 @@ fn no_notes_no_beats() {
     assert!(score.bars().is_empty() && score.beat_energy().is_empty());
     assert!(score.repeated_bars().is_empty());
 }
+
+/// The beat grid's tempo cursor gives `seconds_at`'s answer bit for bit, for ticks in any order.
+#[test]
+fn tempo_cursor_matches_search() {
+    let map = TempoMap::new(
+        Division::TicksPerBeat(96),
+        &[
+            (100, 400_000),
+            (250, 700_000),
+            (251, 300_000),
+            (4000, 900_000),
+        ],
+    );
+    let mut ticks: Vec<f64> = (-20..5000).map(|t| f64::from(t) * 0.75).collect();
+    ticks.extend([1e18, f64::NAN, 250.0, 0.0, 4000.0, 3999.5, -1.0]);
+    let mut cursor = 0;
+    for &t in &ticks {
+        let walked = map.seconds_at_from(&mut cursor, t);
+        assert_eq!(walked.to_bits(), map.seconds_at(t).to_bits(), "at {t}");
+    }
+}
