@@ -4,10 +4,17 @@
 //! Touch this when a real-world file reads wrongly or the analysis needs a new feature. The reading
 //! is lenient the way midly's default (non-`strict`) mode is, and exact about what it did: this file
 //! walks the chunks itself (so that a RIFF `.rmi` container, a chunk whose length lies or a missing
-//! track can be reported), midly decodes the events of each track, and everything that was read
-//! leniently is listed in [`Score::warnings`]. Malformed data ends its track where midly stops;
-//! a time signature with only 2 data bytes (as some sequencers write) is read from those 2 bytes.
-//! Track indices are 0-based everywhere (notes, warnings, errors).
+//! track can be reported), reads channel messages (the bulk of a file) itself exactly as midly
+//! would and lets midly decode every other event, and lists everything that was read leniently in
+//! [`Score::warnings`]. Malformed data ends its track where midly stops; a time signature with only
+//! 2 data bytes (as some sequencers write) is read from those 2 bytes. Track indices are 0-based
+//! everywhere (notes, warnings, errors).
+//!
+//! Speed: `benches/analysis.rs` and `benches/compare_midi.py` time this on a 30-minute song. The
+//! notes of all tracks go into one flat vector, are ordered by a radix sort of their starts (the
+//! tracks are sorted runs already) and resolved to seconds with a cursor over the tempo map; the
+//! working memory is freed before the beat grid is built, so that the allocator keeps its pages
+//! from one file to the next instead of faulting them in again.
 
 use std::collections::HashMap;
 use std::io;
@@ -228,92 +235,53 @@ pub fn parse_score(bytes: &[u8], path: &Path) -> Result<Score, LoadScoreError> {
             ));
         }
     }
-    // Tracks are independent until their notes are merged: a big multi-track file reads them in
-    // parallel (rayon), each into its own part, joined in track order, so the result is the
-    // same as reading them one after another.
-    let read_one = |(index, chunk): (usize, &TrackChunk<'_>)| {
-        let mut part = RawScore::default();
-        let mut part_warnings = Vec::new();
-        read_track(index, chunk.data, &mut part, &mut part_warnings);
-        (part, part_warnings)
-    };
+    // One track after another, every note into one vector, in track order. (Reading the tracks
+    // on several threads saved nothing measurable on a 2-core machine: the whole read takes a
+    // few hundred microseconds, about what waking a thread pool and copying the parts costs.)
     let total_bytes: usize = chunks.iter().map(|c| c.data.len()).sum();
-    let parts: Vec<(RawScore, Vec<String>)> =
-        if chunks.len() > 1 && total_bytes >= PARALLEL_TRACKS_MIN_BYTES {
-            use rayon::prelude::*;
-            chunks.par_iter().enumerate().map(read_one).collect()
-        } else {
-            chunks.iter().enumerate().map(read_one).collect()
-        };
-    let mut raw = RawScore::default();
-    raw.notes
-        .reserve(parts.iter().map(|(p, _)| p.notes.len()).sum());
-    for (part, part_warnings) in parts {
-        raw.tracks.extend(part.tracks);
-        raw.notes.extend(part.notes);
-        raw.tempos.extend(part.tempos);
-        raw.signatures.extend(part.signatures);
-        warnings.extend(part_warnings);
+    let mut raw_notes = Vec::with_capacity(total_bytes / 6);
+    let parts: Vec<TrackPart> = chunks
+        .iter()
+        .enumerate()
+        .map(|(index, chunk)| read_track(index, chunk.data, &mut raw_notes))
+        .collect();
+    let mut tracks = Vec::with_capacity(parts.len());
+    let mut tempos = Vec::new();
+    let mut signatures = Vec::new();
+    for part in &parts {
+        tracks.push(part.info.clone());
+        tempos.extend_from_slice(&part.tempos);
+        signatures.extend_from_slice(&part.signatures);
+        warnings.extend(part.warnings.iter().cloned());
     }
-    if division.is_timecode() && !raw.tempos.is_empty() {
+    if division.is_timecode() && !tempos.is_empty() {
         warnings.push(format!(
             "SMPTE timing: {} tempo event(s) ignored (timecode runs at a fixed rate)",
-            raw.tempos.len()
+            tempos.len()
         ));
     }
 
-    let tempo_map = TempoMap::new(division, &raw.tempos);
-    let time_signatures = tempo::merge_time_signatures(&raw.signatures);
-    let mut raw_notes = raw.notes;
-    // Each track's notes are in start order already: order only the notes struck together
-    // (chords) by channel, key and end; then a stable sort on the start merges the tracks, whose
-    // runs are in track order, into (start, track, channel, key, end) order.
-    let mut group = 0;
-    while group < raw_notes.len() {
-        let (track, start) = (raw_notes[group].track, raw_notes[group].start_ticks);
-        let mut stop = group + 1;
-        while stop < raw_notes.len()
-            && raw_notes[stop].track == track
-            && raw_notes[stop].start_ticks == start
-        {
-            stop += 1;
+    let tempo_map = TempoMap::new(division, &tempos);
+    let time_signatures = tempo::merge_time_signatures(&signatures);
+    let resolved = match start_order(&raw_notes) {
+        Some(order) => resolve_notes(
+            order
+                .iter()
+                .map(|&key| &raw_notes[(key & 0xFFFF_FFFF) as usize]),
+            raw_notes.len(),
+            &tempo_map,
+        ),
+        None => {
+            // Starts beyond 32 bits (corrupt deltas): a comparison sort, stable like the radix.
+            raw_notes.sort_by_key(|n| n.start_ticks);
+            resolve_notes(raw_notes.iter(), raw_notes.len(), &tempo_map)
         }
-        if stop - group > 1 {
-            raw_notes[group..stop].sort_by_key(|n| (n.channel, n.key, n.end_ticks));
-        }
-        group = stop;
-    }
-    raw_notes.sort_by_key(|n| n.start_ticks);
-    let changes = tempo_map.changes();
-    let tpq = tempo_map.ticks_per_quarter();
-    let at = |c: &tempo::TempoChange, ticks: u64| {
-        c.time_s + (ticks as f64 - c.tick as f64) * f64::from(c.us_per_quarter) / (1e6 * tpq)
     };
-    let mut cursor = 0;
-    let notes: Vec<Note> = raw_notes
-        .iter()
-        .map(|n| {
-            while cursor + 1 < changes.len() && changes[cursor + 1].tick <= n.start_ticks {
-                cursor += 1;
-            }
-            let mut end = cursor;
-            while end + 1 < changes.len() && changes[end + 1].tick <= n.end_ticks {
-                end += 1;
-            }
-            Note {
-                track: n.track,
-                channel: n.channel,
-                key: n.key,
-                velocity: n.velocity,
-                start_ticks: n.start_ticks,
-                end_ticks: n.end_ticks,
-                start_s: at(&changes[cursor], n.start_ticks),
-                end_s: at(&changes[end], n.end_ticks),
-            }
-        })
-        .collect();
-
-    let end_ticks = notes.iter().map(|n| n.end_ticks).max().unwrap_or(0);
+    // Free the working copy before the grid is built, which keeps the peak of memory touched
+    // small (and the allocator from handing pages back to the system after every file).
+    drop(raw_notes);
+    let notes = resolved.notes;
+    let end_ticks = resolved.end_ticks;
     let end_time_s = tempo_map.seconds_at(end_ticks as f64);
     let grid = tempo::beat_grid(&time_signatures, &tempo_map, end_ticks).map_err(|beats| {
         LoadScoreError::ImplausibleTiming {
@@ -327,19 +295,12 @@ pub fn parse_score(bytes: &[u8], path: &Path) -> Result<Score, LoadScoreError> {
         .filter(|b| b.is_downbeat())
         .map(|b| b.time_s)
         .collect();
-    let mut onsets_s: Vec<f64> = Vec::with_capacity(notes.len());
-    let mut last = None;
-    for n in &notes {
-        if last != Some(n.start_ticks) {
-            onsets_s.push(n.start_s);
-            last = Some(n.start_ticks);
-        }
-    }
+    let onsets_s = resolved.onsets_s;
 
     Ok(Score {
         format,
         division,
-        tracks: raw.tracks,
+        tracks,
         tempo_map,
         time_signatures,
         grid,
@@ -516,52 +477,195 @@ fn track_chunks<'a>(
 }
 
 /// A note with ticks only, before the tempo map exists.
+#[derive(Clone, Copy)]
 struct RawNote {
-    track: usize,
+    start_ticks: u64,
+    end_ticks: u64,
+    /// Index of its track; `u32` keeps the note at 24 bytes (a file cannot hold 2³² chunks).
+    track: u32,
     channel: Channel,
     key: Key,
     velocity: Velocity,
-    start_ticks: u64,
-    end_ticks: u64,
 }
 
-/// What the tracks hold, collected before times can be resolved.
-#[derive(Default)]
-struct RawScore {
-    tracks: Vec<TrackInfo>,
-    notes: Vec<RawNote>,
-    /// `(tick, µs per quarter)`, track by track.
+/// What one track holds besides its notes, collected before times can be resolved.
+struct TrackPart {
+    info: TrackInfo,
+    /// `(tick, µs per quarter)`, in track order.
     tempos: Vec<(u64, u32)>,
     signatures: Vec<TimeSignature>,
+    warnings: Vec<String>,
 }
 
-/// Track bytes above which the tracks of a file are read in parallel (below it, threads cost more
-/// than they save).
-const PARALLEL_TRACKS_MIN_BYTES: usize = 64 * 1024;
+/// Data bytes of a channel message, by status nibble (0x8–0xE), as in the MIDI standard.
+const CHANNEL_DATA_BYTES: [usize; 16] = [0, 0, 0, 0, 0, 0, 0, 0, 2, 2, 2, 2, 1, 1, 2, 0];
 
-/// Reads one track's events with midly into `raw`.
-fn read_track(index: usize, data: &[u8], raw: &mut RawScore, warnings: &mut Vec<String>) {
-    let mut events = midly::EventIter::new(data);
+/// A channel message read by [`channel_event`]: delta time, status, data bytes (unused ones 0),
+/// and its length in bytes.
+struct ChannelEvent {
+    delta_ticks: u32,
+    status: u8,
+    data: [u8; 2],
+    len: usize,
+}
+
+/// Reads the event at the start of `bytes` where it is a well-formed channel message, exactly as
+/// midly's lenient reader would; `None` for anything else (meta, sysex, a truncated or malformed
+/// event), which is then left to midly. This is the bulk of every file, and reading it here saves
+/// midly's general event decoding.
+fn channel_event(bytes: &[u8], running_status: Option<u8>) -> Option<ChannelEvent> {
+    // The delta is a variable-length quantity of at most 4 bytes; like midly, a 4th byte with its
+    // top bit set ends it anyway. Running out of bytes inside it: midly fails on the status.
+    let mut delta_ticks: u32 = 0;
+    let mut at = 0;
+    loop {
+        let byte = *bytes.get(at)?;
+        at += 1;
+        delta_ticks = (delta_ticks << 7) | u32::from(byte & 0x7F);
+        if byte & 0x80 == 0 || at == 4 {
+            break;
+        }
+    }
+    let first = *bytes.get(at)?;
+    let status = match first {
+        0x00..=0x7F => running_status?,
+        0x80..=0xEF => {
+            at += 1;
+            first
+        }
+        0xF0..=0xFF => return None,
+    };
+    let len = CHANNEL_DATA_BYTES[usize::from(status >> 4)];
+    let first_data = *bytes.get(at)?;
+    let second_data = if len == 2 { *bytes.get(at + 1)? } else { 0 };
+    if (first_data | second_data) > 0x7F {
+        return None;
+    }
+    Some(ChannelEvent {
+        delta_ticks,
+        status,
+        data: [first_data, second_data],
+        len: at + len,
+    })
+}
+
+/// Pairs note-ons with note-offs within one track: of several sounding notes of one key the
+/// earliest is ended first.
+struct NotePairing {
+    /// Notes of earlier tracks, then this one's (taken from the caller's vector, so that the hot
+    /// loop works on a vector of its own).
+    notes: Vec<RawNote>,
+    /// Index in `notes` of this track's first note.
+    first: usize,
+    track: u32,
+    /// Per channel × 128 + key, the oldest and newest sounding note (indices from `first`), or
+    /// [`NotePairing::NONE`]; the sounding notes of a key form a FIFO linked through `next`. Both
+    /// ends of a key share a cache line.
+    sounding: [(u32, u32); 16 * 128],
+    next: Vec<u32>,
+}
+
+impl NotePairing {
+    const NONE: u32 = u32::MAX;
+
+    /// Pairing for track `track` of `track_bytes` bytes, its notes appended to `notes`.
+    fn new(mut notes: Vec<RawNote>, track: usize, track_bytes: usize) -> NotePairing {
+        notes.reserve(track_bytes / 6);
+        NotePairing {
+            first: notes.len(),
+            notes,
+            track: track as u32,
+            sounding: [(Self::NONE, Self::NONE); 16 * 128],
+            next: Vec::with_capacity(track_bytes / 6),
+        }
+    }
+
+    /// A note-on with `velocity` > 0 starts a note, one with velocity 0 (or a note-off) ends one.
+    #[inline(always)]
+    fn key_event(&mut self, tick: u64, channel: u8, key: u8, velocity: u8) {
+        let (head, tail) =
+            &mut self.sounding[usize::from(channel & 0x0F) * 128 + usize::from(key & 0x7F)];
+        if velocity > 0 {
+            let i = (self.notes.len() - self.first) as u32;
+            self.next.push(Self::NONE);
+            if *tail == Self::NONE {
+                *head = i;
+            } else {
+                self.next[*tail as usize] = i;
+            }
+            *tail = i;
+            self.notes.push(RawNote {
+                start_ticks: tick,
+                end_ticks: tick,
+                track: self.track,
+                channel: Channel(channel),
+                key: Key(key),
+                velocity: Velocity(velocity),
+            });
+        } else if *head != Self::NONE {
+            let i = *head;
+            *head = self.next[i as usize];
+            if *head == Self::NONE {
+                *tail = Self::NONE;
+            }
+            self.notes[self.first + i as usize].end_ticks = tick;
+        }
+    }
+
+    /// Ends every note still sounding at `tick`; how many there were.
+    fn end_all(&mut self, tick: u64) -> usize {
+        let mut unended = 0;
+        for &(first, _) in &self.sounding {
+            let mut i = first;
+            while i != Self::NONE {
+                self.notes[self.first + i as usize].end_ticks = tick;
+                unended += 1;
+                i = self.next[i as usize];
+            }
+        }
+        unended
+    }
+}
+
+/// Reads one track's events, its notes into `notes` (in start order, notes struck together ordered
+/// by channel, key and end). Channel messages are read by [`channel_event`], everything else (and
+/// anything malformed) by midly, which ends the track where it stops.
+fn read_track(index: usize, data: &[u8], notes: &mut Vec<RawNote>) -> TrackPart {
+    let mut tempos = Vec::new();
+    let mut signatures = Vec::new();
+    let mut warnings = Vec::new();
     let mut tick: u64 = 0;
     let mut count = 0usize;
     let mut name = None;
-    let first_note = raw.notes.len();
-    // Sounding notes per (channel, key), oldest first: indices into `raw.notes`.
-    // Sounding notes per channel*128+key, oldest first: a FIFO linked through `next`.
-    const NONE: u32 = u32::MAX;
-    let mut head = [NONE; 16 * 128];
-    let mut tail = [NONE; 16 * 128];
-    let mut next: Vec<u32> = Vec::with_capacity(data.len() / 6);
-    raw.notes.reserve(data.len() / 6);
+    let mut pairing = NotePairing::new(std::mem::take(notes), index, data.len());
+    let mut at = 0;
+    let mut running_status = None;
     loop {
-        let before = events.unread().len();
-        let Some(event) = events.next() else {
-            if before > 0 {
-                // midly (not in strict mode) ends a track silently at malformed data.
-                warnings.push(format!(
-                    "track {index}: unreadable data after event {count} (tick {tick}, {before} bytes left); the rest of the track is skipped"
-                ));
+        let rest = &data[at..];
+        if let Some(event) = channel_event(rest, running_status) {
+            at += event.len;
+            running_status = Some(event.status);
+            count += 1;
+            tick = tick.saturating_add(u64::from(event.delta_ticks));
+            let [key, velocity] = event.data;
+            match event.status >> 4 {
+                0x9 => pairing.key_event(tick, event.status & 0x0F, key, velocity),
+                0x8 => pairing.key_event(tick, event.status & 0x0F, key, 0),
+                _ => {}
             }
+            continue;
+        }
+        if rest.is_empty() {
+            break;
+        }
+        let mut events = midly::EventIter::new(rest);
+        *events.running_status_mut() = running_status;
+        let Some(event) = events.next() else {
+            // midly (not in strict mode) ends a track silently at malformed data.
+            warnings.push(format!(
+                "track {index}: unreadable data after event {count} (tick {tick}, {} bytes left); the rest of the track is skipped",
+                rest.len()
+            ));
             break;
         };
         let Ok(event) = event else {
@@ -571,43 +675,20 @@ fn read_track(index: usize, data: &[u8], raw: &mut RawScore, warnings: &mut Vec<
             ));
             break;
         };
+        at = data.len() - events.unread().len();
+        running_status = events.running_status();
         count += 1;
         tick = tick.saturating_add(u64::from(event.delta.as_int()));
         match event.kind {
-            TrackEventKind::Midi { channel, message } => {
-                let channel = Channel(channel.as_int());
-                let (key, on_velocity) = match message {
-                    MidiMessage::NoteOn { key, vel } => (key.as_int(), vel.as_int()),
-                    MidiMessage::NoteOff { key, .. } => (key.as_int(), 0),
-                    _ => continue,
-                };
-                let slot = usize::from(channel.0) * 128 + usize::from(key);
-                if on_velocity > 0 {
-                    let i = (raw.notes.len() - first_note) as u32;
-                    next.push(NONE);
-                    if tail[slot] == NONE {
-                        head[slot] = i;
-                    } else {
-                        next[tail[slot] as usize] = i;
-                    }
-                    tail[slot] = i;
-                    raw.notes.push(RawNote {
-                        track: index,
-                        channel,
-                        key: Key(key),
-                        velocity: Velocity(on_velocity),
-                        start_ticks: tick,
-                        end_ticks: tick,
-                    });
-                } else if head[slot] != NONE {
-                    let i = head[slot];
-                    head[slot] = next[i as usize];
-                    if head[slot] == NONE {
-                        tail[slot] = NONE;
-                    }
-                    raw.notes[first_note + i as usize].end_ticks = tick;
+            TrackEventKind::Midi { channel, message } => match message {
+                MidiMessage::NoteOn { key, vel } => {
+                    pairing.key_event(tick, channel.as_int(), key.as_int(), vel.as_int());
                 }
-            }
+                MidiMessage::NoteOff { key, .. } => {
+                    pairing.key_event(tick, channel.as_int(), key.as_int(), 0);
+                }
+                _ => {}
+            },
             TrackEventKind::Meta(meta) => match meta {
                 MetaMessage::EndOfTrack => break,
                 MetaMessage::TrackName(bytes) if name.is_none() => {
@@ -620,7 +701,7 @@ fn read_track(index: usize, data: &[u8], raw: &mut RawScore, warnings: &mut Vec<
                             "track {index}: a tempo of 0 µs per quarter at tick {tick} ignored"
                         ));
                     } else {
-                        raw.tempos.push((tick, us));
+                        tempos.push((tick, us));
                     }
                 }
                 MetaMessage::Unknown(0x51, bytes) => warnings.push(format!(
@@ -628,14 +709,14 @@ fn read_track(index: usize, data: &[u8], raw: &mut RawScore, warnings: &mut Vec<
                     bytes.len()
                 )),
                 MetaMessage::TimeSignature(numerator, exponent, _, _) => {
-                    push_signature(index, tick, numerator, exponent, raw, warnings);
+                    push_signature(index, tick, numerator, exponent, &mut signatures, &mut warnings);
                 }
                 // Some sequencers write only numerator and denominator: midly leaves those as
                 // unknown meta events; the 2 bytes say all the analysis needs.
                 MetaMessage::Unknown(0x58, bytes) if bytes.len() >= 2 => {
-                    let before = raw.signatures.len();
-                    push_signature(index, tick, bytes[0], bytes[1], raw, warnings);
-                    if let Some(sig) = raw.signatures.get(before) {
+                    let before = signatures.len();
+                    push_signature(index, tick, bytes[0], bytes[1], &mut signatures, &mut warnings);
+                    if let Some(sig) = signatures.get(before) {
                         warnings.push(format!(
                             "track {index}: a time signature with {} data bytes (4 expected) at tick {tick}, read as {}/{}",
                             bytes.len(),
@@ -653,26 +734,141 @@ fn read_track(index: usize, data: &[u8], raw: &mut RawScore, warnings: &mut Vec<
             TrackEventKind::SysEx(_) | TrackEventKind::Escape(_) => {}
         }
     }
-    let mut unended = 0;
-    for &first in &head {
-        let mut i = first;
-        while i != NONE {
-            raw.notes[first_note + i as usize].end_ticks = tick;
-            unended += 1;
-            i = next[i as usize];
-        }
-    }
+    let unended = pairing.end_all(tick);
     if unended > 0 {
         warnings.push(format!(
             "track {index}: {unended} note(s) never ended; they end with the track at tick {tick}"
         ));
     }
-    raw.tracks.push(TrackInfo {
-        name,
-        events: count,
-        notes: raw.notes.len() - first_note,
-        end_ticks: tick,
-    });
+    let first = pairing.first;
+    *notes = pairing.notes;
+    let notes = &mut notes[first..];
+    // Notes come in start order; order those struck together (chords) by channel, key and end.
+    let mut group = 0;
+    while group < notes.len() {
+        let start = notes[group].start_ticks;
+        let mut stop = group + 1;
+        while stop < notes.len() && notes[stop].start_ticks == start {
+            stop += 1;
+        }
+        if stop - group > 1 {
+            notes[group..stop].sort_by_key(|n| (n.channel, n.key, n.end_ticks));
+        }
+        group = stop;
+    }
+    TrackPart {
+        info: TrackInfo {
+            name,
+            events: count,
+            notes: notes.len(),
+            end_ticks: tick,
+        },
+        tempos,
+        signatures,
+        warnings,
+    }
+}
+
+/// Every track's notes with their times, in (start, track, channel, key, end) order.
+struct ResolvedNotes {
+    notes: Vec<Note>,
+    /// Sorted, distinct note-on times.
+    onsets_s: Vec<f64>,
+    /// Where the last note ends (0 without notes).
+    end_ticks: u64,
+}
+
+/// The notes in order of start, ties in index order (which is track order, then each track's
+/// order): indices in the low 32 bits of `start << 32 | index`, sorted by a stable LSD radix sort
+/// on the start's bits, 11 at a time (two passes for a 30-minute song). `None` where a start or the
+/// count does not fit 32 bits.
+fn start_order(notes: &[RawNote]) -> Option<Vec<u64>> {
+    const DIGIT_BITS: u32 = 11;
+    const RADIX: usize = 1 << DIGIT_BITS;
+    let max_start = notes.iter().map(|n| n.start_ticks).max().unwrap_or(0);
+    if max_start > u64::from(u32::MAX) || u32::try_from(notes.len()).is_err() {
+        return None;
+    }
+    let mut keys: Vec<u64> = notes
+        .iter()
+        .enumerate()
+        .map(|(i, n)| (n.start_ticks << 32) | i as u64)
+        .collect();
+    if keys.is_sorted() {
+        return Some(keys); // one track, or tracks that follow each other
+    }
+    let mut sorted = vec![0; keys.len()];
+    let passes = (u64::BITS - max_start.leading_zeros()).div_ceil(DIGIT_BITS);
+    for pass in 0..passes {
+        let shift = 32 + pass * DIGIT_BITS;
+        let digit = |key: u64| (key >> shift) as usize & (RADIX - 1);
+        let mut offsets = [0; RADIX];
+        for &key in &keys {
+            offsets[digit(key)] += 1;
+        }
+        let mut sum = 0;
+        for offset in &mut offsets {
+            (*offset, sum) = (sum, sum + *offset);
+        }
+        for &key in &keys {
+            let slot = &mut offsets[digit(key)];
+            sorted[*slot] = key;
+            *slot += 1;
+        }
+        std::mem::swap(&mut keys, &mut sorted);
+    }
+    Some(keys)
+}
+
+/// Resolves the `len` notes of `sorted` (in start order) to seconds, with a tempo cursor that only
+/// moves forward, and collects the onsets and the last end on the way.
+fn resolve_notes<'a>(
+    sorted: impl Iterator<Item = &'a RawNote>,
+    len: usize,
+    tempo_map: &TempoMap,
+) -> ResolvedNotes {
+    let mut notes = Vec::with_capacity(len);
+    let mut onsets_s = Vec::new();
+    let mut end_ticks = 0;
+    let changes = tempo_map.changes();
+    let tpq = tempo_map.ticks_per_quarter();
+    let at = |c: &tempo::TempoChange, ticks: u64| {
+        c.time_s + (ticks as f64 - c.tick as f64) * f64::from(c.us_per_quarter) / (1e6 * tpq)
+    };
+    let mut cursor = 0;
+    // The start of the notes struck last, and its time: computed once per onset.
+    let mut last_start = None;
+    let mut start_s = 0.0;
+    for n in sorted {
+        if last_start != Some(n.start_ticks) {
+            while cursor + 1 < changes.len() && changes[cursor + 1].tick <= n.start_ticks {
+                cursor += 1;
+            }
+            start_s = at(&changes[cursor], n.start_ticks);
+            onsets_s.push(start_s);
+            last_start = Some(n.start_ticks);
+        }
+        let mut end = cursor;
+        while end + 1 < changes.len() && changes[end + 1].tick <= n.end_ticks {
+            end += 1;
+        }
+        end_ticks = end_ticks.max(n.end_ticks);
+        notes.push(Note {
+            track: n.track as usize,
+            channel: n.channel,
+            key: n.key,
+            velocity: n.velocity,
+            start_ticks: n.start_ticks,
+            end_ticks: n.end_ticks,
+            start_s,
+            end_s: at(&changes[end], n.end_ticks),
+        });
+    }
+    ResolvedNotes {
+        notes,
+        onsets_s,
+        end_ticks,
+    }
 }
 
 /// Adds a time signature event (denominator as a power of two), skipping impossible ones.
@@ -681,7 +877,7 @@ fn push_signature(
     tick: u64,
     numerator: u8,
     exponent: u8,
-    raw: &mut RawScore,
+    signatures: &mut Vec<TimeSignature>,
     warnings: &mut Vec<String>,
 ) {
     if numerator == 0 || exponent > 7 {
@@ -690,7 +886,7 @@ fn push_signature(
         ));
         return;
     }
-    raw.signatures.push(TimeSignature {
+    signatures.push(TimeSignature {
         tick,
         numerator,
         denominator: 1 << exponent,

@@ -2,9 +2,9 @@
 //! DESIGN §4 (tempo map, meter, beats, downbeats, onsets, drums, bars, energy, repeated bars).
 //!
 //! Touch this when the choreographer needs a new musical feature, or when a real-world file reads
-//! wrongly. The flow: [`load_score`] / [`parse_score`] (in `file.rs`) walk the chunks, let midly
-//! decode the events, and resolve every tick to seconds with the [`TempoMap`] and the beat grid of
-//! `tempo.rs`. Nothing borrowed from midly leaks out: notes carry the small newtypes below, so a key
+//! wrongly. The flow: [`load_score`] / [`parse_score`] (in `file.rs`) walk the chunks, read the
+//! channel messages and let midly decode the other events, and resolve every tick to seconds with
+//! the [`TempoMap`] and the beat grid of `tempo.rs`. Nothing borrowed from midly leaks out: notes carry the small newtypes below, so a key
 //! cannot be passed as a velocity.
 //!
 //! ```

@@ -509,3 +509,92 @@ fn tempo_cursor_matches_search() {
         assert_eq!(walked.to_bits(), map.seconds_at(t).to_bits(), "at {t}");
     }
 }
+
+/// Notes of several tracks struck at the same ticks come in (start, track, channel, key, end)
+/// order, from the radix sort of starts and, past 2³² ticks, from the comparison sort instead.
+#[test]
+fn chords_of_many_tracks_merge_in_order() {
+    let far = (1u64 << 28) - 1;
+    for base in [0, 5_000_000, 17 * far] {
+        // Deltas hold 28 bits: ignored note-offs every `far` ticks carry the time past `base`.
+        let filler: Vec<At> = (1..=base / far).map(|i| on(i * far, 15, 0, 0)).collect();
+        let chord = |ch: u8, keys: &[u8], length: u64| -> Vec<At> {
+            keys.iter()
+                .flat_map(|&k| note(base + 8, length + u64::from(k % 3), ch, k, 90))
+                .chain(note(base + 2, 4, ch, 70, 80))
+                .chain(note(base + 20, 4, ch, 71, 80))
+                .collect()
+        };
+        let tracks = vec![
+            [filler.clone(), chord(3, &[64, 60, 67], 10)].concat(),
+            [filler.clone(), chord(1, &[62, 60], 5), chord(0, &[61], 3)].concat(),
+            [filler, chord(2, &[60, 72, 48], 7)].concat(),
+        ];
+        let score = parse(&smf(32767, tracks));
+        let got: Vec<(u64, usize, u8, u8, u64)> = score
+            .notes()
+            .iter()
+            .map(|n| {
+                let (ch, key) = (n.channel.index(), n.key.number());
+                (n.start_ticks, n.track, ch, key, n.end_ticks)
+            })
+            .collect();
+        let mut want = got.clone();
+        want.sort();
+        assert_eq!(got, want, "base {base}");
+        assert_eq!(got.len(), 17, "base {base}");
+        assert_eq!(score.onsets_s().len(), 3, "base {base}");
+    }
+}
+
+/// A file of format 0 with one track holding `events` (raw bytes, no End of Track), 480 ticks per
+/// quarter.
+fn raw_track(events: &[u8]) -> Vec<u8> {
+    let mut bytes = b"MThd\0\0\0\x06\0\0\0\x01\x01\xE0MTrk".to_vec();
+    bytes.extend((events.len() as u32).to_be_bytes());
+    bytes.extend(events);
+    bytes
+}
+
+/// Channel messages read as midly reads them: a 4-byte delta with every top bit set is used as it
+/// is, running status carries over notes and stops at a meta event, and a bad data byte or a
+/// message cut short ends the track there, with a warning that says where.
+#[test]
+fn channel_messages_read_like_midly() {
+    let far = (1u64 << 28) - 1;
+    let score = parse(&raw_track(&[
+        0x00, 0x90, 60, 100, 0x60, 60, 0, 0xFF, 0xFF, 0xFF, 0xFF, 62, 90, 0x10, 0x80, 62, 0,
+    ]));
+    let notes: Vec<(u8, u64, u64)> = score
+        .notes()
+        .iter()
+        .map(|n| (n.key.number(), n.start_ticks, n.end_ticks))
+        .collect();
+    assert_eq!(notes, [(60, 0, 0x60), (62, 0x60 + far, 0x70 + far)]);
+    assert!(score.warnings().is_empty(), "{:?}", score.warnings());
+    assert_eq!(score.tracks()[0].events, 4);
+
+    let cases: [(&[u8], &str); 4] = [
+        (
+            &[0x00, 0x90, 60, 100, 0x10, 0x80, 60, 0xC0],
+            "track 0: unreadable data after event 1 (tick 0, 4 bytes left)",
+        ),
+        (
+            &[0x00, 0x90, 60, 100, 0x10, 0x90, 0xBC, 0x40],
+            "track 0: unreadable data after event 1 (tick 0, 4 bytes left)",
+        ),
+        (
+            &[0x00, 0x90, 60],
+            "track 0: unreadable data after event 0 (tick 0, 3 bytes left)",
+        ),
+        (
+            &[0x00, 0x90, 60, 100, 0x00, 0xFF, 0x01, 0x00, 0x10, 60, 0],
+            "track 0: unreadable data after event 2 (tick 0, 3 bytes left)",
+        ),
+    ];
+    for (events, warning) in cases {
+        let score = parse(&raw_track(events));
+        let first = score.warnings().first().map_or("", String::as_str);
+        assert!(first.starts_with(warning), "{first}");
+    }
+}
