@@ -263,16 +263,16 @@ pub fn parse_score(bytes: &[u8], path: &Path) -> Result<Score, LoadScoreError> {
 
     let tempo_map = TempoMap::new(division, &tempos);
     let time_signatures = tempo::merge_time_signatures(&signatures);
+    // Hand back the room reserved for notes that did not come: the order below fits in it.
+    raw_notes.shrink_to_fit();
     let resolved = match start_order(&raw_notes) {
         Some(order) => resolve_notes(
-            order
-                .iter()
-                .map(|&key| &raw_notes[(key & 0xFFFF_FFFF) as usize]),
+            order.iter().map(|&i| &raw_notes[i as usize]),
             raw_notes.len(),
             &tempo_map,
         ),
         None => {
-            // Starts beyond 32 bits (corrupt deltas): a comparison sort, stable like the radix.
+            // Over 2³² notes: a comparison sort, stable like the radix sort.
             raw_notes.sort_by_key(|n| n.start_ticks);
             resolve_notes(raw_notes.iter(), raw_notes.len(), &tempo_map)
         }
@@ -778,46 +778,39 @@ struct ResolvedNotes {
     end_ticks: u64,
 }
 
-/// The notes in order of start, ties in index order (which is track order, then each track's
-/// order): indices in the low 32 bits of `start << 32 | index`, sorted by a stable LSD radix sort
-/// on the start's bits, 11 at a time (two passes for a 30-minute song). `None` where a start or the
-/// count does not fit 32 bits.
-fn start_order(notes: &[RawNote]) -> Option<Vec<u64>> {
+/// The indices of the notes in order of start, ties in index order (which is track order, then
+/// each track's order): a stable LSD radix sort of the starts, 11 bits at a time (two passes for a
+/// 30-minute song). `None` where there are more than 2³² notes.
+fn start_order(notes: &[RawNote]) -> Option<Vec<u32>> {
     const DIGIT_BITS: u32 = 11;
     const RADIX: usize = 1 << DIGIT_BITS;
+    let count = u32::try_from(notes.len()).ok()?;
+    let mut order: Vec<u32> = (0..count).collect();
+    if notes.is_sorted_by_key(|n| n.start_ticks) {
+        return Some(order); // one track, or tracks that follow each other
+    }
     let max_start = notes.iter().map(|n| n.start_ticks).max().unwrap_or(0);
-    if max_start > u64::from(u32::MAX) || u32::try_from(notes.len()).is_err() {
-        return None;
-    }
-    let mut keys: Vec<u64> = notes
-        .iter()
-        .enumerate()
-        .map(|(i, n)| (n.start_ticks << 32) | i as u64)
-        .collect();
-    if keys.is_sorted() {
-        return Some(keys); // one track, or tracks that follow each other
-    }
-    let mut sorted = vec![0; keys.len()];
+    let mut sorted = vec![0; order.len()];
     let passes = (u64::BITS - max_start.leading_zeros()).div_ceil(DIGIT_BITS);
     for pass in 0..passes {
-        let shift = 32 + pass * DIGIT_BITS;
-        let digit = |key: u64| (key >> shift) as usize & (RADIX - 1);
+        let shift = pass * DIGIT_BITS;
+        let digit = |i: u32| (notes[i as usize].start_ticks >> shift) as usize & (RADIX - 1);
         let mut offsets = [0; RADIX];
-        for &key in &keys {
-            offsets[digit(key)] += 1;
+        for &i in &order {
+            offsets[digit(i)] += 1;
         }
         let mut sum = 0;
         for offset in &mut offsets {
             (*offset, sum) = (sum, sum + *offset);
         }
-        for &key in &keys {
-            let slot = &mut offsets[digit(key)];
-            sorted[*slot] = key;
+        for &i in &order {
+            let slot = &mut offsets[digit(i)];
+            sorted[*slot] = i;
             *slot += 1;
         }
-        std::mem::swap(&mut keys, &mut sorted);
+        std::mem::swap(&mut order, &mut sorted);
     }
-    Some(keys)
+    Some(order)
 }
 
 /// Resolves the `len` notes of `sorted` (in start order) to seconds, with a tempo cursor that only

@@ -511,7 +511,7 @@ fn tempo_cursor_matches_search() {
 }
 
 /// Notes of several tracks struck at the same ticks come in (start, track, channel, key, end)
-/// order, from the radix sort of starts and, past 2³² ticks, from the comparison sort instead.
+/// order, whether the radix sort of starts takes one pass or three (past 2³² ticks too).
 #[test]
 fn chords_of_many_tracks_merge_in_order() {
     let far = (1u64 << 28) - 1;
