@@ -13,8 +13,9 @@
 //! Speed: `benches/analysis.rs` and `benches/compare_midi.py` time this on a 30-minute song. The
 //! notes of all tracks go into one flat vector, are ordered by a radix sort of their starts (the
 //! tracks are sorted runs already) and resolved to seconds with a cursor over the tempo map; the
-//! working memory is freed before the beat grid is built, so that the allocator keeps its pages
-//! from one file to the next instead of faulting them in again.
+//! working memory is freed before the beat grid is built, which keeps the peak small (with glibc,
+//! a peak over about 2 MiB is handed back to the system when freed and faulted in again by the
+//! next file; the caller's own allocations count too).
 
 use std::collections::HashMap;
 use std::io;
