@@ -310,6 +310,8 @@ pub struct ElasticModel {
     cached_dt_s: f64,
     transitions: Vec<Transition>,
     limit_transitions: Vec<Transition>,
+    /// `1/k` of every joint (refreshed with the transitions), N⁻¹·m⁻¹·rad.
+    inverse_stiffness: Vec<f64>,
     stats: ElasticStats,
 }
 
@@ -335,6 +337,7 @@ impl ElasticModel {
             cached_dt_s: f64::NAN,
             transitions: vec![Transition::new(&JointDynamics::default(), 0.0); n],
             limit_transitions: vec![Transition::new(&JointDynamics::default(), 0.0); n],
+            inverse_stiffness: vec![1.0; n],
             stats: ElasticStats::default(),
         }
     }
@@ -450,6 +453,7 @@ impl ElasticModel {
         }
         for (i, d) in self.dynamics.iter().enumerate() {
             self.transitions[i] = Transition::new(d, dt_s);
+            self.inverse_stiffness[i] = 1.0 / d.stiffness;
             let k_lim = LIMIT_STIFFNESS_FACTOR * d.stiffness;
             let stiff = JointDynamics {
                 inertia: d.inertia,
@@ -467,7 +471,6 @@ impl ElasticModel {
         assert!(targets.len() >= self.len(), "one target per joint");
         self.refresh_transitions(dt_s);
         for i in 0..self.len() {
-            let d = self.dynamics[i];
             let mut target = targets[i];
             if !target.is_finite() {
                 // Before the limit projection, which could turn it into a finite but meaningless
@@ -493,13 +496,13 @@ impl ElasticModel {
                 }
                 target = self.target_allowed[i];
             }
-            // Equilibrium of the step: φ_eq = (k φ* + τ) / k.
-            let mut drive = d.stiffness * target.as_dvec3();
-            if let Some(tau) = external_torque {
-                drive += tau[i].as_dvec3();
+            // Equilibrium of the step: φ_eq = (k φ* + τ) / k = φ* + τ · (1/k).
+            let tau = external_torque.map_or(DVec3::ZERO, |t| t[i].as_dvec3());
+            let mut equilibrium = target.as_dvec3();
+            if external_torque.is_some() {
+                equilibrium += tau * self.inverse_stiffness[i];
             }
             let mut transition = self.transitions[i];
-            let mut equilibrium = drive / d.stiffness;
             if let Some(test) = limit
                 && self.phi[i].length_squared() > f64::from(test.inner_radius_sq())
                 && !test.contains_quat(self.local[i])
@@ -512,8 +515,10 @@ impl ElasticModel {
                 let allowed = test.project(phi32);
                 if allowed != phi32 {
                     // Soft limit: an extra spring towards the nearest allowed rotation for this step.
+                    let d = self.dynamics[i];
                     let k_lim = LIMIT_STIFFNESS_FACTOR * d.stiffness;
                     let anchor = self.phi[i] + (allowed.as_dvec3() - principal);
+                    let drive = d.stiffness * target.as_dvec3() + tau;
                     equilibrium = (drive + k_lim * anchor) / (d.stiffness + k_lim);
                     transition = self.limit_transitions[i];
                     self.stats.limit_steps += 1;
