@@ -159,6 +159,9 @@ pub struct Skeleton {
     /// Unit bone direction at rest from each joint towards its children (the twist axis of limits).
     bone_axes: Vec<Vec3>,
     depths: Vec<u16>,
+    /// Per joint, its rest offset and its parent's index (the root: its own, 0), packed for
+    /// forward kinematics, which reads nothing else of the joints.
+    links: Vec<(Vec3, u32)>,
 }
 
 impl Skeleton {
@@ -319,6 +322,14 @@ impl Skeleton {
                 axis.try_normalize().unwrap_or(Vec3::Y)
             })
             .collect();
+        let links = (0..n)
+            .map(|i| {
+                (
+                    joints[i].rest_offset,
+                    parents[i].map_or(0, |p| p.index() as u32),
+                )
+            })
+            .collect();
         Self {
             name,
             joints,
@@ -327,6 +338,7 @@ impl Skeleton {
             rest_positions,
             bone_axes,
             depths,
+            links,
         }
     }
 
@@ -456,12 +468,13 @@ impl Skeleton {
             positions.len() >= n && world.len() >= n,
             "FK buffers too small"
         );
-        positions[0] = self.joints[0].rest_offset + root_translation;
+        positions[0] = self.links[0].0 + root_translation;
         world[0] = local(0);
-        for i in 1..n {
-            let p = self.parents[i].expect("non-root has a parent").index();
-            positions[i] = positions[p] + world[p] * self.joints[i].rest_offset;
-            world[i] = world[p] * local(i);
+        for (i, &(offset, parent)) in self.links.iter().enumerate().skip(1) {
+            let p = parent as usize;
+            let parent_world = world[p];
+            positions[i] = positions[p] + parent_world * offset;
+            world[i] = parent_world * local(i);
         }
     }
 
