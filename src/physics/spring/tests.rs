@@ -474,3 +474,34 @@ fn turn_by_matches_the_angle_it_stands_for() {
         }
     }
 }
+
+/// The benchmark's drag with limits on (the followed 2 cm circle, 1 mm a frame) held for as long
+/// as a full `cargo bench` run holds it: measured, past about 507 000 frames the body falls into a
+/// state it never leaves, where the limit projection turns the chest (then the elbow) back round
+/// after round against the springs, every frame runs all its rounds (11, over-reaching frames 30
+/// to 55), the springs across the torso sit near `d_max` and the hand trails its target by up to
+/// 2.8 cm. What leads there: the springs leave the legs free to spin about the spine's axis (every
+/// spring across the hips ends on that axis) and the pinned chain's limit turns tumble the upper
+/// body about the line to the hand, so over hundreds of thousands of frames the body rolls over
+/// (the hips' rotation passes π several times) until it reaches an orientation, relative to the
+/// circle, where the chest's limit and the springs fight. Not fixed yet, so ignored: run it with
+/// `cargo test --release -- --ignored a_half_million_frame_drag` (about 10 s).
+#[test]
+#[ignore = "known bug: fails after ~507 000 frames (issue 2); takes ~10 s in release"]
+fn a_half_million_frame_drag_stays_followed() {
+    let s = human();
+    let hand = id(&s, "left_hand");
+    let (mut springs, centre) = hand_on_circle(&s, Vec3::new(-0.05, 0.0, 0.05), 0.02);
+    let mut angle = 0.0f32;
+    for frame in 0..520_000u32 {
+        angle += 0.05;
+        let target = centre + 0.02 * Vec3::new(angle.cos(), angle.sin(), 0.0);
+        let report = springs.drag(&s, hand, target);
+        let off = springs.positions()[hand.index()].distance(target);
+        assert!(
+            off < 2e-3 && report.rounds <= 11,
+            "frame {frame}: the hand {off:.4} m off its target after {} rounds",
+            report.rounds
+        );
+    }
+}
