@@ -310,7 +310,7 @@ pub struct ElasticModel {
     cached_dt_s: f64,
     transitions: Vec<Transition>,
     limit_transitions: Vec<Transition>,
-    /// `1/k` of every joint (refreshed with the transitions), N⁻¹·m⁻¹·rad.
+    /// `1/k` of every joint (refreshed with the transitions), rad/(N·m).
     inverse_stiffness: Vec<f64>,
     stats: ElasticStats,
 }
