@@ -46,6 +46,10 @@ pub fn run(mut options: StudioOptions) -> anyhow::Result<()> {
             .with_min_inner_size([900.0, 560.0])
             .with_drag_and_drop(true),
         renderer: eframe::Renderer::Wgpu,
+        // egui dithers to hide banding in smooth gradients; the studio paints flat colours and
+        // shows its 8-bit 3-D view 1:1, so there is nothing to smooth, and on a software
+        // rasteriser the noise costs about 2 ms a frame.
+        dithering: false,
         ..Default::default()
     };
     let result = eframe::run_native(

@@ -337,9 +337,13 @@ pub fn timeline(app: &mut StudioApp, ui: &mut egui::Ui) {
         view.density = smooth.into_iter().map(|v| v / max).collect();
         view.density_for = Some(song_path.clone());
     }
+    // One mesh for the whole lane: a 2-pt column per step, two triangles each (a line segment per
+    // column would be eight, feathered: thousands of triangles a frame for a software rasteriser).
     let mid_y = view.notes_rect.center().y;
     let half_h = NOTES_PT * 0.45;
     let step_px = 2.0f32;
+    let colour = Color32::from_rgb(70, 130, 170);
+    let mut lane = egui::Mesh::default();
     let mut x = rect.min.x;
     while x < rect.max.x {
         let t = view.t_of(x);
@@ -351,17 +355,16 @@ pub fn timeline(app: &mut StudioApp, ui: &mut egui::Ui) {
                 .copied()
                 .fold(0.0, f32::max);
             if v > 0.0 {
-                painter.line_segment(
-                    [
-                        Pos2::new(x, mid_y - v * half_h),
-                        Pos2::new(x, mid_y + v * half_h),
-                    ],
-                    Stroke::new(step_px, Color32::from_rgb(70, 130, 170)),
+                let column = Rect::from_x_y_ranges(
+                    x - 0.5 * step_px..=x + 0.5 * step_px,
+                    mid_y - v * half_h..=mid_y + v * half_h,
                 );
+                lane.add_colored_rect(column, colour);
             }
         }
         x += step_px;
     }
+    painter.add(egui::Shape::mesh(lane));
 
     // Selection.
     if let Some((a, b)) = view.selection {
