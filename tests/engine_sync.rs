@@ -147,13 +147,20 @@ fn wait_until(what: &str, timeout: Duration, mut f: impl FnMut() -> bool) {
 }
 
 fn in_step(rig: &Rig) {
-    // One step of lead (1 ms) plus reading the two a moment apart.
-    let off = offset_s(rig);
-    assert!(
-        (-0.0015..=0.0025).contains(&off),
-        "engine − audio = {:.3} ms",
-        off * 1e3
-    );
+    // One step of lead (1 ms) plus reading the two a moment apart. A vCPU stall on this kind of
+    // VM can hold the engine thread for a few ms at the moment of one reading (the soak bench
+    // counts several a minute), so up to five readings 3 ms apart are taken: a real loss of step
+    // shows in every one of them.
+    let mut offsets_ms = Vec::new();
+    for _ in 0..5 {
+        let off = offset_s(rig);
+        if (-0.0015..=0.0025).contains(&off) {
+            return;
+        }
+        offsets_ms.push(format!("{:.3}", off * 1e3));
+        std::thread::sleep(Duration::from_millis(3));
+    }
+    panic!("engine − audio = {} ms", offsets_ms.join(", "));
 }
 
 #[test]
