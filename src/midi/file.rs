@@ -249,11 +249,11 @@ pub fn parse_score(bytes: &[u8], path: &Path) -> Result<Score, LoadScoreError> {
     let mut tracks = Vec::with_capacity(parts.len());
     let mut tempos = Vec::new();
     let mut signatures = Vec::new();
-    for part in &parts {
-        tracks.push(part.info.clone());
-        tempos.extend_from_slice(&part.tempos);
-        signatures.extend_from_slice(&part.signatures);
-        warnings.extend(part.warnings.iter().cloned());
+    for part in parts {
+        tracks.push(part.info);
+        tempos.extend(part.tempos);
+        signatures.extend(part.signatures);
+        warnings.extend(part.warnings);
     }
     if division.is_timecode() && !tempos.is_empty() {
         warnings.push(format!(
@@ -826,9 +826,7 @@ fn resolve_notes<'a>(
     let mut end_ticks = 0;
     let changes = tempo_map.changes();
     let tpq = tempo_map.ticks_per_quarter();
-    let at = |c: &tempo::TempoChange, ticks: u64| {
-        c.time_s + (ticks as f64 - c.tick as f64) * f64::from(c.us_per_quarter) / (1e6 * tpq)
-    };
+    let at = |c: &tempo::TempoChange, ticks: u64| c.seconds_at(ticks as f64, tpq);
     let mut cursor = 0;
     // The start of the notes struck last, and its time: computed once per onset.
     let mut last_start = None;

@@ -62,6 +62,16 @@ pub struct TempoChange {
 }
 
 impl TempoChange {
+    /// Seconds at `ticks` while this tempo is in force, at `ticks_per_quarter`:
+    /// `time_s + (ticks − tick) · us_per_quarter / (10⁶ · ticks_per_quarter)`.
+    pub fn seconds_at(&self, ticks: f64, ticks_per_quarter: f64) -> f64 {
+        self.time_s
+            + (ticks - self.tick as f64) * f64::from(self.us_per_quarter)
+                / (1e6 * ticks_per_quarter)
+    }
+}
+
+impl TempoChange {
     /// Beats (quarter notes) per minute: `60 000 000 / us_per_quarter`.
     pub fn bpm(&self) -> f64 {
         60_000_000.0 / f64::from(self.us_per_quarter)
@@ -148,9 +158,8 @@ impl TempoMap {
     /// Seconds from the start of the file at `ticks` (fractional ticks allowed; negative ticks
     /// extrapolate the first tempo).
     pub fn seconds_at(&self, ticks: f64) -> f64 {
-        let c = self.tempo_at_ticks(ticks);
-        c.time_s
-            + (ticks - c.tick as f64) * f64::from(c.us_per_quarter) / (1e6 * self.ticks_per_quarter)
+        self.tempo_at_ticks(ticks)
+            .seconds_at(ticks, self.ticks_per_quarter)
     }
 
     /// [`TempoMap::seconds_at`] for a walk through increasing ticks: `cursor` (0 at first) keeps the
@@ -170,9 +179,7 @@ impl TempoMap {
                 *cursor += 1;
             }
         }
-        let c = &changes[*cursor];
-        c.time_s
-            + (ticks - c.tick as f64) * f64::from(c.us_per_quarter) / (1e6 * self.ticks_per_quarter)
+        changes[*cursor].seconds_at(ticks, self.ticks_per_quarter)
     }
 
     /// Ticks (fractional) at `time_s` seconds from the start; the inverse of [`TempoMap::seconds_at`].
