@@ -19,7 +19,7 @@ use pirouette::render::{
     Camera, Offscreen, PosedJoints, Renderer, Scene, TextureTarget, required_limits,
 };
 use pirouette::skeleton::model_file::Model;
-use pirouette::skeleton::{builtin, gltf_import};
+use pirouette::skeleton::{Skeleton, builtin, gltf_import};
 
 const SIZE: UVec2 = UVec2::new(400, 300);
 /// A channel further off than this makes a pixel differ.
@@ -52,6 +52,14 @@ fn load(model: &str) -> (Model, BodyMesh) {
         let body = BodyMesh::new(&m.skeleton);
         (m, body)
     }
+}
+
+/// The floor height that stands `posed` on its lowest contact joint, as grounding would.
+fn standing_floor_y_m(skeleton: &Skeleton, posed: &PosedJoints) -> f32 {
+    skeleton
+        .contacts()
+        .map(|c| posed.positions[c.index()].y)
+        .fold(f32::INFINITY, f32::min)
 }
 
 /// How a snapshot is rendered.
@@ -87,11 +95,7 @@ fn snapshot_via(
         .collect();
     let pose = model.pool.mix(skeleton, &layers).unwrap();
     let posed = PosedJoints::new(skeleton, &pose);
-    // Stand the pose on the floor, as grounding would.
-    let floor_y_m = skeleton
-        .contacts()
-        .map(|c| posed.positions[c.index()].y)
-        .fold(f32::INFINITY, f32::min);
+    let floor_y_m = standing_floor_y_m(skeleton, &posed);
     let camera = Camera::framing(skeleton, SIZE, yaw_deg.to_radians());
     let (rgba, adapter) = match via {
         Via::Offscreen => {
@@ -317,10 +321,7 @@ fn the_contact_shadow_darkens_the_floor_beside_the_feet() {
     let skeleton = &model.skeleton;
     let pose = model.pool.mix(skeleton, &[]).unwrap();
     let posed = PosedJoints::new(skeleton, &pose);
-    let floor_y_m = skeleton
-        .contacts()
-        .map(|c| posed.positions[c.index()].y)
-        .fold(f32::INFINITY, f32::min);
+    let floor_y_m = standing_floor_y_m(skeleton, &posed);
     let camera = Camera::framing(skeleton, SIZE, 0.0);
     let mut target = Offscreen::with_mesh(skeleton, body, SIZE, 1, false)
         .unwrap_or_else(|e| panic!("needs a GPU adapter (CI installs lavapipe): {e}"));

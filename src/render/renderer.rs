@@ -54,7 +54,7 @@ const MAX_CASTERS: usize = 16;
 /// `1.8·r` wide (≥ 5 cm), so bilinear sampling hides the texels. Computing the shadow once per
 /// texel instead of per pixel (and per sample, with MSAA) is what keeps it cheap on a software
 /// rasteriser.
-pub const SHADOW_MAP_PX: u32 = 128;
+const SHADOW_MAP_PX: u32 = 128;
 
 /// Format of the contact-shadow map: the floor's light factor (1 lit … 0.2 fully shadowed),
 /// renderable and filterable everywhere, OpenGL ES included.
@@ -317,20 +317,18 @@ impl Renderer {
         })];
         // The contact shadow: drawn into a small map once per frame (the casters' loop runs per
         // texel), then sampled by the floor.
-        let shadow_texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("contact shadow"),
-            size: wgpu::Extent3d {
+        let shadow_texture = super::target::texture_2d(
+            device,
+            "contact shadow",
+            wgpu::Extent3d {
                 width: SHADOW_MAP_PX,
                 height: SHADOW_MAP_PX,
                 depth_or_array_layers: 1,
             },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: SHADOW_MAP_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
+            SHADOW_MAP_FORMAT,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        );
         let shadow_view = shadow_texture.create_view(&Default::default());
         let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("contact shadow"),

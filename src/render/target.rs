@@ -31,9 +31,10 @@ pub(crate) fn texture_2d(
     })
 }
 
-/// Records `renderer`'s contact-shadow pass, then its draws (as last prepared) into a pass that clears `color` to the
-/// background and `depth` to far. With `resolve`, `color` is the multisampled target resolved
-/// into it and its own samples are discarded; without, `color` keeps what was drawn.
+/// Records `renderer`'s contact-shadow pass, then its draws (as last prepared) into a pass that
+/// clears `color` to the background and `depth` to far. With `resolve`, `color` is the
+/// multisampled target resolved into it and its own samples are discarded; without, `color` keeps
+/// what was drawn.
 pub(crate) fn paint_scene(
     encoder: &mut wgpu::CommandEncoder,
     renderer: &Renderer,
