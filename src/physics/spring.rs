@@ -9,7 +9,10 @@
 //! stretched beyond `(1 + d_max) · rest` (at most `N` more rounds, §4.1.3). Compression is not
 //! limited: bending a joint shortens the 2- and 3-hop springs across it. A target the body cannot follow within
 //! `d_max` this frame is not forced: the dragged joint stops on the line towards it, as far as the
-//! body can follow.
+//! body can follow. Before relaxing, each free joint is drawn [`ANCHOR_PULL`] of the way back
+//! to where it stood when the interaction started (moved with the dragged joints while nothing is
+//! fixed): the springs hold distances only, and without it a long drag lets the body drift in the
+//! motions they leave free.
 //!
 //! With limits on, rounds end by projecting every joint onto its range: the first round of a
 //! frame, every round after a projection that turned some joint by more than
@@ -47,6 +50,18 @@ const MANY_PINS: u32 = u32::MAX - 1;
 /// rounds): ending frames right at `d_max` lets the stretch of a long drag creep up until the body
 /// can no longer follow; the margin gives every frame room.
 pub const RELAX_GOAL: f32 = 0.6;
+
+/// Share of the way towards where it started (moved with the dragged joints while nothing is
+/// fixed) that each free joint is drawn at the start of every frame, before relaxing.
+///
+/// The springs hold distances only, so some motions cost them nothing: the chest and head turning
+/// about the spine, the body rolling about the line from a fixed joint to a dragged one. Relaxing
+/// from the last frame lets those drift a little every frame; over a long drag the body wanders
+/// off (the right heel 53 cm after 10 000 frames of circling a hand with the hips fixed; 6 cm
+/// with the pull). The pull returns them to how the body stood; where springs resist, relaxation
+/// undoes it within the frame. Stronger pulls keep a body dragged far from its start creeping
+/// (`0.01`: 0.1 mm a frame after 500 frames of a 10 cm drag).
+pub const ANCHOR_PULL: f32 = 0.003;
 
 /// Largest turn (radians) the limit projection gives one joint in one round.
 pub const MAX_LIMIT_CORRECTION_RAD: f32 = 0.05;
@@ -136,6 +151,9 @@ pub struct SpringModel {
     /// The pinned joints strictly below each joint, this frame: [`NO_PIN`], [`MANY_PINS`], or the
     /// index of the one.
     pin_below: Vec<u32>,
+    /// Joint positions when the interaction started: free joints are drawn a little towards
+    /// them every frame ([`ANCHOR_PULL`]).
+    start: Vec<Vec3>,
     // Scratch, sized once.
     saved: Vec<Vec3>,
     /// The least stretched candidate of an over-reaching frame.
@@ -193,6 +211,7 @@ impl SpringModel {
             fixed: vec![false; n],
             pinned: vec![false; n],
             pin_below: vec![NO_PIN; n],
+            start: positions.clone(),
             saved: positions.clone(),
             best: positions.clone(),
             sums: vec![Vec3::ZERO; n],
@@ -471,13 +490,29 @@ impl SpringModel {
         })
     }
 
-    /// The first guess before relaxing: when nothing is fixed and every dragged joint moves by the
-    /// same vector, the springs' equilibrium is the whole body moved by it, so free joints start
-    /// there. Any other drag starts from where the body was (the springs carry it from the pins).
+    /// The first guess before relaxing: every free joint drawn [`ANCHOR_PULL`] of the way towards
+    /// where it started; then, when nothing is fixed and every dragged joint moves by the same
+    /// vector, the springs' equilibrium is the whole body moved by it, so free joints start there.
+    /// Any other drag starts from where the body was (the springs carry it from the pins).
     fn predict(&mut self, fraction: f32) {
         let Some(&(_, from0, to0)) = self.pin_targets.first() else {
             return;
         };
+        // Where the body started, moved as the dragged joints have moved on average since then
+        // when nothing is fixed (a fixed joint holds the body where it was).
+        let mut start_shift = Vec3::ZERO;
+        if !self.fixed.iter().any(|f| *f) {
+            for &(joint, from, to) in &self.pin_targets {
+                start_shift += from.lerp(to, fraction) - self.start[joint.index()];
+            }
+            start_shift /= self.pin_targets.len() as f32;
+        }
+        for i in 0..self.positions.len() {
+            if !self.pinned[i] {
+                let p = self.positions[i];
+                self.positions[i] = p + ANCHOR_PULL * (self.start[i] + start_shift - p);
+            }
+        }
         let shift = to0 - from0;
         let uniform = self
             .pin_targets

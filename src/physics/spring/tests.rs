@@ -485,9 +485,38 @@ fn turn_by_matches_the_angle_it_stands_for() {
 /// body about the line to the hand, so over hundreds of thousands of frames the body rolls over
 /// (the hips' rotation passes π several times) until it reaches an orientation, relative to the
 /// circle, where the chest's limit and the springs fight. Not fixed yet, so ignored: run it with
-/// `cargo test --release -- --ignored a_half_million_frame_drag` (about 10 s).
+/// Circling a hand for 3000 frames (50 s at 60 fps; hips fixed, limits on) leaves every joint
+/// near where it started: the springs only hold distances, so without the pull towards the start
+/// the body drifted in the motions they do not resist (measured before the pull: the right heel
+/// 31 cm off after 3000 frames, 53 cm after 10 000; with it 6.5 cm, the farthest joint).
 #[test]
-#[ignore = "known bug: fails after ~507 000 frames (issue 2); takes ~10 s in release"]
+fn a_long_drag_does_not_let_the_body_wander() {
+    let s = human();
+    let hand = id(&s, "left_hand");
+    let (mut springs, centre) = hand_on_circle(&s, Vec3::new(-0.05, 0.0, 0.05), 0.02);
+    let start = springs.positions().to_vec();
+    let mut angle = 0.0f32;
+    for _ in 0..3000 {
+        angle += 0.05;
+        let target = centre + 0.02 * Vec3::new(angle.cos(), angle.sin(), 0.0);
+        springs.drag(&s, hand, target);
+    }
+    for (j, (now, then)) in springs.positions().iter().zip(&start).enumerate() {
+        let off = now.distance(*then);
+        assert!(
+            off < 0.1,
+            "{} wandered {off:.3} m from where it started",
+            s.joint(JointId(j as u16)).name
+        );
+    }
+}
+
+/// `cargo test --release -- --ignored a_half_million_frame_drag` (about 6 s; minutes unoptimised).
+/// Before the pull towards the start ([`ANCHOR_PULL`]) the body had turned about the spine and the
+/// hips–hand line by then, until from frame 506 527 the chest's limit fought the springs and the
+/// hand fell 3–4 cm behind.
+#[test]
+#[ignore = "long: 520 000 frames, about 6 s in release"]
 fn a_half_million_frame_drag_stays_followed() {
     let s = human();
     let hand = id(&s, "left_hand");
