@@ -15,6 +15,7 @@ use std::path::PathBuf;
 use glam::UVec2;
 use pirouette::pose::Layer;
 use pirouette::render::mesh::BodyMesh;
+use pirouette::render::offscreen::FRAMES_IN_FLIGHT;
 use pirouette::render::{
     Camera, Offscreen, PosedJoints, Renderer, Scene, TextureTarget, required_limits,
 };
@@ -359,4 +360,126 @@ fn the_contact_shadow_darkens_the_floor_beside_the_feet() {
         checked += 1;
     }
     assert!(checked >= 2, "the human stands on at least two contacts");
+}
+
+/// Frames rendered through the pipelined read-back (the video export's) come back one call late,
+/// in order, each the same bytes as the frame rendered and waited for on its own: four poses of
+/// a dance, each different from the one before.
+#[test]
+fn pipelined_frames_match_frames_rendered_one_at_a_time() {
+    let (model, body) = load("human");
+    let skeleton = &model.skeleton;
+    let postures = ["jump_ready", "raise_arms", "bend_waist", "lean_left"];
+    let poses: Vec<PosedJoints> = postures
+        .iter()
+        .map(|name| {
+            let layer = Layer {
+                posture: (*name).to_owned(),
+                extent: 1.0,
+            };
+            let pose = model.pool.mix(skeleton, &[layer]).unwrap();
+            PosedJoints::new(skeleton, &pose)
+        })
+        .collect();
+    let camera = Camera::framing(skeleton, SIZE, 20f32.to_radians());
+    let mut target = Offscreen::with_mesh(skeleton, body, SIZE, 1, false)
+        .unwrap_or_else(|e| panic!("needs a GPU adapter (CI installs lavapipe): {e}"));
+    let one_at_a_time: Vec<Vec<u8>> = poses
+        .iter()
+        .map(|p| target.render(&p.scene(0.0), &camera).unwrap().to_vec())
+        .collect();
+    for pair in one_at_a_time.windows(2) {
+        assert_ne!(pair[0], pair[1], "the test's poses look different");
+    }
+    let mut pipelined = Vec::new();
+    for p in &poses {
+        if let Some(rgba) = target.render_pipelined(&p.scene(0.0), &camera).unwrap() {
+            pipelined.push(rgba.to_vec());
+        }
+    }
+    assert_eq!(pipelined.len(), poses.len() - FRAMES_IN_FLIGHT);
+    while let Some(rgba) = target.finish_pipelined().unwrap() {
+        pipelined.push(rgba.to_vec());
+    }
+    assert_eq!(pipelined.len(), poses.len());
+    for (k, (a, b)) in pipelined.iter().zip(&one_at_a_time).enumerate() {
+        assert!(a == b, "frame {k} ({}) differs", postures[k]);
+    }
+}
+
+/// Filming a dance to a folder of frames (the video export with its pipelined read-back) writes
+/// every frame of the stretch once, in order: as many PNGs as `frame_count` says, the first the
+/// pose at time 0 and the last the pose at the end, each as the renderer draws that moment alone.
+#[test]
+fn a_filmed_dance_has_every_frame_in_order() {
+    use pirouette::choreo::perform::{Performer, PerformerSettings};
+    use pirouette::choreo::schedule::plan;
+    use pirouette::export::video::{self, FilmSettings, VideoWriter};
+    use pirouette::render::CameraPreset;
+
+    let song = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("songs/groove_44.mid");
+    let score = pirouette::midi::load_score(&song).unwrap();
+    let model = builtin::load("human").unwrap();
+    let (timeline, _) = plan(&score, &model, Some(&song), None).unwrap();
+    let size = UVec2::new(160, 90);
+    let (fps, duration_s) = (10.0, 1.5);
+    let film = FilmSettings {
+        fps,
+        camera: CameraPreset::Front,
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("frames/");
+    let mut target = Offscreen::new(&model.skeleton, size, 1, false)
+        .unwrap_or_else(|e| panic!("needs a GPU adapter (CI installs lavapipe): {e}"));
+    let mut performer = Performer::new(&model, &timeline, PerformerSettings::default()).unwrap();
+    let mut writer = VideoWriter::create(&out, size, fps, |wav| {
+        std::fs::write(wav, b"not needed by this test")
+    })
+    .unwrap();
+    let mut reported = Vec::new();
+    video::render_dance(
+        &mut performer,
+        duration_s,
+        film,
+        &mut target,
+        &mut writer,
+        |done, total| reported.push((done, total)),
+    )
+    .unwrap();
+    let folder = writer.finish().unwrap();
+    let total = video::frame_count(duration_s, fps);
+    assert_eq!(total, 16);
+    let frame = |k: u64| {
+        let path = folder.join(format!("frame_{k:05}.png"));
+        image::open(&path)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+            .to_rgba8()
+            .into_raw()
+    };
+    assert!(!folder.join(format!("frame_{total:05}.png")).exists());
+    assert_eq!(reported.last(), Some(&(total, total)));
+    // Each checked frame as the renderer draws that moment on its own.
+    let mut alone = Performer::new(&model, &timeline, PerformerSettings::default()).unwrap();
+    let floor_y_m = alone.settings().ground.map_or(0.0, |g| g.floor_y_m);
+    alone.seek(0.0);
+    for k in 0..total {
+        let time_s = k as f64 / fps;
+        alone.step_to(time_s);
+        if k != 0 && k != 7 && k != total - 1 {
+            continue;
+        }
+        let camera = Camera::preset(film.camera, &model.skeleton, size, time_s as f32);
+        let body = alone.body();
+        let scene = Scene {
+            positions: body.positions(),
+            rotations: body.world_rotations(),
+            floor_y_m,
+        };
+        let expected = target.render(&scene, &camera).unwrap().to_vec();
+        assert!(
+            frame(k) == expected,
+            "frame {k} is not the dance at {time_s} s"
+        );
+    }
+    assert!(frame(0) != frame(total - 1), "the dancer moved");
 }

@@ -449,15 +449,27 @@ pub fn render_dance(
             rotations: body.world_rotations(),
             floor_y_m,
         };
-        let rgba = target.render(&scene, &camera)?;
+        // The GPU draws this frame while the one before goes to the encoder.
+        let rgba = target.render_pipelined(&scene, &camera)?;
         let t2 = std::time::Instant::now();
-        writer.push(rgba)?;
+        if let Some(rgba) = rgba {
+            writer.push(rgba)?;
+        }
         let t3 = std::time::Instant::now();
         times.perform_s += (t1 - t0).as_secs_f64();
         times.render_s += (t2 - t1).as_secs_f64();
         times.write_s += (t3 - t2).as_secs_f64();
         times.frames += 1;
-        progress(f + 1, total);
+        let frames_in_flight = crate::render::offscreen::FRAMES_IN_FLIGHT as u64;
+        if f >= frames_in_flight {
+            progress(f + 1 - frames_in_flight, total);
+        }
     }
+    let t2 = std::time::Instant::now();
+    while let Some(rgba) = target.finish_pipelined()? {
+        writer.push(rgba)?;
+    }
+    times.render_s += t2.elapsed().as_secs_f64();
+    progress(total, total);
     Ok(times)
 }

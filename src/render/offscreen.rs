@@ -3,8 +3,9 @@
 //!
 //! Touch this for anything about getting pixels off the GPU. It finds any adapter wgpu offers,
 //! a software one included (Mesa's lavapipe runs it on machines without a GPU); `WGPU_BACKEND`
-//! (`vulkan`, `gl`) and `WGPU_POWER_PREF` choose as usual. Limits: one frame in flight (the read
-//! waits for the GPU).
+//! (`vulkan`, `gl`) and `WGPU_POWER_PREF` choose as usual. [`Offscreen::render`] waits for its
+//! frame; [`Offscreen::render_pipelined`] keeps one frame in flight (two read-back buffers), so the
+//! GPU draws a frame while the caller stores the one before.
 
 use glam::UVec2;
 
@@ -13,6 +14,10 @@ use super::mesh::BodyMesh;
 use super::renderer::{Renderer, RendererSettings, Scene};
 use super::target::paint_scene;
 use crate::skeleton::Skeleton;
+
+/// Frames [`Offscreen::render_pipelined`] keeps in flight (on lavapipe the 60 s video benchmark
+/// ran 2.02× real time with one, 1.80× with two: the frames then compete for the same two cores).
+pub const FRAMES_IN_FLIGHT: usize = 1;
 
 /// Samples per pixel of the offscreen target with MSAA.
 pub const SAMPLE_COUNT: u32 = 4;
@@ -106,7 +111,13 @@ pub struct Offscreen {
     resolve: wgpu::Texture,
     resolve_view: wgpu::TextureView,
     depth_view: wgpu::TextureView,
-    readback: wgpu::Buffer,
+    /// Read-back buffers: frames in flight are copied into some while another is read.
+    readback: [wgpu::Buffer; FRAMES_IN_FLIGHT + 1],
+    /// The buffer the next frame is copied into.
+    next_slot: usize,
+    /// The frames in flight of [`Offscreen::render_pipelined`], oldest first: buffer and
+    /// submission.
+    in_flight: std::collections::VecDeque<(usize, wgpu::SubmissionIndex)>,
     padded_row_bytes: u32,
     pixels: Vec<u8>,
     resolve_direct: bool,
@@ -179,11 +190,13 @@ impl Offscreen {
         );
         let padded_row_bytes = (size_px.x * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
             * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("read-back"),
-            size: u64::from(padded_row_bytes) * u64::from(size_px.y),
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
+        let readback = [(); FRAMES_IN_FLIGHT + 1].map(|()| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("read-back"),
+                size: u64::from(padded_row_bytes) * u64::from(size_px.y),
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            })
         });
         let renderer = Renderer::with_mesh(
             device,
@@ -202,6 +215,8 @@ impl Offscreen {
             depth_view: depth.create_view(&Default::default()),
             resolve,
             readback,
+            next_slot: 0,
+            in_flight: std::collections::VecDeque::with_capacity(FRAMES_IN_FLIGHT + 1),
             padded_row_bytes,
             pixels: vec![0; (size_px.x * size_px.y * 4) as usize],
             size_px,
@@ -227,8 +242,43 @@ impl Offscreen {
     }
 
     /// Renders `scene` from `camera` and returns the image: rows top to bottom, 4 bytes a pixel
-    /// (sRGB red, green, blue, alpha).
+    /// (sRGB red, green, blue, alpha). A frame left in flight by [`Offscreen::render_pipelined`]
+    /// is dropped.
     pub fn render(&mut self, scene: &Scene<'_>, camera: &Camera) -> Result<&[u8], ReadbackError> {
+        self.in_flight.clear();
+        let (slot, index) = self.submit(scene, camera);
+        self.read(slot, index)
+    }
+
+    /// Starts rendering `scene` from `camera` and returns the frame started by the call before
+    /// (`None` on the first call): the GPU draws this frame while the caller stores that one.
+    /// [`Offscreen::finish_pipelined`] returns the last frame.
+    pub fn render_pipelined(
+        &mut self,
+        scene: &Scene<'_>,
+        camera: &Camera,
+    ) -> Result<Option<&[u8]>, ReadbackError> {
+        let started = self.submit(scene, camera);
+        self.in_flight.push_back(started);
+        if self.in_flight.len() <= FRAMES_IN_FLIGHT {
+            return Ok(None);
+        }
+        let (slot, index) = self.in_flight.pop_front().expect("more than one in flight");
+        self.read(slot, index).map(Some)
+    }
+
+    /// The oldest frame left in flight by [`Offscreen::render_pipelined`], if any: call until
+    /// `None` to have them all.
+    pub fn finish_pipelined(&mut self) -> Result<Option<&[u8]>, ReadbackError> {
+        match self.in_flight.pop_front() {
+            Some((slot, index)) => self.read(slot, index).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// Records and submits one frame, copied into the next read-back buffer; returns the buffer
+    /// and the submission.
+    fn submit(&mut self, scene: &Scene<'_>, camera: &Camera) -> (usize, wgpu::SubmissionIndex) {
         let mut camera = *camera;
         camera.viewport_px = self.size_px;
         self.renderer.prepare(&self.gpu.queue, scene, &camera);
@@ -251,6 +301,8 @@ impl Offscreen {
             resolve,
             &self.depth_view,
         );
+        let slot = self.next_slot;
+        self.next_slot = (slot + 1) % self.readback.len();
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &self.resolve,
@@ -259,7 +311,7 @@ impl Offscreen {
                 aspect: wgpu::TextureAspect::All,
             },
             wgpu::TexelCopyBufferInfo {
-                buffer: &self.readback,
+                buffer: &self.readback[slot],
                 layout: wgpu::TexelCopyBufferLayout {
                     offset: 0,
                     bytes_per_row: Some(self.padded_row_bytes),
@@ -272,23 +324,30 @@ impl Offscreen {
                 depth_or_array_layers: 1,
             },
         );
-        self.gpu.queue.submit([encoder.finish()]);
+        let index = self.gpu.queue.submit([encoder.finish()]);
+        (slot, index)
+    }
+
+    /// Waits for submission `index` and copies read-back buffer `slot` into the packed image.
+    fn read(&mut self, slot: usize, index: wgpu::SubmissionIndex) -> Result<&[u8], ReadbackError> {
+        let buffer = &self.readback[slot];
         let (sender, receiver) = std::sync::mpsc::channel();
-        self.readback
-            .map_async(wgpu::MapMode::Read, .., move |result| {
-                let _ = sender.send(result);
-            });
+        buffer.map_async(wgpu::MapMode::Read, .., move |result| {
+            let _ = sender.send(result);
+        });
         self.gpu
             .device
-            .poll(wgpu::PollType::wait_indefinitely())
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(index),
+                timeout: None,
+            })
             .map_err(|e| ReadbackError(e.to_string()))?;
         receiver
             .recv()
             .map_err(|e| ReadbackError(e.to_string()))?
             .map_err(|e| ReadbackError(e.to_string()))?;
         {
-            let mapped = self
-                .readback
+            let mapped = buffer
                 .get_mapped_range(..)
                 .map_err(|e| ReadbackError(e.to_string()))?;
             let row = (self.size_px.x * 4) as usize;
@@ -297,7 +356,7 @@ impl Offscreen {
                 out.copy_from_slice(&mapped[start..start + row]);
             }
         }
-        self.readback.unmap();
+        buffer.unmap();
         Ok(&self.pixels)
     }
 }
