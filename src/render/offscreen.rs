@@ -125,7 +125,7 @@ pub struct Offscreen {
 
 impl Offscreen {
     /// A target of `size_px` for `skeleton` with `samples` per pixel (1, or 4 for MSAA; on
-    /// lavapipe 4 costs about four times as much), joints drawn as balls if `show_joints`.
+    /// lavapipe 4 costs about twice as much), joints drawn as balls if `show_joints`.
     pub fn new(
         skeleton: &Skeleton,
         size_px: UVec2,

@@ -88,9 +88,16 @@ fn shade(p: vec3<f32>, n_in: vec3<f32>, albedo: vec3<f32>, blade: f32, front: bo
     let fill = max(dot(n, frame.fill_dir.xyz) * 0.6 + 0.4, 0.0);
     let ambient = mix(BOUNCE, SKY, n.y * 0.5 + 0.5);
     let facing = 1.0 - max(dot(n, v), 0.0);
-    let rim = pow(facing, 3.0) * max(dot(n, frame.rim_dir.xyz) + 0.35, 0.0);
+    // Powers by multiplication: a software rasteriser (lavapipe) computes `pow` as exp2(y·log2 x)
+    // with long polynomials for every pixel.
+    let rim = facing * facing * facing * max(dot(n, frame.rim_dir.xyz) + 0.35, 0.0);
     let h = normalize(k + v);
-    let spec = pow(max(dot(n, h), 0.0), 40.0) * (0.25 - 0.15 * blade) * key;
+    let s1 = max(dot(n, h), 0.0);
+    let s2 = s1 * s1;
+    let s4 = s2 * s2;
+    let s8 = s4 * s4;
+    let s32 = s8 * s8 * s8 * s8;
+    let spec = s32 * s8 * (0.25 - 0.15 * blade) * key;
     // Petals and leaves let light through: lit from behind, they glow a little.
     let through = blade * max(dot(-n, k), 0.0) * 0.45;
     var c = albedo * (ambient + KEY_COLOUR * (key * 1.25 + through) + FILL_COLOUR * fill * 0.35);
@@ -186,10 +193,12 @@ fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
     // Grid: thin lines every step, stronger every five, antialiased by their screen width.
     let grid_step = frame.ground.y;
     let coord = p.xz / grid_step;
-    let g = abs(fract(coord - 0.5) - 0.5) / max(fwidth(coord), vec2<f32>(1e-4));
+    // The every-five grid's coordinate is a fifth of this one, and so is its screen width.
+    let width = fwidth(coord);
+    let g = abs(fract(coord - 0.5) - 0.5) / max(width, vec2<f32>(1e-4));
     let minor = 1.0 - min(min(g.x, g.y), 1.0);
     let coord5 = coord / 5.0;
-    let g5 = abs(fract(coord5 - 0.5) - 0.5) / max(fwidth(coord5), vec2<f32>(1e-4));
+    let g5 = abs(fract(coord5 - 0.5) - 0.5) / max(width / 5.0, vec2<f32>(1e-4));
     let major = 1.0 - min(min(g5.x, g5.y) * 0.6, 1.0);
     var albedo = vec3<f32>(0.24, 0.245, 0.26);
     albedo = mix(albedo, vec3<f32>(0.38, 0.39, 0.42), max(minor * 0.45, major * 0.85));
