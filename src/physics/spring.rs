@@ -498,10 +498,11 @@ impl SpringModel {
         let Some(&(_, from0, to0)) = self.pin_targets.first() else {
             return;
         };
+        let any_fixed = self.fixed.iter().any(|f| *f);
         // Where the body started, moved as the dragged joints have moved on average since then
         // when nothing is fixed (a fixed joint holds the body where it was).
         let mut start_shift = Vec3::ZERO;
-        if !self.fixed.iter().any(|f| *f) {
+        if !any_fixed {
             for &(joint, from, to) in &self.pin_targets {
                 start_shift += from.lerp(to, fraction) - self.start[joint.index()];
             }
@@ -518,7 +519,7 @@ impl SpringModel {
             .pin_targets
             .iter()
             .all(|&(_, from, to)| ((to - from) - shift).length() <= 1e-7);
-        if !uniform || self.fixed.iter().any(|f| *f) {
+        if !uniform || any_fixed {
             return;
         }
         for (p, pinned) in self.positions.iter_mut().zip(&self.pinned) {

@@ -263,8 +263,7 @@ impl Offscreen {
         if self.in_flight.len() <= FRAMES_IN_FLIGHT {
             return Ok(None);
         }
-        let (slot, index) = self.in_flight.pop_front().expect("more than one in flight");
-        self.read(slot, index).map(Some)
+        self.finish_pipelined()
     }
 
     /// The oldest frame left in flight by [`Offscreen::render_pipelined`], if any: call until

@@ -475,16 +475,6 @@ fn turn_by_matches_the_angle_it_stands_for() {
     }
 }
 
-/// The benchmark's drag with limits on (the followed 2 cm circle, 1 mm a frame) held for as long
-/// as a full `cargo bench` run holds it: measured, past about 507 000 frames the body falls into a
-/// state it never leaves, where the limit projection turns the chest (then the elbow) back round
-/// after round against the springs, every frame runs all its rounds (11, over-reaching frames 30
-/// to 55), the springs across the torso sit near `d_max` and the hand trails its target by up to
-/// 2.8 cm. What leads there: the springs leave the legs free to spin about the spine's axis (every
-/// spring across the hips ends on that axis) and the pinned chain's limit turns tumble the upper
-/// body about the line to the hand, so over hundreds of thousands of frames the body rolls over
-/// (the hips' rotation passes π several times) until it reaches an orientation, relative to the
-/// circle, where the chest's limit and the springs fight. Not fixed yet, so ignored: run it with
 /// Circling a hand for 3000 frames (50 s at 60 fps; hips fixed, limits on) leaves every joint
 /// near where it started: the springs only hold distances, so without the pull towards the start
 /// the body drifted in the motions they do not resist (measured before the pull: the right heel
@@ -511,10 +501,12 @@ fn a_long_drag_does_not_let_the_body_wander() {
     }
 }
 
-/// `cargo test --release -- --ignored a_half_million_frame_drag` (about 6 s; minutes unoptimised).
+/// The benchmark's drag with limits on (the followed 2 cm circle, 1 mm a frame) held for as long
+/// as a full `cargo bench` run holds it, the hand always on its target within the frame's rounds.
 /// Before the pull towards the start ([`ANCHOR_PULL`]) the body had turned about the spine and the
 /// hips–hand line by then, until from frame 506 527 the chest's limit fought the springs and the
-/// hand fell 3–4 cm behind.
+/// hand fell 3–4 cm behind. Run it with
+/// `cargo test --release -- --ignored a_half_million_frame_drag` (about 6 s; minutes unoptimised).
 #[test]
 #[ignore = "long: 520 000 frames, about 6 s in release"]
 fn a_half_million_frame_drag_stays_followed() {
