@@ -303,9 +303,12 @@ pub struct ElasticModel {
     target_box_rad: Vec<f32>,
     /// `φ` of every joint as a quaternion.
     local: Vec<Quat>,
-    /// The last target each joint was given, and its projection onto the joint's limit.
+    /// The last target each joint was given, and its projection onto the joint's limit. The
+    /// projection is kept in `f64`, as the step uses it: converting a stored `Vec3` there read its
+    /// 12 bytes back across two narrower stores, which the CPU cannot forward (a stall of a dozen
+    /// cycles per joint and step, a tenth of the step).
     target_seen: Vec<Vec3>,
-    target_allowed: Vec<Vec3>,
+    target_allowed: Vec<DVec3>,
     limits_enabled: bool,
     cached_dt_s: f64,
     transitions: Vec<Transition>,
@@ -332,7 +335,7 @@ impl ElasticModel {
             target_box_rad: vec![0.0; n],
             local: vec![Quat::IDENTITY; n],
             target_seen: vec![Vec3::ZERO; n],
-            target_allowed: vec![Vec3::ZERO; n],
+            target_allowed: vec![DVec3::ZERO; n],
             limits_enabled: false,
             cached_dt_s: f64::NAN,
             transitions: vec![Transition::new(&JointDynamics::default(), 0.0); n],
@@ -470,79 +473,94 @@ impl ElasticModel {
     pub fn step(&mut self, dt_s: f64, targets: &[Vec3], external_torque: Option<&[Vec3]>) {
         assert!(targets.len() >= self.len(), "one target per joint");
         self.refresh_transitions(dt_s);
-        for i in 0..self.len() {
-            let mut target = targets[i];
+        let n = self.len();
+        let targets = &targets[..n];
+        let torques = external_torque.map(|t| &t[..n]);
+        let phis = &mut self.phi[..n];
+        let velocities = &mut self.velocity[..n];
+        let locals = &mut self.local[..n];
+        let limits = &self.limits[..n];
+        let seen = &mut self.target_seen[..n];
+        let allowed_targets = &mut self.target_allowed[..n];
+        let boxes = &self.target_box_rad[..n];
+        let transitions = &self.transitions[..n];
+        let limit_transitions = &self.limit_transitions[..n];
+        let inverse_stiffness = &self.inverse_stiffness[..n];
+        let dynamics = &self.dynamics[..n];
+        for i in 0..n {
+            let target = targets[i];
             if !target.is_finite() {
                 // Before the limit projection, which could turn it into a finite but meaningless
                 // rotation.
-                self.quarantine(i, DVec3::ZERO);
+                phis[i] = DVec3::ZERO;
+                velocities[i] = DVec3::ZERO;
+                locals[i] = Quat::IDENTITY;
+                self.stats.nan_resets += 1;
                 continue;
             }
             let limit = if self.limits_enabled {
-                self.limits[i].as_ref()
+                limits[i].as_ref()
             } else {
                 None
             };
-            if let Some(test) = limit {
-                // Targets change far less often than steps: project each one once.
-                if target != self.target_seen[i] {
-                    self.target_seen[i] = target;
-                    self.target_allowed[i] = if target.abs().max_element() <= self.target_box_rad[i]
-                    {
-                        target
-                    } else {
-                        test.project(target)
-                    };
+            let target = match limit {
+                Some(test) => {
+                    // Targets change far less often than steps: project each one once.
+                    if target != seen[i] {
+                        seen[i] = target;
+                        allowed_targets[i] = if target.abs().max_element() <= boxes[i] {
+                            target
+                        } else {
+                            test.project(target)
+                        }
+                        .as_dvec3();
+                    }
+                    allowed_targets[i]
                 }
-                target = self.target_allowed[i];
-            }
+                None => target.as_dvec3(),
+            };
             // Equilibrium of the step: φ_eq = (k φ* + τ) / k = φ* + τ · (1/k).
-            let tau = external_torque.map_or(DVec3::ZERO, |t| t[i].as_dvec3());
-            let mut equilibrium = target.as_dvec3();
-            if external_torque.is_some() {
-                equilibrium += tau * self.inverse_stiffness[i];
+            let tau = torques.map_or(DVec3::ZERO, |t| t[i].as_dvec3());
+            let mut equilibrium = target;
+            if torques.is_some() {
+                equilibrium += tau * inverse_stiffness[i];
             }
-            let mut transition = self.transitions[i];
+            let mut transition = transitions[i];
+            let phi_now = phis[i];
             if let Some(test) = limit
-                && self.phi[i].length_squared() > f64::from(test.inner_radius_sq())
-                && !test.contains_quat(self.local[i])
+                && phi_now.length_squared() > f64::from(test.inner_radius_sq())
+                && !test.contains_quat(locals[i])
             {
                 // The limit sees rotations as quaternions, so it answers with a rotation vector
                 // of at most half a turn; a joint wound further (pushed by a strong torque) is
                 // pulled by the difference only, not kicked back across whole turns.
-                let principal = principal_rotation(self.phi[i]);
+                let principal = principal_rotation(phi_now);
                 let phi32 = principal.as_vec3();
                 let allowed = test.project(phi32);
                 if allowed != phi32 {
                     // Soft limit: an extra spring towards the nearest allowed rotation for this step.
-                    let d = self.dynamics[i];
+                    let d = dynamics[i];
                     let k_lim = LIMIT_STIFFNESS_FACTOR * d.stiffness;
-                    let anchor = self.phi[i] + (allowed.as_dvec3() - principal);
-                    let drive = d.stiffness * target.as_dvec3() + tau;
+                    let anchor = phi_now + (allowed.as_dvec3() - principal);
+                    let drive = d.stiffness * target + tau;
                     equilibrium = (drive + k_lim * anchor) / (d.stiffness + k_lim);
-                    transition = self.limit_transitions[i];
+                    transition = limit_transitions[i];
                     self.stats.limit_steps += 1;
                 }
             }
-            let (x, v) = transition.apply3(self.phi[i] - equilibrium, self.velocity[i]);
+            let (x, v) = transition.apply3(phi_now - equilibrium, velocities[i]);
             let phi = x + equilibrium;
             if phi.is_finite() && v.is_finite() {
-                self.phi[i] = phi;
-                self.velocity[i] = v;
-                self.local[i] = local_rotation(phi);
+                phis[i] = phi;
+                velocities[i] = v;
+                locals[i] = local_rotation(phi);
             } else {
-                self.quarantine(i, target.as_dvec3());
+                phis[i] = target;
+                velocities[i] = DVec3::ZERO;
+                locals[i] = local_rotation(target);
+                self.stats.nan_resets += 1;
             }
         }
-    }
-
-    /// Resets joint `i` to `angle` at rest and counts it: a joint whose state went NaN or infinite
-    /// must not poison the pose (nor, through forward kinematics and wind, other joints).
-    fn quarantine(&mut self, i: usize, angle: DVec3) {
-        self.phi[i] = angle;
-        self.velocity[i] = DVec3::ZERO;
-        self.local[i] = local_rotation(angle);
-        self.stats.nan_resets += 1;
     }
 
     /// Local rotation of a joint as a quaternion (kept in step with the state, so forward
