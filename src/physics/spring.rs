@@ -48,8 +48,11 @@ const MANY_PINS: u32 = u32::MAX - 1;
 
 /// Each frame relaxes until no spring is stretched beyond this share of `d_max` (or `N` more
 /// rounds): ending frames right at `d_max` lets the stretch of a long drag creep up until the body
-/// can no longer follow; the margin gives every frame room.
-pub const RELAX_GOAL: f32 = 0.6;
+/// can no longer follow; the margin gives every frame room. At `0.6` (3 % for the default
+/// `d_max`), a hand circled near the edge of its limits spent a quarter of its frames on 9–11
+/// rounds, each shaving 0.04 % off a stretch of 3.4–3.7 %: a third of all rounds bought nothing
+/// visible. At `0.8` the long-drag tests (the half-million-frame one included) hold as well.
+pub const RELAX_GOAL: f32 = 0.8;
 
 /// Share of the way towards where it started (moved with the dragged joints while nothing is
 /// fixed) that each free joint is drawn at the start of every frame, before relaxing.
@@ -62,6 +65,13 @@ pub const RELAX_GOAL: f32 = 0.6;
 /// undoes it within the frame. Stronger pulls keep a body dragged far from its start creeping
 /// (`0.01`: 0.1 mm a frame after 500 frames of a 10 cm drag).
 pub const ANCHOR_PULL: f32 = 0.003;
+
+/// How far outside its range (radians, in swing, twist or bend) a joint may read before a round's
+/// limit projection turns it back. Joints resting on a bound — a straight knee or elbow, whose
+/// hinge stops at zero bend — read a hair outside it after nearly every round (1e-8–1e-7 rad of
+/// rounding), and projecting them costs inverse trigonometry for nothing visible; a twentieth of a
+/// degree is a tenth of [`LIMIT_TOLERANCE_RAD`].
+pub const PROJECTION_SLACK_RAD: f32 = 1e-3;
 
 /// Largest turn (radians) the limit projection gives one joint in one round.
 pub const MAX_LIMIT_CORRECTION_RAD: f32 = 0.05;
@@ -166,6 +176,11 @@ pub struct SpringModel {
     reach_m: Vec<f32>,
     /// Each joint's limit prepared for fast tests (`None` where the joint has none).
     limit_tests: Vec<Option<LimitTest>>,
+    /// `1/rest²` of every spring, m⁻².
+    inverse_rest_sq: Vec<f32>,
+    /// The same limits opened by [`PROJECTION_SLACK_RAD`]: a joint these allow is left alone by
+    /// the projection.
+    limit_screens: Vec<Option<LimitTest>>,
     // Rotation state for the conversion back to rotations and for limits.
     /// The pose's local rotations when the interaction started (kept twists come from here).
     base: Vec<Quat>,
@@ -174,6 +189,13 @@ pub struct SpringModel {
     /// Per joint, the cosine of the bend under which its parent keeps its twist in
     /// [`twist_for_hinge`] (`max(swing_max, 2°)` for a hinge, unused otherwise).
     hinge_slack_cos: Vec<f32>,
+    /// Every joint, by depth (then index): parents come before children as in index order, but
+    /// consecutive joints mostly lie in different limbs, so [`SpringModel::solve_rotations`]'s
+    /// chains of dependent quaternion products overlap in the CPU instead of running one after
+    /// another down each limb.
+    level_order: Vec<JointId>,
+    /// Per joint, the sum of its children's rest offsets (metres; zero for a leaf).
+    child_offset_sum: Vec<Vec3>,
     /// Limit projections run since the interaction started (for tests of how often rounds skip
     /// them).
     projections: u64,
@@ -204,6 +226,10 @@ impl SpringModel {
             counts[s.a.index()] += 1;
             counts[s.b.index()] += 1;
         }
+        let inverse_rest_sq = springs
+            .iter()
+            .map(|s| 1.0 / (s.rest_m * s.rest_m))
+            .collect();
         Self {
             settings,
             springs,
@@ -227,6 +253,15 @@ impl SpringModel {
                         .map(|l| LimitTest::new(l, skeleton.bone_axis(id)))
                 })
                 .collect(),
+            inverse_rest_sq,
+            limit_screens: skeleton
+                .ids()
+                .map(|id| {
+                    skeleton.joint(id).limit.map(|l| {
+                        LimitTest::new(l.widened(PROJECTION_SLACK_RAD), skeleton.bone_axis(id))
+                    })
+                })
+                .collect(),
             base: pose
                 .rotations
                 .iter()
@@ -242,6 +277,21 @@ impl SpringModel {
                         .limit
                         .map_or(0.0, |l| l.swing_max_rad.max(HINGE_MIN_BEND_RAD));
                     slack.min(std::f32::consts::PI).cos()
+                })
+                .collect(),
+            level_order: {
+                let mut order: Vec<JointId> = skeleton.ids().collect();
+                order.sort_by_key(|&id| skeleton.depth(id));
+                order
+            },
+            child_offset_sum: skeleton
+                .ids()
+                .map(|id| {
+                    skeleton
+                        .children(id)
+                        .iter()
+                        .map(|c| skeleton.joint(*c).rest_offset)
+                        .sum()
                 })
                 .collect(),
             projections: 0,
@@ -275,7 +325,37 @@ impl SpringModel {
 
     /// The paper's elongation: the largest stretch `(length − rest) / rest` over all springs.
     pub fn max_elongation(&self) -> f32 {
-        max_elongation(&self.springs, &self.positions)
+        self.max_elongation_at(&self.positions)
+    }
+
+    /// [`max_elongation`] of these springs at `positions`, from the squared lengths scaled by
+    /// `1/rest²` (a multiplication per spring; one square root for the largest).
+    fn max_elongation_at(&self, positions: &[Vec3]) -> f32 {
+        let mut largest = [0.0f32; 4];
+        let mut nan = false;
+        let springs = self.springs.chunks_exact(4);
+        let scales = self.inverse_rest_sq.chunks_exact(4);
+        let (rest, rest_scales) = (springs.remainder(), scales.remainder());
+        let ratio = |s: &Spring, scale: f32| {
+            positions[s.a.index()].distance_squared(positions[s.b.index()]) * scale
+        };
+        for (four, four_scales) in springs.zip(scales) {
+            for k in 0..4 {
+                let r = ratio(&four[k], four_scales[k]);
+                nan |= r.is_nan();
+                largest[k] = largest[k].max(r);
+            }
+        }
+        for (s, &scale) in rest.iter().zip(rest_scales) {
+            let r = ratio(s, scale);
+            nan |= r.is_nan();
+            largest[0] = largest[0].max(r);
+        }
+        if nan {
+            return f32::NAN;
+        }
+        let ratio_sq = largest[0].max(largest[1]).max(largest[2].max(largest[3]));
+        (ratio_sq.sqrt() - 1.0).max(0.0)
     }
 
     /// The largest `|length − rest| / rest` over all springs, stretched or compressed.
@@ -332,7 +412,7 @@ impl SpringModel {
             // stretched than it began (above `d_max`): of the candidates, the first within
             // `max(d_max, stretch before)` is taken, else the least stretched one, so an
             // out-of-reach target stops the joint instead of tearing the body.
-            let before = max_elongation(&self.springs, &self.saved);
+            let before = self.max_elongation_at(&self.saved);
             let bound = d_max.max(before);
             let mut best_elongation = elongation;
             let mut best_reached = 1.0f32;
@@ -607,8 +687,12 @@ impl SpringModel {
             if below == MANY_PINS {
                 continue;
             }
-            // Most joints are inside their range: the quaternion test needs no trigonometry.
-            if test.contains_quat(self.local[i]) {
+            // Most joints are inside their range (or within the slack of it): the quaternion
+            // test needs no trigonometry.
+            if self.limit_screens[i]
+                .as_ref()
+                .is_some_and(|screen| screen.contains_quat(self.local[i]))
+            {
                 continue;
             }
             let axis = skeleton.bone_axis(id);
@@ -636,7 +720,7 @@ impl SpringModel {
             largest_rad = largest_rad.max(turn.length());
             let correction = Quat::from_scaled_axis(turn);
             self.turn_subtree(skeleton, id, correction);
-            self.local[i] = (parent_world.inverse() * self.world[i]).normalize();
+            self.local[i] = renormalize(parent_world.inverse() * self.world[i]);
         }
         largest_rad
     }
@@ -658,7 +742,7 @@ impl SpringModel {
             }
             self.world[j] = correction * self.world[j];
         }
-        self.world[i] = (correction * self.world[i]).normalize();
+        self.world[i] = renormalize(correction * self.world[i]);
     }
 
     /// Reads local rotations off the current positions (eq. 9–11), top-down: each joint's swing
@@ -666,47 +750,62 @@ impl SpringModel {
     /// direction; joints with two or more children also take the twist that best matches their
     /// spread; leaves keep their rotation.
     fn solve_rotations(&mut self, skeleton: &Skeleton) {
-        for id in skeleton.ids() {
+        for &id in &self.level_order {
             let i = id.index();
             let parent_world = skeleton
                 .parent(id)
                 .map_or(Quat::IDENTITY, |p| self.world[p.index()]);
             let old_local = self.base[i];
-            let mut world = parent_world * old_local;
+            let world = parent_world * old_local;
             let children = skeleton.children(id);
-            if !children.is_empty() {
-                let p = self.positions[i];
-                let mut rest_dir = Vec3::ZERO;
-                let mut new_dir = Vec3::ZERO;
-                for c in children {
-                    rest_dir += world * skeleton.joint(*c).rest_offset;
-                    new_dir += self.positions[c.index()] - p;
-                }
-                if rest_dir.length_squared() < 1e-12 || new_dir.length_squared() < 1e-12 {
-                    let c = children[0];
-                    rest_dir = world * skeleton.joint(c).rest_offset;
-                    new_dir = self.positions[c.index()] - p;
-                }
-                if let (Some(u), Some(v)) = (rest_dir.try_normalize(), new_dir.try_normalize()) {
-                    world = Quat::from_rotation_arc(u, v) * world;
-                    if children.len() >= 2 {
-                        world = twist_to_spread(skeleton, children, &self.positions, p, v, world);
-                    } else {
-                        let c = children[0];
-                        world = twist_for_hinge(
-                            skeleton,
-                            c,
-                            &self.positions,
-                            v,
-                            world,
-                            self.hinge_slack_cos[c.index()],
-                        );
-                    }
-                }
+            if let Some(world) = self.swing_onto_children(skeleton, children, i, world) {
+                self.world[i] = renormalize(world);
+                self.local[i] = renormalize(parent_world.inverse() * self.world[i]);
+            } else {
+                // A leaf keeps its rotation.
+                self.world[i] = renormalize(world);
+                self.local[i] = old_local;
             }
-            self.world[i] = world.normalize();
-            self.local[i] = (parent_world.inverse() * self.world[i]).normalize();
         }
+    }
+
+    /// Joint `i`'s world rotation `world` (its parent's new one with its old local rotation)
+    /// swung so that its rest bone points where its `children` now are, and twisted to match
+    /// them; `None` for a leaf, or where the bone has no direction.
+    #[inline]
+    fn swing_onto_children(
+        &self,
+        skeleton: &Skeleton,
+        children: &[JointId],
+        i: usize,
+        world: Quat,
+    ) -> Option<Quat> {
+        let (&first, _) = children.split_first()?;
+        let p = self.positions[i];
+        // The children's rest offsets summed, turned as the joint is: Σ world·o = world·Σ o.
+        let mut rest_dir = world * self.child_offset_sum[i];
+        let mut new_dir = Vec3::ZERO;
+        for c in children {
+            new_dir += self.positions[c.index()] - p;
+        }
+        if rest_dir.length_squared() < 1e-12 || new_dir.length_squared() < 1e-12 {
+            rest_dir = world * skeleton.joint(first).rest_offset;
+            new_dir = self.positions[first.index()] - p;
+        }
+        let v = new_dir.try_normalize()?;
+        let world = arc_onto(rest_dir, v)? * world;
+        Some(if children.len() >= 2 {
+            twist_to_spread(skeleton, children, &self.positions, p, v, world)
+        } else {
+            twist_for_hinge(
+                skeleton,
+                first,
+                &self.positions,
+                v,
+                world,
+                self.hinge_slack_cos[first.index()],
+            )
+        })
     }
 
     /// The pose the current positions describe: local rotations read off the positions, and the
@@ -838,6 +937,32 @@ fn turn_by(axis: Vec3, sin: f32, cos: f32, r: f32) -> Quat {
     }
     let v = axis * sin;
     Quat::from_xyzw(v.x, v.y, v.z, w).normalize()
+}
+
+/// The shortest turn taking the direction of `from` (any length above zero) onto the unit `to`:
+/// `(from × to, |from| + from · to)` normalised (the half-way quaternion, without normalising
+/// `from` first); opposite directions take glam's half turn about a perpendicular. `None` when
+/// `from` has no direction (zero or not finite).
+#[inline]
+fn arc_onto(from: Vec3, to: Vec3) -> Option<Quat> {
+    let len = from.length();
+    if !(len > 0.0 && len.is_finite()) {
+        return None;
+    }
+    let w = len + from.dot(to);
+    if w <= 1e-6 * len {
+        return Some(Quat::from_rotation_arc(from / len, to));
+    }
+    let c = from.cross(to);
+    Some(Quat::from_xyzw(c.x, c.y, c.z, w).normalize())
+}
+
+/// `q` scaled back to unit length when it is already within rounding of it (a product of unit
+/// quaternions): one Newton step for `1/|q|`, `q (3 − |q|²)/2`, exact to `O((|q|² − 1)²)`, with
+/// no square root or division.
+#[inline]
+fn renormalize(q: Quat) -> Quat {
+    q * (1.5 - 0.5 * q.length_squared())
 }
 
 /// All-pairs shortest paths (Floyd–Warshall) over the springs, each `(1 + d_max) · rest` long.

@@ -45,6 +45,20 @@ impl JointLimit {
             && hinge_ok
     }
 
+    /// The limit with every range opened by `margin_rad` at each end (swing, twist and bend).
+    pub fn widened(&self, margin_rad: f32) -> JointLimit {
+        JointLimit {
+            swing_max_rad: self.swing_max_rad + margin_rad,
+            twist_min_rad: self.twist_min_rad - margin_rad,
+            twist_max_rad: self.twist_max_rad + margin_rad,
+            hinge: self.hinge.map(|h| Hinge {
+                bend_min_rad: h.bend_min_rad - margin_rad,
+                bend_max_rad: h.bend_max_rad + margin_rad,
+                ..h
+            }),
+        }
+    }
+
     /// The rotation vector nearest `rotation` (local, relative to rest) that the limit allows, with
     /// `bone_axis` the unit twist axis. Returns `rotation` unchanged when it is allowed.
     pub fn project(&self, bone_axis: Vec3, rotation: Vec3) -> Vec3 {
