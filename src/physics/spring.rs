@@ -48,11 +48,12 @@ const MANY_PINS: u32 = u32::MAX - 1;
 
 /// Each frame relaxes until no spring is stretched beyond this share of `d_max` (or `N` more
 /// rounds): ending frames right at `d_max` lets the stretch of a long drag creep up until the body
-/// can no longer follow; the margin gives every frame room. At `0.6` (3 % for the default
-/// `d_max`), a hand circled near the edge of its limits spent a quarter of its frames on 9–11
-/// rounds, each shaving 0.04 % off a stretch of 3.4–3.7 %: a third of all rounds bought nothing
-/// visible. At `0.8` the long-drag tests (the half-million-frame one included) hold as well.
-pub const RELAX_GOAL: f32 = 0.8;
+/// can no longer follow; the margin gives every frame room. A looser `0.8` cuts the frames of a
+/// hand circled near the edge of its limits from 2.4 rounds to 1.7 (a quarter of them spent 9–11
+/// rounds shaving 0.04 % a round off a stretch of 3.4–3.7 %), but on a circle partly out of reach
+/// the hand then trails the mouse by 4.6 cm on average instead of 2.1 cm: frames ending nearer
+/// `d_max` leave the next one no room, and it stops.
+pub const RELAX_GOAL: f32 = 0.6;
 
 /// Share of the way towards where it started (moved with the dragged joints while nothing is
 /// fixed) that each free joint is drawn at the start of every frame, before relaxing.

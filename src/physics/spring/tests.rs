@@ -425,10 +425,9 @@ fn a_long_followed_circle_stays_within_limits() {
 }
 
 /// With limits on, rounds between a frame's first and last skip the projection while the last one
-/// turned no joint past the tolerance: on the followed circle (about 1.7 rounds a frame) every
-/// frame projects at least once, but the rounds beyond each frame's first run fewer projections
-/// than there are of them (every round projecting would make the two equal), and
-/// a_long_followed_circle_stays_within_limits holds the joints in range.
+/// turned no joint past the tolerance: on the followed circle (about 3 rounds a frame, a quarter
+/// of the frames at the `N + 1` cap) fewer projections run than rounds, yet every frame projects
+/// at least once, and a_long_followed_circle_stays_within_limits holds the joints in range.
 #[test]
 fn rounds_within_tolerance_skip_the_projection() {
     let s = human();
@@ -448,10 +447,9 @@ fn rounds_within_tolerance_skip_the_projection() {
         projections >= frames,
         "{projections} projections in {frames} frames"
     );
-    let (extra_projections, extra_rounds) = (projections - frames, rounds - frames);
     assert!(
-        (extra_projections as f64) < 0.8 * extra_rounds as f64,
-        "{projections} projections in {rounds} rounds of {frames} frames"
+        (projections as f64) < 0.8 * rounds as f64,
+        "{projections} projections in {rounds} rounds"
     );
 }
 
