@@ -159,9 +159,12 @@ pub struct Skeleton {
     /// Unit bone direction at rest from each joint towards its children (the twist axis of limits).
     bone_axes: Vec<Vec3>,
     depths: Vec<u16>,
-    /// Per joint, its rest offset and its parent's index (the root: its own, 0), packed for
-    /// forward kinematics, which reads nothing else of the joints.
-    links: Vec<(Vec3, u32)>,
+    /// Per joint, its rest offset, its parent's index (the root: its own, 0) and its own index,
+    /// packed for forward kinematics, which reads nothing else of the joints. Ordered by depth:
+    /// parents still come first, and consecutive joints mostly lie in different limbs, so the
+    /// quaternion products of one limb overlap those of another instead of waiting on their own
+    /// parent's (0.73 → 0.68 µs for the human's elastic step with forward kinematics).
+    links: Vec<(Vec3, u32, u32)>,
 }
 
 impl Skeleton {
@@ -322,14 +325,16 @@ impl Skeleton {
                 axis.try_normalize().unwrap_or(Vec3::Y)
             })
             .collect();
-        let links = (0..n)
+        let mut links: Vec<(Vec3, u32, u32)> = (0..n)
             .map(|i| {
                 (
                     joints[i].rest_offset,
                     parents[i].map_or(0, |p| p.index() as u32),
+                    i as u32,
                 )
             })
             .collect();
+        links.sort_by_key(|&(_, _, i)| depths[i as usize]);
         Self {
             name,
             joints,
@@ -470,8 +475,8 @@ impl Skeleton {
         );
         positions[0] = self.links[0].0 + root_translation;
         world[0] = local(0);
-        for (i, &(offset, parent)) in self.links.iter().enumerate().skip(1) {
-            let p = parent as usize;
+        for &(offset, parent, i) in &self.links[1..] {
+            let (i, p) = (i as usize, parent as usize);
             let parent_world = world[p];
             positions[i] = positions[p] + parent_world * offset;
             world[i] = parent_world * local(i);
