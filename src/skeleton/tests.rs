@@ -1,3 +1,4 @@
+use super::limits::LimitTest;
 use super::model_file::{ModelFileError, parse_model};
 use super::*;
 use std::path::Path;
@@ -176,6 +177,75 @@ fn limits_project_onto_their_range() {
         hinge: None,
     };
     assert!((cone.project(Vec3::Y, Vec3::new(1.0, 0.0, 0.0)).length() - 0.5).abs() < 1e-5);
+}
+
+/// A widened limit allows what lies less than its margin outside the original (in swing, twist
+/// and a hinge's bend) and no more.
+#[test]
+fn widened_limits_open_every_range_by_the_margin() {
+    let knee = JointLimit {
+        swing_max_rad: 0.1,
+        twist_min_rad: -0.1,
+        twist_max_rad: 0.2,
+        hinge: Some(Hinge {
+            axis: Vec3::X,
+            bend_min_rad: 0.0,
+            bend_max_rad: 2.5,
+        }),
+    };
+    let cone = JointLimit {
+        swing_max_rad: 0.5,
+        twist_min_rad: -0.3,
+        twist_max_rad: 0.3,
+        hinge: None,
+    };
+    let axis = -Vec3::Y;
+    let margin = 0.01;
+    let cases = [
+        (knee, Vec3::new(-0.5 * margin, 0.0, 0.0)),
+        (knee, Vec3::new(2.5 + 0.5 * margin, 0.0, 0.0)),
+        (knee, Vec3::new(0.0, -0.2 - 0.5 * margin, 0.0)),
+        (knee, Vec3::new(0.0, 0.0, 0.1 + 0.5 * margin)),
+        (cone, Vec3::new(0.5 + 0.5 * margin, 0.0, 0.0)),
+        (cone, Vec3::new(0.0, 0.3 + 0.5 * margin, 0.0)),
+    ];
+    for (limit, inside_margin) in cases {
+        let strict = LimitTest::new(limit, axis);
+        let loose = LimitTest::new(limit.widened(margin), axis);
+        assert!(!strict.contains(inside_margin), "{inside_margin}");
+        assert!(loose.contains(inside_margin), "{inside_margin}");
+        let beyond = inside_margin * (1.0 + 3.0 * margin / inside_margin.length());
+        assert!(!loose.contains(beyond), "{beyond}");
+    }
+}
+
+/// Forward kinematics (run level by level) gives exactly what walking the joints in index order,
+/// each from its parent, gives: parents are always placed before their children.
+#[test]
+fn forward_kinematics_equals_a_walk_from_each_parent() {
+    let model = builtin::load("human").unwrap();
+    let s = &model.skeleton;
+    let mut pose = model.pool.get("jump_ready").unwrap().to_pose(s, 1.2);
+    pose.root_translation = Vec3::new(0.1, -0.2, 0.3);
+    let got = s.positions(&pose);
+    let mut positions = vec![Vec3::ZERO; s.len()];
+    let mut world = vec![Quat::IDENTITY; s.len()];
+    for id in s.ids() {
+        let i = id.index();
+        let local = Quat::from_scaled_axis(pose.rotations[i]);
+        match s.parent(id) {
+            Some(p) => {
+                let p = p.index();
+                positions[i] = positions[p] + world[p] * s.joint(id).rest_offset;
+                world[i] = world[p] * local;
+            }
+            None => {
+                positions[i] = s.joint(id).rest_offset + pose.root_translation;
+                world[i] = local;
+            }
+        }
+    }
+    assert_eq!(got, positions);
 }
 
 /// The human has 39 joints with a rigger's names, and its knees and elbows are hinges.

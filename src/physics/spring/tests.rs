@@ -475,6 +475,101 @@ fn turn_by_matches_the_angle_it_stands_for() {
     }
 }
 
+/// The swing arc built from an unnormalised rest bone turns that bone's direction onto the new
+/// one, is a unit quaternion, and is the same rotation as glam's arc between the normalised
+/// directions (opposite directions: some half turn that still lands on the target); a bone with
+/// no direction gives none.
+#[test]
+fn arc_onto_turns_a_bone_of_any_length_onto_its_new_direction() {
+    let dirs = [
+        Vec3::X,
+        Vec3::new(0.3, -0.8, 0.5),
+        Vec3::new(-0.9, 0.1, 0.2),
+        Vec3::new(1e-4, 1.0, -1e-4),
+    ];
+    for from_dir in dirs {
+        for to in dirs
+            .iter()
+            .map(|d| d.normalize())
+            .chain([-from_dir.normalize()])
+        {
+            for len in [1e-3f32, 0.08, 1.0, 40.0] {
+                let from = from_dir.normalize() * len;
+                let arc = arc_onto(from, to).unwrap();
+                assert!(arc.is_normalized(), "{arc}");
+                let landed = arc * from.normalize();
+                assert!(landed.distance(to) < 1e-5, "{from} → {to}: {landed}");
+                if from.normalize().dot(to) > -0.99 {
+                    let glam = Quat::from_rotation_arc(from.normalize(), to);
+                    assert!(arc.dot(glam).abs() > 1.0 - 1e-6, "{arc} vs {glam}");
+                }
+            }
+        }
+    }
+    assert_eq!(arc_onto(Vec3::ZERO, Vec3::X), None);
+    assert_eq!(arc_onto(Vec3::splat(f32::NAN), Vec3::X), None);
+}
+
+/// The Newton-step renormalisation brings products of unit quaternions (and anything within
+/// 1e-3 of unit length) back to unit length to `f32` precision, without turning them.
+#[test]
+fn renormalize_restores_unit_length_without_turning() {
+    let mut q = Quat::IDENTITY;
+    for k in 0..2000 {
+        let t = k as f32 * 0.37;
+        let turn = Quat::from_scaled_axis(Vec3::new(t.sin(), (1.3 * t).cos(), 0.5) * 0.9);
+        q = turn * q;
+        let r = renormalize(q);
+        assert!((r.length() - 1.0).abs() < 2e-7, "{k}: |r| = {}", r.length());
+        assert!(
+            (r - q.normalize()).length() < 1e-6,
+            "{k}: {r} vs {}",
+            q.normalize()
+        );
+        q = r;
+    }
+    for off in [-1e-3f32, -1e-5, 1e-5, 1e-3] {
+        let r = renormalize(Quat::from_xyzw(0.5, -0.5, 0.5, 0.5) * (1.0 + off));
+        assert!(
+            (r.length() - 1.0).abs() < 2e-6,
+            "{off}: |r| = {}",
+            r.length()
+        );
+    }
+}
+
+/// A joint a hair outside its range (a knee bent backwards by less than the projection's slack)
+/// is left exactly where it is, while one farther out is turned back: the slack spares the
+/// straight knees and elbows that read 1e-8 rad outside after every round.
+#[test]
+fn the_projection_leaves_a_joint_within_its_slack_alone() {
+    let s = human();
+    let knee = id(&s, "left_knee");
+    let settings = SpringSettings {
+        limits: true,
+        ..SpringSettings::default()
+    };
+    let hinge = s.joint(knee).limit.unwrap().hinge.unwrap();
+    for (outside_rad, turned) in [(5e-4, false), (0.02, true)] {
+        let mut pose = Pose::rest(s.len());
+        // A negative bend about the hinge axis: the knee bent the way it cannot go.
+        pose.rotations[knee.index()] = -outside_rad * hinge.axis;
+        let mut springs = SpringModel::new(&s, &pose, settings);
+        let before = springs.positions().to_vec();
+        let largest = springs.project_limits(&s);
+        assert_eq!(
+            largest > 0.0,
+            turned,
+            "{outside_rad} rad outside: turned {largest}"
+        );
+        assert_eq!(
+            springs.positions() == &before[..],
+            !turned,
+            "{outside_rad} rad outside"
+        );
+    }
+}
+
 /// Circling a hand for 3000 frames (50 s at 60 fps; hips fixed, limits on) leaves every joint
 /// near where it started: the springs only hold distances, so without the pull towards the start
 /// the body drifted in the motions they do not resist (measured before the pull: the right heel
