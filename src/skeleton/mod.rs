@@ -160,10 +160,9 @@ pub struct Skeleton {
     bone_axes: Vec<Vec3>,
     depths: Vec<u16>,
     /// Per joint, its rest offset, its parent's index (the root: its own, 0) and its own index,
-    /// packed for forward kinematics, which reads nothing else of the joints. Ordered by depth:
-    /// parents still come first, and consecutive joints mostly lie in different limbs, so the
-    /// quaternion products of one limb overlap those of another instead of waiting on their own
-    /// parent's (0.73 → 0.68 µs for the human's elastic step with forward kinematics).
+    /// packed for forward kinematics, which reads nothing else of the joints; in the order of
+    /// [`Skeleton::ids_by_depth`] (0.73 → 0.68 µs for the human's elastic step with forward
+    /// kinematics).
     links: Vec<(Vec3, u32, u32)>,
 }
 
@@ -380,6 +379,15 @@ impl Skeleton {
     /// Ids of all joints, parents first.
     pub fn ids(&self) -> impl DoubleEndedIterator<Item = JointId> + ExactSizeIterator + use<> {
         (0..self.joints.len() as u16).map(JointId)
+    }
+
+    /// Every joint by depth, then index: parents still come before their children, but
+    /// consecutive joints mostly lie in different limbs, so a pass whose work for a joint waits on
+    /// its parent's (forward kinematics, reading rotations off positions) overlaps one limb's
+    /// chain of dependent quaternion products with another's instead of running down each limb
+    /// in turn.
+    pub fn ids_by_depth(&self) -> impl Iterator<Item = JointId> + '_ {
+        self.links.iter().map(|&(_, _, i)| JointId(i as u16))
     }
 
     /// Finds a joint by name.
