@@ -278,6 +278,16 @@ fn local_rotation(phi: DVec3) -> Quat {
     Quat::from_scaled_axis(DVec3::new(keep(phi.x), keep(phi.y), keep(phi.z)).as_vec3())
 }
 
+/// The state `(φ, φ̇, quaternion)` a joint is reset to, at `angle` and at rest, when its state
+/// went NaN or infinite: such a joint must not poison the pose (nor, through forward kinematics
+/// and wind, other joints). The caller counts it in [`ElasticStats::nan_resets`]. Marked
+/// `#[cold]`, it slowed the step's loop from 57 to 35 M joint-steps/s; inlined it costs nothing
+/// measurable.
+#[inline]
+fn quarantined(angle: DVec3) -> (DVec3, DVec3, Quat) {
+    (angle, DVec3::ZERO, local_rotation(angle))
+}
+
 /// What the integrator reports about its last steps.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ElasticStats {
@@ -492,9 +502,7 @@ impl ElasticModel {
             if !target.is_finite() {
                 // Before the limit projection, which could turn it into a finite but meaningless
                 // rotation.
-                phis[i] = DVec3::ZERO;
-                velocities[i] = DVec3::ZERO;
-                locals[i] = Quat::IDENTITY;
+                (phis[i], velocities[i], locals[i]) = quarantined(DVec3::ZERO);
                 self.stats.nan_resets += 1;
                 continue;
             }
@@ -555,9 +563,7 @@ impl ElasticModel {
                 velocities[i] = v;
                 locals[i] = local_rotation(phi);
             } else {
-                phis[i] = target;
-                velocities[i] = DVec3::ZERO;
-                locals[i] = local_rotation(target);
+                (phis[i], velocities[i], locals[i]) = quarantined(target);
                 self.stats.nan_resets += 1;
             }
         }
