@@ -199,7 +199,7 @@ fn studio_view_on_gl(
         skeleton,
         TextureTarget::renderer_settings(4, joints),
     );
-    let target = TextureTarget::new(&device, &adapter, SIZE, 4);
+    let target = TextureTarget::new(&device, SIZE, 4);
     target.render(&device, &queue, &mut renderer, scene, camera);
     let row = (SIZE.x * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
         * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
@@ -211,7 +211,7 @@ fn studio_view_on_gl(
     });
     let mut encoder = device.create_command_encoder(&Default::default());
     encoder.copy_texture_to_buffer(
-        target.bytes_texture().as_image_copy(),
+        target.texture().as_image_copy(),
         wgpu::TexelCopyBufferInfo {
             buffer: &buffer,
             layout: wgpu::TexelCopyBufferLayout {
@@ -220,7 +220,7 @@ fn studio_view_on_gl(
                 rows_per_image: None,
             },
         },
-        target.bytes_texture().size(),
+        target.texture().size(),
     );
     queue.submit([encoder.finish()]);
     buffer

@@ -85,6 +85,20 @@ impl Camera {
         Self::framing(skeleton, viewport_px, yaw_rad)
     }
 
+    /// Pixels a metre at `depth_m` in front of the eye (`viewport height / (2·depth·tan(fov/2))`).
+    pub fn px_per_m_at(&self, depth_m: f32) -> f32 {
+        self.viewport_px.y as f32 / (2.0 * depth_m.max(1e-3) * (0.5 * self.fov_y_rad).tan())
+    }
+
+    /// The most pixels a metre anything of `skeleton` dancing shows in a `viewport_px` image framed
+    /// by [`Camera::framing`] (from any side): at the dance bounds' nearest reach to the eye.
+    pub fn framed_px_per_m(skeleton: &Skeleton, viewport_px: UVec2) -> f32 {
+        let camera = Self::framing(skeleton, viewport_px, 0.0);
+        let (lo, hi) = dance_bounds(skeleton);
+        let reach_m = 0.5 * (hi - lo).length();
+        camera.px_per_m_at(camera.distance_m - reach_m)
+    }
+
     /// Eye position, metres.
     pub fn eye(&self) -> Vec3 {
         let (sy, cy) = self.yaw_rad.sin_cos();

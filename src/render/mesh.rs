@@ -179,8 +179,23 @@ impl BodyMesh {
         mesh
     }
 
-    /// Builds the skin of `skeleton` at rest.
+    /// Builds the skin of `skeleton` at rest, tessellated for close-ups (capsules of up to 20
+    /// sides).
     pub fn new(skeleton: &Skeleton) -> Self {
+        Self::build(skeleton, None)
+    }
+
+    /// The same skin tessellated for a view that shows at most `px_per_m` pixels a metre: each
+    /// capsule gets the fewest sides (at least 6) whose outline stays within
+    /// [`SILHOUETTE_TOLERANCE_PX`] of a circle's, and never more than [`BodyMesh::new`] gives.
+    /// A software rasteriser shades every 4×4 block a triangle touches, so the human's 12.8 k
+    /// triangles, 2 pixels each in a 640×360 video, cost more than the pixels they cover; at
+    /// that size it gets half as many.
+    pub fn for_view(skeleton: &Skeleton, px_per_m: f32) -> Self {
+        Self::build(skeleton, Some(px_per_m))
+    }
+
+    fn build(skeleton: &Skeleton, px_per_m: Option<f32>) -> Self {
         let n = skeleton.len();
         let rest = skeleton.rest_positions();
         let mut mesh = Self {
@@ -188,11 +203,20 @@ impl BodyMesh {
             bone_radii_m: vec![[0.0; 2]; n],
             ..Self::default()
         };
+        let sides = |r_m: f32| capsule_sides(r_m, px_per_m);
         // The root: a ball of its radius.
         let root = skeleton.root();
         let root_r = skeleton.joint(root).radius_m.max(0.005);
         let color = palette(skeleton, root);
-        mesh.capsule(rest[0], rest[0], root_r, root_r, root, color, Vec3::Y);
+        mesh.capsule(
+            rest[0],
+            rest[0],
+            [root_r, root_r],
+            sides(root_r),
+            root,
+            color,
+            Vec3::Y,
+        );
         mesh.joint_radii_m[0] = root_r;
         // Side directions of blades, propagated along each petal or leaf so that it does not twist.
         let mut blade_side = vec![Vec3::ZERO; n];
@@ -209,7 +233,8 @@ impl BodyMesh {
                     let reference = skeleton
                         .parent(parent)
                         .map_or(Vec3::Y, |g| a - rest[g.index()]);
-                    mesh.capsule(a, b, r0, r1, parent, color, reference);
+                    let r_max = r0.max(r1);
+                    mesh.capsule(a, b, [r0, r1], sides(r_max), parent, color, reference);
                     mesh.bone_radii_m[id.index()] = [r0, r1];
                     let p = &mut mesh.joint_radii_m[parent.index()];
                     *p = p.max(r0);
@@ -271,14 +296,16 @@ impl BodyMesh {
             .fold(0.0, f32::max)
     }
 
-    /// A tapered capsule from `a` (radius `r0`) to `b` (radius `r1`) following `joint` rigidly.
-    /// `reference` orients the seam (any direction not along the bone).
+    /// A tapered capsule from `a` (radius `r0`) to `b` (radius `r1`) following `joint` rigidly,
+    /// with `around` sides and `cap_rings` rings per end cap. `reference` orients the seam (any
+    /// direction not along the bone).
+    #[allow(clippy::too_many_arguments)]
     fn capsule(
         &mut self,
         a: Vec3,
         b: Vec3,
-        r0: f32,
-        r1: f32,
+        [r0, r1]: [f32; 2],
+        (around, cap_rings): (usize, usize),
         joint: JointId,
         color: [f32; 3],
         reference: Vec3,
@@ -292,15 +319,6 @@ impl BodyMesh {
         };
         let u = side_of(d, reference);
         let w = d.cross(u);
-        let r_max = r0.max(r1);
-        let around = if r_max >= 0.04 {
-            20
-        } else if r_max >= 0.015 {
-            14
-        } else {
-            8
-        };
-        let cap_rings = if r_max >= 0.03 { 5 } else { 3 };
         // Rings: (centre, radius, axial part of the normal).
         let mut rings: Vec<(Vec3, f32, f32)> = Vec::new();
         for k in 0..=cap_rings {
@@ -418,6 +436,34 @@ impl BodyMesh {
             v.normal = n.normalize_or(normal).to_array();
         }
     }
+}
+
+/// Largest distance, pixels, a capsule's outline may lie inside the circle it stands for in a
+/// [`BodyMesh::for_view`] mesh (with 4× MSAA a quarter of a pixel is the smallest step shown).
+pub const SILHOUETTE_TOLERANCE_PX: f32 = 0.5;
+
+/// Sides around and rings per end cap of a capsule whose thicker end has radius `r_m`: the
+/// close-up tessellation (20, 14 or 8 sides from 4 and 1.5 cm; 5 or 3 rings from 3 cm), or with
+/// `px_per_m` the fewest sides `n ≥ 6` whose outline departs from the circle by at most
+/// [`SILHOUETTE_TOLERANCE_PX`]: `r·(1 − cos(π/n)) ≈ r·π²/(2n²) ≤ tolerance`, so
+/// `n = ⌈π·√(r / (2·tolerance))⌉` with `r` in pixels, and `⌈n/4⌉` rings (at least 2) for the caps'
+/// quarter circles; never more than close up.
+fn capsule_sides(r_m: f32, px_per_m: Option<f32>) -> (usize, usize) {
+    let around = if r_m >= 0.04 {
+        20
+    } else if r_m >= 0.015 {
+        14
+    } else {
+        8
+    };
+    let cap_rings = if r_m >= 0.03 { 5 } else { 3 };
+    let Some(px_per_m) = px_per_m else {
+        return (around, cap_rings);
+    };
+    let r_px = (r_m * px_per_m).max(0.0);
+    let fit = (std::f32::consts::PI * (r_px / (2.0 * SILHOUETTE_TOLERANCE_PX)).sqrt()).ceil();
+    let n = (fit as usize).clamp(6, around);
+    (n, n.div_ceil(4).clamp(2, cap_rings))
 }
 
 /// Start and end radius of the capsule into `id`. It starts at the joint's radius — or, where the

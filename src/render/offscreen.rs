@@ -21,8 +21,9 @@ pub const FRAMES_IN_FLIGHT: usize = 1;
 
 /// Samples per pixel of the offscreen target with MSAA.
 pub const SAMPLE_COUNT: u32 = 4;
-/// Colour format of the offscreen target.
-pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+/// Colour format of the offscreen target: plain bytes, which the shaders fill with sRGB-encoded
+/// colour (see `shader.wgsl`: cheaper on a software rasteriser than an sRGB format).
+pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 /// Depth format of the offscreen target.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
@@ -125,7 +126,9 @@ pub struct Offscreen {
 
 impl Offscreen {
     /// A target of `size_px` for `skeleton` with `samples` per pixel (1, or 4 for MSAA; on
-    /// lavapipe 4 costs about twice as much), joints drawn as balls if `show_joints`.
+    /// lavapipe 4 costs about twice as much), joints drawn as balls if `show_joints`. The body is
+    /// tessellated for the most a framed view of this size shows of it
+    /// ([`BodyMesh::for_view`]).
     pub fn new(
         skeleton: &Skeleton,
         size_px: UVec2,
@@ -134,7 +137,7 @@ impl Offscreen {
     ) -> Result<Self, RenderInitError> {
         Self::with_mesh(
             skeleton,
-            BodyMesh::new(skeleton),
+            BodyMesh::for_view(skeleton, Camera::framed_px_per_m(skeleton, size_px)),
             size_px,
             samples,
             show_joints,

@@ -19,7 +19,8 @@ use crate::skeleton::{JointId, Skeleton};
 /// What the renderer draws into.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RendererSettings {
-    /// Colour target format (an sRGB format: the shaders write linear colour).
+    /// Colour target format: a plain 8-bit format (`Rgba8Unorm`), which the shaders fill with
+    /// sRGB-encoded colour.
     pub color_format: wgpu::TextureFormat,
     /// Depth target format.
     pub depth_format: wgpu::TextureFormat,
@@ -46,15 +47,47 @@ pub const JOINT_COLOR: [f32; 3] = [0.95, 0.72, 0.20];
 /// Background colour (linear RGB): a dim blue-grey the ground fades into.
 pub const BACKGROUND: [f32; 3] = [0.055, 0.062, 0.078];
 
+/// The sRGB encoding of a linear colour channel (clamped to 0…1), as the shaders write it into the
+/// colour target: `12.92·c` below 0.0031308, above it Ian Taylor's fit of `1.055·c^(1/2.4) −
+/// 0.055` by square roots, `0.662002687·√c + 0.684122060·c^¼ − 0.323583601·c^⅛ − 0.0225411470·c`
+/// (within a quarter of an 8-bit step). The clear colour goes through this too, so that the floor
+/// fades into exactly the background.
+pub fn encode_srgb(linear: f32) -> f32 {
+    let c = linear.clamp(0.0, 1.0);
+    if c < 0.003_130_8 {
+        return 12.92 * c;
+    }
+    let s1 = c.sqrt();
+    let s2 = s1.sqrt();
+    let s3 = s2.sqrt();
+    0.662_002_7 * s1 + 0.684_122 * s2 - 0.323_583_6 * s3 - 0.022_541_147 * c
+}
+
 /// Most shadow casters drawn (the bones nearest the floor).
 const MAX_CASTERS: usize = 16;
 
-/// Side of the contact-shadow map, texels. The map covers the floor's inner square
-/// (`±0.9·size + 0.6` m: 3.5 cm a texel for the human); the softest blob a bone casts is
-/// `1.8·r` wide (≥ 5 cm), so bilinear sampling hides the texels. Computing the shadow once per
-/// texel instead of per pixel (and per sample, with MSAA) is what keeps it cheap on a software
-/// rasteriser.
-const SHADOW_MAP_PX: u32 = 128;
+/// Side of the contact-shadow map, texels: the smallest power of two, from 32 to 128, whose
+/// texels are at most 1.5 times as wide as the sharpest blob the model's lowest joint casts
+/// standing (`σ = 1.8·r`). The map covers the floor's inner square (`±0.9·size + 0.6` m), so
+/// the human (toes of 3 cm) gets 64 texels of 7 cm, the lily (a stem of 1.2 cm) 128: blurrier
+/// than that bilinear sampling shows, sharper costs for nothing. The map is computed per texel
+/// (every caster's blob each), and on a software rasteriser 128 texels cost the human 1.5 ms a
+/// frame, 64 a quarter of that, with no pixel of its video more than 2 levels apart.
+pub(super) fn shadow_map_px(skeleton: &Skeleton, inner_m: f32) -> u32 {
+    let rest = skeleton.rest_positions();
+    let floor_y = rest.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+    let reach = 0.05 * skeleton.size_m();
+    let r_low = skeleton
+        .joints()
+        .iter()
+        .zip(rest)
+        .filter(|(_, p)| p.y <= floor_y + reach)
+        .map(|(j, _)| j.radius_m)
+        .fold(f32::INFINITY, f32::min)
+        .max(1e-3);
+    let texels = 2.0 * inner_m / (1.5 * 1.8 * r_low);
+    (texels.ceil() as u32).next_power_of_two().clamp(32, 128)
+}
 
 /// Format of the contact-shadow map: the floor's light factor (1 lit … 0.2 fully shadowed),
 /// renderable and filterable everywhere, OpenGL ES included.
@@ -315,14 +348,18 @@ impl Renderer {
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: &ground_attributes,
         })];
+        let size = skeleton.size_m().max(0.1);
+        let fade_radius_m = 2.5 * size + 1.0;
+        let inner_m = 0.9 * size + 0.6;
+        let shadow_px = shadow_map_px(skeleton, inner_m);
         // The contact shadow: drawn into a small map once per frame (the casters' loop runs per
         // texel), then sampled by the floor.
         let shadow_texture = super::target::texture_2d(
             device,
             "contact shadow",
             wgpu::Extent3d {
-                width: SHADOW_MAP_PX,
-                height: SHADOW_MAP_PX,
+                width: shadow_px,
+                height: shadow_px,
                 depth_or_array_layers: 1,
             },
             SHADOW_MAP_FORMAT,
@@ -440,11 +477,7 @@ impl Renderer {
             usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let size = skeleton.size_m().max(0.1);
-        let fade_radius_m = 2.5 * size + 1.0;
-        let inner_m = 0.9 * size + 0.6;
-        let (ground_vertices, ground_indices) =
-            ground_mesh(inner_m, 4.0 * fade_radius_m.max(4.0 * size));
+        let (ground_vertices, ground_indices) = ground_mesh(inner_m, fade_radius_m);
         let ground_vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("ground vertices"),
             contents: bytemuck::cast_slice(&ground_vertices),
@@ -704,23 +737,35 @@ pub fn grid_step_m(size_m: f32) -> f32 {
         .unwrap_or(10.0)
 }
 
-/// The floor: a square of `±inner_m` (where the contact shadow is computed, flag 1) and eight
-/// plain squares around it out to `±outer_m` (flag 0); few, large triangles, which is what a
-/// software rasteriser with MSAA wants. Vertices are (x, z, flag) offsets from the floor's centre,
-/// metres.
-fn ground_mesh(inner_m: f32, outer_m: f32) -> (Vec<[f32; 3]>, Vec<u32>) {
-    let mut vertices = Vec::new();
-    let mut indices = Vec::new();
-    let edges = [-outer_m, -inner_m, inner_m, outer_m];
-    for i in 0..3 {
-        for k in 0..3 {
-            let flag = if i == 1 && k == 1 { 1.0 } else { 0.0 };
-            let base = vertices.len() as u32;
-            for (di, dk) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
-                vertices.push([edges[k + dk], edges[i + di], flag]);
-            }
-            indices.extend_from_slice(&[base, base + 2, base + 1, base + 1, base + 2, base + 3]);
-        }
+/// Sides of the polygon the floor ends in (a multiple of 8, so that rays to the inner square's
+/// corners are among its spokes).
+const GROUND_SIDES: u32 = 32;
+
+/// The floor: a square of `±inner_m` (where the contact shadow is computed, flag 1) inside a ring
+/// (flag 0) out to a polygon around the circle of `fade_m`, where the floor has faded into the
+/// background — beyond it a floor would only paint the background over itself, and on a software
+/// rasteriser that was a third of the floor's pixels. Few, large triangles, which is what a software
+/// rasteriser with MSAA wants. Vertices are (x, z, flag) offsets from the floor's centre, metres.
+pub(super) fn ground_mesh(inner_m: f32, fade_m: f32) -> (Vec<[f32; 3]>, Vec<u32>) {
+    let mut vertices = vec![
+        [-inner_m, -inner_m, 1.0],
+        [inner_m, -inner_m, 1.0],
+        [inner_m, inner_m, 1.0],
+        [-inner_m, inner_m, 1.0],
+    ];
+    let mut indices = vec![0, 1, 2, 0, 2, 3];
+    // The polygon's sides touch the circle.
+    let outer_m = fade_m.max(inner_m * std::f32::consts::SQRT_2)
+        / (std::f32::consts::PI / GROUND_SIDES as f32).cos();
+    for k in 0..GROUND_SIDES {
+        let (sin, cos) = (std::f32::consts::TAU * k as f32 / GROUND_SIDES as f32).sin_cos();
+        // Where the spoke crosses the inner square, then the polygon.
+        let to_square = inner_m / cos.abs().max(sin.abs());
+        vertices.push([cos * to_square, sin * to_square, 0.0]);
+        vertices.push([cos * outer_m, sin * outer_m, 0.0]);
+        let i = 4 + 2 * k;
+        let next = 4 + 2 * ((k + 1) % GROUND_SIDES);
+        indices.extend_from_slice(&[i, i + 1, next + 1, i, next + 1, next]);
     }
     (vertices, indices)
 }

@@ -1,6 +1,10 @@
 // The renderer's shaders: skinned bodies (capsules and double-sided blades), joint balls, and the
 // ground with its grid and soft contact shadow. Touch this with `renderer.rs` (the `Frame` layout
-// there must match). Colours are linear; the target is sRGB.
+// there must match). Colours are linear until `encode_srgb`: the colour target is a plain `Rgba8Unorm`
+// texture holding sRGB-encoded bytes, which the shaders write. On a software rasteriser (lavapipe)
+// a hardware sRGB target converts every sample of every pixel (4 with MSAA); here each pixel is
+// encoded once. The MSAA resolve then averages encoded values, as older renderers did: an edge's
+// blend leans a little towards the darker side.
 
 struct Frame {
     view_proj: mat4x4<f32>,
@@ -105,15 +109,26 @@ fn shade(p: vec3<f32>, n_in: vec3<f32>, albedo: vec3<f32>, blade: f32, front: bo
     return c;
 }
 
-fn finish(c: vec3<f32>) -> vec4<f32> {
-    // Gentle filmic shoulder so highlights do not clip to white on video.
-    let mapped = c / (1.0 + 0.35 * c);
-    return vec4<f32>(mapped * 1.2, 1.0);
+// Gentle filmic shoulder so highlights do not clip to white on video (linear in, linear out).
+fn tone_map(c: vec3<f32>) -> vec3<f32> {
+    return c / (1.0 + 0.35 * c) * 1.2;
+}
+
+// Linear colour in 0…1 to sRGB encoding: 12.92·c below 0.0031308, above it Ian Taylor's fit of
+// 1.055·c^(1/2.4) − 0.055 by square roots (within a quarter of an 8-bit step; `pow` would cost
+// exp2 and log2 polynomials per pixel on a software rasteriser).
+fn encode_srgb(linear: vec3<f32>) -> vec4<f32> {
+    let c = clamp(linear, vec3<f32>(0.0), vec3<f32>(1.0));
+    let s1 = sqrt(c);
+    let s2 = sqrt(s1);
+    let s3 = sqrt(s2);
+    let curve = 0.662002687 * s1 + 0.684122060 * s2 - 0.323583601 * s3 - 0.0225411470 * c;
+    return vec4<f32>(select(curve, 12.92 * c, c < vec3<f32>(0.0031308)), 1.0);
 }
 
 @fragment
 fn fs_surface(in: SurfaceOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    return finish(shade(in.world, in.normal, in.colour.rgb, in.colour.a, front));
+    return encode_srgb(tone_map(shade(in.world, in.normal, in.colour.rgb, in.colour.a, front)));
 }
 
 struct GroundOut {
@@ -209,6 +224,5 @@ fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
     let key = max(frame.key_dir.y, 0.0);
     var c = albedo * (SKY * 0.9 + KEY_COLOUR * key * 0.75) * shadow;
     let fade = smoothstep(frame.ground.z * 0.3, frame.ground.z, length(p.xz - frame.ground_centre.xz));
-    c = mix(finish(c).rgb, frame.fog.rgb, fade);
-    return vec4<f32>(c, 1.0);
+    return encode_srgb(mix(tone_map(c), frame.fog.rgb, fade));
 }

@@ -8,7 +8,7 @@ use glam::UVec2;
 
 use super::camera::Camera;
 use super::offscreen::{COLOR_FORMAT, DEPTH_FORMAT};
-use super::renderer::{BACKGROUND, Renderer, RendererSettings, Scene};
+use super::renderer::{BACKGROUND, Renderer, RendererSettings, Scene, encode_srgb};
 
 /// A 2-D texture of `extent` with `samples` per pixel, one mip level.
 pub(crate) fn texture_2d(
@@ -43,7 +43,8 @@ pub(crate) fn paint_scene(
     depth: &wgpu::TextureView,
 ) {
     renderer.paint_shadow(encoder);
-    let bg = BACKGROUND.map(f64::from);
+    // The target holds encoded bytes, so the clear colour is encoded as the shaders encode.
+    let bg = BACKGROUND.map(|c| f64::from(encode_srgb(c)));
     let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some("scene"),
         color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -79,9 +80,6 @@ pub(crate) fn paint_scene(
     renderer.paint(&mut pass);
 }
 
-/// The format the colour texture is read through (its bytes, not decoded from sRGB).
-pub const RAW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
-
 /// A colour texture (sampled by whoever shows it), with MSAA and depth targets of the same size.
 pub struct TextureTarget {
     size_px: UVec2,
@@ -89,10 +87,6 @@ pub struct TextureTarget {
     msaa_view: Option<wgpu::TextureView>,
     color: wgpu::Texture,
     color_view: wgpu::TextureView,
-    /// Where a device without view formats (GL) gets the bytes: a plain texture the colour is
-    /// copied into after each render.
-    raw_copy: Option<wgpu::Texture>,
-    raw_view: wgpu::TextureView,
     depth_view: wgpu::TextureView,
 }
 
@@ -108,13 +102,8 @@ impl TextureTarget {
     }
 
     /// Targets of `size_px` (each side at least 1) with `samples` per pixel (1 or 4), on
-    /// `device` of `adapter`.
-    pub fn new(
-        device: &wgpu::Device,
-        adapter: &wgpu::Adapter,
-        size_px: UVec2,
-        samples: u32,
-    ) -> Self {
+    /// `device`.
+    pub fn new(device: &wgpu::Device, size_px: UVec2, samples: u32) -> Self {
         let size_px = size_px.max(UVec2::ONE);
         let extent = wgpu::Extent3d {
             width: size_px.x,
@@ -124,35 +113,15 @@ impl TextureTarget {
         let texture = |label, format, samples, usage| {
             super::target::texture_2d(device, label, extent, format, samples, usage)
         };
-        // Rendered through an sRGB view; read through a plain one, so that whoever samples it
-        // (egui, whose textures hold gamma-encoded bytes) gets the bytes as they are. A device
-        // that cannot view a texture in another format gets the bytes copied instead.
-        let views = adapter
-            .get_downlevel_capabilities()
-            .flags
-            .contains(wgpu::DownlevelFlags::VIEW_FORMATS);
-        let color = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("view colour"),
-            size: extent,
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: COLOR_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+        // Plain bytes the shaders fill with sRGB-encoded colour: what egui's textures hold.
+        let color = texture(
+            "view colour",
+            COLOR_FORMAT,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC,
-            view_formats: if views { &[RAW_FORMAT] } else { &[] },
-        });
-        let raw_copy = (!views).then(|| {
-            texture(
-                "view colour (bytes)",
-                RAW_FORMAT,
-                1,
-                wgpu::TextureUsages::COPY_DST
-                    | wgpu::TextureUsages::COPY_SRC
-                    | wgpu::TextureUsages::TEXTURE_BINDING,
-            )
-        });
+        );
         let msaa_view = (samples > 1).then(|| {
             texture(
                 "view colour (MSAA)",
@@ -173,14 +142,6 @@ impl TextureTarget {
             samples,
             msaa_view,
             color_view: color.create_view(&Default::default()),
-            raw_view: match &raw_copy {
-                Some(raw) => raw.create_view(&Default::default()),
-                None => color.create_view(&wgpu::TextureViewDescriptor {
-                    format: Some(RAW_FORMAT),
-                    ..Default::default()
-                }),
-            },
-            raw_copy,
             color,
             depth_view: depth.create_view(&Default::default()),
         }
@@ -196,21 +157,15 @@ impl TextureTarget {
         self.samples
     }
 
-    /// The colour texture's view with the sRGB bytes as they are (`Rgba8Unorm`), for showing it
-    /// with something that expects gamma-encoded textures (egui).
+    /// The colour texture's view (`Rgba8Unorm` holding sRGB-encoded bytes), for showing it with
+    /// something that expects gamma-encoded textures (egui).
     pub fn view(&self) -> &wgpu::TextureView {
-        &self.raw_view
+        &self.color_view
     }
 
     /// The colour texture.
     pub fn texture(&self) -> &wgpu::Texture {
         &self.color
-    }
-
-    /// The texture behind [`TextureTarget::view`]: the colour texture, or on a device without
-    /// view formats the copy of its bytes (either can be copied from).
-    pub fn bytes_texture(&self) -> &wgpu::Texture {
-        self.raw_copy.as_ref().unwrap_or(&self.color)
     }
 
     /// Draws `scene` from `camera` with `renderer` (made with [`TextureTarget::renderer_settings`]
@@ -234,14 +189,6 @@ impl TextureTarget {
             None => (&self.color_view, None),
         };
         paint_scene(&mut encoder, renderer, color, resolve, &self.depth_view);
-        if let Some(raw) = &self.raw_copy {
-            // Copies between formats differing only in sRGB-ness keep the bytes.
-            encoder.copy_texture_to_texture(
-                self.color.as_image_copy(),
-                raw.as_image_copy(),
-                self.color.size(),
-            );
-        }
         queue.submit([encoder.finish()]);
     }
 }

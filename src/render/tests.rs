@@ -138,3 +138,86 @@ fn pick_finds_the_joint_under_the_cursor() {
         Some(JointId(0))
     );
 }
+
+#[test]
+fn the_shadow_map_is_as_fine_as_the_sharpest_contact_blob() {
+    let px = |name: &str| {
+        let model = builtin::load(name).unwrap();
+        let size = model.skeleton.size_m().max(0.1);
+        super::renderer::shadow_map_px(&model.skeleton, 0.9 * size + 0.6)
+    };
+    // The human stands on toes of a few centimetres; the lily on a stem of millimetres.
+    assert_eq!(px("human"), 64);
+    assert_eq!(px("lily"), 128);
+    for name in builtin::names() {
+        assert!([32, 64, 128].contains(&px(name)), "{name}: {}", px(name));
+    }
+}
+
+#[test]
+fn the_srgb_fit_is_within_a_quarter_step_of_the_standard_curve() {
+    let exact = |c: f32| {
+        if c <= 0.003_130_8 {
+            12.92 * c
+        } else {
+            1.055 * c.powf(1.0 / 2.4) - 0.055
+        }
+    };
+    let mut worst = 0f32;
+    for i in 0..=10_000 {
+        let c = i as f32 / 10_000.0;
+        worst = worst.max((super::renderer::encode_srgb(c) - exact(c)).abs());
+    }
+    assert!(worst * 255.0 < 0.25, "{} of an 8-bit step", worst * 255.0);
+    assert_eq!(super::renderer::encode_srgb(-1.0), 0.0);
+    assert!((super::renderer::encode_srgb(2.0) - 1.0).abs() < 1e-4);
+}
+
+#[test]
+fn the_floor_covers_everything_short_of_its_fade() {
+    let (inner_m, fade_m) = (2.2, 5.5);
+    let (vertices, indices) = super::renderer::ground_mesh(inner_m, fade_m);
+    let inside = |p: glam::Vec2, [a, b, c]: [glam::Vec2; 3]| {
+        let side = |u: glam::Vec2, v: glam::Vec2| (v - u).perp_dot(p - u);
+        let (x, y, z) = (side(a, b), side(b, c), side(c, a));
+        (x >= -1e-5 && y >= -1e-5 && z >= -1e-5) || (x <= 1e-5 && y <= 1e-5 && z <= 1e-5)
+    };
+    let triangles: Vec<([glam::Vec2; 3], f32)> = indices
+        .chunks(3)
+        .map(|t| {
+            let v = |i: u32| vertices[i as usize];
+            let corners = [0, 1, 2].map(|k| glam::Vec2::new(v(t[k])[0], v(t[k])[1]));
+            // Every corner of a triangle carries the same flag: shadowed or not.
+            assert_eq!(v(t[0])[2], v(t[1])[2]);
+            assert_eq!(v(t[0])[2], v(t[2])[2]);
+            (corners, v(t[0])[2])
+        })
+        .collect();
+    // Points on a polar grid out to the fade radius: each on the floor, flagged as shadowed
+    // exactly when it lies in the inner square.
+    for r in 0..=40 {
+        for a in 0..90 {
+            let (sin, cos) = (a as f32 * 4f32.to_radians()).sin_cos();
+            let p = glam::Vec2::new(cos, sin) * (fade_m * r as f32 / 40.0);
+            let hits: Vec<f32> = triangles
+                .iter()
+                .filter(|(t, _)| inside(p, *t))
+                .map(|&(_, flag)| flag)
+                .collect();
+            assert!(!hits.is_empty(), "{p} is not on the floor");
+            let in_square = p.x.abs().max(p.y.abs()) < inner_m - 1e-3;
+            let off_square = p.x.abs().max(p.y.abs()) > inner_m + 1e-3;
+            if in_square {
+                assert!(hits.iter().all(|&f| f == 1.0), "{p}");
+            } else if off_square {
+                assert!(hits.iter().all(|&f| f == 0.0), "{p}");
+            }
+        }
+    }
+    // Nothing reaches much beyond the fade (the polygon's corners).
+    let far = vertices
+        .iter()
+        .map(|v| glam::Vec2::new(v[0], v[1]).length())
+        .fold(0.0, f32::max);
+    assert!(far < fade_m * 1.01, "{far}");
+}

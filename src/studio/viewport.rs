@@ -307,7 +307,7 @@ impl Viewport {
                 scene.skeleton,
                 TextureTarget::renderer_settings(self.samples, true),
             );
-            let target = TextureTarget::new(&rs.device, &rs.adapter, px, self.samples);
+            let target = TextureTarget::new(&rs.device, px, self.samples);
             let texture = rs.renderer.write().register_native_texture(
                 &rs.device,
                 target.view(),
@@ -324,7 +324,7 @@ impl Viewport {
         }
         let gpu = self.gpu.as_mut().expect("made above");
         if gpu.target.size_px() != px {
-            gpu.target = TextureTarget::new(&rs.device, &rs.adapter, px, self.samples);
+            gpu.target = TextureTarget::new(&rs.device, px, self.samples);
             rs.renderer.write().update_egui_texture_from_wgpu_texture(
                 &rs.device,
                 gpu.target.view(),
@@ -392,7 +392,7 @@ fn pick_ball_radius_m(skeleton: &Skeleton, id: JointId) -> f32 {
 }
 
 fn to_color(rgb: [f32; 3]) -> Color32 {
-    let c = |v: f32| (v.clamp(0.0, 1.0).powf(1.0 / 2.2) * 255.0) as u8;
+    let c = |v: f32| (crate::render::renderer::encode_srgb(v) * 255.0).round() as u8;
     Color32::from_rgb(c(rgb[0]), c(rgb[1]), c(rgb[2]))
 }
 
@@ -541,8 +541,7 @@ impl Thumbnails {
                                 TextureTarget::renderer_settings(4, false),
                             )
                         });
-                    let target =
-                        TextureTarget::new(&rs.device, &rs.adapter, UVec2::splat(THUMBNAIL_PX), 4);
+                    let target = TextureTarget::new(&rs.device, UVec2::splat(THUMBNAIL_PX), 4);
                     let scene = Scene {
                         positions: &positions,
                         rotations: &rotations,
