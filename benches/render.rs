@@ -51,9 +51,27 @@ fn main() {
     }
 }
 
+/// CPU seconds so far: this process's (its rendering threads included) and its waited-for
+/// children's (ffmpeg), from `/proc/self/stat` (Linux; zeros elsewhere).
+fn cpu_s() -> (f64, f64) {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return (0.0, 0.0);
+    };
+    // Fields after the command name, which is in parentheses and may hold spaces.
+    let rest = stat.rsplit_once(')').map_or("", |(_, r)| r);
+    let f: Vec<f64> = rest
+        .split_whitespace()
+        .map(|v| v.parse().unwrap_or(0.0))
+        .collect();
+    // utime, stime, cutime, cstime are fields 14–17, in clock ticks (100 a second on Linux).
+    let tick = |i: usize| f.get(i).copied().unwrap_or(0.0) / 100.0;
+    (tick(11) + tick(12), tick(13) + tick(14))
+}
+
 /// One complete run with `samples` per pixel; prints its figures.
 fn film(song: &Path, output: &Path, size: UVec2, fps: f64, samples: u32) {
     let start = Instant::now();
+    let cpu_start = cpu_s();
     let score = midi::load_score(song).unwrap();
     let model = builtin::load("human").unwrap();
     let (timeline, _) = plan(&score, &model, Some(song), None).unwrap();
@@ -98,6 +116,9 @@ fn film(song: &Path, output: &Path, size: UVec2, fps: f64, samples: u32) {
     let path = writer.finish().unwrap();
     let tail = t.elapsed().as_secs_f64();
     let total = start.elapsed().as_secs_f64();
+    let cpu_end = cpu_s();
+    let ours_s = cpu_end.0 - cpu_start.0;
+    let ffmpeg_s = cpu_end.1 - cpu_start.1;
     let bytes = std::fs::metadata(&path).unwrap().len();
     let per_frame = |s: f64| 1e3 * s / times.frames as f64;
     println!(
@@ -116,5 +137,12 @@ fn film(song: &Path, output: &Path, size: UVec2, fps: f64, samples: u32) {
         "  total {total:.2} s = {:.2}x real time (goal 4x); MP4 {:.1} MB",
         duration_s / total,
         bytes as f64 / 1e6
+    );
+    println!(
+        "  CPU {:.2} s ours (rendering threads included) + {ffmpeg_s:.2} s ffmpeg = {:.2} cores \
+         busy on average of {}",
+        ours_s,
+        (ours_s + ffmpeg_s) / total,
+        std::thread::available_parallelism().map_or(1, |n| n.get())
     );
 }
