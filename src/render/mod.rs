@@ -26,6 +26,7 @@ pub mod camera;
 pub mod mesh;
 pub mod offscreen;
 pub mod renderer;
+pub mod shadow;
 pub mod target;
 #[cfg(test)]
 mod tests;

@@ -1,12 +1,12 @@
 //! The renderer: pipelines and buffers for one skeleton's body, its joint balls and the ground;
-//! [`Renderer::prepare`] writes a pose and a camera into buffers, [`Renderer::paint_shadow`]
-//! records the pass that draws the floor's contact-shadow map (its own small texture), and
-//! [`Renderer::paint`] records the draws into a render pass that someone else owns.
+//! [`Renderer::prepare`] writes a pose, a camera and the floor's contact-shadow map (computed by
+//! [`super::shadow`]) into buffers and textures, and [`Renderer::paint`] records the draws into a
+//! render pass that someone else owns.
 //!
 //! Touch this to draw something new in the scene. It knows nothing about surfaces: the offscreen
 //! target ([`super::Offscreen`]) and the studio's view texture ([`super::TextureTarget`]) each
 //! bring their own pass, colour format, depth format and sample count. Every pipeline is created
-//! once in [`Renderer::new`]; per frame only buffers are written (bone matrices, shadow casters,
+//! once in [`Renderer::new`]; per frame only buffers are written (bone matrices, the shadow map,
 //! joint balls, the frame uniform).
 
 use glam::{Quat, Vec3};
@@ -14,6 +14,7 @@ use wgpu::util::DeviceExt;
 
 use super::camera::Camera;
 use super::mesh::{self, BodyMesh, PartKind, SkinVertex};
+use super::shadow::{self, Caster};
 use crate::skeleton::{JointId, Skeleton};
 
 /// What the renderer draws into.
@@ -122,14 +123,12 @@ pub struct Renderer {
     blade_pipeline: wgpu::RenderPipeline,
     ball_pipeline: wgpu::RenderPipeline,
     ground_pipeline: wgpu::RenderPipeline,
-    shadow_pipeline: wgpu::RenderPipeline,
     bind_group: wgpu::BindGroup,
-    /// The contact-shadow map the shadow pass draws and the floor samples (group 1).
-    shadow_view: wgpu::TextureView,
+    /// The contact-shadow map [`Renderer::prepare`] writes and the floor samples (group 1).
+    shadow_texture: wgpu::Texture,
     shadow_bind_group: wgpu::BindGroup,
     frame_buffer: wgpu::Buffer,
     bone_buffer: wgpu::Buffer,
-    caster_buffer: wgpu::Buffer,
     vertex_buffer: wgpu::Buffer,
     capsule_index_buffer: wgpu::Buffer,
     blade_index_buffer: wgpu::Buffer,
@@ -141,7 +140,11 @@ pub struct Renderer {
     ground_index_buffer: wgpu::Buffer,
     ground_index_count: u32,
     bones: Vec<[f32; 16]>,
-    casters: Vec<[f32; 4]>,
+    casters: Vec<Caster>,
+    /// The shadow map's side, texels, its occlusion sums (scratch) and its bytes.
+    shadow_px: u32,
+    shadow_occlusion: Vec<f32>,
+    shadow_texels: Vec<u8>,
     balls: Vec<BallInstance>,
     positions: Vec<Vec3>,
     joint_colors: Vec<[f32; 3]>,
@@ -152,10 +155,10 @@ pub struct Renderer {
 }
 
 impl Renderer {
-    /// Whether `device` can run the renderer: it reads the joints and the shadow casters from
-    /// two storage buffers in the vertex and fragment stages.
+    /// Whether `device` can run the renderer: it reads the bone matrices from a storage buffer
+    /// in the vertex stage.
     pub fn supported_by(device: &wgpu::Device) -> bool {
-        device.limits().max_storage_buffers_per_shader_stage >= 2
+        device.limits().max_storage_buffers_per_shader_stage >= 1
     }
 
     /// Builds the body of `skeleton` and every pipeline for `settings`.
@@ -187,22 +190,6 @@ impl Renderer {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let caster_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("shadow casters"),
-            size: (MAX_CASTERS * 2 * 16) as u64,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let storage = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only: true },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("scene"),
             entries: &[
@@ -216,8 +203,16 @@ impl Renderer {
                     },
                     count: None,
                 },
-                storage(1),
-                storage(2),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::VERTEX,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
             ],
         });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -231,10 +226,6 @@ impl Renderer {
                 wgpu::BindGroupEntry {
                     binding: 1,
                     resource: bone_buffer.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: caster_buffer.as_entire_binding(),
                 },
             ],
         });
@@ -352,8 +343,7 @@ impl Renderer {
         let fade_radius_m = 2.5 * size + 1.0;
         let inner_m = 0.9 * size + 0.6;
         let shadow_px = shadow_map_px(skeleton, inner_m);
-        // The contact shadow: drawn into a small map once per frame (the casters' loop runs per
-        // texel), then sampled by the floor.
+        // The contact shadow: a small map written once per frame, sampled by the floor.
         let shadow_texture = super::target::texture_2d(
             device,
             "contact shadow",
@@ -364,7 +354,7 @@ impl Renderer {
             },
             SHADOW_MAP_FORMAT,
             1,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::TEXTURE_BINDING,
         );
         let shadow_view = shadow_texture.create_view(&Default::default());
         let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
@@ -422,48 +412,9 @@ impl Renderer {
             None,
             less,
         );
-        let shadow_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("contact shadow"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_shadow"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: Default::default(),
-            depth_stencil: None,
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_shadow"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: SHADOW_MAP_FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
 
-        let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("skin vertices"),
-            contents: bytemuck::cast_slice(&mesh.vertices),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
-        let index_buffer = |label, indices: &[u32]| {
-            // A zero-sized buffer cannot be bound; an empty list gets one unused index.
-            let contents: &[u32] = if indices.is_empty() { &[0] } else { indices };
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents: bytemuck::cast_slice(contents),
-                usage: wgpu::BufferUsages::INDEX,
-            })
-        };
-        let capsule_index_buffer = index_buffer("capsule indices", &mesh.capsule_indices);
-        let blade_index_buffer = index_buffer("blade indices", &mesh.blade_indices);
+        let [vertex_buffer, capsule_index_buffer, blade_index_buffer] = mesh_buffers(device, &mesh);
+        let index_buffer = |label, indices: &[u32]| index_buffer(device, label, indices);
         let (ball_vertices, ball_indices) = unit_ball(10, 6);
         let ball_vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("ball vertices"),
@@ -494,13 +445,11 @@ impl Renderer {
             blade_pipeline,
             ball_pipeline,
             ground_pipeline,
-            shadow_pipeline,
             bind_group,
-            shadow_view,
+            shadow_texture,
             shadow_bind_group,
             frame_buffer,
             bone_buffer,
-            caster_buffer,
             vertex_buffer,
             capsule_index_buffer,
             blade_index_buffer,
@@ -509,7 +458,10 @@ impl Renderer {
             ball_index_count: ball_indices.len() as u32,
             ball_instance_buffer,
             bones: vec![[0.0; 16]; n],
-            casters: Vec::with_capacity(MAX_CASTERS * 2),
+            casters: Vec::with_capacity(MAX_CASTERS),
+            shadow_px,
+            shadow_occlusion: vec![0.0; (shadow_px * shadow_px) as usize],
+            shadow_texels: vec![255; (shadow_px * shadow_px) as usize],
             balls: Vec::with_capacity(n),
             positions: skeleton.rest_positions().to_vec(),
             joint_colors: vec![JOINT_COLOR; n],
@@ -533,6 +485,17 @@ impl Renderer {
     /// The body's skin (as built at rest).
     pub fn mesh(&self) -> &BodyMesh {
         &self.mesh
+    }
+
+    /// Draws `mesh`, a skin of the same skeleton (tessellated for another view, say), from now
+    /// on; pipelines and everything else stay.
+    pub fn set_mesh(&mut self, device: &wgpu::Device, mesh: BodyMesh) {
+        [
+            self.vertex_buffer,
+            self.capsule_index_buffer,
+            self.blade_index_buffer,
+        ] = mesh_buffers(device, &mesh);
+        self.mesh = mesh;
     }
 
     /// Radius of the ball drawn (and picked) at each joint, metres.
@@ -570,7 +533,26 @@ impl Renderer {
 
         let floor_y = scene.floor_y_m - self.mesh.sole_m(&self.skeleton);
         self.write_casters(scene.positions, floor_y);
-        queue.write_buffer(&self.caster_buffer, 0, bytemuck::cast_slice(&self.casters));
+        let centre = self.positions[0];
+        shadow::shade_map(
+            &self.casters,
+            glam::Vec2::new(centre.x, centre.z),
+            floor_y,
+            self.inner_m,
+            self.shadow_px as usize,
+            &mut self.shadow_occlusion,
+            &mut self.shadow_texels,
+        );
+        queue.write_texture(
+            self.shadow_texture.as_image_copy(),
+            &self.shadow_texels,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(self.shadow_px),
+                rows_per_image: None,
+            },
+            self.shadow_texture.size(),
+        );
 
         if self.settings.show_joints {
             self.balls.clear();
@@ -598,19 +580,13 @@ impl Renderer {
         let key = (-forward * 0.55 - right * 0.6 + Vec3::Y * 0.9).normalize();
         let fill = (-forward * 0.7 + right * 0.8 + Vec3::Y * 0.2).normalize();
         let rim = (forward * 0.9 + right * 0.25 + Vec3::Y * 0.6).normalize();
-        let centre = self.positions[0];
         let uniform = FrameUniform {
             view_proj: camera.view_projection().to_cols_array(),
             eye: eye.extend(1.0).to_array(),
             key_dir: key.extend(0.0).to_array(),
             fill_dir: fill.extend(0.0).to_array(),
             rim_dir: rim.extend(0.0).to_array(),
-            ground: [
-                floor_y,
-                self.ground_step_m,
-                self.fade_radius_m,
-                (self.casters.len() / 2) as f32,
-            ],
+            ground: [floor_y, self.ground_step_m, self.fade_radius_m, 0.0],
             ground_centre: [centre.x, floor_y, centre.z, self.inner_m],
             fog: [BACKGROUND[0], BACKGROUND[1], BACKGROUND[2], 1.0],
         };
@@ -646,42 +622,21 @@ impl Renderer {
             }
         }
         candidates.sort_by(|x, y| x.0.total_cmp(&y.0));
-        for (_, a, b) in candidates.into_iter().take(MAX_CASTERS) {
-            self.casters.push(a);
-            self.casters.push(b);
-        }
-        if self.casters.is_empty() {
-            self.casters.push([0.0; 4]);
-            self.casters.push([0.0; 4]);
-        }
-    }
-
-    /// Records the pass that draws the contact-shadow map (as last prepared); it must come
-    /// before the pass [`Renderer::paint`] records into, in the same or an earlier submission.
-    pub fn paint_shadow(&self, encoder: &mut wgpu::CommandEncoder) {
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("contact shadow"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &self.shadow_view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::WHITE),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_pipeline(&self.shadow_pipeline);
-        pass.set_bind_group(0, &self.bind_group, &[]);
-        pass.draw(0..3, 0..1);
+        self.casters.extend(
+            candidates
+                .into_iter()
+                .take(MAX_CASTERS)
+                .map(|(_, a, b)| Caster {
+                    a: Vec3::from_slice(&a[..3]),
+                    r_a: a[3],
+                    b: Vec3::from_slice(&b[..3]),
+                    r_b: b[3],
+                }),
+        );
     }
 
     /// Records the scene's draws (as last prepared) into `pass`, whose targets match the
-    /// [`RendererSettings`]; [`Renderer::paint_shadow`] must have been recorded before it.
+    /// [`RendererSettings`].
     pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>) {
         pass.set_bind_group(0, &self.bind_group, &[]);
         pass.set_vertex_buffer(0, self.vertex_buffer.slice(..));
@@ -735,6 +690,30 @@ pub fn grid_step_m(size_m: f32) -> f32 {
         .into_iter()
         .find(|&s| s >= want)
         .unwrap_or(10.0)
+}
+
+/// A buffer of `indices`; a zero-sized buffer cannot be bound, so an empty list gets one unused
+/// index.
+fn index_buffer(device: &wgpu::Device, label: &str, indices: &[u32]) -> wgpu::Buffer {
+    let contents: &[u32] = if indices.is_empty() { &[0] } else { indices };
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytemuck::cast_slice(contents),
+        usage: wgpu::BufferUsages::INDEX,
+    })
+}
+
+/// The skin's vertex buffer and its capsules' and blades' index buffers.
+fn mesh_buffers(device: &wgpu::Device, mesh: &BodyMesh) -> [wgpu::Buffer; 3] {
+    [
+        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("skin vertices"),
+            contents: bytemuck::cast_slice(&mesh.vertices),
+            usage: wgpu::BufferUsages::VERTEX,
+        }),
+        index_buffer(device, "capsule indices", &mesh.capsule_indices),
+        index_buffer(device, "blade indices", &mesh.blade_indices),
+    ]
 }
 
 /// Sides of the polygon the floor ends in (a multiple of 8, so that rays to the inner square's

@@ -1,5 +1,5 @@
 // The renderer's shaders: skinned bodies (capsules and double-sided blades), joint balls, and the
-// ground with its grid and soft contact shadow. Touch this with `renderer.rs` (the `Frame` layout
+// ground with its grid and soft contact shadow (a map `shadow.rs` computes). Touch this with `renderer.rs` (the `Frame` layout
 // there must match). Colours are linear until `encode_srgb`: the colour target is a plain `Rgba8Unorm`
 // texture holding sRGB-encoded bytes, which the shaders write. On a software rasteriser (lavapipe)
 // a hardware sRGB target converts every sample of every pixel (4 with MSAA); here each pixel is
@@ -13,7 +13,7 @@ struct Frame {
     key_dir: vec4<f32>,
     fill_dir: vec4<f32>,
     rim_dir: vec4<f32>,
-    // x: floor height (m), y: grid step (m), z: fade radius (m), w: number of shadow casters.
+    // x: floor height (m), y: grid step (m), z: fade radius (m), w unused.
     ground: vec4<f32>,
     // xyz: the point the ground fades around (and the shadow map's centre), w: half the side of
     // the floor's inner square, the shadow map's extent (m).
@@ -24,9 +24,7 @@ struct Frame {
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> bones: array<mat4x4<f32>>;
-// Shadow casters, two entries each: (start.xyz, start radius), (end.xyz, end radius).
-@group(0) @binding(2) var<storage, read> casters: array<vec4<f32>>;
-// The contact-shadow map over the floor's inner square (light factor), drawn by fs_shadow.
+// The contact-shadow map over the floor's inner square (light factor), from `shadow.rs`.
 @group(1) @binding(0) var shadow_map: texture_2d<f32>;
 @group(1) @binding(1) var shadow_sampler: sampler;
 
@@ -151,55 +149,6 @@ fn vs_ground(@location(0) offset_shadowed: vec3<f32>) -> GroundOut {
     out.world = world;
     out.shadow = offset_shadowed.z;
     return out;
-}
-
-// Darkening of the floor at `p` under a ball at `c` of radius `r`: a blob whose penumbra widens
-// and fades as the ball rises (strength r / (r + 0.35 h), width 1.8 r + 0.45 h).
-fn ball_shadow(p: vec3<f32>, c: vec3<f32>, r: f32) -> f32 {
-    let to = c - p;
-    let h = max(to.y - r, 0.0);
-    let rho2 = dot(to.xz, to.xz);
-    let sigma = 1.8 * r + 0.45 * h;
-    let strength = r / (r + 0.35 * h);
-    return strength * exp(-rho2 / (2.0 * sigma * sigma));
-}
-
-struct ShadowOut {
-    @builtin(position) clip: vec4<f32>,
-    // Offset (x, z) from the map's centre on the floor, metres.
-    @location(0) offset: vec2<f32>,
-};
-
-// One triangle covering the shadow map: clip (x, y) is the floor offset (x·inner, −y·inner),
-// so texel row 0 (clip y = +1) lies at −inner in z, as the floor's lookup expects.
-@vertex
-fn vs_shadow(@builtin(vertex_index) i: u32) -> ShadowOut {
-    let corner = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0;
-    var out: ShadowOut;
-    out.clip = vec4<f32>(corner, 0.0, 1.0);
-    out.offset = vec2<f32>(corner.x, -corner.y) * frame.ground_centre.w;
-    return out;
-}
-
-// The floor's light factor under every shadow caster: 1 − 0.8·(1 − e^(−1.6·Σ blob)).
-@fragment
-fn fs_shadow(in: ShadowOut) -> @location(0) vec4<f32> {
-    let p = vec3<f32>(
-        frame.ground_centre.x + in.offset.x,
-        frame.ground.x,
-        frame.ground_centre.z + in.offset.y,
-    );
-    var occlusion = 0.0;
-    let count = u32(frame.ground.w);
-    for (var i = 0u; i < count; i = i + 1u) {
-        let a = casters[2u * i];
-        let b = casters[2u * i + 1u];
-        let ab = b.xyz - a.xyz;
-        let t = clamp(dot(p - a.xyz, ab) / max(dot(ab, ab), 1e-8), 0.0, 1.0);
-        occlusion += ball_shadow(p, a.xyz + ab * t, mix(a.w, b.w, t));
-    }
-    let light = 1.0 - 0.8 * (1.0 - exp(-1.6 * occlusion));
-    return vec4<f32>(light, light, light, 1.0);
 }
 
 @fragment

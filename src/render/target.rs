@@ -31,7 +31,7 @@ pub(crate) fn texture_2d(
     })
 }
 
-/// Records `renderer`'s contact-shadow pass, then its draws (as last prepared) into a pass that
+/// Records `renderer`'s draws (as last prepared) into a pass that
 /// clears `color` to the background and `depth` to far. With `resolve`, `color` is the
 /// multisampled target resolved into it and its own samples are discarded; without, `color` keeps
 /// what was drawn.
@@ -42,7 +42,6 @@ pub(crate) fn paint_scene(
     resolve: Option<&wgpu::TextureView>,
     depth: &wgpu::TextureView,
 ) {
-    renderer.paint_shadow(encoder);
     // The target holds encoded bytes, so the clear colour is encoded as the shaders encode.
     let bg = BACKGROUND.map(|c| f64::from(encode_srgb(c)));
     let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {

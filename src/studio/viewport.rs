@@ -15,6 +15,7 @@ use glam::{Quat, UVec2, Vec3};
 
 use super::posing::ray_plane;
 use crate::pose::Pose;
+use crate::render::mesh::BodyMesh;
 use crate::render::{Camera, JOINT_COLOR, Renderer, Scene, TextureTarget};
 use crate::skeleton::{JointId, Skeleton};
 
@@ -62,6 +63,8 @@ struct GpuView {
     skeleton_name: String,
     joint_count: usize,
     samples: u32,
+    /// Pixels a metre the body's skin is tessellated for ([`BodyMesh::for_view`]).
+    mesh_px_per_m: f32,
     renderer: Renderer,
     target: TextureTarget,
     texture: TextureId,
@@ -317,6 +320,7 @@ impl Viewport {
                 skeleton_name: scene.skeleton.name().to_owned(),
                 joint_count: scene.skeleton.len(),
                 samples: self.samples,
+                mesh_px_per_m: f32::INFINITY,
                 renderer,
                 target,
                 texture,
@@ -330,6 +334,22 @@ impl Viewport {
                 gpu.target.view(),
                 wgpu::FilterMode::Linear,
                 gpu.texture,
+            );
+        }
+        // The skin tessellated for the most pixels a metre the body shows from here (its
+        // nearest point, within its size of the root): finer as soon as zooming in needs it,
+        // coarser once zooming out leaves a third of it, with headroom so a scroll does not
+        // rebuild it every frame.
+        let mut camera = self.camera;
+        camera.viewport_px = px;
+        let root = scene.positions.first().copied().unwrap_or(Vec3::ZERO);
+        let nearest_m = (camera.eye() - root).length() - scene.skeleton.size_m();
+        let needed = camera.px_per_m_at(nearest_m.max(0.05 * camera.distance_m));
+        if needed > gpu.mesh_px_per_m || needed < gpu.mesh_px_per_m / 3.0 {
+            gpu.mesh_px_per_m = 1.5 * needed;
+            gpu.renderer.set_mesh(
+                &rs.device,
+                BodyMesh::for_view(scene.skeleton, gpu.mesh_px_per_m),
             );
         }
         for (i, c) in colors.iter().enumerate() {

@@ -1,0 +1,257 @@
+//! The floor's soft contact shadow: which bones cast it, and the small map of the floor's light
+//! factor they make, computed on the CPU each frame and sampled by the floor's shader.
+//!
+//! Touch this to change how the shadow looks (its blob, its strength) or which bones cast it. It
+//! is computed here rather than in a shader pass because a software rasteriser (lavapipe) has to
+//! finish a pass that writes a texture before a later pass may sample it: the extra pass left
+//! the CPU's cores idle a fifth of every frame, while the blobs of a dozen bones over a 64×64 map
+//! take a few tens of microseconds here (each bone touches only the texels its blob reaches).
+
+use glam::{Vec2, Vec3};
+
+/// A bone casting a shadow: a capsule from `a` (radius `r_a`) to `b` (radius `r_b`), metres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Caster {
+    /// Start of the bone.
+    pub a: Vec3,
+    /// Radius at `a`.
+    pub r_a: f32,
+    /// End of the bone.
+    pub b: Vec3,
+    /// Radius at `b`.
+    pub r_b: f32,
+}
+
+/// Blobs fainter than `e^(−REACH_SIGMAS²/2)` of their strength (3·10⁻⁴ at 4σ) are not
+/// computed: under a twentieth of an 8-bit step of light each.
+const REACH_SIGMAS: f32 = 4.0;
+
+/// Darkening of the floor at `p` under a ball at `c` of radius `r`: a blob whose penumbra widens
+/// and fades as the ball rises `h` above the floor, strength `r / (r + 0.35·h)`, width
+/// `σ = 1.8·r + 0.45·h`: `strength · e^(−ρ²/(2σ²))` at horizontal distance `ρ`, 0 beyond
+/// [`REACH_SIGMAS`]·σ. Branch-free, so that the compiler can run several texels at once.
+fn ball_shadow(p: Vec3, c: Vec3, r: f32) -> f32 {
+    const CUTOFF: f32 = -0.5 * REACH_SIGMAS * REACH_SIGMAS;
+    let to = c - p;
+    let h = (to.y - r).max(0.0);
+    let rho2 = to.x * to.x + to.z * to.z;
+    let sigma = 1.8 * r + 0.45 * h;
+    // One division for both quotients: 1/(a·b)·b = 1/a.
+    let (spread, fade) = (2.0 * sigma * sigma, r + 0.35 * h);
+    let inverse = 1.0 / (spread * fade);
+    let exponent = -rho2 * fade * inverse;
+    let strength = r * spread * inverse;
+    let blob = strength * exp_neg(exponent.max(CUTOFF));
+    if exponent < CUTOFF { 0.0 } else { blob }
+}
+
+/// `e^x` for `−87 ≤ x ≤ 0` within a relative 4·10⁻⁶ (an 8-bit map needs far less; `f32::exp`
+/// costs several times as much and cannot be vectorised): `2^(x·log₂e)`, its integer part
+/// (towards zero) put in the exponent bits, the rest, `2^f = e^(f·ln 2)` for `−1 < f ≤ 0`, by its
+/// Taylor series to the 7th power.
+fn exp_neg(x: f32) -> f32 {
+    let y = (x * std::f32::consts::LOG2_E).clamp(-125.0, 0.0);
+    let whole = y as i32;
+    let u = (y - whole as f32) * std::f32::consts::LN_2;
+    let p = 1.0
+        + u * (1.0
+            + u * (1.0 / 2.0
+                + u * (1.0 / 6.0
+                    + u * (1.0 / 24.0
+                        + u * (1.0 / 120.0 + u * (1.0 / 720.0 + u * (1.0 / 5040.0)))))));
+    p * f32::from_bits(((whole + 127) as u32) << 23)
+}
+
+/// The floor's light factor under `casters`, `1 − 0.8·(1 − e^(−1.6·Σ blob))` (1 lit, 0.2 under
+/// a body lying on it), over the square of half side `inner_m` around `centre` (x, z) on the
+/// floor at height `floor_y`: `side × side` texels, row `j` at `z = centre.z + ((j + ½)/side −
+/// ½)·2·inner_m`, column `i` likewise in x, each the blob sum at its centre. `occlusion` is
+/// scratch space of the same size; `texels` gets the factor as bytes (255 lit).
+///
+/// # Panics
+/// If `occlusion` or `texels` does not hold `side²` values.
+pub fn shade_map(
+    casters: &[Caster],
+    centre: Vec2,
+    floor_y: f32,
+    inner_m: f32,
+    side: usize,
+    occlusion: &mut [f32],
+    texels: &mut [u8],
+) {
+    assert_eq!(occlusion.len(), side * side, "one value a texel");
+    assert_eq!(texels.len(), side * side, "one byte a texel");
+    occlusion.fill(0.0);
+    let texel_m = 2.0 * inner_m / side as f32;
+    let origin = centre - Vec2::splat(inner_m);
+    let index_of = |m: f32| ((m / texel_m) - 0.5).clamp(0.0, side as f32 - 1.0);
+    for caster in casters {
+        let ab = caster.b - caster.a;
+        let inverse_len2 = 1.0 / ab.length_squared().max(1e-8);
+        // The widest blob the bone casts: height and radius vary linearly along it, so at an end.
+        let height = |p: Vec3, r: f32| (p.y - floor_y - r).max(0.0);
+        let sigma_max = 1.8 * caster.r_a.max(caster.r_b)
+            + 0.45 * height(caster.a, caster.r_a).max(height(caster.b, caster.r_b));
+        let reach = REACH_SIGMAS * sigma_max;
+        let lo = Vec2::new(caster.a.x.min(caster.b.x), caster.a.z.min(caster.b.z)) - reach;
+        let hi = Vec2::new(caster.a.x.max(caster.b.x), caster.a.z.max(caster.b.z)) + reach;
+        let (lo, hi) = (lo - origin, hi - origin);
+        if hi.x < 0.0 || hi.y < 0.0 || lo.x > 2.0 * inner_m || lo.y > 2.0 * inner_m {
+            continue;
+        }
+        let (i0, i1) = (
+            index_of(lo.x).floor() as usize,
+            index_of(hi.x).ceil() as usize,
+        );
+        let (j0, j1) = (
+            index_of(lo.y).floor() as usize,
+            index_of(hi.y).ceil() as usize,
+        );
+        for j in j0..=j1 {
+            let z = origin.y + (j as f32 + 0.5) * texel_m;
+            let row = &mut occlusion[j * side..(j + 1) * side];
+            for (i, o) in row.iter_mut().enumerate().take(i1 + 1).skip(i0) {
+                let p = Vec3::new(origin.x + (i as f32 + 0.5) * texel_m, floor_y, z);
+                let t = ((p - caster.a).dot(ab) * inverse_len2).clamp(0.0, 1.0);
+                let r = caster.r_a + (caster.r_b - caster.r_a) * t;
+                *o += ball_shadow(p, caster.a + ab * t, r);
+            }
+        }
+    }
+    for (texel, &o) in texels.iter_mut().zip(occlusion.iter()) {
+        let light = 1.0 - 0.8 * (1.0 - (-1.6 * o).exp());
+        *texel = (light.clamp(0.0, 1.0) * 255.0).round() as u8;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The map by the definition: every caster's blob at every texel, nothing culled.
+    fn brute_force(
+        casters: &[Caster],
+        centre: Vec2,
+        floor_y: f32,
+        inner_m: f32,
+        side: usize,
+    ) -> Vec<u8> {
+        let texel_m = 2.0 * inner_m / side as f32;
+        (0..side * side)
+            .map(|k| {
+                let (i, j) = (k % side, k / side);
+                let p = Vec3::new(
+                    centre.x - inner_m + (i as f32 + 0.5) * texel_m,
+                    floor_y,
+                    centre.y - inner_m + (j as f32 + 0.5) * texel_m,
+                );
+                let o: f32 = casters
+                    .iter()
+                    .map(|c| {
+                        let ab = c.b - c.a;
+                        let t = ((p - c.a).dot(ab) / ab.length_squared().max(1e-8)).clamp(0.0, 1.0);
+                        ball_shadow(p, c.a + ab * t, c.r_a + (c.r_b - c.r_a) * t)
+                    })
+                    .sum();
+                ((1.0 - 0.8 * (1.0 - (-1.6 * o).exp())) * 255.0).round() as u8
+            })
+            .collect()
+    }
+
+    #[test]
+    fn culled_blobs_match_every_blob_everywhere() {
+        let casters = [
+            // A foot on the floor, a shin above it, a hand out near the map's edge, a ball
+            // lying off the map whose blob reaches in.
+            Caster {
+                a: Vec3::new(0.1, 0.05, 0.0),
+                r_a: 0.04,
+                b: Vec3::new(0.1, 0.04, 0.2),
+                r_b: 0.03,
+            },
+            Caster {
+                a: Vec3::new(0.1, 0.5, 0.0),
+                r_a: 0.05,
+                b: Vec3::new(0.1, 0.06, 0.0),
+                r_b: 0.045,
+            },
+            Caster {
+                a: Vec3::new(1.9, 0.3, -1.8),
+                r_a: 0.03,
+                b: Vec3::new(2.1, 0.25, -1.9),
+                r_b: 0.03,
+            },
+            Caster {
+                a: Vec3::new(-2.5, 0.1, 0.5),
+                r_a: 0.1,
+                b: Vec3::new(-2.5, 0.1, 0.5),
+                r_b: 0.1,
+            },
+        ];
+        let (centre, floor_y, inner_m, side) = (Vec2::new(0.2, -0.1), 0.0, 2.2, 64);
+        let mut occlusion = vec![0.0; side * side];
+        let mut texels = vec![0; side * side];
+        shade_map(
+            &casters,
+            centre,
+            floor_y,
+            inner_m,
+            side,
+            &mut occlusion,
+            &mut texels,
+        );
+        let expected = brute_force(&casters, centre, floor_y, inner_m, side);
+        let worst = texels
+            .iter()
+            .zip(&expected)
+            .map(|(&a, &b)| (i32::from(a) - i32::from(b)).abs())
+            .max()
+            .unwrap();
+        assert!(worst <= 1, "{worst} levels apart");
+        // The foot darkens the floor under it; the floor far from every bone stays lit.
+        let at = |x: f32, z: f32| {
+            let i = ((x - centre.x + inner_m) / (2.0 * inner_m) * side as f32) as usize;
+            let j = ((z - centre.y + inner_m) / (2.0 * inner_m) * side as f32) as usize;
+            texels[j * side + i]
+        };
+        assert!(at(0.1, 0.1) < 200, "{}", at(0.1, 0.1));
+        assert_eq!(at(-1.0, -1.8), 255);
+    }
+
+    #[test]
+    fn the_fast_exponential_matches_the_library_one() {
+        for i in 0..=20_000 {
+            let x = -(i as f32) * 0.001;
+            let (fast, exact) = (exp_neg(x), x.exp());
+            assert!(
+                (fast - exact).abs() <= 4e-6 * exact + 1e-30,
+                "{x}: {fast} vs {exact}"
+            );
+        }
+        assert_eq!(exp_neg(0.0), 1.0);
+        assert!(exp_neg(-200.0) < 1e-37);
+    }
+
+    #[test]
+    fn a_bone_off_the_map_leaves_it_lit() {
+        let casters = [Caster {
+            a: Vec3::new(9.0, 0.0, 9.0),
+            r_a: 0.05,
+            b: Vec3::new(9.5, 0.0, 9.0),
+            r_b: 0.05,
+        }];
+        let side = 32;
+        let mut occlusion = vec![1.0; side * side];
+        let mut texels = vec![0; side * side];
+        shade_map(
+            &casters,
+            Vec2::ZERO,
+            0.0,
+            1.0,
+            side,
+            &mut occlusion,
+            &mut texels,
+        );
+        assert!(texels.iter().all(|&t| t == 255));
+    }
+}
