@@ -52,8 +52,8 @@ pub struct RenderArgs {
     /// Where the camera is.
     #[arg(long, value_enum, default_value_t = CameraArg::Orbit)]
     pub camera: CameraArg,
-    /// Samples per pixel: 4 (MSAA, smooth edges) or 1 (about four times faster on a software
-    /// renderer such as lavapipe).
+    /// Samples per pixel: 4 (MSAA, smooth edges) or 1 (rendering about 2.3 times faster on a
+    /// software renderer such as lavapipe).
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=4))]
     pub msaa: u32,
     /// Draw the joints as balls over the body.
