@@ -7,11 +7,11 @@
 //! frame; [`Offscreen::render_pipelined`] keeps one frame in flight (two read-back buffers), so the
 //! GPU draws a frame while the caller stores the one before.
 
-use glam::UVec2;
+use glam::{IVec2, UVec2};
 
 use super::camera::Camera;
 use super::mesh::BodyMesh;
-use super::renderer::{Renderer, RendererSettings, Scene};
+use super::renderer::{BACKGROUND, Renderer, RendererSettings, Scene, encode_srgb};
 use super::target::paint_scene;
 use crate::skeleton::Skeleton;
 
@@ -108,10 +108,14 @@ pub struct Offscreen {
     gpu: Gpu,
     renderer: Renderer,
     size_px: UVec2,
-    msaa_view: wgpu::TextureView,
+    samples: u32,
+    /// The picture (read back), drawn into directly without MSAA.
     resolve: wgpu::Texture,
     resolve_view: wgpu::TextureView,
-    depth_view: wgpu::TextureView,
+    /// Without MSAA: the picture's depth.
+    depth_view: Option<wgpu::TextureView>,
+    /// With MSAA: the body's own targets, as large as it has needed so far.
+    body: Option<BodyTargets>,
     /// Read-back buffers: frames in flight are copied into some while another is read.
     readback: [wgpu::Buffer; FRAMES_IN_FLIGHT + 1],
     /// The buffer the next frame is copied into.
@@ -121,8 +125,20 @@ pub struct Offscreen {
     in_flight: std::collections::VecDeque<(usize, wgpu::SubmissionIndex)>,
     padded_row_bytes: u32,
     pixels: Vec<u8>,
-    resolve_direct: bool,
 }
+
+/// With MSAA, the body is drawn into targets just around it (multisampled colour and depth,
+/// resolved into `image`), which the picture then gets laid over its floor.
+struct BodyTargets {
+    size_px: UVec2,
+    msaa_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    image_view: wgpu::TextureView,
+    image: wgpu::BindGroup,
+}
+
+/// Sides of the body's targets are multiples of this, pixels, so that they seldom change.
+const BODY_TARGET_STEP_PX: u32 = 32;
 
 impl Offscreen {
     /// A target of `size_px` for `skeleton` with `samples` per pixel (1, or 4 for MSAA; on
@@ -173,24 +189,21 @@ impl Offscreen {
         let texture = |label, format, samples, usage| {
             super::target::texture_2d(device, label, extent, format, samples, usage)
         };
-        let msaa = texture(
-            "colour (MSAA)",
-            COLOR_FORMAT,
-            samples,
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
-        );
         let resolve = texture(
             "colour",
             COLOR_FORMAT,
             1,
             wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
         );
-        let depth = texture(
-            "depth",
-            DEPTH_FORMAT,
-            samples,
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
-        );
+        let depth = (samples == 1).then(|| {
+            texture(
+                "depth",
+                DEPTH_FORMAT,
+                1,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+            )
+            .create_view(&Default::default())
+        });
         let padded_row_bytes = (size_px.x * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
             * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let readback = [(); FRAMES_IN_FLIGHT + 1].map(|()| {
@@ -210,12 +223,15 @@ impl Offscreen {
                 depth_format: DEPTH_FORMAT,
                 sample_count: samples,
                 show_joints,
+                // With MSAA only the body is multisampled, in a target just around it.
+                floor_apart: samples > 1,
             },
         );
         Ok(Self {
-            msaa_view: msaa.create_view(&Default::default()),
             resolve_view: resolve.create_view(&Default::default()),
-            depth_view: depth.create_view(&Default::default()),
+            depth_view: depth,
+            body: None,
+            samples,
             resolve,
             readback,
             next_slot: 0,
@@ -223,7 +239,6 @@ impl Offscreen {
             padded_row_bytes,
             pixels: vec![0; (size_px.x * size_px.y * 4) as usize],
             size_px,
-            resolve_direct: samples == 1,
             renderer,
             gpu,
         })
@@ -290,19 +305,17 @@ impl Offscreen {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("frame"),
             });
-        // Without MSAA the pass draws straight into the read-back texture.
-        let (color, resolve) = if self.resolve_direct {
-            (&self.resolve_view, None)
-        } else {
-            (&self.msaa_view, Some(&self.resolve_view))
-        };
-        paint_scene(
-            &mut encoder,
-            &self.renderer,
-            color,
-            resolve,
-            &self.depth_view,
-        );
+        match &self.depth_view {
+            // Without MSAA one pass draws straight into the read-back texture.
+            Some(depth) => paint_scene(
+                &mut encoder,
+                &self.renderer,
+                &self.resolve_view,
+                None,
+                depth,
+            ),
+            None => self.paint_apart(&mut encoder, &camera),
+        }
         let slot = self.next_slot;
         self.next_slot = (slot + 1) % self.readback.len();
         encoder.copy_texture_to_buffer(
@@ -328,6 +341,136 @@ impl Offscreen {
         );
         let index = self.gpu.queue.submit([encoder.finish()]);
         (slot, index)
+    }
+
+    /// With MSAA: the floor in one pass straight into the picture, the body in a multisampled
+    /// pass of its own just around it, then its image laid over the floor.
+    fn paint_apart(&mut self, encoder: &mut wgpu::CommandEncoder, camera: &Camera) {
+        let picture = self.size_px.as_ivec2();
+        let rect = self.renderer.body_rect_px(camera).and_then(|(lo, hi)| {
+            let (lo, hi) = (lo.max(IVec2::ZERO), hi.min(picture));
+            (hi.x > lo.x && hi.y > lo.y).then_some((lo, hi))
+        });
+        let bg = BACKGROUND.map(|c| f64::from(encode_srgb(c)));
+        let mut floor = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("floor"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &self.resolve_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: bg[0],
+                        g: bg[1],
+                        b: bg[2],
+                        a: 1.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        self.renderer.paint_floor(&mut floor);
+        drop(floor);
+        let Some((lo, hi)) = rect else {
+            return;
+        };
+        let need = (hi - lo).as_uvec2();
+        if self
+            .body
+            .as_ref()
+            .is_none_or(|b| b.size_px.cmplt(need).any())
+        {
+            let grown = self
+                .body
+                .as_ref()
+                .map_or(UVec2::ZERO, |b| b.size_px)
+                .max(need);
+            let step = BODY_TARGET_STEP_PX;
+            let rounded = UVec2::new(grown.x.div_ceil(step), grown.y.div_ceil(step)) * step;
+            self.body = Some(self.body_targets(rounded));
+        }
+        let body = self.body.as_ref().expect("made above");
+        self.renderer
+            .prepare_crop(&self.gpu.queue, self.size_px, lo, body.size_px);
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("body"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &body.msaa_view,
+                depth_slice: None,
+                resolve_target: Some(&body.image_view),
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                    store: wgpu::StoreOp::Discard,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &body.depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        self.renderer.paint_body(&mut pass);
+        drop(pass);
+        let mut over = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("body over the floor"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &self.resolve_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Load,
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        let size = (hi - lo).as_uvec2();
+        over.set_scissor_rect(lo.x as u32, lo.y as u32, size.x, size.y);
+        self.renderer.paint_composite(&mut over, &body.image);
+    }
+
+    /// The body's targets at `size_px`.
+    fn body_targets(&self, size_px: UVec2) -> BodyTargets {
+        let device = &self.gpu.device;
+        let extent = wgpu::Extent3d {
+            width: size_px.x,
+            height: size_px.y,
+            depth_or_array_layers: 1,
+        };
+        let texture = |label, format, samples, usage| {
+            super::target::texture_2d(device, label, extent, format, samples, usage)
+                .create_view(&Default::default())
+        };
+        let attachment = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        let image_view = texture(
+            "body image",
+            COLOR_FORMAT,
+            1,
+            attachment | wgpu::TextureUsages::TEXTURE_BINDING,
+        );
+        BodyTargets {
+            size_px,
+            msaa_view: texture("body colour (MSAA)", COLOR_FORMAT, self.samples, attachment),
+            depth_view: texture("body depth", DEPTH_FORMAT, self.samples, attachment),
+            image: self
+                .renderer
+                .composite_bind_group(device, &image_view)
+                .expect("the floor is apart with MSAA"),
+            image_view,
+        }
     }
 
     /// Waits for submission `index` and copies read-back buffer `slot` into the packed image.

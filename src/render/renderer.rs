@@ -29,6 +29,13 @@ pub struct RendererSettings {
     pub sample_count: u32,
     /// Whether joints are drawn as balls over the body (for posing), not hidden inside it.
     pub show_joints: bool,
+    /// Whether the floor is drawn apart from the body: in a pass of its own with one sample a
+    /// pixel and no depth ([`Renderer::paint_floor`]), the body into a multisampled target just
+    /// around it ([`Renderer::paint_body`]), laid over the floor by [`Renderer::paint_composite`].
+    /// On a software rasteriser MSAA costs every pixel of the target four samples' depth tests
+    /// and stores, so the floor, most of the picture and smooth by itself, is better off without.
+    /// Else [`Renderer::paint`] draws everything into one pass of `sample_count` samples.
+    pub floor_apart: bool,
 }
 
 /// The pose to draw: world joint positions and rotations (as [`crate::physics::Body`] gives them).
@@ -105,6 +112,7 @@ struct FrameUniform {
     ground: [f32; 4],
     ground_centre: [f32; 4],
     fog: [f32; 4],
+    crop: [f32; 4],
 }
 
 #[repr(C)]
@@ -123,7 +131,15 @@ pub struct Renderer {
     blade_pipeline: wgpu::RenderPipeline,
     ball_pipeline: wgpu::RenderPipeline,
     ground_pipeline: wgpu::RenderPipeline,
+    /// With [`RendererSettings::floor_apart`]: the pipeline laying the body's image over the
+    /// floor, and the layout of its texture's bind group.
+    composite: Option<(wgpu::RenderPipeline, wgpu::BindGroupLayout)>,
     bind_group: wgpu::BindGroup,
+    /// The frame uniform as the body's pass sees it (cropped to the body's target) and its
+    /// bind group; the same as `bind_group`'s unless floor apart.
+    body_frame_buffer: wgpu::Buffer,
+    body_bind_group: wgpu::BindGroup,
+    uniform: FrameUniform,
     /// The contact-shadow map [`Renderer::prepare`] writes and the floor samples (group 1).
     shadow_texture: wgpu::Texture,
     shadow_bind_group: wgpu::BindGroup,
@@ -229,6 +245,26 @@ impl Renderer {
                 },
             ],
         });
+        let body_frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame (body)"),
+            size: std::mem::size_of::<FrameUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let body_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("scene (body)"),
+            layout: &layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: body_frame_buffer.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: bone_buffer.as_entire_binding(),
+                },
+            ],
+        });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("scene"),
             bind_group_layouts: &[Some(&layout)],
@@ -263,7 +299,8 @@ impl Renderer {
                         fs: &str,
                         buffers: &[Option<wgpu::VertexBufferLayout<'_>>],
                         cull: Option<wgpu::Face>,
-                        depth_compare: wgpu::CompareFunction| {
+                        depth_compare: Option<wgpu::CompareFunction>,
+                        samples: u32| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
                 layout: Some(layout),
@@ -279,15 +316,15 @@ impl Renderer {
                     cull_mode: cull,
                     ..Default::default()
                 },
-                depth_stencil: Some(wgpu::DepthStencilState {
+                depth_stencil: depth_compare.map(|compare| wgpu::DepthStencilState {
                     format: settings.depth_format,
                     depth_write_enabled: Some(true),
-                    depth_compare: Some(depth_compare),
+                    depth_compare: Some(compare),
                     stencil: Default::default(),
                     bias: Default::default(),
                 }),
                 multisample: wgpu::MultisampleState {
-                    count: settings.sample_count,
+                    count: samples,
                     ..Default::default()
                 },
                 fragment: Some(wgpu::FragmentState {
@@ -304,7 +341,8 @@ impl Renderer {
                 cache: None,
             })
         };
-        let less = wgpu::CompareFunction::Less;
+        let less = Some(wgpu::CompareFunction::Less);
+        let samples = settings.sample_count;
         let skin_pipeline = pipeline(
             "capsules",
             &pipeline_layout,
@@ -313,6 +351,7 @@ impl Renderer {
             &skin_layouts,
             Some(wgpu::Face::Back),
             less,
+            samples,
         );
         let blade_pipeline = pipeline(
             "blades",
@@ -322,6 +361,7 @@ impl Renderer {
             &skin_layouts,
             None,
             less,
+            samples,
         );
         // Joint balls for posing show through the body.
         let ball_pipeline = pipeline(
@@ -331,7 +371,8 @@ impl Renderer {
             "fs_surface",
             &ball_layouts,
             Some(wgpu::Face::Back),
-            wgpu::CompareFunction::Always,
+            Some(wgpu::CompareFunction::Always),
+            samples,
         );
         let ground_attributes = wgpu::vertex_attr_array![0 => Float32x3];
         let ground_layouts = [Some(wgpu::VertexBufferLayout {
@@ -410,8 +451,58 @@ impl Renderer {
             "fs_ground",
             &ground_layouts,
             None,
-            less,
+            // Apart, the floor has its pass to itself: one sample, nothing to hide behind.
+            if settings.floor_apart { None } else { less },
+            if settings.floor_apart { 1 } else { samples },
         );
+        let composite = settings.floor_apart.then(|| {
+            let texture_layout =
+                device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("body image"),
+                    entries: &[wgpu::BindGroupLayoutEntry {
+                        binding: 0,
+                        visibility: wgpu::ShaderStages::FRAGMENT,
+                        ty: wgpu::BindingType::Texture {
+                            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                            view_dimension: wgpu::TextureViewDimension::D2,
+                            multisampled: false,
+                        },
+                        count: None,
+                    }],
+                });
+            let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("body image"),
+                bind_group_layouts: &[Some(&layout), Some(&texture_layout)],
+                immediate_size: 0,
+            });
+            let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("body image over the floor"),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &shader,
+                    entry_point: Some("vs_composite"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: Default::default(),
+                depth_stencil: None,
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &shader,
+                    entry_point: Some("fs_composite"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: settings.color_format,
+                        // The image is premultiplied: its alpha is the body's coverage.
+                        blend: Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            });
+            (pipeline, texture_layout)
+        });
 
         let [vertex_buffer, capsule_index_buffer, blade_index_buffer] = mesh_buffers(device, &mesh);
         let index_buffer = |label, indices: &[u32]| index_buffer(device, label, indices);
@@ -445,7 +536,11 @@ impl Renderer {
             blade_pipeline,
             ball_pipeline,
             ground_pipeline,
+            composite,
             bind_group,
+            body_frame_buffer,
+            body_bind_group,
+            uniform: bytemuck::Zeroable::zeroed(),
             shadow_texture,
             shadow_bind_group,
             frame_buffer,
@@ -589,8 +684,91 @@ impl Renderer {
             ground: [floor_y, self.ground_step_m, self.fade_radius_m, 0.0],
             ground_centre: [centre.x, floor_y, centre.z, self.inner_m],
             fog: [BACKGROUND[0], BACKGROUND[1], BACKGROUND[2], 1.0],
+            crop: [0.0; 4],
         };
+        self.uniform = uniform;
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniform));
+        queue.write_buffer(&self.body_frame_buffer, 0, bytemuck::bytes_of(&uniform));
+    }
+
+    /// With the floor apart: makes the body's pass (as last prepared) draw the part of the
+    /// `viewport_px` picture that starts `origin_px` from its top-left corner and is `size_px`
+    /// large — the body's own target — and the composite lay it there.
+    pub fn prepare_crop(
+        &mut self,
+        queue: &wgpu::Queue,
+        viewport_px: glam::UVec2,
+        origin_px: glam::IVec2,
+        size_px: glam::UVec2,
+    ) {
+        // Clip x' = x·W/w + (W − 2·x0 − w)/w·clip w, and y likewise from the top (clip y is up).
+        let (big, small, o) = (
+            viewport_px.as_vec2(),
+            size_px.max(glam::UVec2::ONE).as_vec2(),
+            origin_px.as_vec2(),
+        );
+        let scale = big / small;
+        let shift = glam::Vec2::new(
+            (big.x - 2.0 * o.x - small.x) / small.x,
+            -(big.y - 2.0 * o.y - small.y) / small.y,
+        );
+        let crop = glam::Mat4::from_cols(
+            glam::Vec4::new(scale.x, 0.0, 0.0, 0.0),
+            glam::Vec4::new(0.0, scale.y, 0.0, 0.0),
+            glam::Vec4::Z,
+            glam::Vec4::new(shift.x, shift.y, 0.0, 1.0),
+        );
+        let mut body = self.uniform;
+        body.view_proj =
+            (crop * glam::Mat4::from_cols_array(&self.uniform.view_proj)).to_cols_array();
+        self.uniform.crop = [o.x, o.y, small.x, small.y];
+        body.crop = self.uniform.crop;
+        queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&self.uniform));
+        queue.write_buffer(&self.body_frame_buffer, 0, bytemuck::bytes_of(&body));
+    }
+
+    /// The pixels of a `camera` picture the body (as last prepared) may cover: top-left corner
+    /// and bottom-right corner (exclusive), each joint's ball of its drawn radius (and the
+    /// skeleton's, for blades) grown by a quarter and two pixels; `None` if it lies behind the
+    /// camera.
+    pub fn body_rect_px(&self, camera: &Camera) -> Option<(glam::IVec2, glam::IVec2)> {
+        let eye = camera.eye();
+        let forward = (camera.target - eye).normalize_or(-Vec3::Z);
+        let focal_px = camera.viewport_px.y as f32 / (2.0 * (0.5 * camera.fov_y_rad).tan());
+        let mut lo = glam::Vec2::splat(f32::INFINITY);
+        let mut hi = glam::Vec2::splat(f32::NEG_INFINITY);
+        for id in self.skeleton.ids() {
+            let p = self.positions[id.index()];
+            let r = self.mesh.joint_radii_m[id.index()].max(self.skeleton.joint(id).radius_m);
+            let depth = (p - eye).dot(forward);
+            if depth <= r {
+                // Reaching round the eye: the whole picture, or nothing if it is all behind.
+                return (depth > -r).then_some((glam::IVec2::ZERO, camera.viewport_px.as_ivec2()));
+            }
+            let c = camera.project(p)?;
+            let reach = 1.25 * r * focal_px / (depth - r) + 2.0;
+            lo = lo.min(c - reach);
+            hi = hi.max(c + reach);
+        }
+        Some((lo.floor().as_ivec2(), hi.ceil().as_ivec2()))
+    }
+
+    /// The bind group [`Renderer::paint_composite`] reads the body's image from (`view`, a
+    /// single-sample texture of the colour format); `None` unless the floor is apart.
+    pub fn composite_bind_group(
+        &self,
+        device: &wgpu::Device,
+        view: &wgpu::TextureView,
+    ) -> Option<wgpu::BindGroup> {
+        let (_, layout) = self.composite.as_ref()?;
+        Some(device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("body image"),
+            layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(view),
+            }],
+        }))
     }
 
     /// The bones nearest the floor, as capsules, for the contact shadow.
@@ -636,9 +814,53 @@ impl Renderer {
     }
 
     /// Records the scene's draws (as last prepared) into `pass`, whose targets match the
-    /// [`RendererSettings`].
+    /// [`RendererSettings`] (not floor apart).
     pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>) {
+        self.paint_body_with(pass, &self.bind_group, false);
+        // The floor after the body, so the body hides it early (cheap on software rasterisers).
+        self.paint_floor(pass);
+        self.paint_balls(pass, &self.bind_group);
+    }
+
+    /// With the floor apart: records the floor (as last prepared) into `pass`, one sample a
+    /// pixel, no depth.
+    pub fn paint_floor(&self, pass: &mut wgpu::RenderPass<'_>) {
         pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.set_pipeline(&self.ground_pipeline);
+        pass.set_bind_group(1, &self.shadow_bind_group, &[]);
+        pass.set_vertex_buffer(0, self.ground_vertex_buffer.slice(..));
+        pass.set_index_buffer(
+            self.ground_index_buffer.slice(..),
+            wgpu::IndexFormat::Uint32,
+        );
+        pass.draw_indexed(0..self.ground_index_count, 0, 0..1);
+    }
+
+    /// With the floor apart: records the body (and joint balls) into `pass`, whose targets are
+    /// the body's own, cropped as [`Renderer::prepare_crop`] said.
+    pub fn paint_body(&self, pass: &mut wgpu::RenderPass<'_>) {
+        self.paint_body_with(pass, &self.body_bind_group, true);
+    }
+
+    /// With the floor apart: lays the body's image (`image`, from
+    /// [`Renderer::composite_bind_group`]) over the floor in `pass`, within the crop.
+    pub fn paint_composite(&self, pass: &mut wgpu::RenderPass<'_>, image: &wgpu::BindGroup) {
+        let Some((pipeline, _)) = &self.composite else {
+            return;
+        };
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.set_bind_group(1, image, &[]);
+        pass.draw(0..3, 0..1);
+    }
+
+    fn paint_body_with(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        group: &wgpu::BindGroup,
+        balls: bool,
+    ) {
+        pass.set_bind_group(0, group, &[]);
         pass.set_vertex_buffer(0, self.vertex_buffer.slice(..));
         if !self.mesh.capsule_indices.is_empty() {
             pass.set_pipeline(&self.skin_pipeline);
@@ -653,16 +875,14 @@ impl Renderer {
             pass.set_index_buffer(self.blade_index_buffer.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..self.mesh.blade_indices.len() as u32, 0, 0..1);
         }
-        // The floor after the body, so the body hides it early (cheap on software rasterisers).
-        pass.set_pipeline(&self.ground_pipeline);
-        pass.set_bind_group(1, &self.shadow_bind_group, &[]);
-        pass.set_vertex_buffer(0, self.ground_vertex_buffer.slice(..));
-        pass.set_index_buffer(
-            self.ground_index_buffer.slice(..),
-            wgpu::IndexFormat::Uint32,
-        );
-        pass.draw_indexed(0..self.ground_index_count, 0, 0..1);
+        if balls {
+            self.paint_balls(pass, group);
+        }
+    }
+
+    fn paint_balls(&self, pass: &mut wgpu::RenderPass<'_>, group: &wgpu::BindGroup) {
         if self.settings.show_joints {
+            pass.set_bind_group(0, group, &[]);
             pass.set_pipeline(&self.ball_pipeline);
             pass.set_vertex_buffer(0, self.ball_vertex_buffer.slice(..));
             pass.set_vertex_buffer(1, self.ball_instance_buffer.slice(..));

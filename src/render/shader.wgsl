@@ -20,6 +20,9 @@ struct Frame {
     ground_centre: vec4<f32>,
     // rgb: the background (fog) colour.
     fog: vec4<f32>,
+    // With the floor apart: the body's image's top-left corner in the picture and its size,
+    // pixels.
+    crop: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -174,4 +177,20 @@ fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
     var c = albedo * (SKY * 0.9 + KEY_COLOUR * key * 0.75) * shadow;
     let fade = smoothstep(frame.ground.z * 0.3, frame.ground.z, length(p.xz - frame.ground_centre.xz));
     return encode_srgb(mix(tone_map(c), frame.fog.rgb, fade));
+}
+
+// With the floor apart: the body's image (premultiplied: alpha is its coverage), laid over the
+// floor by a triangle covering the picture; a scissor keeps it to the image's pixels.
+@group(1) @binding(0) var body_image: texture_2d<f32>;
+
+@vertex
+fn vs_composite(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    let corner = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0;
+    return vec4<f32>(corner, 0.0, 1.0);
+}
+
+@fragment
+fn fs_composite(@builtin(position) pixel: vec4<f32>) -> @location(0) vec4<f32> {
+    let texel = vec2<i32>(floor(pixel.xy - frame.crop.xy));
+    return textureLoad(body_image, texel, 0);
 }

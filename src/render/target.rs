@@ -97,6 +97,7 @@ impl TextureTarget {
             depth_format: DEPTH_FORMAT,
             sample_count: samples,
             show_joints,
+            floor_apart: false,
         }
     }
 
