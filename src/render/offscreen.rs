@@ -11,8 +11,8 @@ use glam::{IVec2, UVec2};
 
 use super::camera::Camera;
 use super::mesh::BodyMesh;
-use super::renderer::{BACKGROUND, Renderer, RendererSettings, Scene, encode_srgb};
-use super::target::paint_scene;
+use super::renderer::{Renderer, RendererSettings, Scene};
+use super::target::{background_clear, begin_pass, extent, paint_scene, texture_2d};
 use crate::skeleton::Skeleton;
 
 /// Frames [`Offscreen::render_pipelined`] keeps in flight (on lavapipe the 60 s video benchmark
@@ -181,13 +181,8 @@ impl Offscreen {
             });
         }
         let device = &gpu.device;
-        let extent = wgpu::Extent3d {
-            width: size_px.x,
-            height: size_px.y,
-            depth_or_array_layers: 1,
-        };
         let texture = |label, format, samples, usage| {
-            super::target::texture_2d(device, label, extent, format, samples, usage)
+            texture_2d(device, label, extent(size_px), format, samples, usage)
         };
         let resolve = texture(
             "colour",
@@ -351,28 +346,14 @@ impl Offscreen {
             let (lo, hi) = (lo.max(IVec2::ZERO), hi.min(picture));
             (hi.x > lo.x && hi.y > lo.y).then_some((lo, hi))
         });
-        let bg = BACKGROUND.map(|c| f64::from(encode_srgb(c)));
-        let mut floor = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("floor"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &self.resolve_view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color {
-                        r: bg[0],
-                        g: bg[1],
-                        b: bg[2],
-                        a: 1.0,
-                    }),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut floor = begin_pass(
+            encoder,
+            "floor",
+            &self.resolve_view,
+            None,
+            background_clear(),
+            None,
+        );
         self.renderer.paint_floor(&mut floor);
         drop(floor);
         let Some((lo, hi)) = rect else {
@@ -396,47 +377,24 @@ impl Offscreen {
         let body = self.body.as_ref().expect("made above");
         self.renderer
             .prepare_crop(&self.gpu.queue, self.size_px, lo, body.size_px);
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("body"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &body.msaa_view,
-                depth_slice: None,
-                resolve_target: Some(&body.image_view),
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                    store: wgpu::StoreOp::Discard,
-                },
-            })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &body.depth_view,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
-                    store: wgpu::StoreOp::Discard,
-                }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut pass = begin_pass(
+            encoder,
+            "body",
+            &body.msaa_view,
+            Some(&body.image_view),
+            wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+            Some(&body.depth_view),
+        );
         self.renderer.paint_body(&mut pass);
         drop(pass);
-        let mut over = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("body over the floor"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &self.resolve_view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Load,
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut over = begin_pass(
+            encoder,
+            "body over the floor",
+            &self.resolve_view,
+            None,
+            wgpu::LoadOp::Load,
+            None,
+        );
         let size = (hi - lo).as_uvec2();
         over.set_scissor_rect(lo.x as u32, lo.y as u32, size.x, size.y);
         self.renderer.paint_composite(&mut over, &body.image);
@@ -445,13 +403,8 @@ impl Offscreen {
     /// The body's targets at `size_px`.
     fn body_targets(&self, size_px: UVec2) -> BodyTargets {
         let device = &self.gpu.device;
-        let extent = wgpu::Extent3d {
-            width: size_px.x,
-            height: size_px.y,
-            depth_or_array_layers: 1,
-        };
         let texture = |label, format, samples, usage| {
-            super::target::texture_2d(device, label, extent, format, samples, usage)
+            texture_2d(device, label, extent(size_px), format, samples, usage)
                 .create_view(&Default::default())
         };
         let attachment = wgpu::TextureUsages::RENDER_ATTACHMENT;

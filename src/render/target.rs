@@ -31,32 +31,34 @@ pub(crate) fn texture_2d(
     })
 }
 
-/// Records `renderer`'s draws (as last prepared) into a pass that
-/// clears `color` to the background and `depth` to far. With `resolve`, `color` is the
-/// multisampled target resolved into it and its own samples are discarded; without, `color` keeps
-/// what was drawn.
-pub(crate) fn paint_scene(
-    encoder: &mut wgpu::CommandEncoder,
-    renderer: &Renderer,
+/// The extent of a 2-D texture of `size_px`.
+pub(crate) fn extent(size_px: UVec2) -> wgpu::Extent3d {
+    wgpu::Extent3d {
+        width: size_px.x,
+        height: size_px.y,
+        depth_or_array_layers: 1,
+    }
+}
+
+/// Begins a pass drawing into `color` (loaded as `load`; with `resolve`, `color` is multisampled,
+/// resolved into it and its own samples discarded, else it is kept) and, if given, `depth`
+/// (cleared to far, discarded after).
+pub(crate) fn begin_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    label: &str,
     color: &wgpu::TextureView,
     resolve: Option<&wgpu::TextureView>,
-    depth: &wgpu::TextureView,
-) {
-    // The target holds encoded bytes, so the clear colour is encoded as the shaders encode.
-    let bg = BACKGROUND.map(|c| f64::from(encode_srgb(c)));
-    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-        label: Some("scene"),
+    load: wgpu::LoadOp<wgpu::Color>,
+    depth: Option<&wgpu::TextureView>,
+) -> wgpu::RenderPass<'e> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
         color_attachments: &[Some(wgpu::RenderPassColorAttachment {
             view: color,
             depth_slice: None,
             resolve_target: resolve,
             ops: wgpu::Operations {
-                load: wgpu::LoadOp::Clear(wgpu::Color {
-                    r: bg[0],
-                    g: bg[1],
-                    b: bg[2],
-                    a: 1.0,
-                }),
+                load,
                 store: if resolve.is_some() {
                     wgpu::StoreOp::Discard
                 } else {
@@ -64,8 +66,8 @@ pub(crate) fn paint_scene(
                 },
             },
         })],
-        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-            view: depth,
+        depth_stencil_attachment: depth.map(|view| wgpu::RenderPassDepthStencilAttachment {
+            view,
             depth_ops: Some(wgpu::Operations {
                 load: wgpu::LoadOp::Clear(1.0),
                 store: wgpu::StoreOp::Discard,
@@ -75,7 +77,34 @@ pub(crate) fn paint_scene(
         timestamp_writes: None,
         occlusion_query_set: None,
         multiview_mask: None,
-    });
+    })
+}
+
+/// The background as the clear colour of a target holding encoded bytes (encoded as the shaders
+/// encode, so that the floor fades into exactly it).
+pub(crate) fn background_clear() -> wgpu::LoadOp<wgpu::Color> {
+    let [r, g, b] = BACKGROUND.map(|c| f64::from(encode_srgb(c)));
+    wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a: 1.0 })
+}
+
+/// Records `renderer`'s draws (as last prepared) into a pass that clears `color` to the
+/// background and `depth` to far. With `resolve`, `color` is the multisampled target resolved
+/// into it and its own samples are discarded; without, `color` keeps what was drawn.
+pub(crate) fn paint_scene(
+    encoder: &mut wgpu::CommandEncoder,
+    renderer: &Renderer,
+    color: &wgpu::TextureView,
+    resolve: Option<&wgpu::TextureView>,
+    depth: &wgpu::TextureView,
+) {
+    let mut pass = begin_pass(
+        encoder,
+        "scene",
+        color,
+        resolve,
+        background_clear(),
+        Some(depth),
+    );
     renderer.paint(&mut pass);
 }
 
@@ -105,13 +134,8 @@ impl TextureTarget {
     /// `device`.
     pub fn new(device: &wgpu::Device, size_px: UVec2, samples: u32) -> Self {
         let size_px = size_px.max(UVec2::ONE);
-        let extent = wgpu::Extent3d {
-            width: size_px.x,
-            height: size_px.y,
-            depth_or_array_layers: 1,
-        };
         let texture = |label, format, samples, usage| {
-            super::target::texture_2d(device, label, extent, format, samples, usage)
+            texture_2d(device, label, extent(size_px), format, samples, usage)
         };
         // Plain bytes the shaders fill with sRGB-encoded colour: what egui's textures hold.
         let color = texture(
