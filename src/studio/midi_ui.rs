@@ -3,8 +3,9 @@
 //! the selected posture), and recording a live take.
 //!
 //! Touch this for live-input features. Ports are polled every half second; messages go from
-//! midir's thread straight to the engine (through the sender kept in [`LiveSink`]); what the
-//! engine integrated comes back on its log, which this panel drains every frame.
+//! midir's thread straight to the engine (through the sender kept in
+//! [`crate::midi::live::LiveSink`]); what the engine integrated comes back on its log, which this
+//! panel drains every frame.
 
 use std::collections::VecDeque;
 use std::path::PathBuf;
