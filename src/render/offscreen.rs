@@ -108,7 +108,6 @@ pub struct Offscreen {
     gpu: Gpu,
     renderer: Renderer,
     size_px: UVec2,
-    samples: u32,
     /// The picture (read back), drawn into directly without MSAA.
     resolve: wgpu::Texture,
     resolve_view: wgpu::TextureView,
@@ -226,7 +225,6 @@ impl Offscreen {
             resolve_view: resolve.create_view(&Default::default()),
             depth_view: depth,
             body: None,
-            samples,
             resolve,
             readback,
             next_slot: 0,
@@ -408,6 +406,7 @@ impl Offscreen {
                 .create_view(&Default::default())
         };
         let attachment = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        let samples = self.renderer.settings().sample_count;
         let image_view = texture(
             "body image",
             COLOR_FORMAT,
@@ -416,8 +415,8 @@ impl Offscreen {
         );
         BodyTargets {
             size_px,
-            msaa_view: texture("body colour (MSAA)", COLOR_FORMAT, self.samples, attachment),
-            depth_view: texture("body depth", DEPTH_FORMAT, self.samples, attachment),
+            msaa_view: texture("body colour (MSAA)", COLOR_FORMAT, samples, attachment),
+            depth_view: texture("body depth", DEPTH_FORMAT, samples, attachment),
             image: self
                 .renderer
                 .composite_bind_group(device, &image_view)

@@ -135,8 +135,8 @@ pub struct Renderer {
     /// floor, and the layout of its texture's bind group.
     composite: Option<(wgpu::RenderPipeline, wgpu::BindGroupLayout)>,
     bind_group: wgpu::BindGroup,
-    /// The frame uniform as the body's pass sees it (cropped to the body's target) and its
-    /// bind group; the same as `bind_group`'s unless floor apart.
+    /// The frame uniform as the body's pass sees it (cropped to the body's target, written by
+    /// [`Renderer::prepare_crop`]) and its bind group; used only with the floor apart.
     body_frame_buffer: wgpu::Buffer,
     body_bind_group: wgpu::BindGroup,
     uniform: FrameUniform,
@@ -660,7 +660,6 @@ impl Renderer {
         };
         self.uniform = uniform;
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniform));
-        queue.write_buffer(&self.body_frame_buffer, 0, bytemuck::bytes_of(&uniform));
     }
 
     /// With the floor apart: makes the body's pass (as last prepared) draw the part of the
@@ -693,7 +692,7 @@ impl Renderer {
         let mut body = self.uniform;
         body.view_proj =
             (crop * glam::Mat4::from_cols_array(&self.uniform.view_proj)).to_cols_array();
-        self.uniform.crop = [o.x, o.y, small.x, small.y];
+        self.uniform.crop = [o.x, o.y, 0.0, 0.0];
         body.crop = self.uniform.crop;
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&self.uniform));
         queue.write_buffer(&self.body_frame_buffer, 0, bytemuck::bytes_of(&body));
@@ -706,7 +705,6 @@ impl Renderer {
     pub fn body_rect_px(&self, camera: &Camera) -> Option<(glam::IVec2, glam::IVec2)> {
         let eye = camera.eye();
         let forward = (camera.target - eye).normalize_or(-Vec3::Z);
-        let focal_px = camera.viewport_px.y as f32 / (2.0 * (0.5 * camera.fov_y_rad).tan());
         let mut lo = glam::Vec2::splat(f32::INFINITY);
         let mut hi = glam::Vec2::splat(f32::NEG_INFINITY);
         for id in self.skeleton.ids() {
@@ -718,7 +716,8 @@ impl Renderer {
                 return (depth > -r).then_some((glam::IVec2::ZERO, camera.viewport_px.as_ivec2()));
             }
             let c = camera.project(p)?;
-            let reach = 1.25 * r * focal_px / (depth - r) + 2.0;
+            // The ball's nearest point is the largest on screen.
+            let reach = 1.25 * r * camera.px_per_m_at(depth - r) + 2.0;
             lo = lo.min(c - reach);
             hi = hi.max(c + reach);
         }
@@ -746,14 +745,18 @@ impl Renderer {
     /// The bones nearest the floor, as capsules, for the contact shadow.
     fn write_casters(&mut self, positions: &[Vec3], floor_y: f32) {
         self.casters.clear();
-        let mut candidates: Vec<(f32, [f32; 4], [f32; 4])> = Vec::new();
+        let mut candidates: Vec<(f32, Caster)> = Vec::new();
         let root = self.skeleton.root();
         let r_root = self.mesh.joint_radii_m[root.index()];
         let p = positions[root.index()];
         candidates.push((
             p.y - r_root,
-            p.extend(r_root).to_array(),
-            p.extend(r_root).to_array(),
+            Caster {
+                a: p,
+                r_a: r_root,
+                b: p,
+                r_b: r_root,
+            },
         ));
         for id in self.skeleton.ids().skip(1) {
             let parent = self.skeleton.parent(id).expect("not the root");
@@ -768,21 +771,18 @@ impl Renderer {
             let low = (a.y - r0).min(b.y - r1);
             // Bones far above the floor (relative to their thickness) cast next to nothing.
             if low - floor_y < 8.0 * r0.max(r1) + 0.05 {
-                candidates.push((low, a.extend(r0).to_array(), b.extend(r1).to_array()));
+                let caster = Caster {
+                    a,
+                    r_a: r0,
+                    b,
+                    r_b: r1,
+                };
+                candidates.push((low, caster));
             }
         }
         candidates.sort_by(|x, y| x.0.total_cmp(&y.0));
-        self.casters.extend(
-            candidates
-                .into_iter()
-                .take(MAX_CASTERS)
-                .map(|(_, a, b)| Caster {
-                    a: Vec3::from_slice(&a[..3]),
-                    r_a: a[3],
-                    b: Vec3::from_slice(&b[..3]),
-                    r_b: b[3],
-                }),
-        );
+        self.casters
+            .extend(candidates.into_iter().take(MAX_CASTERS).map(|(_, c)| c));
     }
 
     /// Records the scene's draws (as last prepared) into `pass`, whose targets match the

@@ -1,10 +1,10 @@
 // The renderer's shaders: skinned bodies (capsules and double-sided blades), joint balls, and the
-// ground with its grid and soft contact shadow (a map `shadow.rs` computes). Touch this with `renderer.rs` (the `Frame` layout
-// there must match). Colours are linear until `encode_srgb`: the colour target is a plain `Rgba8Unorm`
-// texture holding sRGB-encoded bytes, which the shaders write. On a software rasteriser (lavapipe)
-// a hardware sRGB target converts every sample of every pixel (4 with MSAA); here each pixel is
-// encoded once. The MSAA resolve then averages encoded values, as older renderers did: an edge's
-// blend leans a little towards the darker side.
+// ground with its grid and soft contact shadow (a map `shadow.rs` computes). Touch this with
+// `renderer.rs` (the `Frame` layout there must match). Colours are linear until `encode_srgb`: the
+// colour target is a plain `Rgba8Unorm` texture holding sRGB-encoded bytes, which the shaders
+// write. On a software rasteriser (lavapipe) a hardware sRGB target converts every sample of every
+// pixel (4 with MSAA); here each pixel is encoded once. The MSAA resolve then averages encoded
+// values, as older renderers did: an edge's blend leans a little towards the darker side.
 
 struct Frame {
     view_proj: mat4x4<f32>,
@@ -20,8 +20,8 @@ struct Frame {
     ground_centre: vec4<f32>,
     // rgb: the background (fog) colour.
     fog: vec4<f32>,
-    // With the floor apart: the body's image's top-left corner in the picture and its size,
-    // pixels.
+    // With the floor apart, xy: the body's image's top-left corner in the picture, pixels (zw
+    // unused).
     crop: vec4<f32>,
 };
 
