@@ -483,3 +483,155 @@ fn a_filmed_dance_has_every_frame_in_order() {
     }
     assert!(frame(0) != frame(total - 1), "the dancer moved");
 }
+
+/// Filming a dance to an MP4 (frames converted to YUV 4:2:0 for the encoder, the song as AAC)
+/// gives an H.264 + AAC file of every frame, declaring the colours it holds (BT.601, limited
+/// range); decoded again, a frame's planes are BT.601 of what the renderer drew, to within the
+/// encoder's loss.
+#[test]
+fn a_filmed_mp4_holds_the_frames_drawn() {
+    use pirouette::choreo::perform::{Performer, PerformerSettings};
+    use pirouette::choreo::schedule::plan;
+    use pirouette::export::video::{self, FilmSettings, VideoWriter};
+    use pirouette::render::CameraPreset;
+    use std::process::Command;
+
+    assert!(
+        video::ffmpeg_available(),
+        "needs ffmpeg (apt-get install ffmpeg)"
+    );
+    let song = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("songs/groove_44.mid");
+    let score = pirouette::midi::load_score(&song).unwrap();
+    let model = builtin::load("human").unwrap();
+    let (timeline, _) = plan(&score, &model, Some(&song), None).unwrap();
+    let size = UVec2::new(320, 180);
+    let (fps, duration_s) = (10.0, 2.0);
+    let film = FilmSettings {
+        fps,
+        camera: CameraPreset::Front,
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("dance.mp4");
+    let mut target = Offscreen::new(&model.skeleton, size, 4, false)
+        .unwrap_or_else(|e| panic!("needs a GPU adapter (CI installs lavapipe): {e}"));
+    let mut performer = Performer::new(&model, &timeline, PerformerSettings::default()).unwrap();
+    let mut writer = VideoWriter::create(&out, size, fps, |wav| {
+        // Three seconds of a 440 Hz tone: `-shortest` ends the file with the pictures.
+        let spec = hound::WavSpec {
+            channels: 2,
+            sample_rate: 44_100,
+            bits_per_sample: 16,
+            sample_format: hound::SampleFormat::Int,
+        };
+        let mut w = hound::WavWriter::create(wav, spec).map_err(std::io::Error::other)?;
+        for i in 0..3 * 44_100 {
+            let phase = std::f64::consts::TAU * 440.0 * f64::from(i) / 44_100.0;
+            let s = (8000.0 * phase.sin()) as i16;
+            w.write_sample(s).map_err(std::io::Error::other)?;
+            w.write_sample(s).map_err(std::io::Error::other)?;
+        }
+        w.finalize().map_err(std::io::Error::other)
+    })
+    .unwrap();
+    video::render_dance(
+        &mut performer,
+        duration_s,
+        film,
+        &mut target,
+        &mut writer,
+        |_, _| {},
+    )
+    .unwrap();
+    assert_eq!(writer.finish().unwrap(), out);
+    let total = video::frame_count(duration_s, fps);
+
+    let probe = Command::new("ffprobe")
+        .args(["-v", "error", "-of", "csv=p=0", "-show_entries"])
+        .arg("stream=codec_name,width,height,pix_fmt,color_range,color_space,nb_frames")
+        .arg(&out)
+        .output()
+        .expect("ffprobe comes with ffmpeg");
+    let streams = String::from_utf8_lossy(&probe.stdout).to_string();
+    assert!(
+        streams.contains(&format!("h264,320,180,yuv420p,tv,smpte170m,{total}")),
+        "video stream: {streams}"
+    );
+    assert!(
+        streams.lines().any(|l| l.starts_with("aac")),
+        "audio stream: {streams}"
+    );
+
+    // Frame 12 decoded to its planes as stored, against the frame drawn for that moment.
+    let k = 12;
+    let decoded = Command::new(video::ffmpeg_command())
+        .args(["-v", "error", "-i"])
+        .arg(&out)
+        .args(["-vf", &format!("select=eq(n\\,{k})"), "-frames:v", "1"])
+        .args(["-f", "rawvideo", "-pix_fmt", "yuv420p", "-"])
+        .output()
+        .unwrap();
+    assert!(
+        decoded.status.success(),
+        "{}",
+        String::from_utf8_lossy(&decoded.stderr)
+    );
+    let yuv = decoded.stdout;
+    let mut alone = Performer::new(&model, &timeline, PerformerSettings::default()).unwrap();
+    let floor_y_m = alone.settings().ground.map_or(0.0, |g| g.floor_y_m);
+    alone.seek(0.0);
+    alone.step_to(k as f64 / fps);
+    let camera = Camera::preset(film.camera, &model.skeleton, size, (k as f64 / fps) as f32);
+    let body = alone.body();
+    let scene = Scene {
+        positions: body.positions(),
+        rotations: body.world_rotations(),
+        floor_y_m,
+    };
+    let rgba = target.render(&scene, &camera).unwrap().to_vec();
+    let (w, h) = (size.x as usize, size.y as usize);
+    assert_eq!(yuv.len(), w * h * 3 / 2);
+    // BT.601 as the standard writes it, limited range (219 and 224 levels).
+    let rgb = |x: usize, y: usize| {
+        let i = 4 * (y * w + x);
+        [0, 1, 2].map(|c| f64::from(rgba[i + c]) / 255.0)
+    };
+    let e_y = |[r, g, b]: [f64; 3]| 0.299 * r + 0.587 * g + 0.114 * b;
+    let mut luma = (0.0, 0.0);
+    for y in 0..h {
+        for x in 0..w {
+            let d = f64::from(yuv[y * w + x]) - (16.0 + 219.0 * e_y(rgb(x, y)));
+            luma = (luma.0 + d, luma.1 + d.abs());
+        }
+    }
+    let mut chroma = [(0.0, 0.0); 2];
+    let (cw, ch) = (w / 2, h / 2);
+    for cy in 0..ch {
+        for cx in 0..cw {
+            let mut mean = [0.0; 3];
+            for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                let p = rgb(2 * cx + dx, 2 * cy + dy);
+                (0..3).for_each(|c| mean[c] += p[c] / 4.0);
+            }
+            let want = [
+                128.0 + 224.0 * (mean[2] - e_y(mean)) / 1.772,
+                128.0 + 224.0 * (mean[0] - e_y(mean)) / 1.402,
+            ];
+            for plane in 0..2 {
+                let got = f64::from(yuv[w * h + plane * cw * ch + cy * cw + cx]);
+                let d = got - want[plane];
+                chroma[plane] = (chroma[plane].0 + d, chroma[plane].1 + d.abs());
+            }
+        }
+    }
+    let n = (w * h) as f64;
+    let luma = (luma.0 / n, luma.1 / n);
+    let chroma = chroma.map(|(s, a)| (4.0 * s / n, 4.0 * a / n));
+    // Mean signed (a wrong matrix or range shifts levels one way) and absolute (the encoder's
+    // loss) differences, levels.
+    for (what, (signed, absolute)) in [("Y", luma), ("Cb", chroma[0]), ("Cr", chroma[1])] {
+        assert!(
+            signed.abs() < 1.0 && absolute < 1.5,
+            "decoded frame {k}: {what} {signed:+.2} on average, {absolute:.2} absolute"
+        );
+    }
+}

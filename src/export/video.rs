@@ -1,6 +1,7 @@
 //! Video export: a performed dance rendered offscreen frame by frame and written as an MP4 (H.264 +
-//! AAC, through an `ffmpeg` subprocess fed raw RGBA on its standard input), a GIF (ffmpeg, with a
-//! palette made for the clip), or a folder of PNG frames with the song as a WAV.
+//! AAC, through an `ffmpeg` subprocess fed raw `yuv420p` frames on its standard input), a GIF
+//! (ffmpeg fed RGBA, with a palette made for the clip), or a folder of PNG frames with the song as
+//! a WAV.
 //!
 //! Touch this to add a video format or change encoder settings. Nothing is written under the final
 //! name until the end: an MP4 or GIF grows as `NAME.partial.EXT` and a frame folder as
@@ -119,6 +120,8 @@ pub struct VideoWriter {
     log: Option<PathBuf>,
     size_px: UVec2,
     ffmpeg: Option<(Child, Option<ChildStdin>)>,
+    /// For an MP4 (both sides even): each frame converted for the encoder, see [`yuv420`].
+    yuv: Option<Vec<u8>>,
     frames: u64,
     done: bool,
 }
@@ -171,6 +174,7 @@ impl VideoWriter {
             log: None,
             size_px,
             ffmpeg: None,
+            yuv: None,
             frames: 0,
             done: false,
         };
@@ -213,7 +217,18 @@ impl VideoWriter {
                 let ffmpeg = ffmpeg_command();
                 let mut command = Command::new(&ffmpeg);
                 command.args(["-y", "-hide_banner", "-loglevel", "error", "-nostats"]);
-                command.args(["-f", "rawvideo", "-pix_fmt", "rgba"]);
+                // H.264 takes YUV 4:2:0, which the frames are converted to here, faster than
+                // ffmpeg's own conversion (see `yuv420`); a GIF's palette is made from RGBA.
+                let even = size_px.x.is_multiple_of(2) && size_px.y.is_multiple_of(2);
+                if format == VideoFormat::Mp4 && even {
+                    writer.yuv = Some(vec![0; (size_px.x * size_px.y * 3 / 2) as usize]);
+                }
+                let pix_fmt = if writer.yuv.is_some() {
+                    "yuv420p"
+                } else {
+                    "rgba"
+                };
+                command.args(["-f", "rawvideo", "-pix_fmt", pix_fmt]);
                 command.args(["-s", &format!("{}x{}", size_px.x, size_px.y)]);
                 command.args(["-r", &format!("{fps}"), "-i", "-"]);
                 if format == VideoFormat::Mp4 {
@@ -221,6 +236,9 @@ impl VideoWriter {
                     write_audio(&wav).map_err(io(&wav, "cannot write the song"))?;
                     command.arg("-i").arg(&wav);
                     command.args(["-c:v", "libx264", "-preset", "veryfast", "-crf", "20"]);
+                    // Say what the frames are: BT.601 sums of sRGB-encoded colours.
+                    command.args(["-colorspace", "smpte170m", "-color_range", "tv"]);
+                    command.args(["-color_primaries", "bt709", "-color_trc", "iec61966-2-1"]);
                     command.args(["-pix_fmt", "yuv420p", "-c:a", "aac", "-b:a", "160k"]);
                     command.args(["-shortest", "-movflags", "+faststart"]);
                     writer.wav = Some(wav);
@@ -289,7 +307,14 @@ impl VideoWriter {
                     .as_mut()
                     .and_then(|(_, s)| s.as_mut())
                     .expect("ffmpeg runs until finish");
-                if let Err(e) = stdin.write_all(rgba) {
+                let frame = match &mut self.yuv {
+                    Some(yuv) => {
+                        yuv420(rgba, self.size_px, yuv);
+                        &yuv[..]
+                    }
+                    None => rgba,
+                };
+                if let Err(e) = stdin.write_all(frame) {
                     return Err(if e.kind() == std::io::ErrorKind::BrokenPipe {
                         self.ffmpeg_failure()
                     } else {
@@ -393,6 +418,38 @@ impl Drop for VideoWriter {
     }
 }
 
+/// Converts `rgba` (`size_px`, both sides even, rows top to bottom) into `yuv`, a raw `yuv420p`
+/// frame (the luma plane, then the Cb and Cr planes at half the width and height): BT.601,
+/// limited range, as ffmpeg converts by default (`Y = 16 + 219 (0.299 R + 0.587 G + 0.114 B)` on
+/// encoded values), each chroma sample the mean of its 2×2 pixels. yuvutils' SIMD conversion
+/// takes 0.08 ms for a 640×360 frame (ffmpeg's own took about 0.9 ms of the encoder's CPU), and
+/// the pipe carries 1.5 bytes a pixel instead of 4.
+pub fn yuv420(rgba: &[u8], size_px: UVec2, yuv: &mut [u8]) {
+    use yuvutils_rs::{BufferStoreMut, YuvConversionMode, YuvPlanarImageMut, YuvRange};
+    let (w, h) = (size_px.x as usize, size_px.y as usize);
+    let (y_plane, chroma) = yuv.split_at_mut(w * h);
+    let (u_plane, v_plane) = chroma.split_at_mut(w * h / 4);
+    let mut image = YuvPlanarImageMut {
+        y_plane: BufferStoreMut::Borrowed(y_plane),
+        y_stride: size_px.x,
+        u_plane: BufferStoreMut::Borrowed(u_plane),
+        u_stride: size_px.x / 2,
+        v_plane: BufferStoreMut::Borrowed(v_plane),
+        v_stride: size_px.x / 2,
+        width: size_px.x,
+        height: size_px.y,
+    };
+    yuvutils_rs::rgba_to_yuv420(
+        &mut image,
+        rgba,
+        size_px.x * 4,
+        YuvRange::Limited,
+        yuvutils_rs::YuvStandardMatrix::Bt601,
+        YuvConversionMode::Balanced,
+    )
+    .expect("planes sized for the frame");
+}
+
 /// How [`render_dance`] films.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FilmSettings {
@@ -472,4 +529,82 @@ pub fn render_dance(
     times.render_s += t2.elapsed().as_secs_f64();
     progress(total, total);
     Ok(times)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// BT.601 limited range as the standard writes it (E'y = 0.299 E'r + 0.587 E'g + 0.114 E'b;
+    /// Cb from (E'b − E'y) / 1.772, Cr from (E'r − E'y) / 1.402; 219 and 224 levels of range).
+    fn bt601(rgb: [f64; 3]) -> [f64; 3] {
+        let [r, g, b] = rgb;
+        let e_y = 0.299 * r + 0.587 * g + 0.114 * b;
+        [
+            16.0 + 219.0 * e_y,
+            128.0 + 224.0 * (b - e_y) / 1.772,
+            128.0 + 224.0 * (r - e_y) / 1.402,
+        ]
+    }
+
+    /// The frames the MP4 encoder gets are the standard's Y, Cb and Cr of the picture, to
+    /// within rounding: every luma byte within 1 level of the formula, every chroma byte within
+    /// 1.5 of the formula on its 2×2 pixels' mean, over a picture of gradients, noise and pure
+    /// primaries (the extremes of the chroma range).
+    #[test]
+    fn yuv420_frames_are_bt601_of_the_picture() {
+        let size = UVec2::new(66, 38);
+        let (w, h) = (size.x as usize, size.y as usize);
+        let mut seed = 12345u32;
+        let mut noise = move || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (seed >> 24) as u8
+        };
+        let mut rgba = vec![0u8; w * h * 4];
+        for y in 0..h {
+            for x in 0..w {
+                let i = 4 * (y * w + x);
+                let px: [u8; 3] = match x / 22 {
+                    0 => [(x * 11) as u8, (y * 6) as u8, 200],
+                    1 => [noise(), noise(), noise()],
+                    _ => [[255, 0, 0], [0, 255, 0], [0, 0, 255], [255, 255, 255]][y % 4],
+                };
+                rgba[i..i + 3].copy_from_slice(&px);
+                rgba[i + 3] = 255;
+            }
+        }
+        let mut yuv = vec![0u8; w * h * 3 / 2];
+        yuv420(&rgba, size, &mut yuv);
+        let rgb = |x: usize, y: usize| {
+            let i = 4 * (y * w + x);
+            [0, 1, 2].map(|c| f64::from(rgba[i + c]) / 255.0)
+        };
+        let mut worst = [0.0f64; 3];
+        for y in 0..h {
+            for x in 0..w {
+                let want = bt601(rgb(x, y))[0];
+                worst[0] = worst[0].max((f64::from(yuv[y * w + x]) - want).abs());
+            }
+        }
+        let (cw, ch) = (w / 2, h / 2);
+        for cy in 0..ch {
+            for cx in 0..cw {
+                let mut mean = [0.0; 3];
+                for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    let p = rgb(2 * cx + dx, 2 * cy + dy);
+                    (0..3).for_each(|c| mean[c] += p[c] / 4.0);
+                }
+                let want = bt601(mean);
+                for plane in [1, 2] {
+                    let got = yuv[w * h + (plane - 1) * cw * ch + cy * cw + cx];
+                    worst[plane] = worst[plane].max((f64::from(got) - want[plane]).abs());
+                }
+            }
+        }
+        assert!(worst[0] <= 1.0, "luma off by {:.2} levels", worst[0]);
+        assert!(
+            worst[1] <= 1.5 && worst[2] <= 1.5,
+            "chroma off by {worst:?}"
+        );
+    }
 }
