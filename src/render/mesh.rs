@@ -213,6 +213,7 @@ impl BodyMesh {
             rest[0],
             [root_r, root_r],
             sides(root_r),
+            true,
             root,
             color,
             Vec3::Y,
@@ -234,7 +235,17 @@ impl BodyMesh {
                         .parent(parent)
                         .map_or(Vec3::Y, |g| a - rest[g.index()]);
                     let r_max = r0.max(r1);
-                    mesh.capsule(a, b, [r0, r1], sides(r_max), parent, color, reference);
+                    let start_cap = !mesh.ball_covers(skeleton, parent, r0);
+                    mesh.capsule(
+                        a,
+                        b,
+                        [r0, r1],
+                        sides(r_max),
+                        start_cap,
+                        parent,
+                        color,
+                        reference,
+                    );
                     mesh.bone_radii_m[id.index()] = [r0, r1];
                     let p = &mut mesh.joint_radii_m[parent.index()];
                     *p = p.max(r0);
@@ -296,9 +307,25 @@ impl BodyMesh {
             .fold(0.0, f32::max)
     }
 
+    /// Whether the skin built so far holds a whole ball of radius `r_m` around `joint`, so that a
+    /// bone starting there needs no cap of that radius (it would be drawn and hidden every frame):
+    /// the root's ball, or the bone into `joint` when its end cap is at least that wide and the
+    /// bone does not widen towards it (its tube then holds the ball's other half) and is at least
+    /// as long as the cap's radius. Either moves rigidly with the ball's centre, as the bone
+    /// starting there turns about it.
+    pub(super) fn ball_covers(&self, skeleton: &Skeleton, joint: JointId, r_m: f32) -> bool {
+        let Some(parent) = skeleton.parent(joint) else {
+            return r_m <= self.joint_radii_m[joint.index()];
+        };
+        let [start, end] = self.bone_radii_m[joint.index()];
+        let rest = skeleton.rest_positions();
+        let length = (rest[joint.index()] - rest[parent.index()]).length();
+        r_m <= end && end <= start && end <= length
+    }
+
     /// A tapered capsule from `a` (radius `r0`) to `b` (radius `r1`) following `joint` rigidly,
-    /// with `around` sides and `cap_rings` rings per end cap. `reference` orients the seam (any
-    /// direction not along the bone).
+    /// with `around` sides and `cap_rings` rings per end cap (none at `a` without `start_cap`:
+    /// the tube is open there). `reference` orients the seam (any direction not along the bone).
     #[allow(clippy::too_many_arguments)]
     fn capsule(
         &mut self,
@@ -306,6 +333,7 @@ impl BodyMesh {
         b: Vec3,
         [r0, r1]: [f32; 2],
         (around, cap_rings): (usize, usize),
+        start_cap: bool,
         joint: JointId,
         color: [f32; 3],
         reference: Vec3,
@@ -321,11 +349,14 @@ impl BodyMesh {
         let w = d.cross(u);
         // Rings: (centre, radius, axial part of the normal).
         let mut rings: Vec<(Vec3, f32, f32)> = Vec::new();
-        for k in 0..=cap_rings {
+        let first = if start_cap { 0 } else { cap_rings };
+        for k in first..=cap_rings {
             let theta = -std::f32::consts::FRAC_PI_2 * (1.0 - k as f32 / cap_rings as f32);
             rings.push((a + d * r0 * theta.sin(), r0 * theta.cos(), theta.sin()));
         }
-        for k in 0..=cap_rings {
+        // A ball (no length) has one equator, not a tube of none between two.
+        let ball = length <= 1e-6 && start_cap;
+        for k in usize::from(ball)..=cap_rings {
             let theta = std::f32::consts::FRAC_PI_2 * k as f32 / cap_rings as f32;
             rings.push((b + d * r1 * theta.sin(), r1 * theta.cos(), theta.sin()));
         }
@@ -347,15 +378,24 @@ impl BodyMesh {
             }
         }
         let around_u = around as u32;
-        for ring in 0..rings.len() as u32 - 1 {
+        let bands = rings.len() as u32 - 1;
+        for ring in 0..bands {
             for s in 0..around_u {
                 let i0 = base + ring * around_u + s;
                 let i1 = base + ring * around_u + (s + 1) % around_u;
                 let i2 = i0 + around_u;
                 let i3 = i1 + around_u;
                 // Rings go from a to b and around u → w: counter-clockwise seen from outside.
-                self.capsule_indices
-                    .extend_from_slice(&[i0, i1, i3, i0, i3, i2]);
+                // A band ending in a cap's pole (a ring of radius 0) has one triangle a side,
+                // the other would have no area.
+                if ring == 0 && start_cap {
+                    self.capsule_indices.extend_from_slice(&[i0, i3, i2]);
+                } else if ring == bands - 1 {
+                    self.capsule_indices.extend_from_slice(&[i0, i1, i3]);
+                } else {
+                    self.capsule_indices
+                        .extend_from_slice(&[i0, i1, i3, i0, i3, i2]);
+                }
             }
         }
     }

@@ -40,15 +40,71 @@ fn capsules_face_outwards() {
         let v: [_; 3] = std::array::from_fn(|k| mesh.vertices[tri[k] as usize]);
         let p = v.map(|v| Vec3::from(v.position));
         let face = (p[1] - p[0]).cross(p[2] - p[0]);
-        if face.length() < 1e-9 {
-            continue; // a degenerate triangle at a pole
-        }
+        assert!(
+            face.length() > 1e-9,
+            "no triangle without area (none at the poles)"
+        );
         total += 1;
         if face.dot(Vec3::from(v[0].normal)) > 0.0 {
             agree += 1;
         }
     }
     assert_eq!(agree, total);
+}
+
+/// A bone's start cap is left out only where it would be hidden whatever the joint does: every
+/// point of the ball it would round off (in every direction, as the bone turns about the joint)
+/// lies inside the solid of the bone ending there (its tapered tube and end ball) or inside the
+/// root's ball. The human loses most of its start caps (a third of its triangles).
+#[test]
+fn start_caps_are_left_out_only_inside_the_bone_before() {
+    for name in builtin::names() {
+        let model = builtin::load(name).unwrap();
+        let skeleton = &model.skeleton;
+        let mesh = BodyMesh::new(skeleton);
+        let rest = skeleton.rest_positions();
+        let mut dropped = 0;
+        for id in skeleton.ids().skip(1) {
+            let parent = skeleton.parent(id).unwrap();
+            let centre = rest[parent.index()];
+            if part_kind(skeleton, id) != PartKind::Capsule
+                || (rest[id.index()] - centre).length() < 1e-6
+            {
+                continue;
+            }
+            let r0 = mesh.bone_radii_m[id.index()][0];
+            if !mesh.ball_covers(skeleton, parent, r0) {
+                continue;
+            }
+            dropped += 1;
+            let inside = |x: Vec3| match skeleton.parent(parent) {
+                None => (x - centre).length() <= mesh.joint_radii_m[parent.index()] + 1e-6,
+                Some(g) => {
+                    let a = rest[g.index()];
+                    let [ra, rb] = mesh.bone_radii_m[parent.index()];
+                    let ab = centre - a;
+                    let t = ((x - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
+                    (x - (a + ab * t)).length() <= ra + (rb - ra) * t + 1e-6
+                }
+            };
+            // Directions spread over the sphere (a Fibonacci lattice).
+            for k in 0..400 {
+                let z = 1.0 - 2.0 * (k as f32 + 0.5) / 400.0;
+                let phi = k as f32 * 2.399_963;
+                let rho = (1.0 - z * z).sqrt();
+                let dir = Vec3::new(rho * phi.cos(), z, rho * phi.sin());
+                let point = centre + dir * r0;
+                let what = &skeleton.joint(id).name;
+                assert!(
+                    inside(point),
+                    "{name}: {what}'s left-out cap shows at {point}"
+                );
+            }
+        }
+        if name == "human" {
+            assert!(dropped >= 25, "human: {dropped} start caps left out");
+        }
+    }
 }
 
 /// The lily's petals and leaf blades are blades, its stem and leaf stalks capsules; the human has
