@@ -679,6 +679,8 @@ fn argument_errors_exit_2_and_bad_values_1() {
         &["export", &s, "-o", "x.bvh", "--interp", "cubic"][..],
         &["pose", "human", "--hops", "0"][..],
         &["render", &s, "-o", "x.mp4", "--camera", "top"][..],
+        &["render", &s, "-o", "x.mp4", "--crf", "60"][..],
+        &["render", &s, "-o", "x.mp4", "--preset", "ludicrous"][..],
     ] {
         let run = pirouette(d, args);
         assert_eq!(run.code, 2, "{args:?}: {}", run.stderr);

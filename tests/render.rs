@@ -635,3 +635,58 @@ fn a_filmed_mp4_holds_the_frames_drawn() {
         );
     }
 }
+
+/// The MP4's encoder settings are honoured: the same frames at a lower CRF (higher quality) make
+/// a larger file, and a slower preset at the same CRF a smaller one.
+#[test]
+fn mp4_encoder_settings_change_the_file() {
+    use pirouette::export::video::{self, H264Settings, VideoWriter, X264Preset};
+
+    assert!(
+        video::ffmpeg_available(),
+        "needs ffmpeg (apt-get install ffmpeg)"
+    );
+    let size = UVec2::new(96, 64);
+    let dir = tempfile::tempdir().unwrap();
+    // Thirty frames of a moving pattern with some noise.
+    let mut seed = 7u32;
+    let frames: Vec<Vec<u8>> = (0..30)
+        .map(|f| {
+            let mut rgba = Vec::with_capacity((size.x * size.y * 4) as usize);
+            for y in 0..size.y {
+                for x in 0..size.x {
+                    seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                    let n = (seed >> 28) as u8;
+                    let v = (((x + 2 * f) ^ y) * 4) as u8;
+                    rgba.extend_from_slice(&[v.wrapping_add(n), v / 2, 255 - v, 255]);
+                }
+            }
+            rgba
+        })
+        .collect();
+    let size_of = |name: &str, preset, crf| {
+        let out = dir.path().join(name);
+        let h264 = H264Settings { preset, crf };
+        let mut writer = VideoWriter::create_with(&out, size, 30.0, h264, |wav| {
+            let spec = hound::WavSpec {
+                channels: 1,
+                sample_rate: 8000,
+                bits_per_sample: 16,
+                sample_format: hound::SampleFormat::Int,
+            };
+            let mut w = hound::WavWriter::create(wav, spec).map_err(std::io::Error::other)?;
+            (0..8000).try_for_each(|_| w.write_sample(0i16).map_err(std::io::Error::other))?;
+            w.finalize().map_err(std::io::Error::other)
+        })
+        .unwrap();
+        for frame in &frames {
+            writer.push(frame).unwrap();
+        }
+        std::fs::metadata(writer.finish().unwrap()).unwrap().len()
+    };
+    let fine = size_of("fine.mp4", X264Preset::Superfast, 12);
+    let coarse = size_of("coarse.mp4", X264Preset::Superfast, 36);
+    assert!(fine > 2 * coarse, "CRF 12: {fine} bytes, CRF 36: {coarse}");
+    let slow = size_of("slow.mp4", X264Preset::Slow, 12);
+    assert!(slow < fine, "slow: {slow} bytes, superfast: {fine}");
+}

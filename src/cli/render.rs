@@ -1,8 +1,9 @@
 //! `pirouette render SONG.mid [--model M] [--mapping F | --dance F] [--wind S] [--size WxH]
-//! [--fps N] [--camera orbit|front|side] [--msaa 4|1] [--joints] -o OUT.mp4|OUT.gif|DIR/`: performs the dance
-//! exactly as `export` does, renders every frame offscreen (wgpu; Mesa's lavapipe where there is
-//! no GPU), synthesizes the song with the playback synth, and writes an MP4 (H.264 + AAC through
-//! ffmpeg), a GIF, or PNG frames with `song.wav`.
+//! [--fps N] [--camera orbit|front|side] [--msaa 4|1] [--preset P] [--crf N] [--joints]
+//! -o OUT.mp4|OUT.gif|DIR/`: performs the dance exactly as `export` does, renders every frame
+//! offscreen (wgpu; Mesa's lavapipe where there is no GPU), synthesizes the song with the
+//! playback synth, and writes an MP4 (H.264 + AAC through ffmpeg), a GIF, or PNG frames with
+//! `song.wav`.
 //!
 //! Touch this when `render` grows an option. The work is the library's
 //! ([`pirouette::export::video`]); this file parses, reports progress (a bar with ETA on stderr)
@@ -19,7 +20,9 @@ use pirouette::audio::player::render_wav;
 use pirouette::audio::sequence::Sequence;
 use pirouette::audio::synth::{self, Synth};
 use pirouette::choreo::perform::{Interp, PerformerSettings};
-use pirouette::export::video::{self, FilmSettings, VideoFormat, VideoWriter};
+use pirouette::export::video::{
+    self, FilmSettings, H264Settings, VideoFormat, VideoWriter, X264Preset,
+};
 use pirouette::midi;
 use pirouette::physics::wind::Wind;
 use pirouette::render::{CameraPreset, Offscreen};
@@ -35,6 +38,37 @@ pub enum CameraArg {
     Front,
     /// At the character's left.
     Side,
+}
+
+/// x264 presets on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+#[allow(missing_docs)]
+pub enum PresetArg {
+    Ultrafast,
+    Superfast,
+    Veryfast,
+    Faster,
+    Fast,
+    Medium,
+    Slow,
+    Slower,
+    Veryslow,
+}
+
+impl From<PresetArg> for X264Preset {
+    fn from(p: PresetArg) -> Self {
+        match p {
+            PresetArg::Ultrafast => Self::Ultrafast,
+            PresetArg::Superfast => Self::Superfast,
+            PresetArg::Veryfast => Self::Veryfast,
+            PresetArg::Faster => Self::Faster,
+            PresetArg::Fast => Self::Fast,
+            PresetArg::Medium => Self::Medium,
+            PresetArg::Slow => Self::Slow,
+            PresetArg::Slower => Self::Slower,
+            PresetArg::Veryslow => Self::Veryslow,
+        }
+    }
 }
 
 /// Arguments of `pirouette render`.
@@ -56,6 +90,13 @@ pub struct RenderArgs {
     /// software renderer such as lavapipe).
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=4))]
     pub msaa: u32,
+    /// MP4: x264's speed preset (slower ones make smaller files of the same quality).
+    #[arg(long, value_enum, default_value_t = PresetArg::Superfast)]
+    pub preset: PresetArg,
+    /// MP4: constant rate factor, 0 (lossless) to 51; lower is better and larger, about 6 more
+    /// halves the file.
+    #[arg(long, default_value_t = 24, value_parser = clap::value_parser!(u8).range(0..=51))]
+    pub crf: u8,
     /// Draw the joints as balls over the body.
     #[arg(long)]
     pub joints: bool,
@@ -150,7 +191,11 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let mut target = Offscreen::with_mesh(&skeleton, body, size, args.msaa, args.joints)
         .with_context(|| args.output.display().to_string())?;
     let mut synth_name = String::new();
-    let mut writer = VideoWriter::create(&args.output, size, args.fps, |wav| {
+    let h264 = H264Settings {
+        preset: args.preset.into(),
+        crf: args.crf,
+    };
+    let mut writer = VideoWriter::create_with(&args.output, size, args.fps, h264, |wav| {
         synth_name = write_song(&args.source.song, &score, args.soundfont.as_deref(), wav)?;
         Ok(())
     })?;
