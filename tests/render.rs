@@ -407,45 +407,134 @@ fn pipelined_frames_match_frames_rendered_one_at_a_time() {
     }
 }
 
+/// Writes `seconds` of a mono tone of `frequency_hz` to `wav` (a song for the MP4 tests).
+fn write_tone(wav: &std::path::Path, seconds: f64, frequency_hz: f64) -> std::io::Result<()> {
+    let rate_hz = 44_100;
+    let spec = hound::WavSpec {
+        channels: 1,
+        sample_rate: rate_hz,
+        bits_per_sample: 16,
+        sample_format: hound::SampleFormat::Int,
+    };
+    let mut w = hound::WavWriter::create(wav, spec).map_err(std::io::Error::other)?;
+    for i in 0..(seconds * f64::from(rate_hz)) as u32 {
+        let phase = std::f64::consts::TAU * frequency_hz * f64::from(i) / f64::from(rate_hz);
+        w.write_sample((8000.0 * phase.sin()) as i16)
+            .map_err(std::io::Error::other)?;
+    }
+    w.finalize().map_err(std::io::Error::other)
+}
+
+/// The human dancing to `groove_44.mid`, filmed from the front at `size` and `fps` with `samples`
+/// per pixel: what the video tests film, and the frames the renderer draws for it on its own.
+struct Filming {
+    model: Model,
+    timeline: pirouette::choreo::timeline::Timeline,
+    film: pirouette::export::video::FilmSettings,
+    target: Offscreen,
+    size: UVec2,
+}
+
+impl Filming {
+    fn new(size: UVec2, fps: f64, samples: u32) -> Self {
+        let song = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("songs/groove_44.mid");
+        let score = pirouette::midi::load_score(&song).unwrap();
+        let model = builtin::load("human").unwrap();
+        let (timeline, _) =
+            pirouette::choreo::schedule::plan(&score, &model, Some(&song), None).unwrap();
+        let target = Offscreen::new(&model.skeleton, size, samples, false)
+            .unwrap_or_else(|e| panic!("needs a GPU adapter (CI installs lavapipe): {e}"));
+        let film = pirouette::export::video::FilmSettings {
+            fps,
+            camera: pirouette::render::CameraPreset::Front,
+        };
+        Self {
+            model,
+            timeline,
+            film,
+            target,
+            size,
+        }
+    }
+
+    fn performer(&self) -> pirouette::choreo::perform::Performer {
+        pirouette::choreo::perform::Performer::new(
+            &self.model,
+            &self.timeline,
+            pirouette::choreo::perform::PerformerSettings::default(),
+        )
+        .unwrap()
+    }
+
+    /// Films `duration_s` of the dance into `writer`; returns the progress reports.
+    fn film(
+        &mut self,
+        duration_s: f64,
+        writer: &mut pirouette::export::video::VideoWriter,
+    ) -> Vec<(u64, u64)> {
+        let mut performer = self.performer();
+        let mut reported = Vec::new();
+        pirouette::export::video::render_dance(
+            &mut performer,
+            duration_s,
+            self.film,
+            &mut self.target,
+            writer,
+            |done, total| reported.push((done, total)),
+        )
+        .unwrap();
+        reported
+    }
+
+    /// Frames `wanted` (indices) as the renderer draws those moments on its own, performed frame
+    /// by frame from the start as the film is.
+    fn drawn(&mut self, wanted: &[u64]) -> Vec<Vec<u8>> {
+        let mut alone = self.performer();
+        let floor_y_m = alone.settings().ground.map_or(0.0, |g| g.floor_y_m);
+        alone.seek(0.0);
+        let last = wanted.iter().copied().max().unwrap_or(0);
+        let mut frames = Vec::new();
+        for k in 0..=last {
+            let time_s = k as f64 / self.film.fps;
+            alone.step_to(time_s);
+            if !wanted.contains(&k) {
+                continue;
+            }
+            let camera = Camera::preset(
+                self.film.camera,
+                &self.model.skeleton,
+                self.size,
+                time_s as f32,
+            );
+            let body = alone.body();
+            let scene = Scene {
+                positions: body.positions(),
+                rotations: body.world_rotations(),
+                floor_y_m,
+            };
+            frames.push(self.target.render(&scene, &camera).unwrap().to_vec());
+        }
+        frames
+    }
+}
+
 /// Filming a dance to a folder of frames (the video export with its pipelined read-back) writes
 /// every frame of the stretch once, in order: as many PNGs as `frame_count` says, the first the
 /// pose at time 0 and the last the pose at the end, each as the renderer draws that moment alone.
 #[test]
 fn a_filmed_dance_has_every_frame_in_order() {
-    use pirouette::choreo::perform::{Performer, PerformerSettings};
-    use pirouette::choreo::schedule::plan;
-    use pirouette::export::video::{self, FilmSettings, VideoWriter};
-    use pirouette::render::CameraPreset;
+    use pirouette::export::video::{self, VideoWriter};
 
-    let song = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("songs/groove_44.mid");
-    let score = pirouette::midi::load_score(&song).unwrap();
-    let model = builtin::load("human").unwrap();
-    let (timeline, _) = plan(&score, &model, Some(&song), None).unwrap();
-    let size = UVec2::new(160, 90);
     let (fps, duration_s) = (10.0, 1.5);
-    let film = FilmSettings {
-        fps,
-        camera: CameraPreset::Front,
-    };
+    let size = UVec2::new(160, 90);
+    let mut filming = Filming::new(size, fps, 1);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("frames/");
-    let mut target = Offscreen::new(&model.skeleton, size, 1, false)
-        .unwrap_or_else(|e| panic!("needs a GPU adapter (CI installs lavapipe): {e}"));
-    let mut performer = Performer::new(&model, &timeline, PerformerSettings::default()).unwrap();
     let mut writer = VideoWriter::create(&out, size, fps, |wav| {
         std::fs::write(wav, b"not needed by this test")
     })
     .unwrap();
-    let mut reported = Vec::new();
-    video::render_dance(
-        &mut performer,
-        duration_s,
-        film,
-        &mut target,
-        &mut writer,
-        |done, total| reported.push((done, total)),
-    )
-    .unwrap();
+    let reported = filming.film(duration_s, &mut writer);
     let folder = writer.finish().unwrap();
     let total = video::frame_count(duration_s, fps);
     assert_eq!(total, 16);
@@ -458,27 +547,12 @@ fn a_filmed_dance_has_every_frame_in_order() {
     };
     assert!(!folder.join(format!("frame_{total:05}.png")).exists());
     assert_eq!(reported.last(), Some(&(total, total)));
-    // Each checked frame as the renderer draws that moment on its own.
-    let mut alone = Performer::new(&model, &timeline, PerformerSettings::default()).unwrap();
-    let floor_y_m = alone.settings().ground.map_or(0.0, |g| g.floor_y_m);
-    alone.seek(0.0);
-    for k in 0..total {
-        let time_s = k as f64 / fps;
-        alone.step_to(time_s);
-        if k != 0 && k != 7 && k != total - 1 {
-            continue;
-        }
-        let camera = Camera::preset(film.camera, &model.skeleton, size, time_s as f32);
-        let body = alone.body();
-        let scene = Scene {
-            positions: body.positions(),
-            rotations: body.world_rotations(),
-            floor_y_m,
-        };
-        let expected = target.render(&scene, &camera).unwrap().to_vec();
+    let checked = [0, 7, total - 1];
+    for (&k, expected) in checked.iter().zip(filming.drawn(&checked)) {
         assert!(
             frame(k) == expected,
-            "frame {k} is not the dance at {time_s} s"
+            "frame {k} is not the dance at {} s",
+            k as f64 / fps
         );
     }
     assert!(frame(0) != frame(total - 1), "the dancer moved");
@@ -486,62 +560,26 @@ fn a_filmed_dance_has_every_frame_in_order() {
 
 /// Filming a dance to an MP4 (frames converted to YUV 4:2:0 for the encoder, the song as AAC)
 /// gives an H.264 + AAC file of every frame, declaring the colours it holds (BT.601, limited
-/// range); decoded again, a frame's planes are BT.601 of what the renderer drew, to within the
-/// encoder's loss.
+/// range); decoded again, a frame's planes are those the renderer's picture converts to (see
+/// `yuv420`, tested against the standard), to within the encoder's loss.
 #[test]
 fn a_filmed_mp4_holds_the_frames_drawn() {
-    use pirouette::choreo::perform::{Performer, PerformerSettings};
-    use pirouette::choreo::schedule::plan;
-    use pirouette::export::video::{self, FilmSettings, VideoWriter};
-    use pirouette::render::CameraPreset;
+    use pirouette::export::video::{self, VideoWriter};
     use std::process::Command;
 
     assert!(
         video::ffmpeg_available(),
         "needs ffmpeg (apt-get install ffmpeg)"
     );
-    let song = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("songs/groove_44.mid");
-    let score = pirouette::midi::load_score(&song).unwrap();
-    let model = builtin::load("human").unwrap();
-    let (timeline, _) = plan(&score, &model, Some(&song), None).unwrap();
-    let size = UVec2::new(320, 180);
     let (fps, duration_s) = (10.0, 2.0);
-    let film = FilmSettings {
-        fps,
-        camera: CameraPreset::Front,
-    };
+    let size = UVec2::new(320, 180);
+    let mut filming = Filming::new(size, fps, 4);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("dance.mp4");
-    let mut target = Offscreen::new(&model.skeleton, size, 4, false)
-        .unwrap_or_else(|e| panic!("needs a GPU adapter (CI installs lavapipe): {e}"));
-    let mut performer = Performer::new(&model, &timeline, PerformerSettings::default()).unwrap();
-    let mut writer = VideoWriter::create(&out, size, fps, |wav| {
-        // Three seconds of a 440 Hz tone: `-shortest` ends the file with the pictures.
-        let spec = hound::WavSpec {
-            channels: 2,
-            sample_rate: 44_100,
-            bits_per_sample: 16,
-            sample_format: hound::SampleFormat::Int,
-        };
-        let mut w = hound::WavWriter::create(wav, spec).map_err(std::io::Error::other)?;
-        for i in 0..3 * 44_100 {
-            let phase = std::f64::consts::TAU * 440.0 * f64::from(i) / 44_100.0;
-            let s = (8000.0 * phase.sin()) as i16;
-            w.write_sample(s).map_err(std::io::Error::other)?;
-            w.write_sample(s).map_err(std::io::Error::other)?;
-        }
-        w.finalize().map_err(std::io::Error::other)
-    })
-    .unwrap();
-    video::render_dance(
-        &mut performer,
-        duration_s,
-        film,
-        &mut target,
-        &mut writer,
-        |_, _| {},
-    )
-    .unwrap();
+    // Three seconds of sound: `-shortest` ends the file with the pictures.
+    let mut writer =
+        VideoWriter::create(&out, size, fps, |wav| write_tone(wav, 3.0, 440.0)).unwrap();
+    filming.film(duration_s, &mut writer);
     assert_eq!(writer.finish().unwrap(), out);
     let total = video::frame_count(duration_s, fps);
 
@@ -575,62 +613,28 @@ fn a_filmed_mp4_holds_the_frames_drawn() {
         "{}",
         String::from_utf8_lossy(&decoded.stderr)
     );
-    let yuv = decoded.stdout;
-    let mut alone = Performer::new(&model, &timeline, PerformerSettings::default()).unwrap();
-    let floor_y_m = alone.settings().ground.map_or(0.0, |g| g.floor_y_m);
-    alone.seek(0.0);
-    alone.step_to(k as f64 / fps);
-    let camera = Camera::preset(film.camera, &model.skeleton, size, (k as f64 / fps) as f32);
-    let body = alone.body();
-    let scene = Scene {
-        positions: body.positions(),
-        rotations: body.world_rotations(),
-        floor_y_m,
-    };
-    let rgba = target.render(&scene, &camera).unwrap().to_vec();
+    let rgba = filming.drawn(&[k]).remove(0);
+    let mut expected = vec![0; rgba.len() * 3 / 8];
+    video::yuv420(&rgba, size, &mut expected);
+    assert_eq!(decoded.stdout.len(), expected.len());
     let (w, h) = (size.x as usize, size.y as usize);
-    assert_eq!(yuv.len(), w * h * 3 / 2);
-    // BT.601 as the standard writes it, limited range (219 and 224 levels).
-    let rgb = |x: usize, y: usize| {
-        let i = 4 * (y * w + x);
-        [0, 1, 2].map(|c| f64::from(rgba[i + c]) / 255.0)
-    };
-    let e_y = |[r, g, b]: [f64; 3]| 0.299 * r + 0.587 * g + 0.114 * b;
-    let mut luma = (0.0, 0.0);
-    for y in 0..h {
-        for x in 0..w {
-            let d = f64::from(yuv[y * w + x]) - (16.0 + 219.0 * e_y(rgb(x, y)));
-            luma = (luma.0 + d, luma.1 + d.abs());
+    let planes = [
+        ("Y", 0..w * h),
+        ("Cb", w * h..w * h * 5 / 4),
+        ("Cr", w * h * 5 / 4..w * h * 3 / 2),
+    ];
+    // Mean signed (colours moved one way) and absolute (the encoder's loss) differences, levels.
+    for (what, range) in planes {
+        let n = range.len() as f64;
+        let (mut signed, mut absolute) = (0.0, 0.0);
+        for i in range {
+            let d = f64::from(decoded.stdout[i]) - f64::from(expected[i]);
+            signed += d;
+            absolute += d.abs();
         }
-    }
-    let mut chroma = [(0.0, 0.0); 2];
-    let (cw, ch) = (w / 2, h / 2);
-    for cy in 0..ch {
-        for cx in 0..cw {
-            let mut mean = [0.0; 3];
-            for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                let p = rgb(2 * cx + dx, 2 * cy + dy);
-                (0..3).for_each(|c| mean[c] += p[c] / 4.0);
-            }
-            let want = [
-                128.0 + 224.0 * (mean[2] - e_y(mean)) / 1.772,
-                128.0 + 224.0 * (mean[0] - e_y(mean)) / 1.402,
-            ];
-            for plane in 0..2 {
-                let got = f64::from(yuv[w * h + plane * cw * ch + cy * cw + cx]);
-                let d = got - want[plane];
-                chroma[plane] = (chroma[plane].0 + d, chroma[plane].1 + d.abs());
-            }
-        }
-    }
-    let n = (w * h) as f64;
-    let luma = (luma.0 / n, luma.1 / n);
-    let chroma = chroma.map(|(s, a)| (4.0 * s / n, 4.0 * a / n));
-    // Mean signed (a wrong matrix or range shifts levels one way) and absolute (the encoder's
-    // loss) differences, levels.
-    for (what, (signed, absolute)) in [("Y", luma), ("Cb", chroma[0]), ("Cr", chroma[1])] {
+        let (signed, absolute) = (signed / n, absolute / n);
         assert!(
-            signed.abs() < 1.0 && absolute < 1.5,
+            signed.abs() < 0.5 && absolute < 1.5,
             "decoded frame {k}: {what} {signed:+.2} on average, {absolute:.2} absolute"
         );
     }
@@ -667,18 +671,9 @@ fn mp4_encoder_settings_change_the_file() {
     let size_of = |name: &str, preset, crf| {
         let out = dir.path().join(name);
         let h264 = H264Settings { preset, crf };
-        let mut writer = VideoWriter::create_with(&out, size, 30.0, h264, |wav| {
-            let spec = hound::WavSpec {
-                channels: 1,
-                sample_rate: 8000,
-                bits_per_sample: 16,
-                sample_format: hound::SampleFormat::Int,
-            };
-            let mut w = hound::WavWriter::create(wav, spec).map_err(std::io::Error::other)?;
-            (0..8000).try_for_each(|_| w.write_sample(0i16).map_err(std::io::Error::other))?;
-            w.finalize().map_err(std::io::Error::other)
-        })
-        .unwrap();
+        let mut writer =
+            VideoWriter::create_with(&out, size, 30.0, h264, |wav| write_tone(wav, 1.0, 440.0))
+                .unwrap();
         for frame in &frames {
             writer.push(frame).unwrap();
         }

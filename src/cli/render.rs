@@ -40,35 +40,11 @@ pub enum CameraArg {
     Side,
 }
 
-/// x264 presets on the command line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-#[allow(missing_docs)]
-pub enum PresetArg {
-    Ultrafast,
-    Superfast,
-    Veryfast,
-    Faster,
-    Fast,
-    Medium,
-    Slow,
-    Slower,
-    Veryslow,
-}
-
-impl From<PresetArg> for X264Preset {
-    fn from(p: PresetArg) -> Self {
-        match p {
-            PresetArg::Ultrafast => Self::Ultrafast,
-            PresetArg::Superfast => Self::Superfast,
-            PresetArg::Veryfast => Self::Veryfast,
-            PresetArg::Faster => Self::Faster,
-            PresetArg::Fast => Self::Fast,
-            PresetArg::Medium => Self::Medium,
-            PresetArg::Slow => Self::Slow,
-            PresetArg::Slower => Self::Slower,
-            PresetArg::Veryslow => Self::Veryslow,
-        }
-    }
+/// x264's presets by name, as `--preset` takes them.
+fn preset_parser() -> impl clap::builder::TypedValueParser<Value = X264Preset> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(X264Preset::ALL.map(X264Preset::name))
+        .map(|name| X264Preset::from_name(&name).expect("one of the names listed"))
 }
 
 /// Arguments of `pirouette render`.
@@ -91,11 +67,15 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=4))]
     pub msaa: u32,
     /// MP4: x264's speed preset (slower ones make smaller files of the same quality).
-    #[arg(long, value_enum, default_value_t = PresetArg::Superfast)]
-    pub preset: PresetArg,
+    #[arg(long, default_value = H264Settings::DEFAULT.preset.name(), value_parser = preset_parser())]
+    pub preset: X264Preset,
     /// MP4: constant rate factor, 0 (lossless) to 51; lower is better and larger, about 6 more
     /// halves the file.
-    #[arg(long, default_value_t = 24, value_parser = clap::value_parser!(u8).range(0..=51))]
+    #[arg(
+        long,
+        default_value_t = H264Settings::DEFAULT.crf,
+        value_parser = clap::value_parser!(u8).range(0..=51)
+    )]
     pub crf: u8,
     /// Draw the joints as balls over the body.
     #[arg(long)]
@@ -192,7 +172,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         .with_context(|| args.output.display().to_string())?;
     let mut synth_name = String::new();
     let h264 = H264Settings {
-        preset: args.preset.into(),
+        preset: args.preset,
         crf: args.crf,
     };
     let mut writer = VideoWriter::create_with(&args.output, size, args.fps, h264, |wav| {

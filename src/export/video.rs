@@ -167,8 +167,26 @@ pub enum X264Preset {
 }
 
 impl X264Preset {
+    /// Every preset, fastest first.
+    pub const ALL: [Self; 9] = [
+        Self::Ultrafast,
+        Self::Superfast,
+        Self::Veryfast,
+        Self::Faster,
+        Self::Fast,
+        Self::Medium,
+        Self::Slow,
+        Self::Slower,
+        Self::Veryslow,
+    ];
+
+    /// The preset x264 calls `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|p| p.name() == name)
+    }
+
     /// The name x264 knows it by.
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             Self::Ultrafast => "ultrafast",
             Self::Superfast => "superfast",
@@ -193,16 +211,21 @@ pub struct H264Settings {
     pub crf: u8,
 }
 
-impl Default for H264Settings {
+impl H264Settings {
     /// `superfast` at CRF 24. Measured on 20 s of the human at 640×360 against `veryfast` at CRF
     /// 20 (x264's usual quick choice): the same quality (SSIM 0.9930 against 0.9928, PSNR 48.6
     /// against 48.5 dB, to the frames drawn), a file a third larger, 45 % less encoding CPU,
     /// which on a 2-core machine is a fifth of the whole render.
+    pub const DEFAULT: Self = Self {
+        preset: X264Preset::Superfast,
+        crf: 24,
+    };
+}
+
+impl Default for H264Settings {
+    /// [`H264Settings::DEFAULT`].
     fn default() -> Self {
-        Self {
-            preset: X264Preset::Superfast,
-            crf: 24,
-        }
+        Self::DEFAULT
     }
 }
 
