@@ -79,7 +79,9 @@ fn killed_saves_leave_the_old_or_the_new_pool() {
     let new = std::fs::read(&target).unwrap();
     assert_ne!(old, new);
     durations.sort();
-    let run = durations[durations.len() / 2];
+    // The usual run's length, shortened whenever a run finishes before its kill (the machine
+    // was busier while it was measured: other test binaries run alongside).
+    let mut run = durations[durations.len() / 2];
 
     let skeleton = builtin::load("human").unwrap().skeleton;
     let mut random = noise(0x5eed);
@@ -106,6 +108,7 @@ fn killed_saves_leave_the_old_or_the_new_pool() {
         if status.success() {
             assert_eq!(now, new, "a finished save leaves the new version");
             finished += 1;
+            run = run.mul_f64(0.9);
             continue;
         }
         kills += 1;
