@@ -1,7 +1,7 @@
 //! Video benchmark: `songs/calm_and_loud.mid` (59 s) danced by the human and filmed at 640×360,
-//! 30 fps, orbit camera — planning, the song synthesized to WAV, the dance performed at 1 kHz,
-//! every frame rendered offscreen (MSAA) and read back, and H.264 + AAC encoding by ffmpeg, to a
-//! finished MP4. What `pirouette render songs/calm_and_loud.mid --size 640x360 -o OUT.mp4` does.
+//! 30 fps, orbit camera — planning, the song synthesized to WAV (beside the first frames), the
+//! dance performed at 1 kHz, every frame rendered offscreen (MSAA) and read back, and H.264 + AAC
+//! encoding by ffmpeg, to a finished MP4. What `pirouette render songs/calm_and_loud.mid --size 640x360 -o OUT.mp4` does.
 //!
 //! Run with `cargo bench --bench render` (needs a GPU adapter — lavapipe will do — and ffmpeg).
 //! Prints the time of each stage and the speed as a multiple of real time; the goal is ≥ 4× on
@@ -84,11 +84,11 @@ fn film(song: &Path, output: &Path, size: UVec2, fps: f64, samples: u32) {
     let gpu_init = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let mut writer = VideoWriter::create(output, size, fps, |wav| {
-        let bytes = std::fs::read(song)?;
-        let sequence = Sequence::from_midi(&bytes, &score);
-        let (synth, _) = Synth::best(None, 44_100);
-        render_wav(Arc::new(sequence), synth, 44_100, 2.0, wav).map(|_| ())
+    // The song is synthesized on the writer's thread while the first frames are drawn.
+    let sequence = Arc::new(Sequence::from_midi(&std::fs::read(song).unwrap(), &score));
+    let (synth, _) = Synth::best(None, 44_100);
+    let mut writer = VideoWriter::create(output, size, fps, move |wav| {
+        render_wav(sequence, synth, 44_100, 2.0, wav).map(|_| ())
     })
     .unwrap();
     let audio = t.elapsed().as_secs_f64();
@@ -127,7 +127,7 @@ fn film(song: &Path, output: &Path, size: UVec2, fps: f64, samples: u32) {
         target.adapter()
     );
     println!(
-        "  plan {planned:.2} s, GPU start {gpu_init:.2} s, audio {audio:.2} s, frames {frames_s:.2} s \
+        "  plan {planned:.2} s, GPU start {gpu_init:.2} s, song prepared {audio:.2} s (synthesized beside the frames), frames {frames_s:.2} s \
          (perform {:.2} ms, render+read {:.2} ms, to ffmpeg {:.2} ms a frame), encoder tail {tail:.2} s",
         per_frame(times.perform_s),
         per_frame(times.render_s),

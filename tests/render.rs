@@ -685,3 +685,82 @@ fn mp4_encoder_settings_change_the_file() {
     let slow = size_of("slow.mp4", X264Preset::Slow, 12);
     assert!(slow < fine, "slow: {slow} bytes, superfast: {fine}");
 }
+
+/// The song is synthesized beside the first frames: frames pushed while it is still being
+/// written wait for the encoder, and the MP4 holds every one, in order, with the song. A song
+/// that cannot be written fails the video, naming the file, and leaves nothing behind.
+#[test]
+fn frames_wait_for_a_slow_song_and_a_failed_song_fails_the_video() {
+    use pirouette::export::video::{self, VideoWriter};
+    use std::process::Command;
+
+    assert!(
+        video::ffmpeg_available(),
+        "needs ffmpeg (apt-get install ffmpeg)"
+    );
+    let size = UVec2::new(64, 32);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("slow.mp4");
+    let mut writer = VideoWriter::create(&out, size, 10.0, |wav| {
+        std::thread::sleep(std::time::Duration::from_millis(400));
+        write_tone(wav, 3.0, 220.0)
+    })
+    .unwrap();
+    // Frame k is a flat grey of level 40 + 6k.
+    let grey = |k: u32| vec![(40 + 6 * k) as u8; (size.x * size.y * 4) as usize];
+    for k in 0..20 {
+        writer.push(&grey(k)).unwrap();
+    }
+    assert_eq!(writer.finish().unwrap(), out);
+    let probe = Command::new("ffprobe")
+        .args([
+            "-v",
+            "error",
+            "-of",
+            "csv=p=0",
+            "-show_entries",
+            "stream=codec_name,nb_frames",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let streams = String::from_utf8_lossy(&probe.stdout).to_string();
+    assert!(streams.contains("h264,20"), "video stream: {streams}");
+    assert!(
+        streams.lines().any(|l| l.starts_with("aac")),
+        "audio stream: {streams}"
+    );
+    let decoded = Command::new(video::ffmpeg_command())
+        .args(["-v", "error", "-i"])
+        .arg(&out)
+        .args(["-f", "rawvideo", "-pix_fmt", "gray", "-"])
+        .output()
+        .unwrap();
+    let frame_bytes = (size.x * size.y) as usize;
+    assert_eq!(decoded.stdout.len(), 20 * frame_bytes);
+    for (k, frame) in decoded.stdout.chunks_exact(frame_bytes).enumerate() {
+        let mean = frame.iter().map(|&v| f64::from(v)).sum::<f64>() / frame_bytes as f64;
+        let want = 40.0 + 6.0 * k as f64;
+        assert!(
+            (mean - want).abs() < 2.0,
+            "frame {k}: grey {mean:.1}, not {want}"
+        );
+    }
+
+    let failed = dir.path().join("failed.mp4");
+    let mut writer = VideoWriter::create(&failed, size, 10.0, |_| {
+        Err(std::io::Error::other("no synth today"))
+    })
+    .unwrap();
+    writer.push(&grey(0)).unwrap();
+    let message = writer.finish().unwrap_err().to_string();
+    assert!(
+        message.contains("failed.partial.wav") && message.contains("no synth today"),
+        "{message}"
+    );
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(left, ["slow.mp4"], "files left behind");
+}

@@ -109,18 +109,21 @@ fn parse_size(text: &str, format: VideoFormat) -> anyhow::Result<UVec2> {
     Ok(size)
 }
 
-/// Writes the song synthesized by the playback synth to `wav`; says which synth.
-fn write_song(
+/// What writes `song` synthesized by the playback synth to a WAV (on the video writer's
+/// thread), and which synth it is.
+fn song_writer(
     song: &Path,
     score: &midi::Score,
     soundfont: Option<&Path>,
-    wav: &Path,
-) -> std::io::Result<String> {
-    let bytes = std::fs::read(song)?;
-    let sequence = Sequence::from_midi(&bytes, score);
+) -> anyhow::Result<(
+    impl FnOnce(&Path) -> std::io::Result<()> + Send + 'static,
+    String,
+)> {
+    let bytes = std::fs::read(song).with_context(|| song.display().to_string())?;
+    let sequence = Arc::new(Sequence::from_midi(&bytes, score));
     let (synth, which) = Synth::best(soundfont, WAV_RATE_HZ);
-    render_wav(Arc::new(sequence), synth, WAV_RATE_HZ, 2.0, wav)?;
-    Ok(which)
+    let write = move |wav: &Path| render_wav(sequence, synth, WAV_RATE_HZ, 2.0, wav).map(|_| ());
+    Ok((write, which))
 }
 
 /// Runs `pirouette render`.
@@ -170,14 +173,19 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     };
     let mut target = Offscreen::with_mesh(&skeleton, body, size, args.msaa, args.joints)
         .with_context(|| args.output.display().to_string())?;
-    let mut synth_name = String::new();
     let h264 = H264Settings {
         preset: args.preset,
         crf: args.crf,
     };
-    let mut writer = VideoWriter::create_with(&args.output, size, args.fps, h264, |wav| {
-        synth_name = write_song(&args.source.song, &score, args.soundfont.as_deref(), wav)?;
-        Ok(())
+    // A GIF has no sound.
+    let (write_song, synth_name) = if format == VideoFormat::Gif {
+        (None, String::new())
+    } else {
+        let (write, which) = song_writer(&args.source.song, &score, args.soundfont.as_deref())?;
+        (Some(write), which)
+    };
+    let mut writer = VideoWriter::create_with(&args.output, size, args.fps, h264, move |wav| {
+        write_song.map_or(Ok(()), |write| write(wav))
     })?;
     let duration_s = score.end_time_s();
     let total = video::frame_count(duration_s, args.fps);

@@ -120,6 +120,12 @@ pub struct VideoWriter {
     log: Option<PathBuf>,
     size_px: UVec2,
     ffmpeg: Option<(Child, Option<ChildStdin>)>,
+    /// For an MP4, until the song is written: the encoder to start then, and the frames (as it
+    /// takes them) that wait for it.
+    encoder: Option<Command>,
+    held: Vec<Vec<u8>>,
+    /// The song being synthesized beside the first frames (MP4 and frame folders).
+    song: Option<std::thread::JoinHandle<std::io::Result<()>>>,
     /// For an MP4 (both sides even): each frame converted for the encoder, see [`yuv420`].
     yuv: Option<Vec<u8>>,
     frames: u64,
@@ -229,15 +235,21 @@ impl Default for H264Settings {
     }
 }
 
+/// Most bytes of frames an MP4 holds while its song is still being synthesized; beyond them the
+/// next frame waits for the song.
+const HELD_FRAMES_BYTES: usize = 64 << 20;
+
 impl VideoWriter {
     /// Starts a video of `size_px` at `fps` at `output` (format from its name), an MP4 encoded
-    /// with [`H264Settings::default`]. Where the format has sound, `write_audio` is called first
-    /// with the WAV path to fill.
+    /// with [`H264Settings::default`]. Where the format has sound, `write_audio` fills the WAV
+    /// path it is given, on a thread of its own while the first frames are rendered (an MP4's
+    /// encoder starts once the song is written; the frames before wait in memory, up to
+    /// [`HELD_FRAMES_BYTES`]).
     pub fn create(
         output: &Path,
         size_px: UVec2,
         fps: f64,
-        write_audio: impl FnOnce(&Path) -> std::io::Result<()>,
+        write_audio: impl FnOnce(&Path) -> std::io::Result<()> + Send + 'static,
     ) -> Result<Self, VideoError> {
         Self::create_with(output, size_px, fps, H264Settings::default(), write_audio)
     }
@@ -248,7 +260,7 @@ impl VideoWriter {
         size_px: UVec2,
         fps: f64,
         h264: H264Settings,
-        write_audio: impl FnOnce(&Path) -> std::io::Result<()>,
+        write_audio: impl FnOnce(&Path) -> std::io::Result<()> + Send + 'static,
     ) -> Result<Self, VideoError> {
         let format = VideoFormat::of(output).ok_or_else(|| VideoError::UnknownFormat {
             path: output.to_owned(),
@@ -265,6 +277,9 @@ impl VideoWriter {
             log: None,
             size_px,
             ffmpeg: None,
+            encoder: None,
+            held: Vec::new(),
+            song: None,
             yuv: None,
             frames: 0,
             done: false,
@@ -295,7 +310,7 @@ impl VideoWriter {
                 std::fs::create_dir_all(&writer.partial)
                     .map_err(io(&writer.partial, "cannot create folder"))?;
                 let wav = writer.partial.join("song.wav");
-                write_audio(&wav).map_err(io(&wav, "cannot write the song"))?;
+                writer.song = Some(spawn_song(write_audio, wav)?);
             }
             VideoFormat::Mp4 | VideoFormat::Gif => {
                 let ext = if format == VideoFormat::Mp4 {
@@ -324,7 +339,7 @@ impl VideoWriter {
                 command.args(["-r", &format!("{fps}"), "-i", "-"]);
                 if format == VideoFormat::Mp4 {
                     let wav = sibling(output, ".partial.wav");
-                    write_audio(&wav).map_err(io(&wav, "cannot write the song"))?;
+                    writer.song = Some(spawn_song(write_audio, wav.clone())?);
                     command.arg("-i").arg(&wav);
                     command.args(["-c:v", "libx264", "-preset", h264.preset.name()]);
                     command.args(["-crf", &h264.crf.min(51).to_string()]);
@@ -347,25 +362,87 @@ impl VideoWriter {
                     .stdin(Stdio::piped())
                     .stdout(Stdio::null())
                     .stderr(log_file);
-                let mut child = command.spawn().map_err(|e| {
-                    if e.kind() == std::io::ErrorKind::NotFound {
-                        VideoError::FfmpegMissing {
-                            path: output.to_owned(),
-                            ffmpeg: ffmpeg.clone(),
-                        }
-                    } else {
-                        VideoError::Io {
-                            path: PathBuf::from(&ffmpeg),
-                            what: "cannot start ffmpeg",
-                            source: e,
-                        }
-                    }
-                })?;
-                let stdin = child.stdin.take();
-                writer.ffmpeg = Some((child, stdin));
+                if format == VideoFormat::Mp4 {
+                    // Started once the song is written (`song_written`).
+                    writer.encoder = Some(command);
+                } else {
+                    writer.start_encoder(command)?;
+                }
             }
         }
         Ok(writer)
+    }
+
+    /// Starts ffmpeg as `command` says.
+    fn start_encoder(&mut self, mut command: Command) -> Result<(), VideoError> {
+        let mut child = command.spawn().map_err(|e| {
+            let ffmpeg = command.get_program().to_string_lossy().into_owned();
+            if e.kind() == std::io::ErrorKind::NotFound {
+                VideoError::FfmpegMissing {
+                    path: self.output.clone(),
+                    ffmpeg,
+                }
+            } else {
+                VideoError::Io {
+                    path: PathBuf::from(ffmpeg),
+                    what: "cannot start ffmpeg",
+                    source: e,
+                }
+            }
+        })?;
+        let stdin = child.stdin.take();
+        self.ffmpeg = Some((child, stdin));
+        Ok(())
+    }
+
+    /// Whether the song is written (or there is none), waiting for it if `wait`; once it is,
+    /// an MP4's encoder starts and gets the frames held for it.
+    fn song_written(&mut self, wait: bool) -> Result<bool, VideoError> {
+        if let Some(song) = &self.song {
+            if !wait && !song.is_finished() {
+                return Ok(false);
+            }
+            let song = self.song.take().expect("checked above");
+            let wav = match self.format {
+                VideoFormat::Frames => self.partial.join("song.wav"),
+                _ => self.wav.clone().unwrap_or_default(),
+            };
+            song.join()
+                .unwrap_or_else(|_| Err(std::io::Error::other("the synthesizer stopped")))
+                .map_err(|source| VideoError::Io {
+                    path: wav,
+                    what: "cannot write the song",
+                    source,
+                })?;
+        }
+        if let Some(command) = self.encoder.take() {
+            self.start_encoder(command)?;
+            for frame in std::mem::take(&mut self.held) {
+                self.send(&frame)?;
+            }
+        }
+        Ok(true)
+    }
+
+    /// Sends one frame, as the encoder takes it, to ffmpeg.
+    fn send(&mut self, frame: &[u8]) -> Result<(), VideoError> {
+        let stdin = self
+            .ffmpeg
+            .as_mut()
+            .and_then(|(_, s)| s.as_mut())
+            .expect("ffmpeg runs until finish");
+        if let Err(e) = stdin.write_all(frame) {
+            return Err(if e.kind() == std::io::ErrorKind::BrokenPipe {
+                self.ffmpeg_failure()
+            } else {
+                VideoError::Io {
+                    path: self.partial.clone(),
+                    what: "cannot send a frame to ffmpeg",
+                    source: e,
+                }
+            });
+        }
+        Ok(())
     }
 
     /// The format being written.
@@ -394,29 +471,25 @@ impl VideoWriter {
                 .map_err(|source| VideoError::Png { path, source })?;
             }
             VideoFormat::Mp4 | VideoFormat::Gif => {
-                let stdin = self
-                    .ffmpeg
-                    .as_mut()
-                    .and_then(|(_, s)| s.as_mut())
-                    .expect("ffmpeg runs until finish");
-                let frame = match &mut self.yuv {
+                let mut yuv = self.yuv.take();
+                let frame = match &mut yuv {
                     Some(yuv) => {
                         yuv420(rgba, self.size_px, yuv);
                         &yuv[..]
                     }
                     None => rgba,
                 };
-                if let Err(e) = stdin.write_all(frame) {
-                    return Err(if e.kind() == std::io::ErrorKind::BrokenPipe {
-                        self.ffmpeg_failure()
-                    } else {
-                        VideoError::Io {
-                            path: self.partial.clone(),
-                            what: "cannot send a frame to ffmpeg",
-                            source: e,
-                        }
-                    });
-                }
+                let held_bytes: usize = self.held.iter().map(Vec::len).sum();
+                let sent = if self.encoder.is_none()
+                    || self.song_written(held_bytes + frame.len() > HELD_FRAMES_BYTES)?
+                {
+                    self.send(frame).map(|()| true)
+                } else {
+                    self.held.push(frame.to_vec());
+                    Ok(false)
+                };
+                self.yuv = yuv;
+                sent?;
             }
         }
         self.frames += 1;
@@ -455,6 +528,7 @@ impl VideoWriter {
 
     /// Completes the video and moves it to its final name.
     pub fn finish(mut self) -> Result<PathBuf, VideoError> {
+        self.song_written(true)?;
         if let Some((mut child, stdin)) = self.ffmpeg.take() {
             drop(stdin);
             let status = child.wait().map_err(|source| VideoError::Io {
@@ -494,6 +568,10 @@ impl VideoWriter {
 
 impl Drop for VideoWriter {
     fn drop(&mut self) {
+        // Let the song's thread finish before its files are removed.
+        if let Some(song) = self.song.take() {
+            let _ = song.join();
+        }
         if let Some((mut child, stdin)) = self.ffmpeg.take() {
             drop(stdin);
             let _ = child.kill();
@@ -508,6 +586,22 @@ impl Drop for VideoWriter {
         }
         self.cleanup();
     }
+}
+
+/// Runs `write_audio` on `wav` on a thread of its own.
+fn spawn_song(
+    write_audio: impl FnOnce(&Path) -> std::io::Result<()> + Send + 'static,
+    wav: PathBuf,
+) -> Result<std::thread::JoinHandle<std::io::Result<()>>, VideoError> {
+    let path = wav.clone();
+    std::thread::Builder::new()
+        .name("pirouette-song".to_owned())
+        .spawn(move || write_audio(&wav))
+        .map_err(|source| VideoError::Io {
+            path,
+            what: "cannot start the song's synthesis",
+            source,
+        })
 }
 
 /// Converts `rgba` (`size_px`, both sides even, rows top to bottom) into `yuv`, a raw `yuv420p`
