@@ -407,6 +407,14 @@ fn pipelined_frames_match_frames_rendered_one_at_a_time() {
     }
 }
 
+/// Fails the test with what to install unless ffmpeg can be run.
+fn needs_ffmpeg() {
+    assert!(
+        pirouette::export::video::ffmpeg_available(),
+        "needs ffmpeg (apt-get install ffmpeg)"
+    );
+}
+
 /// Writes `seconds` of a mono tone of `frequency_hz` to `wav` (a song for the MP4 tests).
 fn write_tone(wav: &std::path::Path, seconds: f64, frequency_hz: f64) -> std::io::Result<()> {
     let rate_hz = 44_100;
@@ -567,10 +575,7 @@ fn a_filmed_mp4_holds_the_frames_drawn() {
     use pirouette::export::video::{self, VideoWriter};
     use std::process::Command;
 
-    assert!(
-        video::ffmpeg_available(),
-        "needs ffmpeg (apt-get install ffmpeg)"
-    );
+    needs_ffmpeg();
     let (fps, duration_s) = (10.0, 2.0);
     let size = UVec2::new(320, 180);
     let mut filming = Filming::new(size, fps, 4);
@@ -644,12 +649,9 @@ fn a_filmed_mp4_holds_the_frames_drawn() {
 /// a larger file, and a slower preset at the same CRF a smaller one.
 #[test]
 fn mp4_encoder_settings_change_the_file() {
-    use pirouette::export::video::{self, H264Settings, VideoWriter, X264Preset};
+    use pirouette::export::video::{H264Settings, VideoWriter, X264Preset};
 
-    assert!(
-        video::ffmpeg_available(),
-        "needs ffmpeg (apt-get install ffmpeg)"
-    );
+    needs_ffmpeg();
     let size = UVec2::new(96, 64);
     let dir = tempfile::tempdir().unwrap();
     // Thirty frames of a moving pattern with some noise.
@@ -694,10 +696,7 @@ fn frames_wait_for_a_slow_song_and_a_failed_song_fails_the_video() {
     use pirouette::export::video::{self, VideoWriter};
     use std::process::Command;
 
-    assert!(
-        video::ffmpeg_available(),
-        "needs ffmpeg (apt-get install ffmpeg)"
-    );
+    needs_ffmpeg();
     let size = UVec2::new(64, 32);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("slow.mp4");
