@@ -751,8 +751,14 @@ fn frames_wait_for_a_slow_song_and_a_failed_song_fails_the_video() {
         Err(std::io::Error::other("no synth today"))
     })
     .unwrap();
-    writer.push(&grey(0)).unwrap();
-    let message = writer.finish().unwrap_err().to_string();
+    // The song fails at once: the next frame or the finish says so.
+    let message = match writer.push(&grey(0)) {
+        Err(e) => {
+            drop(writer);
+            e.to_string()
+        }
+        Ok(()) => writer.finish().unwrap_err().to_string(),
+    };
     assert!(
         message.contains("failed.partial.wav") && message.contains("no synth today"),
         "{message}"
