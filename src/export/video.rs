@@ -244,7 +244,7 @@ impl VideoWriter {
     /// with [`H264Settings::default`]. Where the format has sound, `write_audio` fills the WAV
     /// path it is given, on a thread of its own while the first frames are rendered (an MP4's
     /// encoder starts once the song is written; the frames before wait in memory, up to
-    /// [`HELD_FRAMES_BYTES`]).
+    /// 64 MiB).
     pub fn create(
         output: &Path,
         size_px: UVec2,
