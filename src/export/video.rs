@@ -124,8 +124,8 @@ pub struct VideoWriter {
     /// takes them) that wait for it.
     encoder: Option<Command>,
     held: Vec<Vec<u8>>,
-    /// The song being synthesized beside the first frames (MP4 and frame folders).
-    song: Option<std::thread::JoinHandle<std::io::Result<()>>>,
+    /// The song being synthesized beside the first frames (MP4 and frame folders), and its WAV.
+    song: Option<(std::thread::JoinHandle<std::io::Result<()>>, PathBuf)>,
     /// For an MP4 (both sides even): each frame converted for the encoder, see [`yuv420`].
     yuv: Option<Vec<u8>>,
     frames: u64,
@@ -320,8 +320,7 @@ impl VideoWriter {
                 };
                 writer.partial = sibling(output, &format!(".partial.{ext}"));
                 let log = sibling(output, ".partial.log");
-                let ffmpeg = ffmpeg_command();
-                let mut command = Command::new(&ffmpeg);
+                let mut command = Command::new(ffmpeg_command());
                 command.args(["-y", "-hide_banner", "-loglevel", "error", "-nostats"]);
                 // H.264 takes YUV 4:2:0, which the frames are converted to here, faster than
                 // ffmpeg's own conversion (see `yuv420`); a GIF's palette is made from RGBA.
@@ -398,15 +397,11 @@ impl VideoWriter {
     /// Whether the song is written (or there is none), waiting for it if `wait`; once it is,
     /// an MP4's encoder starts and gets the frames held for it.
     fn song_written(&mut self, wait: bool) -> Result<bool, VideoError> {
-        if let Some(song) = &self.song {
+        if let Some((song, _)) = &self.song {
             if !wait && !song.is_finished() {
                 return Ok(false);
             }
-            let song = self.song.take().expect("checked above");
-            let wav = match self.format {
-                VideoFormat::Frames => self.partial.join("song.wav"),
-                _ => self.wav.clone().unwrap_or_default(),
-            };
+            let (song, wav) = self.song.take().expect("checked above");
             song.join()
                 .unwrap_or_else(|_| Err(std::io::Error::other("the synthesizer stopped")))
                 .map_err(|source| VideoError::Io {
@@ -422,6 +417,20 @@ impl VideoWriter {
             }
         }
         Ok(true)
+    }
+
+    /// Sends `frame` (as the encoder takes it) to ffmpeg, or, while an MP4's song is still being
+    /// written and fewer than [`HELD_FRAMES_BYTES`] of frames wait, holds it for the encoder.
+    fn send_or_hold(&mut self, frame: &[u8]) -> Result<(), VideoError> {
+        if self.encoder.is_some() {
+            // Every frame is as long as this one.
+            let full = (self.held.len() + 1) * frame.len() > HELD_FRAMES_BYTES;
+            if !self.song_written(full)? {
+                self.held.push(frame.to_vec());
+                return Ok(());
+            }
+        }
+        self.send(frame)
     }
 
     /// Sends one frame, as the encoder takes it, to ffmpeg.
@@ -471,6 +480,7 @@ impl VideoWriter {
                 .map_err(|source| VideoError::Png { path, source })?;
             }
             VideoFormat::Mp4 | VideoFormat::Gif => {
+                // Taken out while the frame borrows it, and put back whatever happens.
                 let mut yuv = self.yuv.take();
                 let frame = match &mut yuv {
                     Some(yuv) => {
@@ -479,17 +489,9 @@ impl VideoWriter {
                     }
                     None => rgba,
                 };
-                let held_bytes: usize = self.held.iter().map(Vec::len).sum();
-                let sent = if self.encoder.is_none()
-                    || self.song_written(held_bytes + frame.len() > HELD_FRAMES_BYTES)?
-                {
-                    self.send(frame).map(|()| true)
-                } else {
-                    self.held.push(frame.to_vec());
-                    Ok(false)
-                };
+                let pushed = self.send_or_hold(frame);
                 self.yuv = yuv;
-                sent?;
+                pushed?;
             }
         }
         self.frames += 1;
@@ -569,7 +571,7 @@ impl VideoWriter {
 impl Drop for VideoWriter {
     fn drop(&mut self) {
         // Let the song's thread finish before its files are removed.
-        if let Some(song) = self.song.take() {
+        if let Some((song, _)) = self.song.take() {
             let _ = song.join();
         }
         if let Some((mut child, stdin)) = self.ffmpeg.take() {
@@ -588,20 +590,23 @@ impl Drop for VideoWriter {
     }
 }
 
-/// Runs `write_audio` on `wav` on a thread of its own.
+/// Runs `write_audio` on `wav` on a thread of its own; the thread and the WAV.
 fn spawn_song(
     write_audio: impl FnOnce(&Path) -> std::io::Result<()> + Send + 'static,
     wav: PathBuf,
-) -> Result<std::thread::JoinHandle<std::io::Result<()>>, VideoError> {
+) -> Result<(std::thread::JoinHandle<std::io::Result<()>>, PathBuf), VideoError> {
     let path = wav.clone();
-    std::thread::Builder::new()
+    match std::thread::Builder::new()
         .name("pirouette-song".to_owned())
         .spawn(move || write_audio(&wav))
-        .map_err(|source| VideoError::Io {
+    {
+        Ok(thread) => Ok((thread, path)),
+        Err(source) => Err(VideoError::Io {
             path,
             what: "cannot start the song's synthesis",
             source,
-        })
+        }),
+    }
 }
 
 /// Converts `rgba` (`size_px`, both sides even, rows top to bottom) into `yuv`, a raw `yuv420p`
