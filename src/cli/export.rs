@@ -245,15 +245,26 @@ pub(super) fn performer_for(
 /// Sample rate of WAV exports, Hz.
 pub(super) const WAV_RATE_HZ: u32 = 44_100;
 
+/// The song at `song` (whose `score` is loaded) as the playback synth plays it, the synth for a
+/// WAV (`soundfont`, else the usual places, else the built-in one) and which synth that is.
+pub(super) fn song_and_synth(
+    song: &Path,
+    score: &midi::Score,
+    soundfont: Option<&Path>,
+) -> anyhow::Result<(Arc<Sequence>, Synth, String)> {
+    let bytes = std::fs::read(song).with_context(|| format!("{}: cannot read", song.display()))?;
+    let sequence = Arc::new(Sequence::from_midi(&bytes, score));
+    let (synth, which) = Synth::best(soundfont, WAV_RATE_HZ);
+    Ok((sequence, synth, which))
+}
+
 fn export_wav(args: &ExportArgs, score: &midi::Score) -> anyhow::Result<()> {
-    let bytes = std::fs::read(&args.source.song)
-        .with_context(|| format!("{}: cannot read", args.source.song.display()))?;
-    let sequence = Sequence::from_midi(&bytes, score);
     if let Some(sf) = &args.soundfont {
         synth::load_soundfont(sf)?;
     }
-    let (synth, which) = Synth::best(args.soundfont.as_deref(), WAV_RATE_HZ);
-    let frames = render_wav(Arc::new(sequence), synth, WAV_RATE_HZ, 2.0, &args.output)
+    let (sequence, synth, which) =
+        song_and_synth(&args.source.song, score, args.soundfont.as_deref())?;
+    let frames = render_wav(sequence, synth, WAV_RATE_HZ, 2.0, &args.output)
         .with_context(|| format!("{}: cannot write", args.output.display()))?;
     println!(
         "wrote {}: {:.2} s at {} Hz, 16-bit stereo ({which})",

@@ -10,15 +10,13 @@
 //! and prints one line at the end.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use glam::{UVec2, Vec3};
 
 use pirouette::audio::player::render_wav;
-use pirouette::audio::sequence::Sequence;
-use pirouette::audio::synth::{self, Synth};
+use pirouette::audio::synth;
 use pirouette::choreo::perform::{Interp, PerformerSettings};
 use pirouette::export::video::{
     self, FilmSettings, H264Settings, VideoFormat, VideoWriter, X264Preset,
@@ -27,7 +25,7 @@ use pirouette::midi;
 use pirouette::physics::wind::Wind;
 use pirouette::render::{CameraPreset, Offscreen};
 
-use super::export::{DanceArgs, InterpArg, WAV_RATE_HZ, performer_for};
+use super::export::{DanceArgs, InterpArg, WAV_RATE_HZ, performer_for, song_and_synth};
 
 /// Camera presets on the command line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -109,23 +107,6 @@ fn parse_size(text: &str, format: VideoFormat) -> anyhow::Result<UVec2> {
     Ok(size)
 }
 
-/// What writes `song` synthesized by the playback synth to a WAV (on the video writer's
-/// thread), and which synth it is.
-fn song_writer(
-    song: &Path,
-    score: &midi::Score,
-    soundfont: Option<&Path>,
-) -> anyhow::Result<(
-    impl FnOnce(&Path) -> std::io::Result<()> + Send + 'static,
-    String,
-)> {
-    let bytes = std::fs::read(song).with_context(|| song.display().to_string())?;
-    let sequence = Arc::new(Sequence::from_midi(&bytes, score));
-    let (synth, which) = Synth::best(soundfont, WAV_RATE_HZ);
-    let write = move |wav: &Path| render_wav(sequence, synth, WAV_RATE_HZ, 2.0, wav).map(|_| ());
-    Ok((write, which))
-}
-
 /// Runs `pirouette render`.
 pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let Some(format) = VideoFormat::of(&args.output) else {
@@ -181,11 +162,13 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let (write_song, synth_name) = if format == VideoFormat::Gif {
         (None, String::new())
     } else {
-        let (write, which) = song_writer(&args.source.song, &score, args.soundfont.as_deref())?;
+        let (sequence, synth, which) =
+            song_and_synth(&args.source.song, &score, args.soundfont.as_deref())?;
+        let write = move |wav: &Path| render_wav(sequence, synth, WAV_RATE_HZ, 2.0, wav);
         (Some(write), which)
     };
     let mut writer = VideoWriter::create_with(&args.output, size, args.fps, h264, move |wav| {
-        write_song.map_or(Ok(()), |write| write(wav))
+        write_song.map_or(Ok(()), |write| write(wav).map(|_| ()))
     })?;
     let duration_s = score.end_time_s();
     let total = video::frame_count(duration_s, args.fps);
