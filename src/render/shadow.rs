@@ -22,6 +22,29 @@ pub struct Caster {
     pub r_b: f32,
 }
 
+impl Caster {
+    /// `1 / |b − a|²` (at most 10⁸, for a ball), as [`Caster::shadow_at`] takes it.
+    fn inverse_length_sq(&self) -> f32 {
+        1.0 / (self.b - self.a).length_squared().max(1e-8)
+    }
+
+    /// Darkening of the floor at `p` under the bone: the [`ball_shadow`] of its point nearest
+    /// `p` (along the bone), of the radius there. `inverse_len2` is
+    /// [`Caster::inverse_length_sq`].
+    fn shadow_at(&self, p: Vec3, inverse_len2: f32) -> f32 {
+        let ab = self.b - self.a;
+        let t = ((p - self.a).dot(ab) * inverse_len2).clamp(0.0, 1.0);
+        ball_shadow(p, self.a + ab * t, self.r_a + (self.r_b - self.r_a) * t)
+    }
+}
+
+/// The floor's light factor as a byte (255 lit) under a blob sum `occlusion`:
+/// `1 − 0.8·(1 − e^(−1.6·occlusion))`.
+fn light_byte(occlusion: f32) -> u8 {
+    let light = 1.0 - 0.8 * (1.0 - (-1.6 * occlusion).exp());
+    (light.clamp(0.0, 1.0) * 255.0).round() as u8
+}
+
 /// Blobs fainter than `e^(−REACH_SIGMAS²/2)` of their strength (3·10⁻⁴ at 4σ) are not
 /// computed: under a twentieth of an 8-bit step of light each.
 const REACH_SIGMAS: f32 = 4.0;
@@ -86,8 +109,7 @@ pub fn shade_map(
     let origin = centre - Vec2::splat(inner_m);
     let index_of = |m: f32| ((m / texel_m) - 0.5).clamp(0.0, side as f32 - 1.0);
     for caster in casters {
-        let ab = caster.b - caster.a;
-        let inverse_len2 = 1.0 / ab.length_squared().max(1e-8);
+        let inverse_len2 = caster.inverse_length_sq();
         // The widest blob the bone casts: height and radius vary linearly along it, so at an end.
         let height = |p: Vec3, r: f32| (p.y - floor_y - r).max(0.0);
         let sigma_max = 1.8 * caster.r_a.max(caster.r_b)
@@ -112,15 +134,12 @@ pub fn shade_map(
             let row = &mut occlusion[j * side..(j + 1) * side];
             for (i, o) in row.iter_mut().enumerate().take(i1 + 1).skip(i0) {
                 let p = Vec3::new(origin.x + (i as f32 + 0.5) * texel_m, floor_y, z);
-                let t = ((p - caster.a).dot(ab) * inverse_len2).clamp(0.0, 1.0);
-                let r = caster.r_a + (caster.r_b - caster.r_a) * t;
-                *o += ball_shadow(p, caster.a + ab * t, r);
+                *o += caster.shadow_at(p, inverse_len2);
             }
         }
     }
     for (texel, &o) in texels.iter_mut().zip(occlusion.iter()) {
-        let light = 1.0 - 0.8 * (1.0 - (-1.6 * o).exp());
-        *texel = (light.clamp(0.0, 1.0) * 255.0).round() as u8;
+        *texel = light_byte(o);
     }
 }
 
@@ -147,13 +166,9 @@ mod tests {
                 );
                 let o: f32 = casters
                     .iter()
-                    .map(|c| {
-                        let ab = c.b - c.a;
-                        let t = ((p - c.a).dot(ab) / ab.length_squared().max(1e-8)).clamp(0.0, 1.0);
-                        ball_shadow(p, c.a + ab * t, c.r_a + (c.r_b - c.r_a) * t)
-                    })
+                    .map(|c| c.shadow_at(p, c.inverse_length_sq()))
                     .sum();
-                ((1.0 - 0.8 * (1.0 - (-1.6 * o).exp())) * 255.0).round() as u8
+                light_byte(o)
             })
             .collect()
     }
