@@ -1,7 +1,8 @@
 //! Video benchmark: `songs/calm_and_loud.mid` (59 s) danced by the human and filmed at 640×360,
 //! 30 fps, orbit camera — planning, the song synthesized to WAV (beside the first frames), the
 //! dance performed at 1 kHz, every frame rendered offscreen (MSAA) and read back, and H.264 + AAC
-//! encoding by ffmpeg, to a finished MP4. What `pirouette render songs/calm_and_loud.mid --size 640x360 -o OUT.mp4` does.
+//! encoding by ffmpeg, to a finished MP4. What
+//! `pirouette render songs/calm_and_loud.mid --size 640x360 -o OUT.mp4` does.
 //!
 //! Run with `cargo bench --bench render` (needs a GPU adapter — lavapipe will do — and ffmpeg).
 //! Prints the time of each stage and the speed as a multiple of real time; the goal is ≥ 4× on
@@ -127,8 +128,9 @@ fn film(song: &Path, output: &Path, size: UVec2, fps: f64, samples: u32) {
         target.adapter()
     );
     println!(
-        "  plan {planned:.2} s, GPU start {gpu_init:.2} s, song prepared {audio:.2} s (synthesized beside the frames), frames {frames_s:.2} s \
-         (perform {:.2} ms, render+read {:.2} ms, to ffmpeg {:.2} ms a frame), encoder tail {tail:.2} s",
+        "  plan {planned:.2} s, GPU start {gpu_init:.2} s, song prepared {audio:.2} s \
+         (synthesized beside the frames), frames {frames_s:.2} s (perform {:.2} ms, render+read \
+         {:.2} ms, to ffmpeg {:.2} ms a frame), encoder tail {tail:.2} s",
         per_frame(times.perform_s),
         per_frame(times.render_s),
         per_frame(times.write_s)

@@ -415,6 +415,37 @@ fn needs_ffmpeg() {
     );
 }
 
+/// ffprobe's `stream=ENTRIES` of `video`, a CSV line a stream.
+fn probe_streams(video: &std::path::Path, entries: &str) -> String {
+    let probe = std::process::Command::new("ffprobe")
+        .args(["-v", "error", "-of", "csv=p=0", "-show_entries"])
+        .arg(format!("stream={entries}"))
+        .arg(video)
+        .output()
+        .expect("ffprobe comes with ffmpeg");
+    String::from_utf8_lossy(&probe.stdout).into_owned()
+}
+
+/// `video`'s pictures decoded by ffmpeg to raw `pix_fmt` bytes: those `select` (a `select`
+/// filter's expression) keeps, the first of them, or else all of them.
+fn decode(video: &std::path::Path, select: Option<&str>, pix_fmt: &str) -> Vec<u8> {
+    let mut command = std::process::Command::new(pirouette::export::video::ffmpeg_command());
+    command.args(["-v", "error", "-i"]).arg(video);
+    if let Some(select) = select {
+        command.args(["-vf", &format!("select={select}"), "-frames:v", "1"]);
+    }
+    let decoded = command
+        .args(["-f", "rawvideo", "-pix_fmt", pix_fmt, "-"])
+        .output()
+        .unwrap();
+    assert!(
+        decoded.status.success(),
+        "{}",
+        String::from_utf8_lossy(&decoded.stderr)
+    );
+    decoded.stdout
+}
+
 /// Writes `seconds` of a mono tone of `frequency_hz` to `wav` (a song for the MP4 tests).
 fn write_tone(wav: &std::path::Path, seconds: f64, frequency_hz: f64) -> std::io::Result<()> {
     let rate_hz = 44_100;
@@ -573,7 +604,6 @@ fn a_filmed_dance_has_every_frame_in_order() {
 #[test]
 fn a_filmed_mp4_holds_the_frames_drawn() {
     use pirouette::export::video::{self, VideoWriter};
-    use std::process::Command;
 
     needs_ffmpeg();
     let (fps, duration_s) = (10.0, 2.0);
@@ -588,13 +618,10 @@ fn a_filmed_mp4_holds_the_frames_drawn() {
     assert_eq!(writer.finish().unwrap(), out);
     let total = video::frame_count(duration_s, fps);
 
-    let probe = Command::new("ffprobe")
-        .args(["-v", "error", "-of", "csv=p=0", "-show_entries"])
-        .arg("stream=codec_name,width,height,pix_fmt,color_range,color_space,nb_frames")
-        .arg(&out)
-        .output()
-        .expect("ffprobe comes with ffmpeg");
-    let streams = String::from_utf8_lossy(&probe.stdout).to_string();
+    let streams = probe_streams(
+        &out,
+        "codec_name,width,height,pix_fmt,color_range,color_space,nb_frames",
+    );
     assert!(
         streams.contains(&format!("h264,320,180,yuv420p,tv,smpte170m,{total}")),
         "video stream: {streams}"
@@ -606,22 +633,11 @@ fn a_filmed_mp4_holds_the_frames_drawn() {
 
     // Frame 12 decoded to its planes as stored, against the frame drawn for that moment.
     let k = 12;
-    let decoded = Command::new(video::ffmpeg_command())
-        .args(["-v", "error", "-i"])
-        .arg(&out)
-        .args(["-vf", &format!("select=eq(n\\,{k})"), "-frames:v", "1"])
-        .args(["-f", "rawvideo", "-pix_fmt", "yuv420p", "-"])
-        .output()
-        .unwrap();
-    assert!(
-        decoded.status.success(),
-        "{}",
-        String::from_utf8_lossy(&decoded.stderr)
-    );
+    let decoded = decode(&out, Some(&format!("eq(n\\,{k})")), "yuv420p");
     let rgba = filming.drawn(&[k]).remove(0);
     let mut expected = vec![0; rgba.len() * 3 / 8];
     video::yuv420(&rgba, size, &mut expected);
-    assert_eq!(decoded.stdout.len(), expected.len());
+    assert_eq!(decoded.len(), expected.len());
     let (w, h) = (size.x as usize, size.y as usize);
     let planes = [
         ("Y", 0..w * h),
@@ -633,7 +649,7 @@ fn a_filmed_mp4_holds_the_frames_drawn() {
         let n = range.len() as f64;
         let (mut signed, mut absolute) = (0.0, 0.0);
         for i in range {
-            let d = f64::from(decoded.stdout[i]) - f64::from(expected[i]);
+            let d = f64::from(decoded[i]) - f64::from(expected[i]);
             signed += d;
             absolute += d.abs();
         }
@@ -693,8 +709,7 @@ fn mp4_encoder_settings_change_the_file() {
 /// that cannot be written fails the video, naming the file, and leaves nothing behind.
 #[test]
 fn frames_wait_for_a_slow_song_and_a_failed_song_fails_the_video() {
-    use pirouette::export::video::{self, VideoWriter};
-    use std::process::Command;
+    use pirouette::export::video::VideoWriter;
 
     needs_ffmpeg();
     let size = UVec2::new(64, 32);
@@ -711,33 +726,16 @@ fn frames_wait_for_a_slow_song_and_a_failed_song_fails_the_video() {
         writer.push(&grey(k)).unwrap();
     }
     assert_eq!(writer.finish().unwrap(), out);
-    let probe = Command::new("ffprobe")
-        .args([
-            "-v",
-            "error",
-            "-of",
-            "csv=p=0",
-            "-show_entries",
-            "stream=codec_name,nb_frames",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    let streams = String::from_utf8_lossy(&probe.stdout).to_string();
+    let streams = probe_streams(&out, "codec_name,nb_frames");
     assert!(streams.contains("h264,20"), "video stream: {streams}");
     assert!(
         streams.lines().any(|l| l.starts_with("aac")),
         "audio stream: {streams}"
     );
-    let decoded = Command::new(video::ffmpeg_command())
-        .args(["-v", "error", "-i"])
-        .arg(&out)
-        .args(["-f", "rawvideo", "-pix_fmt", "gray", "-"])
-        .output()
-        .unwrap();
+    let decoded = decode(&out, None, "gray");
     let frame_bytes = (size.x * size.y) as usize;
-    assert_eq!(decoded.stdout.len(), 20 * frame_bytes);
-    for (k, frame) in decoded.stdout.chunks_exact(frame_bytes).enumerate() {
+    assert_eq!(decoded.len(), 20 * frame_bytes);
+    for (k, frame) in decoded.chunks_exact(frame_bytes).enumerate() {
         let mean = frame.iter().map(|&v| f64::from(v)).sum::<f64>() / frame_bytes as f64;
         let want = 40.0 + 6.0 * k as f64;
         assert!(
