@@ -69,19 +69,24 @@ fn killed_saves_leave_the_old_or_the_new_pool() {
     // The two versions, as the CLI writes them: `mine` at extent 0.3 (old), then 0.9 (new).
     assert!(save_command(&dir, "0.3").status().unwrap().success());
     let old = std::fs::read(&target).unwrap();
-    let mut durations = Vec::new();
-    for _ in 0..5 {
+    // How long a whole save takes: the median of the last five timed runs. The VM's speed
+    // drifts over the test's minute, so a run is timed again every 25 attempts.
+    let time_run = |durations: &mut Vec<std::time::Duration>| {
         std::fs::write(&target, &old).unwrap();
         let start = Instant::now();
         assert!(save_command(&dir, "0.9").status().unwrap().success());
         durations.push(start.elapsed());
+        let mut recent = durations[durations.len().saturating_sub(5)..].to_vec();
+        recent.sort();
+        recent[recent.len() / 2]
+    };
+    let mut durations = Vec::new();
+    let mut run = std::time::Duration::ZERO;
+    for _ in 0..5 {
+        run = time_run(&mut durations);
     }
     let new = std::fs::read(&target).unwrap();
     assert_ne!(old, new);
-    durations.sort();
-    // The usual run's length, shortened whenever a run finishes before its kill (the machine
-    // was busier while it was measured: other test binaries run alongside).
-    let mut run = durations[durations.len() / 2];
 
     let skeleton = builtin::load("human").unwrap().skeleton;
     let mut random = noise(0x5eed);
@@ -89,6 +94,9 @@ fn killed_saves_leave_the_old_or_the_new_pool() {
     let (mut kills, mut finished, mut old_count, mut new_count, mut leftovers) = (0, 0, 0, 0, 0);
     while kills < KILLS {
         assert!(kills + finished < 4 * KILLS, "too few kills landed");
+        if (kills + finished) % 25 == 24 {
+            run = time_run(&mut durations);
+        }
         std::fs::write(&target, &old).unwrap();
         // A third of the kills anywhere from the start to a little past the usual end of the
         // run, the rest near its end, where the save is.
@@ -108,7 +116,6 @@ fn killed_saves_leave_the_old_or_the_new_pool() {
         if status.success() {
             assert_eq!(now, new, "a finished save leaves the new version");
             finished += 1;
-            run = run.mul_f64(0.9);
             continue;
         }
         kills += 1;
