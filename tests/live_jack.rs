@@ -8,7 +8,7 @@
 #![cfg(feature = "jack")]
 
 use std::process::{Child, Command, Stdio};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 fn jack_running() -> bool {
     Command::new("jack_lsp")
@@ -161,9 +161,16 @@ fn jack_midiseq_notes_trigger_postures_within_a_millisecond() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// A private JACK server (its own name, so the other tests' server is left alone).
-fn private_jackd(name: &str) -> Child {
-    let child = Command::new("jackd")
+/// A private JACK server (its own name, so the other tests' server is left alone), up and
+/// taking clients when this returns; its output goes to a log, quoted if it does not come up.
+///
+/// The name is the same from run to run: JACK's registry (in /dev/shm, which outlives a
+/// clone) holds 8 servers, and reclaims a killed server's entry only for a server of the same
+/// name. Dropping it stops it (SIGTERM), which lets it leave the registry.
+fn private_jackd(name: &str) -> Jackd {
+    let log_path = std::env::temp_dir().join(format!("{name}.jackd.log"));
+    let log = std::fs::File::create(&log_path).unwrap();
+    let mut child = Command::new("jackd")
         .args([
             "-n",
             name,
@@ -175,59 +182,120 @@ fn private_jackd(name: &str) -> Child {
             "-p",
             "256",
         ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
+        .stdout(log.try_clone().unwrap())
+        .stderr(log)
         .spawn()
         .expect("jackd (package jackd2) runs");
-    let _ = Command::new("timeout")
-        .args(["10", "jack_wait", "-w", "-s", name])
-        .env("JACK_DEFAULT_SERVER", name)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status();
-    child
+    let deadline = Instant::now() + Duration::from_secs(30);
+    loop {
+        let up = Command::new("jack_lsp")
+            .args(["-s", name])
+            .env("JACK_DEFAULT_SERVER", name)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
+        if up {
+            return Jackd(child);
+        }
+        let exited = child.try_wait().unwrap();
+        if exited.is_some() || Instant::now() >= deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!(
+                "the JACK server {name} did not come up ({exited:?}):\n{}",
+                std::fs::read_to_string(&log_path).unwrap_or_default()
+            );
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
 }
 
-#[test]
-fn the_sound_server_dies_and_comes_back_while_the_dance_plays_on() {
-    let server = format!("pirouette-loss-{}", std::process::id());
-    let log = std::env::temp_dir().join(format!("{server}.jsonl"));
-    let mut jackd = private_jackd(&server);
-    let song = concat!(env!("CARGO_MANIFEST_DIR"), "/songs/groove_44.mid");
-    let live = Command::new(env!("CARGO_BIN_EXE_pirouette"))
-        .args([
-            "live",
-            "--headless",
-            "--song",
-            song,
-            "--seconds",
-            "8",
-            "--log",
-        ])
-        .arg(&log)
-        .env("JACK_DEFAULT_SERVER", &server)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(2500));
-    let _ = jackd.kill();
-    let _ = jackd.wait();
-    std::thread::sleep(Duration::from_millis(2000));
-    let mut jackd = private_jackd(&server);
-    let out = live.wait_with_output().unwrap();
-    let _ = jackd.kill();
-    let _ = jackd.wait();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        out.status.success(),
-        "live failed: {:?}\n{stderr}",
-        out.status
-    );
-    assert!(stderr.contains("audio device lost"), "{stderr}");
-    assert!(stderr.contains("audio device back"), "{stderr}");
-    // The dance played on through the outage: at the end the engine is at the 8 s mark and on
-    // the clock of the reopened device.
+/// A private JACK server, stopped the way a user would (SIGTERM, so it leaves JACK's registry)
+/// when dropped, even by a failing test.
+struct Jackd(Child);
+
+impl Jackd {
+    /// Kills it as a crash would (SIGKILL: its registry entry stays, reclaimed by the next
+    /// server of its name).
+    fn crash(mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+impl Drop for Jackd {
+    fn drop(&mut self) {
+        if self.0.try_wait().is_ok_and(|s| s.is_some()) {
+            return;
+        }
+        let _ = Command::new("kill").arg(self.0.id().to_string()).status();
+        let deadline = Instant::now() + Duration::from_secs(5);
+        while self.0.try_wait().is_ok_and(|s| s.is_none()) && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// A child's stderr, read as it comes: lines can be waited for, and the whole read at the end.
+struct StderrLines {
+    lines: std::sync::mpsc::Receiver<String>,
+    seen: Vec<String>,
+}
+
+impl StderrLines {
+    fn new(child: &mut Child) -> Self {
+        let stderr = child.stderr.take().expect("stderr piped");
+        let (tx, lines) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            use std::io::BufRead;
+            for line in std::io::BufReader::new(stderr)
+                .lines()
+                .map_while(Result::ok)
+            {
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        Self {
+            lines,
+            seen: Vec::new(),
+        }
+    }
+
+    /// Waits (at most `timeout`) for a line containing `text`.
+    fn wait_for(&mut self, text: &str, timeout: Duration) -> bool {
+        let deadline = Instant::now() + timeout;
+        if self.seen.iter().any(|l| l.contains(text)) {
+            return true;
+        }
+        while let Some(left) = deadline.checked_duration_since(Instant::now()) {
+            match self.lines.recv_timeout(left) {
+                Ok(line) => {
+                    let found = line.contains(text);
+                    self.seen.push(line);
+                    if found {
+                        return true;
+                    }
+                }
+                Err(_) => return false,
+            }
+        }
+        false
+    }
+
+    /// Everything the child wrote, once it has ended.
+    fn all(mut self) -> String {
+        self.seen.extend(self.lines.iter());
+        self.seen.join("\n")
+    }
+}
+
+/// The summary line's engine and clock positions (s).
+fn engine_and_clock_s(stderr: &str) -> (f64, f64) {
     let summary = stderr
         .lines()
         .find(|l| l.contains("steps,"))
@@ -239,24 +307,71 @@ fn the_sound_server_dies_and_comes_back_while_the_dance_plays_on() {
         .split(|c: char| !(c.is_ascii_digit() || c == '.'))
         .filter_map(|w| w.parse().ok())
         .collect();
-    let (engine_s, clock_s) = (nums[0], nums[1]);
-    assert!(
-        (engine_s - clock_s).abs() < 0.05,
-        "engine and clock apart: {summary}"
-    );
-    assert!(
-        (7.0..9.5).contains(&engine_s),
-        "the engine is at {engine_s} s after 8 s: {summary}"
-    );
-    // The log has the outage: lost while the song was about 2.5 s in, back 2 s or more later,
-    // at a later song position (the dance went on).
-    let events: Vec<serde_json::Value> = std::fs::read_to_string(&log)
+    (nums[0], nums[1])
+}
+
+/// The sound-device events of a `--log` file, which it removes.
+fn device_events(log: &std::path::Path) -> Vec<serde_json::Value> {
+    let events = std::fs::read_to_string(log)
         .unwrap()
         .lines()
         .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
         .filter(|v| v.get("event").is_some())
         .collect();
-    let _ = std::fs::remove_file(&log);
+    let _ = std::fs::remove_file(log);
+    events
+}
+
+#[test]
+fn the_sound_server_dies_and_comes_back_while_the_dance_plays_on() {
+    let server = "pirouette-test-loss";
+    let log = std::env::temp_dir().join(format!("{server}.jsonl"));
+    let jackd = private_jackd(server);
+    let song = concat!(env!("CARGO_MANIFEST_DIR"), "/songs/groove_44.mid");
+    let mut live = Command::new(env!("CARGO_BIN_EXE_pirouette"))
+        .args([
+            "live",
+            "--headless",
+            "--song",
+            song,
+            "--seconds",
+            "8",
+            "--log",
+        ])
+        .arg(&log)
+        .env("JACK_DEFAULT_SERVER", server)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = StderrLines::new(&mut live);
+    // The server goes 2.5 s after the song starts playing on it, for 2 s.
+    let playing = stderr.wait_for("audio: ", Duration::from_secs(20));
+    std::thread::sleep(Duration::from_millis(2500));
+    jackd.crash();
+    std::thread::sleep(Duration::from_millis(2000));
+    let jackd = private_jackd(server);
+    let status = live.wait().unwrap();
+    drop(jackd);
+    let stderr = stderr.all();
+    assert!(playing, "live never played on the server:\n{stderr}");
+    assert!(status.success(), "live failed: {status:?}\n{stderr}");
+    assert!(stderr.contains("audio device lost"), "{stderr}");
+    assert!(stderr.contains("audio device back"), "{stderr}");
+    // The dance played on through the outage: at the end the engine is at the 8 s mark and on
+    // the clock of the reopened device.
+    let (engine_s, clock_s) = engine_and_clock_s(&stderr);
+    assert!(
+        (engine_s - clock_s).abs() < 0.05,
+        "engine and clock apart: {stderr}"
+    );
+    assert!(
+        (7.0..9.5).contains(&engine_s),
+        "the engine is at {engine_s} s after 8 s: {stderr}"
+    );
+    // The log has the outage: lost while the song was about 2.5 s in, back 2 s or more later,
+    // at a later song position (the dance went on).
+    let events = device_events(&log);
     let names: Vec<&str> = events
         .iter()
         .map(|v| v["event"].as_str().unwrap())
@@ -267,6 +382,53 @@ fn the_sound_server_dies_and_comes_back_while_the_dance_plays_on() {
     assert!((1.5..4.5).contains(&song_lost), "{lost}");
     assert!(back["t_s"].as_f64().unwrap() - lost["t_s"].as_f64().unwrap() >= 1.5);
     assert!(back["song_s"].as_f64().unwrap() > song_lost + 1.5, "{back}");
+}
+
+/// `live` started before its sound server: the dance starts on the monotonic clock, and once
+/// the server is up the song is heard from where the dance is, on the server's clock.
+#[test]
+fn a_sound_server_started_after_live_is_found() {
+    let server = "pirouette-test-late";
+    let log = std::env::temp_dir().join(format!("{server}.jsonl"));
+    let song = concat!(env!("CARGO_MANIFEST_DIR"), "/songs/groove_44.mid");
+    let mut live = Command::new(env!("CARGO_BIN_EXE_pirouette"))
+        .args([
+            "live",
+            "--headless",
+            "--song",
+            song,
+            "--seconds",
+            "6",
+            "--log",
+        ])
+        .arg(&log)
+        .env("JACK_DEFAULT_SERVER", server)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = StderrLines::new(&mut live);
+    let waiting = stderr.wait_for("connecting when there is one", Duration::from_secs(20));
+    std::thread::sleep(Duration::from_millis(1500));
+    let jackd = private_jackd(server);
+    let status = live.wait().unwrap();
+    drop(jackd);
+    let stderr = stderr.all();
+    assert!(waiting, "live did not say it waits for a server:\n{stderr}");
+    assert!(status.success(), "live failed: {status:?}\n{stderr}");
+    assert!(stderr.contains("audio device found"), "{stderr}");
+    assert!(stderr.contains("MIDI input available"), "{stderr}");
+    let (engine_s, clock_s) = engine_and_clock_s(&stderr);
+    assert!(
+        (engine_s - clock_s).abs() < 0.05,
+        "engine and clock apart: {stderr}"
+    );
+    assert!((5.0..7.5).contains(&engine_s), "{stderr}");
+    let events = device_events(&log);
+    assert_eq!(events.len(), 1, "{events:?}");
+    assert_eq!(events[0]["event"], "audio_found", "{events:?}");
+    let found_s = events[0]["song_s"].as_f64().unwrap();
+    assert!((1.0..5.0).contains(&found_s), "{events:?}");
 }
 
 /// Messages an external synth received: midir's stamp (µs) and the bytes.

@@ -216,19 +216,22 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
     let mut engine = start(false)?;
     // The inputs send to whichever engine runs (a new one after the sound device came back).
     let sender = Arc::new(Mutex::new(engine.sender()));
-    let sink_sender = Arc::clone(&sender);
-    let mut inputs = match LiveInputs::new(
-        args.port.as_deref(),
-        clock.origin(),
-        Arc::new(move |m| {
-            if let Ok(s) = sink_sender.lock() {
-                s.live(m);
-            }
-        }),
-    ) {
+    let open_inputs = || {
+        let sink_sender = Arc::clone(&sender);
+        LiveInputs::new(
+            args.port.as_deref(),
+            clock.origin(),
+            Arc::new(move |m| {
+                if let Ok(s) = sink_sender.lock() {
+                    s.live(m);
+                }
+            }),
+        )
+    };
+    let mut inputs = match open_inputs() {
         Ok(i) => Some(i),
         Err(e) => {
-            eprintln!("{e}: no live input");
+            eprintln!("{e}: no live input yet (trying again every 2 s)");
             None
         }
     };
@@ -246,23 +249,36 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
     let started = Instant::now();
     let mut records: Vec<LogRecord> = Vec::new();
     let mut next_poll = started;
-    let mut audio_lost = false;
+    // A device that went away, or that the host had none of at the start (a JACK server not
+    // started yet): watched every second, and the engine moved onto it when there is one.
+    let mut audio_wait = if !args.no_audio
+        && !matches!(engine.source(), ClockSource::Audio(_))
+        && !output::device_available()
+    {
+        eprintln!("no sound server or device yet: connecting when there is one");
+        Some(AudioWait::NotYet)
+    } else {
+        None
+    };
     let mut next_audio_check = started;
+    let mut next_input_retry = started;
     loop {
         // A sound device that went away: play on silently, and reopen it (here, or when it is
         // back) at the same song position.
         if !args.no_audio && Instant::now() >= next_audio_check {
             next_audio_check = Instant::now() + Duration::from_secs(1);
             let lost_now = matches!(engine.source(), ClockSource::Audio(out) if out.is_lost());
-            if lost_now && !audio_lost {
+            if lost_now && audio_wait.is_none() {
                 eprintln!("audio device lost: playing on silently, reconnecting when it is back");
-                audio_lost = true;
+                audio_wait = Some(AudioWait::Lost);
                 if let Some(log) = &mut log {
                     let song_s = clock.read().position_s;
                     writeln!(log, "{}", event_line("audio_lost", clock.now_s(), song_s))?;
                 }
             }
-            if audio_lost && output::device_available() {
+            if let Some(wait) = audio_wait
+                && output::device_available()
+            {
                 let position_s = clock.read().position_s;
                 let fresh = start(true)?;
                 if matches!(fresh.source(), ClockSource::Audio(_)) {
@@ -279,15 +295,31 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
                     }
                     engine.seek(position_s);
                     engine.play();
-                    audio_lost = false;
-                    eprintln!("audio device back: reconnected at {position_s:.2} s");
+                    audio_wait = None;
+                    let (said, event) = match wait {
+                        AudioWait::Lost => ("audio device back: reconnected", "audio_back"),
+                        AudioWait::NotYet => ("audio device found: playing", "audio_found"),
+                    };
+                    if let ClockSource::Audio(out) = engine.source() {
+                        eprintln!(
+                            "{said} at {position_s:.2} s ({} at {} Hz)",
+                            out.description, out.sample_rate_hz
+                        );
+                    }
                     if let Some(log) = &mut log {
-                        let line = event_line("audio_back", clock.now_s(), position_s);
-                        writeln!(log, "{line}")?;
+                        writeln!(log, "{}", event_line(event, clock.now_s(), position_s))?;
                     }
                 } else {
                     fresh.stop();
                 }
+            }
+        }
+        // MIDI input that could not start (no sound server yet): tried again every 2 s.
+        if inputs.is_none() && Instant::now() >= next_input_retry {
+            next_input_retry = Instant::now() + Duration::from_secs(2);
+            if let Ok(i) = open_inputs() {
+                eprintln!("MIDI input available");
+                inputs = Some(i);
             }
         }
         if Instant::now() >= next_poll {
@@ -370,6 +402,15 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// Why `live` is waiting for a sound device.
+#[derive(Clone, Copy)]
+enum AudioWait {
+    /// The one playing went away.
+    Lost,
+    /// There was none at the start.
+    NotYet,
 }
 
 /// A sound-device event for the log: what, when on the engine's clock, where in the song.

@@ -127,7 +127,8 @@ pub struct Session {
     pub live_scales: (f64, f64),
     /// Playback tempo relative to the song's (0.25–2; see [`Session::set_tempo_scale`]).
     pub tempo_scale: f64,
-    /// The sound device went away and has not been reopened yet.
+    /// Waiting for a sound device: the one playing went away and has not been reopened yet,
+    /// or the host had none at the start (a JACK server not started yet).
     audio_lost: bool,
     engine: Engine,
     audio_state: AudioState,
@@ -190,6 +191,9 @@ impl Session {
             audio_mode,
             soundfont.as_deref(),
         )?;
+        let audio_lost = audio_mode == AudioMode::Device
+            && matches!(audio_state, AudioState::Wall(_))
+            && !output::device_available();
         Ok(Session {
             model_source: model_source.to_owned(),
             model,
@@ -212,7 +216,7 @@ impl Session {
             wind: Wind::default(),
             live_scales: (1.0, 1.0),
             tempo_scale: 1.0,
-            audio_lost: false,
+            audio_lost,
             engine,
             audio_state,
             playing: false,
@@ -277,8 +281,9 @@ impl Session {
     }
 
     /// Reopens the sound device when the one playing went away (unplugged, its server stopped),
-    /// or when one is back after that: the engine restarts on it at the same song position,
-    /// playing on. Returns what happened, for the status bar. Call it every second or so.
+    /// or when one is back after that or appears after a start without one (a JACK server
+    /// started after the studio): the engine restarts on it at the same song position, playing
+    /// on. Returns what happened, for the status bar. Call it every second or so.
     pub fn check_audio(&mut self) -> Option<String> {
         if self.audio_mode != AudioMode::Device {
             return None;
@@ -301,7 +306,7 @@ impl Session {
                 && let AudioState::Device(d) = &self.audio_state
             {
                 self.audio_lost = false;
-                return Some(format!("audio device back: {d}"));
+                return Some(format!("audio device found: {d}"));
             }
         }
         None
