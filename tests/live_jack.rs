@@ -18,10 +18,14 @@ fn jack_running() -> bool {
         .is_ok_and(|s| s.success())
 }
 
-/// A 0.5 s loop at 48 kHz: C4 (60) at 0 for 1/6 s, D#4 (63) at 0.25 s for 1/6 s.
+/// Seconds between the note-ons [`midiseq`] plays.
+const NOTE_SPACING_S: f64 = 0.05;
+
+/// A 0.1 s loop at 48 kHz: C4 (60) at 0 for 1/30 s, D#4 (63) at 0.05 s for 1/30 s — 40
+/// messages a second, so that a p99 over a few seconds is not simply the worst message.
 fn midiseq(name: &str) -> Child {
     Command::new("jack_midiseq")
-        .args([name, "24000", "0", "60", "8000", "12000", "63", "8000"])
+        .args([name, "4800", "0", "60", "1600", "2400", "63", "1600"])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -97,8 +101,8 @@ fn jack_midiseq_notes_trigger_postures_within_a_millisecond() {
         })
         .collect();
     let ons: Vec<&Line> = lines.iter().filter(|l| l.status == 0x90).collect();
-    // Every note: within a run of the sender, note-ons come every 0.25 s (give or take JACK's scheduling),
-    // alternating C4 and D#4; the gap where the sender was away is the only longer one.
+    // Every note: within a run of the sender, note-ons come every 50 ms (give or take JACK's
+    // scheduling), alternating C4 and D#4; the gap where the sender was away is the only long one.
     let mut long_gaps = 0;
     for w in ons.windows(2) {
         let dt = w[1].t_recv_s - w[0].t_recv_s;
@@ -106,10 +110,10 @@ fn jack_midiseq_notes_trigger_postures_within_a_millisecond() {
             long_gaps += 1;
             continue;
         }
-        // A lost note leaves 0.5 s between two of the same key; JACK's scheduling on a loaded
-        // machine moves a delivery by a period or a few, never by a quarter second.
+        // A lost note leaves two of the same key in a row, twice as far apart; JACK's
+        // scheduling on a loaded machine moves a delivery by a period (5.3 ms) or a few.
         assert!(
-            (dt - 0.25).abs() < 0.08,
+            (dt - NOTE_SPACING_S).abs() < 0.5 * NOTE_SPACING_S,
             "note-ons {dt:.4} s apart: a note was lost"
         );
         assert_ne!(
@@ -118,8 +122,8 @@ fn jack_midiseq_notes_trigger_postures_within_a_millisecond() {
         );
     }
     assert!(long_gaps <= 1, "{long_gaps} gaps");
-    // ~1.8 s of sender A and ~1.6 s of B: at least 12 note-ons in all.
-    assert!(ons.len() >= 12, "{} note-ons", ons.len());
+    // ~1.8 s of sender A and ~1.6 s of B: at least 50 note-ons in all (20 a second).
+    assert!(ons.len() >= 50, "{} note-ons", ons.len());
     let offs = lines.iter().filter(|l| l.status == 0x80).count();
     assert!(
         offs + 2 >= ons.len(),
@@ -139,7 +143,20 @@ fn jack_midiseq_notes_trigger_postures_within_a_millisecond() {
     assert!(lat.iter().all(|d| *d >= 0.0), "applied before received");
     lat.sort_by(f64::total_cmp);
     let p99 = lat[((lat.len() - 1) as f64 * 0.99).round() as usize];
-    assert!(p99 <= 0.001, "p99 latency {:.3} ms", p99 * 1e3);
+    assert!(
+        p99 <= 0.001,
+        "p99 latency {:.3} ms over {} messages (max {:.3} ms)",
+        p99 * 1e3,
+        lat.len(),
+        lat[lat.len() - 1] * 1e3
+    );
+    eprintln!(
+        "{} messages: p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms",
+        lat.len(),
+        lat[lat.len() / 2] * 1e3,
+        p99 * 1e3,
+        lat[lat.len() - 1] * 1e3
+    );
     // The take was recorded: the MIDI reads back with the same note count, the dance loads.
     let take = pirouette::midi::load_score(&record.with_extension("mid")).unwrap();
     // (A note cut off by the sender's exit, or ended after the run, has no end.)

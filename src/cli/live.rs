@@ -231,7 +231,11 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
     let mut inputs = match open_inputs() {
         Ok(i) => Some(i),
         Err(e) => {
-            eprintln!("{e}: no live input yet (trying again every 2 s)");
+            if pirouette::midi::live::RETRY_UNAVAILABLE {
+                eprintln!("{e}: no live input yet (trying again every 2 s)");
+            } else {
+                eprintln!("{e}: no live input");
+            }
             None
         }
     };
@@ -314,8 +318,11 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
                 }
             }
         }
-        // MIDI input that could not start (no sound server yet): tried again every 2 s.
-        if inputs.is_none() && Instant::now() >= next_input_retry {
+        // MIDI input that could not start (no JACK server yet): tried again every 2 s.
+        if pirouette::midi::live::RETRY_UNAVAILABLE
+            && inputs.is_none()
+            && Instant::now() >= next_input_retry
+        {
             next_input_retry = Instant::now() + Duration::from_secs(2);
             if let Ok(i) = open_inputs() {
                 eprintln!("MIDI input available");

@@ -65,6 +65,11 @@ pub const BACKEND: &str = if cfg!(feature = "jack") {
     "ALSA"
 };
 
+/// Whether MIDI input that could not start is worth trying again: on JACK it failed because no
+/// server runs yet, and one may start later; ALSA's sequencer is there or not (and every failed
+/// open prints ALSA's own errors).
+pub const RETRY_UNAVAILABLE: bool = cfg!(feature = "jack");
+
 /// Client name our connections take; ports of clients with this prefix are never connected.
 pub const CLIENT_NAME: &str = "pirouette";
 
