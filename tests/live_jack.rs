@@ -101,27 +101,36 @@ fn jack_midiseq_notes_trigger_postures_within_a_millisecond() {
         })
         .collect();
     let ons: Vec<&Line> = lines.iter().filter(|l| l.status == 0x90).collect();
-    // Every note: within a run of the sender, note-ons come every 50 ms (give or take JACK's
-    // scheduling), alternating C4 and D#4; the gap where the sender was away is the only long one.
-    let mut long_gaps = 0;
+    // Every note: within a run of the sender, note-ons come every 50 ms, alternating C4 and
+    // D#4; the gap where the sender was away is the only long one. A lost note leaves two of the
+    // same key in a row, two lost ones a run short of notes by two. (Not the spacing itself: on
+    // a loaded machine JACK delivers a note held up by tens of milliseconds right before the
+    // next one.)
+    let mut runs: Vec<Vec<&Line>> = vec![Vec::new()];
     for w in ons.windows(2) {
-        let dt = w[1].t_recv_s - w[0].t_recv_s;
-        if dt > 0.3 {
-            long_gaps += 1;
+        if runs.last().unwrap().is_empty() {
+            runs.last_mut().unwrap().push(w[0]);
+        }
+        if w[1].t_recv_s - w[0].t_recv_s > 0.3 {
+            runs.push(vec![w[1]]);
             continue;
         }
-        // A lost note leaves two of the same key in a row, twice as far apart; JACK's
-        // scheduling on a loaded machine moves a delivery by a period (5.3 ms) or a few.
-        assert!(
-            (dt - NOTE_SPACING_S).abs() < 0.5 * NOTE_SPACING_S,
-            "note-ons {dt:.4} s apart: a note was lost"
-        );
         assert_ne!(
             w[0].key, w[1].key,
             "two of the same key in a row: one was lost"
         );
+        runs.last_mut().unwrap().push(w[1]);
     }
-    assert!(long_gaps <= 1, "{long_gaps} gaps");
+    assert!(runs.len() <= 2, "{} runs of notes", runs.len());
+    for run in &runs {
+        let span_s = run[run.len() - 1].t_recv_s - run[0].t_recv_s;
+        let expected = (span_s / NOTE_SPACING_S).round() as usize + 1;
+        assert!(
+            run.len().abs_diff(expected) <= 1,
+            "{} note-ons over {span_s:.3} s: {expected} were sent",
+            run.len()
+        );
+    }
     // ~1.8 s of sender A and ~1.6 s of B: at least 50 note-ons in all (20 a second).
     assert!(ons.len() >= 50, "{} note-ons", ons.len());
     let offs = lines.iter().filter(|l| l.status == 0x80).count();
@@ -327,6 +336,23 @@ fn engine_and_clock_s(stderr: &str) -> (f64, f64) {
     (nums[0], nums[1])
 }
 
+/// `pirouette live --headless --song groove_44.mid` for `seconds` on the JACK server `server`,
+/// logging to `log`, and its stderr as it comes.
+fn live_song(server: &str, seconds: u32, log: &std::path::Path) -> (Child, StderrLines) {
+    let song = concat!(env!("CARGO_MANIFEST_DIR"), "/songs/groove_44.mid");
+    let mut live = Command::new(env!("CARGO_BIN_EXE_pirouette"))
+        .args(["live", "--headless", "--song", song, "--log"])
+        .arg(log)
+        .args(["--seconds", &seconds.to_string()])
+        .env("JACK_DEFAULT_SERVER", server)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stderr = StderrLines::new(&mut live);
+    (live, stderr)
+}
+
 /// The sound-device events of a `--log` file, which it removes.
 fn device_events(log: &std::path::Path) -> Vec<serde_json::Value> {
     let events = std::fs::read_to_string(log)
@@ -344,24 +370,7 @@ fn the_sound_server_dies_and_comes_back_while_the_dance_plays_on() {
     let server = "pirouette-test-loss";
     let log = std::env::temp_dir().join(format!("{server}.jsonl"));
     let jackd = private_jackd(server);
-    let song = concat!(env!("CARGO_MANIFEST_DIR"), "/songs/groove_44.mid");
-    let mut live = Command::new(env!("CARGO_BIN_EXE_pirouette"))
-        .args([
-            "live",
-            "--headless",
-            "--song",
-            song,
-            "--seconds",
-            "8",
-            "--log",
-        ])
-        .arg(&log)
-        .env("JACK_DEFAULT_SERVER", server)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stderr = StderrLines::new(&mut live);
+    let (mut live, mut stderr) = live_song(server, 8, &log);
     // The server goes 2.5 s after the song starts playing on it, for 2 s.
     let playing = stderr.wait_for("audio: ", Duration::from_secs(20));
     std::thread::sleep(Duration::from_millis(2500));
@@ -407,24 +416,7 @@ fn the_sound_server_dies_and_comes_back_while_the_dance_plays_on() {
 fn a_sound_server_started_after_live_is_found() {
     let server = "pirouette-test-late";
     let log = std::env::temp_dir().join(format!("{server}.jsonl"));
-    let song = concat!(env!("CARGO_MANIFEST_DIR"), "/songs/groove_44.mid");
-    let mut live = Command::new(env!("CARGO_BIN_EXE_pirouette"))
-        .args([
-            "live",
-            "--headless",
-            "--song",
-            song,
-            "--seconds",
-            "6",
-            "--log",
-        ])
-        .arg(&log)
-        .env("JACK_DEFAULT_SERVER", server)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stderr = StderrLines::new(&mut live);
+    let (mut live, mut stderr) = live_song(server, 6, &log);
     let waiting = stderr.wait_for("connecting when there is one", Duration::from_secs(20));
     std::thread::sleep(Duration::from_millis(1500));
     let jackd = private_jackd(server);
