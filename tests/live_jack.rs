@@ -3,7 +3,8 @@
 //! receives every one, triggers postures, and integrates each within 1 ms (p99). The sender comes
 //! and goes during the run, so hot-plug is exercised too. A second test kills a private JACK
 //! server under `pirouette live --song` and starts it again: the dance plays on through the
-//! outage on the monotonic clock and the sound device is reopened where the song is. CI runs
+//! outage on the monotonic clock and the sound device is reopened where the song is; others
+//! start a server after `live` and after the studio, which find it (sound and MIDI). CI runs
 //! these one at a time (`--test-threads=1`): the latency test wants the machine to itself.
 #![cfg(feature = "jack")]
 
@@ -594,4 +595,104 @@ fn the_studio_sends_the_song_to_an_external_synth() {
     );
     session.set_playing(false);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The studio started before its JACK server: once the server is up, the session moves onto
+/// its sound device and the MIDI panel finds the server's ports (a sender started with it).
+/// The studio half runs in a child process of this test binary (the server's name is in its
+/// environment), this half starts the server under it.
+#[test]
+fn the_studio_finds_a_sound_server_started_after_it() {
+    let server = "pirouette-test-studio-late";
+    let child = Command::new(std::env::current_exe().unwrap())
+        .args([
+            "--exact",
+            "studio_half_of_a_late_server",
+            "--include-ignored",
+            "--nocapture",
+        ])
+        .env("JACK_DEFAULT_SERVER", server)
+        .env("PIROUETTE_LATE_SERVER", server)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let jackd = private_jackd(server);
+    let sender = Command::new("jack_midiseq")
+        .args(["latesender", "4800", "0", "60", "1600"])
+        .env("JACK_DEFAULT_SERVER", server)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("jack_midiseq (package jackd2) runs");
+    let out = child.wait_with_output().unwrap();
+    let mut sender = sender;
+    let _ = sender.kill();
+    let _ = sender.wait();
+    drop(jackd);
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.status.success(), "{text}");
+    assert!(
+        text.contains("1 passed"),
+        "the studio half did not run:\n{text}"
+    );
+}
+
+/// The studio half of [`the_studio_finds_a_sound_server_started_after_it`] (ignored: it runs
+/// only as that test's child, on the server it names).
+#[test]
+#[ignore = "run by the_studio_finds_a_sound_server_started_after_it"]
+fn studio_half_of_a_late_server() {
+    use pirouette::studio::midi_ui::MidiPanel;
+    use pirouette::studio::session::AudioState;
+    use pirouette::studio::{AudioMode, Session};
+    let Ok(server) = std::env::var("PIROUETTE_LATE_SERVER") else {
+        return;
+    };
+    assert!(
+        !Command::new("jack_lsp")
+            .args(["-s", &server])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success()),
+        "{server} is up already"
+    );
+    let dir = std::env::temp_dir().join(format!("pirouette-studio-late-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let song = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/songs/groove_44.mid"));
+    std::fs::copy(song, dir.join("groove_44.mid")).unwrap();
+    let mut session = Session::new(
+        "human",
+        Some(&dir.join("groove_44.mid")),
+        dir.join("postures"),
+        AudioMode::Device,
+        None,
+    )
+    .unwrap();
+    let mut midi = MidiPanel::new(&session, true, Some("latesender"));
+    assert!(matches!(session.audio_state(), AudioState::Wall(_)));
+    assert!(midi.unavailable.is_some());
+    session.set_playing(true);
+    let deadline = std::time::Instant::now() + Duration::from_secs(20);
+    let mut found = None;
+    while std::time::Instant::now() < deadline && (found.is_none() || midi.connected_count() == 0) {
+        if let Some(what) = session.check_audio() {
+            found = Some(what);
+        }
+        midi.poll(&mut session);
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let found = found.expect("the session never found the sound device");
+    assert!(found.starts_with("audio device found"), "{found}");
+    assert!(matches!(session.audio_state(), AudioState::Device(_)));
+    assert!(midi.unavailable.is_none());
+    assert_eq!(midi.connected_count(), 1, "the sender's port");
+    assert!(session.is_playing(), "the song plays on");
 }

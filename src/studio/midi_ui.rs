@@ -18,7 +18,7 @@ use super::app::StudioApp;
 use super::session::Session;
 use crate::engine::{CommandSender, LogRecord};
 use crate::midi::keymap::key_name;
-use crate::midi::live::LiveInputs;
+use crate::midi::live::{LiveInputs, RETRY_UNAVAILABLE};
 use crate::midi::out::OutputPorts;
 
 /// Messages kept in the activity monitor.
@@ -48,6 +48,9 @@ pub struct MidiPanel {
     pub unavailable: Option<String>,
     sender: Arc<Mutex<Option<CommandSender>>>,
     next_poll: Instant,
+    /// MIDI that could not start is tried again at each poll (on JACK, whose server may start
+    /// after the studio): the port filter and the clock's origin to open it with.
+    retry: Option<(Option<String>, Instant)>,
     /// Recent messages, newest last.
     pub activity: VecDeque<Activity>,
     /// Binding the next key pressed to the selected posture.
@@ -65,20 +68,9 @@ impl MidiPanel {
     /// name contains `port_filter`).
     pub fn new(session: &Session, enabled: bool, port_filter: Option<&str>) -> Self {
         let sender: Arc<Mutex<Option<CommandSender>>> = Arc::new(Mutex::new(None));
-        let sink_sender = Arc::clone(&sender);
+        let origin = Instant::now();
         let (inputs, unavailable) = if enabled {
-            let origin = Instant::now();
-            match LiveInputs::new(
-                port_filter,
-                origin,
-                Arc::new(move |m| {
-                    if let Ok(s) = sink_sender.lock()
-                        && let Some(s) = s.as_ref()
-                    {
-                        s.live(m);
-                    }
-                }),
-            ) {
+            match open_inputs(port_filter, origin, &sender) {
                 Ok(i) => (Some(i), None),
                 Err(e) => (None, Some(e.to_string())),
             }
@@ -104,6 +96,7 @@ impl MidiPanel {
             unavailable,
             sender,
             next_poll: Instant::now(),
+            retry: (enabled && RETRY_UNAVAILABLE).then(|| (port_filter.map(str::to_owned), origin)),
             activity: VecDeque::with_capacity(ACTIVITY_LEN),
             learning: false,
             recording: None,
@@ -130,6 +123,16 @@ impl MidiPanel {
         }
         if Instant::now() >= self.next_poll {
             self.next_poll = Instant::now() + Duration::from_secs_f64(POLL_S);
+            if self.inputs.is_none()
+                && let Some((filter, origin)) = &self.retry
+                && let Ok(inputs) = open_inputs(filter.as_deref(), *origin, &self.sender)
+            {
+                self.inputs = Some(inputs);
+                self.unavailable = None;
+                if self.output_ports.is_none() {
+                    self.output_ports = OutputPorts::new().ok();
+                }
+            }
             if let Some(inputs) = &mut self.inputs {
                 inputs.poll();
             }
@@ -420,4 +423,24 @@ fn learn(app: &mut StudioApp, key: u8) {
         ));
         Ok(())
     });
+}
+
+/// Opens the live inputs, sending what they receive to the engine `sender` holds.
+fn open_inputs(
+    port_filter: Option<&str>,
+    origin: Instant,
+    sender: &Arc<Mutex<Option<CommandSender>>>,
+) -> Result<LiveInputs, crate::midi::live::LiveError> {
+    let sink_sender = Arc::clone(sender);
+    LiveInputs::new(
+        port_filter,
+        origin,
+        Arc::new(move |m| {
+            if let Ok(s) = sink_sender.lock()
+                && let Some(s) = s.as_ref()
+            {
+                s.live(m);
+            }
+        }),
+    )
 }
