@@ -3,18 +3,22 @@
 //! `cargo bench --features jack --bench soak` against `jackd -d dummy` (a real audio clock; CI
 //! does), or without `jack` on the paced virtual device. `PIROUETTE_SOAK_S` shortens it. It
 //! also says why the late steps were late (the engine thread woke late, or the audio clock jumped
-//! ahead) and how long the hypervisor held the vCPUs meanwhile (steal time). A
+//! ahead), how late a thread that does nothing but wake on the same grid was beside it (the
+//! machine's floor), and how long the hypervisor held the vCPUs meanwhile (steal time). A
 //! benchmark, not a test: the figures depend on the machine, and the project's timing goals are
 //! measured in `benches/`.
 
 use std::sync::Arc;
-use std::time::Duration;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 use pirouette::audio::sequence::{Sequence, TimedMessage};
 use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::timeline::{Keyframe, Timeline};
 use pirouette::engine::virtual_audio::device_or_virtual_audio;
-use pirouette::engine::{ClockSource, Engine, EngineCore, EngineSetup};
+use pirouette::engine::{
+    ClockSource, Engine, EngineCore, EngineSetup, LATE_AFTER_PERIODS, raise_priority,
+};
 use pirouette::midi::keymap::KeyMap;
 use pirouette::pose::Layer;
 use pirouette::skeleton::builtin;
@@ -97,6 +101,7 @@ fn main() {
     )
     .unwrap();
     let steal_before = steal_ms();
+    let floor = Floor::start();
     engine.play();
     let mut last_report = 0.0;
     while clock.read().position_s < seconds - 0.5 {
@@ -126,6 +131,8 @@ fn main() {
         heard
     );
     engine.stop();
+    let floor_realtime = floor.realtime;
+    let (floor_steps, floor_late) = floor.stop();
     let apart_ms = (s.time_s - heard).abs() * 1e3;
     println!(
         "soak/{seconds:.0}s ({described}): {} steps, {} late ({:.3} %, goal ≤ 0.1 %), engine and audio {apart_ms:.3} ms apart (goal ≤ 1 ms), max step {:.1} µs",
@@ -140,11 +147,72 @@ fn main() {
         s.late_after_clock_jump,
         s.late_steps - s.late_after_oversleep - s.late_after_clock_jump
     );
+    println!(
+        "soak: the machine's floor — a thread beside the engine that does nothing but wake on the same 1 ms grid ({}): {floor_late} of {floor_steps} steps late ({:.3} %)",
+        if floor_realtime {
+            "SCHED_FIFO, as the engine"
+        } else {
+            "no real-time scheduling"
+        },
+        floor_late as f64 * 100.0 / floor_steps.max(1) as f64
+    );
     if let (Some(before), Some(after)) = (steal_before, steal_ms()) {
         println!(
             "soak: the hypervisor held this machine's vCPUs for {} ms during the run (steal time, all CPUs)",
             after - before
         );
+    }
+}
+
+/// What the machine alone makes late: a thread at the engine's priority that wakes on a 1 ms
+/// grid of the monotonic clock and does nothing, counting the grid points it reaches more than
+/// [`LATE_AFTER_PERIODS`] periods late (the engine's own test). Where this is as late as the
+/// engine, the engine's late steps are the machine's (on a VM, the hypervisor's), not its own.
+struct Floor {
+    stop: Arc<AtomicBool>,
+    realtime: bool,
+    thread: std::thread::JoinHandle<(u64, u64)>,
+}
+
+impl Floor {
+    fn start() -> Self {
+        let stop = Arc::new(AtomicBool::new(false));
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+        let stop2 = Arc::clone(&stop);
+        let thread = std::thread::spawn(move || {
+            let realtime = raise_priority();
+            let _ = ready_tx.send(realtime);
+            let period = Duration::from_millis(1);
+            let late_after = period.mul_f64(LATE_AFTER_PERIODS);
+            let start = Instant::now();
+            let (mut k, mut late) = (0u64, 0u64);
+            while !stop2.load(Ordering::Relaxed) {
+                let now = Instant::now();
+                while start + period * (k as u32) <= now {
+                    if now - (start + period * (k as u32)) > late_after {
+                        late += 1;
+                    }
+                    k += 1;
+                }
+                std::thread::park_timeout(
+                    (start + period * (k as u32)).saturating_duration_since(Instant::now()),
+                );
+            }
+            (k, late)
+        });
+        let realtime = ready_rx.recv().unwrap_or(false);
+        Self {
+            stop,
+            realtime,
+            thread,
+        }
+    }
+
+    /// Stops it: the grid points passed, and how many of them it reached late.
+    fn stop(self) -> (u64, u64) {
+        self.stop.store(true, Ordering::Relaxed);
+        self.thread.thread().unpark();
+        self.thread.join().unwrap_or((0, 0))
     }
 }
 

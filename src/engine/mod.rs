@@ -895,7 +895,8 @@ impl RtLoop {
 /// Asks for real-time scheduling for the calling thread (SCHED_FIFO, as audio threads get; it
 /// sleeps between steps, so it cannot starve the machine), else for the highest normal priority.
 /// Returns whether real-time scheduling was granted (it needs the privilege: root, rtkit limits).
-fn raise_priority() -> bool {
+/// The engine thread calls it; it is public for threads that measure beside it (the soak bench).
+pub fn raise_priority() -> bool {
     use thread_priority::{ThreadPriority, set_current_thread_priority};
     #[cfg(target_os = "linux")]
     {
