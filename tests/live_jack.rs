@@ -39,6 +39,7 @@ struct Line {
     t_applied_s: f64,
     status: u8,
     key: u8,
+    velocity: u8,
     posture: Option<String>,
 }
 
@@ -98,6 +99,7 @@ fn jack_midiseq_notes_trigger_postures_within_a_millisecond() {
             t_applied_s: v["t_applied_s"].as_f64().unwrap(),
             status: v["status"].as_u64().unwrap() as u8,
             key: v["data1"].as_u64().unwrap() as u8,
+            velocity: v["data2"].as_u64().unwrap() as u8,
             posture: v["posture"].as_str().map(str::to_owned),
         })
         .collect();
@@ -171,20 +173,38 @@ fn jack_midiseq_notes_trigger_postures_within_a_millisecond() {
     let take = pirouette::midi::load_score(&record.with_extension("mid")).unwrap();
     // (A note cut off by the sender's exit, or ended after the run, has no end.)
     assert!(take.notes().len() <= ons.len() && take.notes().len() + 2 >= ons.len());
-    // A keyframe at every press, and at every release of a held key.
+    // A keyframe at every press, and at every release of a held key; with nothing held after
+    // a release, it goes back to the dance (no layers). Counted from the messages received: a
+    // note-off lost on the way (JACK's dummy driver drops one in an xrun now and then) leaves
+    // its key held, as it would on any synth.
+    let mut held = std::collections::BTreeSet::new();
+    let (mut changes, mut back_to_dance) = (0, 0);
+    for l in &lines {
+        match l.status & 0xF0 {
+            0x90 if l.velocity > 0 => {
+                held.insert(l.key);
+                changes += 1;
+            }
+            0x80 | 0x90 if held.remove(&l.key) => {
+                changes += 1;
+                back_to_dance += usize::from(held.is_empty());
+            }
+            _ => {}
+        }
+    }
+    assert!(
+        2 * back_to_dance >= ons.len(),
+        "{back_to_dance} releases to the dance for {} presses",
+        ons.len()
+    );
     let dance = pirouette::choreo::timeline::Timeline::load(&dir.join("take.dance.toml")).unwrap();
-    assert!(
-        dance.keyframes.len() >= 2 * ons.len() - 2 && dance.keyframes.len() <= ons.len() + offs
-    );
-    assert!(
-        dance
-            .keyframes
-            .iter()
-            .filter(|k| k.layers.is_empty())
-            .count()
-            + 2
-            >= ons.len()
-    );
+    assert_eq!(dance.keyframes.len(), changes);
+    let empty = dance
+        .keyframes
+        .iter()
+        .filter(|k| k.layers.is_empty())
+        .count();
+    assert_eq!(empty, back_to_dance);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
