@@ -341,6 +341,22 @@ impl StderrLines {
     }
 }
 
+/// Waits for `live` to end, then stops its server; asserts that it succeeded and ended on the
+/// server's clock (its summary's engine and clock within 50 ms). Its stderr and the engine's
+/// time, s.
+fn ended_on_the_server_clock(live: &mut Child, stderr: StderrLines, jackd: Jackd) -> (String, f64) {
+    let status = live.wait().unwrap();
+    drop(jackd);
+    let stderr = stderr.all();
+    assert!(status.success(), "live failed: {status:?}\n{stderr}");
+    let (engine_s, clock_s) = engine_and_clock_s(&stderr);
+    assert!(
+        (engine_s - clock_s).abs() < 0.05,
+        "engine and clock apart: {stderr}"
+    );
+    (stderr, engine_s)
+}
+
 /// The summary line's engine and clock positions (s).
 fn engine_and_clock_s(stderr: &str) -> (f64, f64) {
     let summary = stderr
@@ -398,20 +414,12 @@ fn the_sound_server_dies_and_comes_back_while_the_dance_plays_on() {
     jackd.crash();
     std::thread::sleep(Duration::from_millis(2000));
     let jackd = private_jackd(server);
-    let status = live.wait().unwrap();
-    drop(jackd);
-    let stderr = stderr.all();
-    assert!(playing, "live never played on the server:\n{stderr}");
-    assert!(status.success(), "live failed: {status:?}\n{stderr}");
-    assert!(stderr.contains("audio device lost"), "{stderr}");
-    assert!(stderr.contains("audio device back"), "{stderr}");
     // The dance played on through the outage: at the end the engine is at the 8 s mark and on
     // the clock of the reopened device.
-    let (engine_s, clock_s) = engine_and_clock_s(&stderr);
-    assert!(
-        (engine_s - clock_s).abs() < 0.05,
-        "engine and clock apart: {stderr}"
-    );
+    let (stderr, engine_s) = ended_on_the_server_clock(&mut live, stderr, jackd);
+    assert!(playing, "live never played on the server:\n{stderr}");
+    assert!(stderr.contains("audio device lost"), "{stderr}");
+    assert!(stderr.contains("audio device back"), "{stderr}");
     assert!(
         (7.0..9.5).contains(&engine_s),
         "the engine is at {engine_s} s after 8 s: {stderr}"
@@ -441,18 +449,10 @@ fn a_sound_server_started_after_live_is_found() {
     let waiting = stderr.wait_for("connecting when there is one", Duration::from_secs(20));
     std::thread::sleep(Duration::from_millis(1500));
     let jackd = private_jackd(server);
-    let status = live.wait().unwrap();
-    drop(jackd);
-    let stderr = stderr.all();
+    let (stderr, engine_s) = ended_on_the_server_clock(&mut live, stderr, jackd);
     assert!(waiting, "live did not say it waits for a server:\n{stderr}");
-    assert!(status.success(), "live failed: {status:?}\n{stderr}");
     assert!(stderr.contains("audio device found"), "{stderr}");
     assert!(stderr.contains("MIDI input available"), "{stderr}");
-    let (engine_s, clock_s) = engine_and_clock_s(&stderr);
-    assert!(
-        (engine_s - clock_s).abs() < 0.05,
-        "engine and clock apart: {stderr}"
-    );
     assert!((5.0..7.5).contains(&engine_s), "{stderr}");
     let events = device_events(&log);
     assert_eq!(events.len(), 1, "{events:?}");
@@ -483,6 +483,27 @@ fn virtual_synth(client: &str, port: &str) -> (midir::MidiInputConnection<()>, R
         )
         .unwrap();
     (connection, received)
+}
+
+/// A studio session on the human and a copy of groove_44.mid in a fresh folder `NAME-PID` (the
+/// folder, to remove afterwards, and the session).
+fn studio_session(
+    name: &str,
+    audio: pirouette::studio::AudioMode,
+) -> (std::path::PathBuf, pirouette::studio::Session) {
+    let dir = std::env::temp_dir().join(format!("{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let song = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/songs/groove_44.mid"));
+    std::fs::copy(song, dir.join("groove_44.mid")).unwrap();
+    let session = pirouette::studio::Session::new(
+        "human",
+        Some(&dir.join("groove_44.mid")),
+        dir.join("postures"),
+        audio,
+        None,
+    )
+    .unwrap();
+    (dir, session)
 }
 
 /// `--midi-out`: the song goes out to an external synth's input (here a virtual JACK MIDI port
@@ -565,21 +586,10 @@ fn the_song_goes_out_to_an_external_synth_in_time() {
 /// or model), and stops when set back to the internal synth.
 #[test]
 fn the_studio_sends_the_song_to_an_external_synth() {
-    use pirouette::studio::{AudioMode, Session};
+    use pirouette::studio::AudioMode;
     assert!(jack_running(), "no JACK server (CI starts one)");
     let (_port, received) = virtual_synth("studiosynth", "studio-synth-in");
-    let dir = std::env::temp_dir().join(format!("pirouette-studio-out-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let song = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/songs/groove_44.mid"));
-    std::fs::copy(song, dir.join("groove_44.mid")).unwrap();
-    let mut session = Session::new(
-        "human",
-        Some(&dir.join("groove_44.mid")),
-        dir.join("postures"),
-        AudioMode::Off,
-        None,
-    )
-    .unwrap();
+    let (dir, mut session) = studio_session("pirouette-studio-out", AudioMode::Off);
     let ons = |r: &Received| {
         r.lock()
             .unwrap()
@@ -668,9 +678,9 @@ fn the_studio_finds_a_sound_server_started_after_it() {
 #[test]
 #[ignore = "run by the_studio_finds_a_sound_server_started_after_it"]
 fn studio_half_of_a_late_server() {
+    use pirouette::studio::AudioMode;
     use pirouette::studio::midi_ui::MidiPanel;
     use pirouette::studio::session::AudioState;
-    use pirouette::studio::{AudioMode, Session};
     let Ok(server) = std::env::var("PIROUETTE_LATE_SERVER") else {
         return;
     };
@@ -683,18 +693,7 @@ fn studio_half_of_a_late_server() {
             .is_ok_and(|s| s.success()),
         "{server} is up already"
     );
-    let dir = std::env::temp_dir().join(format!("pirouette-studio-late-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let song = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/songs/groove_44.mid"));
-    std::fs::copy(song, dir.join("groove_44.mid")).unwrap();
-    let mut session = Session::new(
-        "human",
-        Some(&dir.join("groove_44.mid")),
-        dir.join("postures"),
-        AudioMode::Device,
-        None,
-    )
-    .unwrap();
+    let (dir, mut session) = studio_session("pirouette-studio-late", AudioMode::Device);
     let mut midi = MidiPanel::new(&session, true, Some("latesender"));
     assert!(matches!(session.audio_state(), AudioState::Wall(_)));
     assert!(midi.unavailable.is_some());
