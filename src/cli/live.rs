@@ -31,7 +31,9 @@ use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::schedule::plan;
 use pirouette::choreo::take;
 use pirouette::choreo::timeline::Timeline;
-use pirouette::engine::{ClockSource, Command, Engine, EngineCore, EngineSetup, LogRecord};
+use pirouette::engine::{
+    ClockSource, Command, Engine, EngineCore, EngineSetup, EngineSlot, LogRecord, live_sink,
+};
 use pirouette::midi;
 use pirouette::midi::keymap::{self, KeyMap};
 use pirouette::midi::live::LiveInputs;
@@ -215,19 +217,8 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
     };
     let mut engine = start(false)?;
     // The inputs send to whichever engine runs (a new one after the sound device came back).
-    let sender = Arc::new(Mutex::new(engine.sender()));
-    let open_inputs = || {
-        let sink_sender = Arc::clone(&sender);
-        LiveInputs::new(
-            args.port.as_deref(),
-            clock.origin(),
-            Arc::new(move |m| {
-                if let Ok(s) = sink_sender.lock() {
-                    s.live(m);
-                }
-            }),
-        )
-    };
+    let sender: EngineSlot = Arc::new(Mutex::new(Some(engine.sender())));
+    let open_inputs = || LiveInputs::new(args.port.as_deref(), clock.origin(), live_sink(&sender));
     let mut inputs = match open_inputs() {
         Ok(i) => Some(i),
         Err(e) => {
@@ -295,7 +286,7 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
                     let old = std::mem::replace(&mut engine, fresh);
                     old.stop();
                     if let Ok(mut s) = sender.lock() {
-                        *s = engine.sender();
+                        *s = Some(engine.sender());
                     }
                     engine.seek(position_s);
                     engine.play();

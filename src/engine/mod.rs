@@ -265,6 +265,23 @@ impl std::fmt::Debug for Engine {
     }
 }
 
+/// The engine that live inputs send to, swapped when the engine restarts (a new model, a sound
+/// device back); `None` while there is none.
+pub type EngineSlot = Arc<std::sync::Mutex<Option<CommandSender>>>;
+
+/// A sink for [`crate::midi::live::LiveInputs`] that sends each message to the engine in `slot`
+/// (see [`CommandSender::live`]), so the inputs outlive an engine restart.
+pub fn live_sink(slot: &EngineSlot) -> crate::midi::live::LiveSink {
+    let slot = Arc::clone(slot);
+    Arc::new(move |m| {
+        if let Ok(s) = slot.lock()
+            && let Some(s) = s.as_ref()
+        {
+            s.live(m);
+        }
+    })
+}
+
 /// A clonable way to send commands (for MIDI callbacks): sends and wakes the engine.
 #[derive(Clone, Debug)]
 pub struct CommandSender {

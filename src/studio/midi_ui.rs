@@ -16,7 +16,7 @@ use egui::{Color32, RichText};
 
 use super::app::StudioApp;
 use super::session::Session;
-use crate::engine::{CommandSender, LogRecord};
+use crate::engine::{EngineSlot, LogRecord, live_sink};
 use crate::midi::keymap::key_name;
 use crate::midi::live::{LiveInputs, RETRY_UNAVAILABLE};
 use crate::midi::out::OutputPorts;
@@ -46,7 +46,7 @@ pub struct MidiPanel {
     pub outputs: Vec<String>,
     /// Why there are no inputs, if so.
     pub unavailable: Option<String>,
-    sender: Arc<Mutex<Option<CommandSender>>>,
+    sender: EngineSlot,
     next_poll: Instant,
     /// MIDI that could not start is tried again at each poll (on JACK, whose server may start
     /// after the studio): the port filter and the clock's origin to open it with.
@@ -67,10 +67,10 @@ impl MidiPanel {
     /// Opens the MIDI system (if `enabled`) and connects to every input port (or those whose
     /// name contains `port_filter`).
     pub fn new(session: &Session, enabled: bool, port_filter: Option<&str>) -> Self {
-        let sender: Arc<Mutex<Option<CommandSender>>> = Arc::new(Mutex::new(None));
+        let sender: EngineSlot = Arc::new(Mutex::new(None));
         let origin = Instant::now();
         let (inputs, unavailable) = if enabled {
-            match open_inputs(port_filter, origin, &sender) {
+            match LiveInputs::new(port_filter, origin, live_sink(&sender)) {
                 Ok(i) => (Some(i), None),
                 Err(e) => (None, Some(e.to_string())),
             }
@@ -125,7 +125,8 @@ impl MidiPanel {
             self.next_poll = Instant::now() + Duration::from_secs_f64(POLL_S);
             if self.inputs.is_none()
                 && let Some((filter, origin)) = &self.retry
-                && let Ok(inputs) = open_inputs(filter.as_deref(), *origin, &self.sender)
+                && let Ok(inputs) =
+                    LiveInputs::new(filter.as_deref(), *origin, live_sink(&self.sender))
             {
                 self.inputs = Some(inputs);
                 self.unavailable = None;
@@ -423,24 +424,4 @@ fn learn(app: &mut StudioApp, key: u8) {
         ));
         Ok(())
     });
-}
-
-/// Opens the live inputs, sending what they receive to the engine `sender` holds.
-fn open_inputs(
-    port_filter: Option<&str>,
-    origin: Instant,
-    sender: &Arc<Mutex<Option<CommandSender>>>,
-) -> Result<LiveInputs, crate::midi::live::LiveError> {
-    let sink_sender = Arc::clone(sender);
-    LiveInputs::new(
-        port_filter,
-        origin,
-        Arc::new(move |m| {
-            if let Ok(s) = sink_sender.lock()
-                && let Some(s) = s.as_ref()
-            {
-                s.live(m);
-            }
-        }),
-    )
 }

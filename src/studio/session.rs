@@ -129,7 +129,7 @@ pub struct Session {
     pub tempo_scale: f64,
     /// Waiting for a sound device: the one playing went away and has not been reopened yet,
     /// or the host had none at the start (a JACK server not started yet).
-    audio_lost: bool,
+    awaiting_device: bool,
     engine: Engine,
     audio_state: AudioState,
     playing: bool,
@@ -191,7 +191,7 @@ impl Session {
             audio_mode,
             soundfont.as_deref(),
         )?;
-        let audio_lost = audio_mode == AudioMode::Device
+        let awaiting_device = audio_mode == AudioMode::Device
             && matches!(audio_state, AudioState::Wall(_))
             && !output::device_available();
         Ok(Session {
@@ -216,7 +216,7 @@ impl Session {
             wind: Wind::default(),
             live_scales: (1.0, 1.0),
             tempo_scale: 1.0,
-            audio_lost,
+            awaiting_device,
             engine,
             audio_state,
             playing: false,
@@ -290,14 +290,14 @@ impl Session {
         }
         let lost = matches!(self.engine.source(), ClockSource::Audio(out) if out.is_lost());
         if lost {
-            self.audio_lost = true;
+            self.awaiting_device = true;
             let restarted = self.restart_engine();
             return Some(match (restarted, &self.audio_state) {
                 (Ok(()), AudioState::Device(d)) => format!("audio device lost; reconnected: {d}"),
                 _ => "audio device lost: playing on silently, reconnecting when it is back".into(),
             });
         }
-        if self.audio_lost
+        if self.awaiting_device
             && matches!(self.audio_state, AudioState::Wall(_))
             && output::device_available()
         {
@@ -305,7 +305,7 @@ impl Session {
             if restarted.is_ok()
                 && let AudioState::Device(d) = &self.audio_state
             {
-                self.audio_lost = false;
+                self.awaiting_device = false;
                 return Some(format!("audio device found: {d}"));
             }
         }
