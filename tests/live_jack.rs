@@ -11,9 +11,18 @@
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+/// Whether the default JACK server answers (CI starts one).
 fn jack_running() -> bool {
-    Command::new("jack_lsp")
-        .stdout(Stdio::null())
+    server_up(None)
+}
+
+/// Whether the JACK server `name` (or the default one) answers `jack_lsp`.
+fn server_up(name: Option<&str>) -> bool {
+    let mut lsp = Command::new("jack_lsp");
+    if let Some(name) = name {
+        lsp.args(["-s", name]).env("JACK_DEFAULT_SERVER", name);
+    }
+    lsp.stdout(Stdio::null())
         .stderr(Stdio::null())
         .status()
         .is_ok_and(|s| s.success())
@@ -23,10 +32,19 @@ fn jack_running() -> bool {
 const NOTE_SPACING_S: f64 = 0.05;
 
 /// A 0.1 s loop at 48 kHz: C4 (60) at 0 for 1/30 s, D#4 (63) at 0.05 s for 1/30 s — 40
-/// messages a second, so that a p99 over a few seconds is not simply the worst message.
+/// messages a second, so that a p99 over a few seconds is not simply the worst message — on
+/// the default JACK server.
 fn midiseq(name: &str) -> Child {
-    Command::new("jack_midiseq")
-        .args([name, "4800", "0", "60", "1600", "2400", "63", "1600"])
+    midiseq_on(None, name)
+}
+
+/// [`midiseq`] on the JACK server `server` (or the default one).
+fn midiseq_on(server: Option<&str>, name: &str) -> Child {
+    let mut seq = Command::new("jack_midiseq");
+    if let Some(server) = server {
+        seq.env("JACK_DEFAULT_SERVER", server);
+    }
+    seq.args([name, "4800", "0", "60", "1600", "2400", "63", "1600"])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -235,14 +253,7 @@ fn private_jackd(name: &str) -> Jackd {
         .expect("jackd (package jackd2) runs");
     let deadline = Instant::now() + Duration::from_secs(30);
     loop {
-        let up = Command::new("jack_lsp")
-            .args(["-s", name])
-            .env("JACK_DEFAULT_SERVER", name)
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .status()
-            .is_ok_and(|s| s.success());
-        if up {
+        if server_up(Some(name)) {
             return Jackd(child);
         }
         let exited = child.try_wait().unwrap();
@@ -649,15 +660,8 @@ fn the_studio_finds_a_sound_server_started_after_it() {
         .unwrap();
     std::thread::sleep(Duration::from_millis(1500));
     let jackd = private_jackd(server);
-    let sender = Command::new("jack_midiseq")
-        .args(["latesender", "4800", "0", "60", "1600"])
-        .env("JACK_DEFAULT_SERVER", server)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("jack_midiseq (package jackd2) runs");
+    let mut sender = midiseq_on(Some(server), "latesender");
     let out = child.wait_with_output().unwrap();
-    let mut sender = sender;
     let _ = sender.kill();
     let _ = sender.wait();
     drop(jackd);
@@ -684,15 +688,7 @@ fn studio_half_of_a_late_server() {
     let Ok(server) = std::env::var("PIROUETTE_LATE_SERVER") else {
         return;
     };
-    assert!(
-        !Command::new("jack_lsp")
-            .args(["-s", &server])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .status()
-            .is_ok_and(|s| s.success()),
-        "{server} is up already"
-    );
+    assert!(!server_up(Some(&server)), "{server} is up already");
     let (dir, mut session) = studio_session("pirouette-studio-late", AudioMode::Device);
     let mut midi = MidiPanel::new(&session, true, Some("latesender"));
     assert!(matches!(session.audio_state(), AudioState::Wall(_)));
