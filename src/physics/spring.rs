@@ -215,6 +215,7 @@ impl SpringModel {
                 }
             }
         }
+        let springs = schedule_independent(n, springs);
         // Half the allowed stretch along the path leaves room for the springs across it.
         let reach_m = spring_reach(n, &springs, 0.5 * settings.max_elongation);
         let mut counts = vec![0u32; n];
@@ -955,6 +956,31 @@ fn arc_onto(from: Vec3, to: Vec3) -> Option<Quat> {
 #[inline]
 fn renormalize(q: Quat) -> Quat {
     q * (1.5 - 0.5 * q.length_squared())
+}
+
+/// `springs` reordered so that springs sharing no joint come side by side, with the same
+/// arithmetic: a Gauss–Seidel round's result depends only on the order in which each joint's
+/// springs act on it, so every two springs that share a joint keep their order, and the rest are
+/// grouped by their depth in that order (a spring's level is one more than the latest level among
+/// the springs before it at either end). Springs of one level share no joint, so the CPU overlaps
+/// their square roots and divisions instead of waiting for each spring's move before the next
+/// (built joint by joint, each joint's springs formed one chain through its position). Rounds
+/// give bit-identical positions to the joint-by-joint order (a test checks it).
+fn schedule_independent(n: usize, springs: Vec<Spring>) -> Vec<Spring> {
+    let mut joint_level = vec![0u32; n];
+    let mut levelled: Vec<(u32, Spring)> = springs
+        .into_iter()
+        .map(|s| {
+            let (a, b) = (s.a.index(), s.b.index());
+            let level = joint_level[a].max(joint_level[b]) + 1;
+            joint_level[a] = level;
+            joint_level[b] = level;
+            (level, s)
+        })
+        .collect();
+    // Stable: within a level the springs keep the order they were built in.
+    levelled.sort_by_key(|&(level, _)| level);
+    levelled.into_iter().map(|(_, s)| s).collect()
 }
 
 /// All-pairs shortest paths (Floyd–Warshall) over the springs, each `(1 + d_max) · rest` long.

@@ -621,3 +621,60 @@ fn a_half_million_frame_drag_stays_followed() {
         );
     }
 }
+
+/// The springs are scheduled for the CPU, not for the arithmetic: every two springs that share a
+/// joint act in the order they were built in (joint by joint), so a round gives bit for bit what a
+/// plain sweep in that order gives, on every model, mid-drag, with a fixed and a dragged joint.
+#[test]
+fn scheduled_rounds_match_the_joint_by_joint_sweep_bit_for_bit() {
+    for name in builtin::names() {
+        let s = builtin::load(name).unwrap().skeleton;
+        let mut m = SpringModel::new(&s, &Pose::rest(s.len()), SpringSettings::default());
+        let leaf = JointId((s.len() - 1) as u16);
+        m.set_fixed(s.root(), true);
+        let target = s.rest_positions()[leaf.index()] + Vec3::new(0.02, 0.03, -0.01);
+        for _ in 0..5 {
+            m.drag(&s, leaf, target);
+        }
+        // The order the springs were built in: by first joint, then second.
+        let mut built = m.springs.clone();
+        built.sort_by_key(|sp| (sp.a, sp.b));
+        assert_ne!(built, m.springs, "{name}: the schedule reorders something");
+        // Springs sharing a joint keep their order.
+        for j in s.ids() {
+            let touching = |list: &[Spring]| -> Vec<Spring> {
+                list.iter()
+                    .filter(|sp| sp.a == j || sp.b == j)
+                    .copied()
+                    .collect()
+            };
+            assert_eq!(touching(&built), touching(&m.springs), "{name}, joint {j:?}");
+        }
+        // And one round matches a plain sweep in the built order, bit for bit.
+        let h = m.settings.step;
+        let mut expected = m.positions.clone();
+        for sp in &built {
+            let (a, b) = (sp.a.index(), sp.b.index());
+            let (free_a, free_b) = (!m.pinned[a], !m.pinned[b]);
+            let d = expected[b] - expected[a];
+            let len = d.length();
+            if !(free_a || free_b) || len < 1e-9 {
+                continue;
+            }
+            let dx = d * ((len - sp.rest_m) / len);
+            if free_a && free_b {
+                expected[a] += h * dx;
+                expected[b] -= h * dx;
+            } else if free_a {
+                expected[a] += 2.0 * h * dx;
+            } else {
+                expected[b] -= 2.0 * h * dx;
+            }
+        }
+        m.round();
+        let bits = |p: &[Vec3]| -> Vec<[u32; 3]> {
+            p.iter().map(|v| v.to_array().map(f32::to_bits)).collect()
+        };
+        assert_eq!(bits(&m.positions), bits(&expected), "{name}");
+    }
+}
