@@ -195,6 +195,9 @@ pub struct SpringModel {
     /// Limit projections run since the interaction started (for tests of how often rounds skip
     /// them).
     projections: u64,
+    /// Subtrees turned by the limit projection since the interaction started (a projection that
+    /// turned none moved no joint).
+    subtree_turns: u64,
 }
 
 impl SpringModel {
@@ -287,6 +290,7 @@ impl SpringModel {
                 })
                 .collect(),
             projections: 0,
+            subtree_turns: 0,
         }
     }
 
@@ -395,9 +399,10 @@ impl SpringModel {
             reached = self.clamp_to_reach();
         }
         let d_max = self.settings.max_elongation;
-        let mut rounds = self.relax_toward(skeleton, 1.0, RELAX_GOAL * d_max);
-        // Measured once for both the over-reach test and the report, where nothing moves between.
-        let mut elongation = self.max_elongation();
+        let (mut rounds, known) = self.relax_toward(skeleton, 1.0, RELAX_GOAL * d_max);
+        // Measured once for both the over-reach test and the report, where nothing moves between
+        // (or known from the relaxation's last stop test).
+        let mut elongation = known.unwrap_or_else(|| self.max_elongation());
         if self.settings.reach_limit && !self.pin_targets.is_empty() && elongation > d_max {
             // The body cannot follow this far this frame: try shorter steps along the same line,
             // then a step back, then holding the pins where they are. A frame never ends more
@@ -416,7 +421,7 @@ impl SpringModel {
                     break;
                 }
                 self.positions.copy_from_slice(&self.saved);
-                let reached_here = if fraction < 0.0 {
+                let (reached_here, (more_rounds, known)) = if fraction < 0.0 {
                     // Step back along the line, away from the target, and let the body catch up.
                     let back = self.settings.max_step_m / 8.0;
                     for k in 0..self.pin_targets.len() {
@@ -424,13 +429,12 @@ impl SpringModel {
                         let away = (from - to).try_normalize().unwrap_or(Vec3::ZERO);
                         self.pin_targets[k].2 = from + away * back;
                     }
-                    rounds += self.relax_toward(skeleton, 1.0, 0.5 * d_max);
-                    0.0
+                    (0.0, self.relax_toward(skeleton, 1.0, 0.5 * d_max))
                 } else {
-                    rounds += self.relax_toward(skeleton, fraction, 0.5 * d_max);
-                    fraction
+                    (fraction, self.relax_toward(skeleton, fraction, 0.5 * d_max))
                 };
-                let e = self.max_elongation();
+                rounds += more_rounds;
+                let e = known.unwrap_or_else(|| self.max_elongation());
                 if e <= bound {
                     accepted = true;
                     best_reached = reached_here;
@@ -451,12 +455,14 @@ impl SpringModel {
             reached *= best_reached;
             elongation = self.max_elongation();
         }
+        // One square root for the largest: it is monotonic, so this is the largest distance.
         let max_move_m = self
             .positions
             .iter()
             .zip(&self.saved)
-            .map(|(a, b)| a.distance(*b))
-            .fold(0.0, f32::max);
+            .map(|(a, b)| a.distance_squared(*b))
+            .fold(0.0, f32::max)
+            .sqrt();
         DragReport {
             rounds,
             reached_fraction: reached,
@@ -500,7 +506,7 @@ impl SpringModel {
     /// Every limited joint whose rotation (read off the current positions) lies outside its range,
     /// with how far outside, radians.
     pub fn limit_violations(&mut self, skeleton: &Skeleton) -> Vec<(JointId, f32)> {
-        self.solve_rotations(skeleton);
+        self.solve_rotations(skeleton, true);
         skeleton
             .ids()
             .filter_map(|id| {
@@ -518,8 +524,15 @@ impl SpringModel {
     /// so the body regains room to follow), at most `N` more. With limits on, a round projects
     /// them when it is the frame's first or the last projection turned a joint by more than
     /// [`LIMIT_TOLERANCE_RAD`], and the frame ends projected (relaxing on if that projection turned
-    /// a joint so far and stretched a spring over `goal`). Returns the rounds run.
-    fn relax_toward(&mut self, skeleton: &Skeleton, fraction: f32, goal: f32) -> u32 {
+    /// a joint so far and stretched a spring over `goal`). Returns the rounds run, and
+    /// [`max_elongation`](Self::max_elongation) of where the joints ended when the last stop test
+    /// measured it (a full scan that found no spring over `goal`, with nothing moved since).
+    fn relax_toward(
+        &mut self,
+        skeleton: &Skeleton,
+        fraction: f32,
+        goal: f32,
+    ) -> (u32, Option<f32>) {
         self.predict(fraction);
         for &(joint, from, to) in &self.pin_targets {
             self.positions[joint.index()] = from.lerp(to, fraction);
@@ -538,28 +551,50 @@ impl SpringModel {
             }
             // Measured after the round: the stretch seen while sweeping lags the moves it made.
             let last = rounds > self.settings.elongation_rounds;
-            if !last && self.stretched_beyond(goal) {
-                continue;
-            }
-            if limits && !projected && self.project_limits(skeleton) > LIMIT_TOLERANCE_RAD {
-                // The frame would end with a joint turned back this far: relax across it again.
-                must_project = true;
-                if !last && self.stretched_beyond(goal) {
-                    continue;
+            let mut known = None;
+            if !last {
+                match self.elongation_within(goal) {
+                    None => continue,
+                    measured => known = measured,
                 }
             }
-            return rounds;
+            if limits && !projected {
+                let turns = self.subtree_turns;
+                let turned_far = self.project_limits(skeleton) > LIMIT_TOLERANCE_RAD;
+                if self.subtree_turns != turns {
+                    known = None;
+                }
+                if turned_far {
+                    // The frame would end with a joint turned back this far: relax across it again.
+                    must_project = true;
+                    if !last {
+                        match self.elongation_within(goal) {
+                            None => continue,
+                            measured => known = measured,
+                        }
+                    }
+                }
+            }
+            debug_assert!(known.is_none_or(|e| e.to_bits() == self.max_elongation().to_bits()));
+            return (rounds, known);
         }
     }
 
-    /// Whether any spring is longer than `(1 + stretch) · rest` (or NaN long): the relaxation's
-    /// stop test, `max_elongation() > stretch` without a square root, stopping at the first.
-    fn stretched_beyond(&self, stretch: f32) -> bool {
+    /// The relaxation's stop test: `None` when a spring is longer than `(1 + stretch) · rest` (or
+    /// NaN long), found without a square root and stopping at the first; else, the scan having
+    /// seen every spring, [`max_elongation`](Self::max_elongation), bit for bit (the same squared
+    /// ratios, one square root for the largest), so the frame need not measure it again.
+    fn elongation_within(&self, stretch: f32) -> Option<f32> {
         let scale_sq = (1.0 + stretch) * (1.0 + stretch);
-        self.springs.iter().any(|s| {
+        let mut largest = 0.0f32;
+        for (s, &scale) in self.springs.iter().zip(&self.inverse_rest_sq) {
             let len_sq = self.positions[s.a.index()].distance_squared(self.positions[s.b.index()]);
-            len_sq > scale_sq * s.rest_m * s.rest_m || len_sq.is_nan()
-        })
+            if len_sq > scale_sq * s.rest_m * s.rest_m || len_sq.is_nan() {
+                return None;
+            }
+            largest = largest.max(len_sq * scale);
+        }
+        Some((largest.sqrt() - 1.0).max(0.0))
     }
 
     /// The first guess before relaxing: every free joint drawn [`ANCHOR_PULL`] of the way towards
@@ -665,16 +700,21 @@ impl SpringModel {
     /// (and every distance inside the subtree): on the chain from a fixed joint to a dragged one
     /// this is the swivel the springs leave free (an elbow about the shoulder–hand line, the chest
     /// about the line to the hand), the very motion that drifts over a long drag. A subtree with
-    /// two or more pins is left alone. Returns the largest turn given to one joint, radians.
+    /// two or more pins is left alone. Leaves are skipped: a leaf's rotation is not read off the
+    /// positions (it keeps the pose's), and turning it would move no joint. Returns the largest
+    /// turn given to one joint, radians.
     fn project_limits(&mut self, skeleton: &Skeleton) -> f32 {
         self.projections += 1;
-        self.solve_rotations(skeleton);
+        self.solve_rotations(skeleton, false);
         let mut largest_rad = 0.0f32;
         for id in skeleton.ids() {
             let i = id.index();
             let Some(test) = &self.limit_tests[i] else {
                 continue;
             };
+            if skeleton.children(id).is_empty() {
+                continue;
+            }
             let below = self.pin_below[i];
             if below == MANY_PINS {
                 continue;
@@ -720,6 +760,7 @@ impl SpringModel {
     /// Turns the subtree of `id` by the world rotation `correction` about the joint: its free
     /// descendants move, and the rotations of the joint and its descendants turn with them.
     fn turn_subtree(&mut self, skeleton: &Skeleton, id: JointId, correction: Quat) {
+        self.subtree_turns += 1;
         let i = id.index();
         let pivot = self.positions[i];
         // Descendants follow parents-first, so a contiguous scan from `i` over joints deeper than
@@ -740,17 +781,21 @@ impl SpringModel {
     /// Reads local rotations off the current positions (eq. 9–11), top-down: each joint's swing
     /// turns its rest bone (under the parent's new rotation and its own old twist) onto the new bone
     /// direction; joints with two or more children also take the twist that best matches their
-    /// spread; leaves keep their rotation.
-    fn solve_rotations(&mut self, skeleton: &Skeleton) {
+    /// spread; leaves keep their rotation. Without `leaves`, leaves are skipped, their world
+    /// rotations left stale (the limit projection reads none).
+    fn solve_rotations(&mut self, skeleton: &Skeleton, leaves: bool) {
         // Level by level, so the limbs' chains of dependent products overlap (1.84 → 1.25 µs).
         for id in skeleton.ids_by_depth() {
             let i = id.index();
+            let children = skeleton.children(id);
+            if !leaves && children.is_empty() {
+                continue;
+            }
             let parent_world = skeleton
                 .parent(id)
                 .map_or(Quat::IDENTITY, |p| self.world[p.index()]);
             let old_local = self.base[i];
             let world = parent_world * old_local;
-            let children = skeleton.children(id);
             if let Some(world) = self.swing_onto_children(skeleton, children, i, world) {
                 self.world[i] = renormalize(world);
                 self.local[i] = renormalize(parent_world.inverse() * self.world[i]);
@@ -805,7 +850,7 @@ impl SpringModel {
     /// root translated to where the root joint is.
     /// With limits on, every rotation is projected onto its joint's range.
     pub fn to_pose(&mut self, skeleton: &Skeleton) -> Pose {
-        self.solve_rotations(skeleton);
+        self.solve_rotations(skeleton, true);
         let rotations = skeleton
             .ids()
             .map(|id| {

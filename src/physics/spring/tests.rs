@@ -648,7 +648,11 @@ fn scheduled_rounds_match_the_joint_by_joint_sweep_bit_for_bit() {
                     .copied()
                     .collect()
             };
-            assert_eq!(touching(&built), touching(&m.springs), "{name}, joint {j:?}");
+            assert_eq!(
+                touching(&built),
+                touching(&m.springs),
+                "{name}, joint {j:?}"
+            );
         }
         // And one round matches a plain sweep in the built order, bit for bit.
         let h = m.settings.step;
