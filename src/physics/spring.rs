@@ -198,6 +198,8 @@ pub struct SpringModel {
     /// Subtrees turned by the limit projection since the interaction started (a projection that
     /// turned none moved no joint).
     subtree_turns: u64,
+    /// The spring [`elongation_within`](Self::elongation_within) last found stretched.
+    last_stretched: usize,
 }
 
 impl SpringModel {
@@ -291,6 +293,7 @@ impl SpringModel {
                 .collect(),
             projections: 0,
             subtree_turns: 0,
+            last_stretched: 0,
         }
     }
 
@@ -583,13 +586,28 @@ impl SpringModel {
     /// The relaxation's stop test: `None` when a spring is longer than `(1 + stretch) · rest` (or
     /// NaN long), found without a square root and stopping at the first; else, the scan having
     /// seen every spring, [`max_elongation`](Self::max_elongation), bit for bit (the same squared
-    /// ratios, one square root for the largest), so the frame need not measure it again.
-    fn elongation_within(&self, stretch: f32) -> Option<f32> {
+    /// ratios, one square root for the largest), so the frame need not measure it again. The spring
+    /// found stretched last time is tried first: in a frame that relaxes round after round it is
+    /// usually still the one.
+    fn elongation_within(&mut self, stretch: f32) -> Option<f32> {
         let scale_sq = (1.0 + stretch) * (1.0 + stretch);
+        let over = |s: &Spring, positions: &[Vec3]| {
+            let len_sq = positions[s.a.index()].distance_squared(positions[s.b.index()]);
+            (
+                len_sq > scale_sq * s.rest_m * s.rest_m || len_sq.is_nan(),
+                len_sq,
+            )
+        };
+        if let Some(s) = self.springs.get(self.last_stretched)
+            && over(s, &self.positions).0
+        {
+            return None;
+        }
         let mut largest = 0.0f32;
-        for (s, &scale) in self.springs.iter().zip(&self.inverse_rest_sq) {
-            let len_sq = self.positions[s.a.index()].distance_squared(self.positions[s.b.index()]);
-            if len_sq > scale_sq * s.rest_m * s.rest_m || len_sq.is_nan() {
+        for (k, (s, &scale)) in self.springs.iter().zip(&self.inverse_rest_sq).enumerate() {
+            let (stretched, len_sq) = over(s, &self.positions);
+            if stretched {
+                self.last_stretched = k;
                 return None;
             }
             largest = largest.max(len_sq * scale);
