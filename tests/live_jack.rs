@@ -570,13 +570,18 @@ fn the_song_goes_out_to_an_external_synth_in_time() {
     for (i, ((_, want), (_, seen))) in expected.iter().zip(&ons).enumerate() {
         assert_eq!(want, seen, "note {i}");
     }
-    // In time: each note as far after the first as the song has it, within a JACK period (5.3 ms)
-    // and the sender's 1 ms poll, give or take the scheduler.
-    let errors_ms: Vec<f64> = expected
+    // In time: each note where the song has it, against the notes' median offset from the song
+    // (not the first note's, which a stall at the start would move every other note away from),
+    // within a JACK period (5.3 ms) and the sender's 1 ms poll, give or take the scheduler.
+    let offsets_ms: Vec<f64> = expected
         .iter()
         .zip(&ons)
         .map(|((t, _), (us, _))| ((*us - ons[0].0) as f64 * 1e-6 - (t - expected[0].0)) * 1e3)
         .collect();
+    let mut sorted = offsets_ms.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median_ms = sorted[sorted.len() / 2];
+    let errors_ms: Vec<f64> = offsets_ms.iter().map(|o| o - median_ms).collect();
     let worst = errors_ms.iter().fold(0.0f64, |m, e| m.max(e.abs()));
     assert!(worst <= 8.0, "timing errors (ms): {errors_ms:?}");
     // The end: all notes off on every channel.
