@@ -21,6 +21,7 @@ use pirouette::render::{
 };
 use pirouette::skeleton::model_file::Model;
 use pirouette::skeleton::{Skeleton, builtin, gltf_import};
+use pirouette::studio::viewport::WINDOW_DEPTH_FORMAT;
 
 const SIZE: UVec2 = UVec2::new(400, 300);
 /// A channel further off than this makes a pixel differ.
@@ -201,17 +202,25 @@ fn studio_view_on_gl(
     );
     let target = TextureTarget::new(&device, SIZE, 4);
     target.render(&device, &queue, &mut renderer, scene, camera);
-    let row = (SIZE.x * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+    let rgba = read_texture(&device, &queue, target.texture());
+    let info = adapter.get_info();
+    (rgba, format!("{} on {:?}", info.name, info.backend))
+}
+
+/// The bytes of a 2-D texture of 4-byte texels, rows top first.
+fn read_texture(device: &wgpu::Device, queue: &wgpu::Queue, texture: &wgpu::Texture) -> Vec<u8> {
+    let size = texture.size();
+    let row = (size.width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
         * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
     let buffer = device.create_buffer(&wgpu::BufferDescriptor {
         label: None,
-        size: u64::from(row * SIZE.y),
+        size: u64::from(row * size.height),
         usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
         mapped_at_creation: false,
     });
     let mut encoder = device.create_command_encoder(&Default::default());
     encoder.copy_texture_to_buffer(
-        target.texture().as_image_copy(),
+        texture.as_image_copy(),
         wgpu::TexelCopyBufferInfo {
             buffer: &buffer,
             layout: wgpu::TexelCopyBufferLayout {
@@ -220,7 +229,7 @@ fn studio_view_on_gl(
                 rows_per_image: None,
             },
         },
-        target.texture().size(),
+        size,
     );
     queue.submit([encoder.finish()]);
     buffer
@@ -228,13 +237,11 @@ fn studio_view_on_gl(
         .map_async(wgpu::MapMode::Read, |r| r.unwrap());
     device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
     let mapped = buffer.slice(..).get_mapped_range().unwrap();
-    let rgba = mapped
+    mapped
         .chunks_exact(row as usize)
-        .flat_map(|r| &r[..(SIZE.x * 4) as usize])
+        .flat_map(|r| &r[..(size.width * 4) as usize])
         .copied()
-        .collect();
-    let info = adapter.get_info();
-    (rgba, format!("{} on {:?}", info.name, info.backend))
+        .collect()
 }
 
 /// The studio's viewport on OpenGL (the `WGPU_BACKEND=gl` path, where textures cannot be viewed
@@ -766,4 +773,217 @@ fn frames_wait_for_a_slow_song_and_a_failed_song_fails_the_video() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     assert_eq!(left, ["slow.mp4"], "files left behind");
+}
+
+/// The window's clear colour in [`studio_frame`]: magenta, which nothing in the scene is.
+const WINDOW_CLEAR: wgpu::Color = wgpu::Color {
+    r: 1.0,
+    g: 0.0,
+    b: 1.0,
+    a: 1.0,
+};
+
+/// One frame of an egui window of `SIZE` showing `viewport` over all of it, drawn the way eframe
+/// draws the studio's window: egui's pass (cleared to [`WINDOW_CLEAR`], with a depth buffer of
+/// [`WINDOW_DEPTH_FORMAT`] cleared to far) into a `Bgra8Unorm` texture, X11's usual window
+/// format. Returns the window's bytes (BGRA) and whether the view came as a paint callback.
+fn studio_frame(
+    rs: &eframe::egui_wgpu::RenderState,
+    viewport: &mut pirouette::studio::viewport::Viewport,
+    scene: &pirouette::studio::viewport::ViewScene<'_>,
+) -> (Vec<u8>, bool) {
+    let ctx = egui::Context::default();
+    let input = egui::RawInput {
+        screen_rect: Some(egui::Rect::from_min_size(
+            egui::Pos2::ZERO,
+            egui::vec2(SIZE.x as f32, SIZE.y as f32),
+        )),
+        ..Default::default()
+    };
+    let output = ctx.run_ui(input, |ui| {
+        egui::CentralPanel::no_frame().show(ui, |ui| {
+            viewport.show(ui, Some(rs), scene);
+        });
+    });
+    let callback = output
+        .shapes
+        .iter()
+        .any(|s| matches!(s.shape, egui::Shape::Callback(_)));
+    let jobs = ctx.tessellate(output.shapes, output.pixels_per_point);
+    let screen = eframe::egui_wgpu::ScreenDescriptor {
+        size_in_pixels: [SIZE.x, SIZE.y],
+        pixels_per_point: output.pixels_per_point,
+    };
+    let texture = |label, format| {
+        rs.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d {
+                width: SIZE.x,
+                height: SIZE.y,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        })
+    };
+    let window = texture("window", rs.target_format);
+    let depth = texture("window depth", WINDOW_DEPTH_FORMAT);
+    let (window_view, depth_view) = (
+        window.create_view(&Default::default()),
+        depth.create_view(&Default::default()),
+    );
+    let mut renderer = rs.renderer.write();
+    for (id, deltas) in &output.textures_delta.set {
+        for delta in deltas {
+            renderer.update_texture(&rs.device, &rs.queue, *id, delta);
+        }
+    }
+    let mut encoder = rs.device.create_command_encoder(&Default::default());
+    let user = renderer.update_buffers(&rs.device, &rs.queue, &mut encoder, &jobs, &screen);
+    {
+        let mut pass = encoder
+            .begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("egui"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &window_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(WINDOW_CLEAR),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            })
+            .forget_lifetime();
+        renderer.render(&mut pass, &jobs, &screen);
+    }
+    rs.queue.submit(user.into_iter().chain([encoder.finish()]));
+    drop(renderer);
+    (read_texture(&rs.device, &rs.queue, &window), callback)
+}
+
+/// The studio's 3-D view drawn straight into the window's egui pass (a paint callback, as the
+/// studio draws it at one sample a pixel and full resolution) is the picture the view draws into
+/// a texture of its own and egui shows as an image: every channel of every pixel within one
+/// level, the background filled where the scene left the window's clear, the body there.
+#[test]
+fn the_view_drawn_in_the_window_is_the_view_drawn_as_an_image() {
+    use pirouette::studio::viewport::{ViewScene, Viewport, WINDOW_DEPTH_BITS};
+    // What the studio asks eframe for is the format the view draws with.
+    assert_eq!(
+        eframe::egui_wgpu::depth_format_from_bits(WINDOW_DEPTH_BITS, 0),
+        Some(WINDOW_DEPTH_FORMAT)
+    );
+    let mut setup = eframe::egui_wgpu::WgpuSetupCreateNew::without_display_handle();
+    setup.device_descriptor = std::sync::Arc::new(|adapter| wgpu::DeviceDescriptor {
+        required_limits: required_limits(adapter),
+        ..Default::default()
+    });
+    let mut rs = egui_kittest::wgpu::create_render_state(
+        eframe::egui_wgpu::WgpuSetup::CreateNew(setup),
+        eframe::egui_wgpu::RendererOptions {
+            depth_stencil_format: Some(WINDOW_DEPTH_FORMAT),
+            dithering: false,
+            ..Default::default()
+        },
+    );
+    rs.target_format = wgpu::TextureFormat::Bgra8Unorm;
+    rs.renderer = std::sync::Arc::new(egui::mutex::RwLock::new(eframe::egui_wgpu::Renderer::new(
+        &rs.device,
+        rs.target_format,
+        eframe::egui_wgpu::RendererOptions {
+            depth_stencil_format: Some(WINDOW_DEPTH_FORMAT),
+            dithering: false,
+            ..Default::default()
+        },
+    )));
+
+    let (model, _) = load("human");
+    let skeleton = &model.skeleton;
+    let layers: Vec<Layer> = HUMAN_POSE
+        .iter()
+        .map(|&(posture, extent)| Layer {
+            posture: posture.to_owned(),
+            extent,
+        })
+        .collect();
+    let posed = PosedJoints::new(skeleton, &model.pool.mix(skeleton, &layers).unwrap());
+    let fixed = [skeleton.root()];
+    let scene = ViewScene {
+        skeleton,
+        positions: &posed.positions,
+        rotations: &posed.rotations,
+        floor_y_m: standing_floor_y_m(skeleton, &posed),
+        fixed: &fixed,
+        dragging: None,
+        interactive: false,
+        fix_key: false,
+    };
+    let draw = |window_depth| {
+        let mut viewport = Viewport::default();
+        viewport.window_depth = window_depth;
+        viewport.look_from(skeleton, 0.5);
+        studio_frame(&rs, &mut viewport, &scene)
+    };
+    let (image, as_image) = draw(None);
+    let (window, as_callback) = draw(Some(WINDOW_DEPTH_FORMAT));
+    assert!(
+        !as_image && as_callback,
+        "the two ways were not the ones asked for"
+    );
+
+    let worst = image
+        .iter()
+        .zip(&window)
+        .map(|(a, b)| a.abs_diff(*b))
+        .max()
+        .unwrap();
+    let differing = image
+        .chunks_exact(4)
+        .zip(window.chunks_exact(4))
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(
+        worst <= 1,
+        "drawn in the window, {differing} pixels differ from the image, by up to {worst} levels"
+    );
+    // The top-left corner is above the floor's horizon: the background, not the window's clear.
+    let [r, g, b] = pirouette::render::renderer::BACKGROUND
+        .map(|c| (pirouette::render::renderer::encode_srgb(c) * 255.0).round() as i16);
+    let corner = &window[..4];
+    let (cb, cg, cr) = (corner[0] as i16, corner[1] as i16, corner[2] as i16);
+    assert!(
+        (cr - r).abs() <= 1 && (cg - g).abs() <= 1 && (cb - b).abs() <= 1,
+        "the view's corner is {corner:?} (BGRA), not the background {:?}",
+        [b, g, r]
+    );
+    let magenta = window
+        .chunks_exact(4)
+        .filter(|p| p[0] > 200 && p[1] < 50 && p[2] > 200)
+        .count();
+    assert_eq!(magenta, 0, "the window's clear shows through the view");
+    // The body: warm pixels, red well above blue, a good share of the picture.
+    let body = window
+        .chunks_exact(4)
+        .filter(|p| i16::from(p[2]) > i16::from(p[0]) + 40)
+        .count();
+    assert!(
+        body > (SIZE.x * SIZE.y / 50) as usize,
+        "only {body} pixels of skin in the view"
+    );
 }

@@ -158,6 +158,7 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
             midi_out: args.midi_out.clone(),
             measure_s: None,
             started: None,
+            window_depth: None,
         });
     }
     let sequence = Arc::new(sequence);

@@ -82,5 +82,6 @@ pub fn run(args: &StudioArgs) -> anyhow::Result<()> {
         midi_out: args.midi_out.clone(),
         measure_s: args.measure,
         started: None,
+        window_depth: None,
     })
 }

@@ -134,6 +134,7 @@ pub struct Renderer {
     /// With [`RendererSettings::floor_apart`]: the pipeline laying the body's image over the
     /// floor, and the layout of its texture's bind group.
     composite: Option<(wgpu::RenderPipeline, wgpu::BindGroupLayout)>,
+    background_pipeline: wgpu::RenderPipeline,
     bind_group: wgpu::BindGroup,
     /// The frame uniform as the body's pass sees it (cropped to the body's target, written by
     /// [`Renderer::prepare_crop`]) and its bind group; used only with the floor apart.
@@ -476,6 +477,42 @@ impl Renderer {
             (pipeline, texture_layout)
         });
 
+        let background_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("background"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_background"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: Default::default(),
+            // Only where nothing was drawn: the depth is still the clear's far 1.
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: settings.depth_format,
+                depth_write_enabled: Some(false),
+                depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: wgpu::MultisampleState {
+                count: samples,
+                ..Default::default()
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_background"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: settings.color_format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+
         let [vertex_buffer, capsule_index_buffer, blade_index_buffer] = mesh_buffers(device, &mesh);
         let index_buffer = |label, indices: &[u32]| index_buffer(device, label, indices);
         let (ball_vertices, ball_indices) = unit_ball(10, 6);
@@ -509,6 +546,7 @@ impl Renderer {
             ball_pipeline,
             ground_pipeline,
             composite,
+            background_pipeline,
             bind_group,
             body_frame_buffer,
             body_bind_group,
@@ -792,6 +830,16 @@ impl Renderer {
         // The floor after the body, so the body hides it early (cheap on software rasterisers).
         self.paint_floor(pass);
         self.paint_balls(pass, &self.bind_group);
+    }
+
+    /// Fills with the background every pixel of `pass`'s viewport that nothing was drawn on
+    /// since its depth was cleared to far: for a pass not cleared to the background, such as the
+    /// studio's window, whose egui pass leaves the depth untouched. Record it after
+    /// [`Renderer::paint`], so that only the uncovered pixels are shaded.
+    pub fn paint_background(&self, pass: &mut wgpu::RenderPass<'_>) {
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.set_pipeline(&self.background_pipeline);
+        pass.draw(0..3, 0..1);
     }
 
     /// With the floor apart: records the floor (as last prepared) into `pass`, one sample a

@@ -194,3 +194,25 @@ fn fs_composite(@builtin(position) pixel: vec4<f32>) -> @location(0) vec4<f32> {
     let texel = vec2<i32>(floor(pixel.xy - frame.crop.xy));
     return textureLoad(body_image, texel, 0);
 }
+
+// The background, for a pass not cleared to it (the studio's window): a triangle covering the
+// picture at the far plane, drawn last with a test that passes only where the depth is still far,
+// so it shades just the pixels nothing else covered. Its colour is encoded once a vertex.
+struct BackgroundOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) @interpolate(flat) colour: vec4<f32>,
+};
+
+@vertex
+fn vs_background(@builtin(vertex_index) i: u32) -> BackgroundOut {
+    let corner = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0;
+    var out: BackgroundOut;
+    out.clip = vec4<f32>(corner, 1.0, 1.0);
+    out.colour = encode_srgb(frame.fog.rgb);
+    return out;
+}
+
+@fragment
+fn fs_background(in: BackgroundOut) -> @location(0) vec4<f32> {
+    return in.colour;
+}

@@ -1,5 +1,6 @@
-//! A texture to render a scene into on someone else's device: the studio's viewport and its
-//! posture thumbnails draw here with eframe's wgpu device, then egui shows the texture as an image.
+//! A texture to render a scene into on someone else's device: the studio's posture thumbnails
+//! (and its viewport, with MSAA or at a reduced resolution) draw here with eframe's wgpu device,
+//! then egui shows the texture as an image.
 //!
 //! Touch this for what the studio's images are made of (formats, MSAA). Unlike
 //! [`super::Offscreen`] nothing is read back: the colour texture is sampled where it is.

@@ -176,6 +176,10 @@ pub struct StudioOptions {
     pub measure_s: Option<f64>,
     /// When the studio was asked for (the first frame is timed from here).
     pub started: Option<Instant>,
+    /// The depth format of the window's egui pass, if it has one: [`super::run`] asks eframe
+    /// for [`super::viewport::WINDOW_DEPTH_FORMAT`], so that the 3-D view draws straight into
+    /// the window ([`Viewport::window_depth`]); a test harness's pass has none.
+    pub window_depth: Option<wgpu::TextureFormat>,
 }
 
 impl Default for StudioOptions {
@@ -194,6 +198,7 @@ impl Default for StudioOptions {
             midi_out: None,
             measure_s: None,
             started: None,
+            window_depth: None,
         }
     }
 }
@@ -401,6 +406,7 @@ impl StudioApp {
         let mut viewport = Viewport::default();
         viewport.samples = settings.samples;
         viewport.render_scale = settings.render_scale.unwrap_or(1.0);
+        viewport.window_depth = options.window_depth;
         viewport.camera.yaw_rad = settings.camera_yaw_rad;
         let n = session.model.skeleton.len();
         let midi = MidiPanel::new(&session, options.midi, options.midi_port.as_deref());

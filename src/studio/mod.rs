@@ -24,6 +24,8 @@ pub use session::{AudioMode, Session};
 /// Opens the studio window and runs it until it is closed.
 pub fn run(mut options: StudioOptions) -> anyhow::Result<()> {
     options.started.get_or_insert_with(std::time::Instant::now);
+    // A depth buffer in the window's pass, for the 3-D view to draw into (egui ignores it).
+    options.window_depth = Some(viewport::WINDOW_DEPTH_FORMAT);
     let mut wgpu_options = eframe::egui_wgpu::WgpuConfiguration::default();
     if let eframe::egui_wgpu::WgpuSetup::CreateNew(setup) = &mut wgpu_options.wgpu_setup {
         // The 3-D view's limits, not egui's WebGL2 defaults on the GL backend (they leave out
@@ -46,6 +48,7 @@ pub fn run(mut options: StudioOptions) -> anyhow::Result<()> {
             .with_min_inner_size([900.0, 560.0])
             .with_drag_and_drop(true),
         renderer: eframe::Renderer::Wgpu,
+        depth_buffer: viewport::WINDOW_DEPTH_BITS,
         // egui dithers to hide banding in smooth gradients; the studio paints flat colours and
         // shows its 8-bit 3-D view 1:1, so there is nothing to smooth, and on a software
         // rasteriser the noise costs about 2 ms a frame.

@@ -1,6 +1,8 @@
-//! The 3-D viewport and the thumbnails: the scene drawn by [`crate::render`] into a texture on
-//! eframe's wgpu device and shown as an egui image; orbit/zoom/pan; hovering and picking joints;
-//! turning a left-drag on a joint into drag targets on the plane facing the camera.
+//! The 3-D viewport and the thumbnails: the scene drawn by [`crate::render`] on eframe's wgpu
+//! device, straight into the window's egui pass through a paint callback (or, with MSAA or a
+//! reduced resolution, into a texture shown as an egui image; thumbnails always so); orbit/zoom/
+//! pan; hovering and picking joints; turning a left-drag on a joint into drag targets on the plane
+//! facing the camera.
 //!
 //! Touch this for how the view looks or answers the mouse. Mouse: left-drag a joint to pose,
 //! click a joint (or hover it and press F) to fix/unfix it, left-drag empty space to orbit,
@@ -9,6 +11,7 @@
 //! with egui's painter, and everything else works the same.
 
 use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
 
 use egui::{Color32, Pos2, Rect, Sense, Stroke, TextureId, Vec2};
 use glam::{Quat, UVec2, Vec3};
@@ -16,7 +19,7 @@ use glam::{Quat, UVec2, Vec3};
 use super::posing::ray_plane;
 use crate::pose::Pose;
 use crate::render::mesh::BodyMesh;
-use crate::render::{Camera, JOINT_COLOR, Renderer, Scene, TextureTarget};
+use crate::render::{Camera, JOINT_COLOR, Renderer, RendererSettings, Scene, TextureTarget};
 use crate::skeleton::{JointId, Skeleton};
 
 /// Hovered joint's colour (linear RGB).
@@ -65,9 +68,35 @@ struct GpuView {
     samples: u32,
     /// Pixels a metre the body's skin is tessellated for ([`BodyMesh::for_view`]).
     mesh_px_per_m: f32,
-    renderer: Renderer,
-    target: TextureTarget,
-    texture: TextureId,
+    /// Shared with the frame's paint callback when the view is drawn in the window's pass.
+    renderer: Arc<Mutex<Renderer>>,
+    /// The view's own texture and its egui id; `None` when drawn in the window's pass.
+    texture: Option<(TextureTarget, TextureId)>,
+}
+
+/// Paints the 3-D view inside egui's own render pass (the window's), with the renderer as
+/// [`Viewport::show`] last prepared it: the scene, then the background where the scene left
+/// the depth at far. egui sets the pass's viewport to the view's rectangle and its scissor to
+/// the clip.
+struct WindowPaint(Arc<Mutex<Renderer>>);
+
+impl eframe::egui_wgpu::CallbackTrait for WindowPaint {
+    fn paint(
+        &self,
+        _info: egui::PaintCallbackInfo,
+        pass: &mut wgpu::RenderPass<'static>,
+        _resources: &eframe::egui_wgpu::CallbackResources,
+    ) {
+        let renderer = lock(&self.0);
+        renderer.paint(pass);
+        renderer.paint_background(pass);
+    }
+}
+
+/// The renderer behind `m`, even if a panic elsewhere poisoned the lock (it holds no invariant
+/// a half-done frame could break: the next prepare rewrites every buffer).
+fn lock(m: &Mutex<Renderer>) -> std::sync::MutexGuard<'_, Renderer> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 /// The viewport's camera, hover and GPU resources.
@@ -79,6 +108,12 @@ pub struct Viewport {
     /// Resolution of the 3-D view relative to the screen's (1: full; ½ costs a software GPU a
     /// quarter, shown a little soft).
     pub render_scale: f32,
+    /// The depth format of the window's egui pass, when it has one (the studio asks eframe
+    /// for [`WINDOW_DEPTH_FORMAT`]). With it, one sample a pixel and full resolution, the view is
+    /// drawn straight into the window through egui's paint callback; else into a texture of its
+    /// own that egui shows as an image, which costs a software rasteriser a second pass over
+    /// every pixel of the view.
+    pub window_depth: Option<wgpu::TextureFormat>,
     /// The joint under the mouse.
     pub hovered: Option<JointId>,
     /// Time the last frame of the 3-D view took to record and submit, milliseconds.
@@ -103,6 +138,7 @@ impl Default for Viewport {
             },
             samples: 1,
             render_scale: 1.0,
+            window_depth: None,
             hovered: None,
             render_ms: 0.0,
             rect: Rect::NOTHING,
@@ -248,13 +284,20 @@ impl Viewport {
                     (size_pt.y * ppp).round() as u32,
                 )
                 .max(UVec2::ONE);
-                let texture = self.render_gpu(rs, scene, &colors, px);
-                painter.image(
-                    texture,
-                    rect,
-                    Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0)),
-                    Color32::WHITE,
-                );
+                match self.render_gpu(rs, scene, &colors, px) {
+                    Drawn::Texture(texture) => painter.image(
+                        texture,
+                        rect,
+                        Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0)),
+                        Color32::WHITE,
+                    ),
+                    Drawn::InWindow(renderer) => {
+                        painter.add(eframe::egui_wgpu::Callback::new_paint_callback(
+                            rect,
+                            WindowPaint(renderer),
+                        ))
+                    }
+                };
                 self.render_ms = started.elapsed().as_secs_f32() * 1000.0;
             }
             None => draw_stick_figure(&painter, rect, &self.camera, scene, &colors),
@@ -289,53 +332,75 @@ impl Viewport {
         colors
     }
 
+    /// Where the view is drawn with `rs` and this frame's settings: `Some(depth format)` when
+    /// straight into the window's pass.
+    fn in_window(&self, rs: &eframe::egui_wgpu::RenderState) -> Option<wgpu::TextureFormat> {
+        // The shaders write sRGB-encoded bytes, so the window must not encode them again.
+        self.window_depth.filter(|_| {
+            self.samples == 1 && self.render_scale >= 1.0 && !rs.target_format.is_srgb()
+        })
+    }
+
     fn render_gpu(
         &mut self,
         rs: &eframe::egui_wgpu::RenderState,
         scene: &ViewScene<'_>,
         colors: &[[f32; 3]],
         px: UVec2,
-    ) -> TextureId {
+    ) -> Drawn {
+        let in_window = self.in_window(rs);
         let stale = self.gpu.as_ref().is_none_or(|g| {
             g.skeleton_name != scene.skeleton.name()
                 || g.joint_count != scene.skeleton.len()
                 || g.samples != self.samples
+                || g.texture.is_none() != in_window.is_some()
         });
         if stale {
-            if let Some(old) = self.gpu.take() {
-                rs.renderer.write().free_texture(&old.texture);
+            if let Some((_, texture)) = self.gpu.take().and_then(|old| old.texture) {
+                rs.renderer.write().free_texture(&texture);
             }
-            let renderer = Renderer::new(
-                &rs.device,
-                scene.skeleton,
-                TextureTarget::renderer_settings(self.samples, true),
-            );
-            let target = TextureTarget::new(&rs.device, px, self.samples);
-            let texture = rs.renderer.write().register_native_texture(
-                &rs.device,
-                target.view(),
-                wgpu::FilterMode::Linear,
-            );
+            let settings = match in_window {
+                Some(depth_format) => RendererSettings {
+                    color_format: rs.target_format,
+                    depth_format,
+                    sample_count: 1,
+                    show_joints: true,
+                    floor_apart: false,
+                },
+                None => TextureTarget::renderer_settings(self.samples, true),
+            };
+            let renderer = Renderer::new(&rs.device, scene.skeleton, settings);
+            let texture = in_window.is_none().then(|| {
+                let target = TextureTarget::new(&rs.device, px, self.samples);
+                let id = rs.renderer.write().register_native_texture(
+                    &rs.device,
+                    target.view(),
+                    wgpu::FilterMode::Linear,
+                );
+                (target, id)
+            });
             self.gpu = Some(GpuView {
                 skeleton_name: scene.skeleton.name().to_owned(),
                 joint_count: scene.skeleton.len(),
                 samples: self.samples,
                 mesh_px_per_m: f32::INFINITY,
-                renderer,
-                target,
+                renderer: Arc::new(Mutex::new(renderer)),
                 texture,
             });
         }
         let gpu = self.gpu.as_mut().expect("made above");
-        if gpu.target.size_px() != px {
-            gpu.target = TextureTarget::new(&rs.device, px, self.samples);
+        if let Some((target, id)) = &mut gpu.texture
+            && target.size_px() != px
+        {
+            *target = TextureTarget::new(&rs.device, px, self.samples);
             rs.renderer.write().update_egui_texture_from_wgpu_texture(
                 &rs.device,
-                gpu.target.view(),
+                target.view(),
                 wgpu::FilterMode::Linear,
-                gpu.texture,
+                *id,
             );
         }
+        let mut renderer = lock(&gpu.renderer);
         // The skin tessellated for the most pixels a metre the body shows from here (its
         // nearest point, within its size of the root): finer as soon as zooming in needs it,
         // coarser once zooming out leaves a third of it, with headroom so a scroll does not
@@ -347,24 +412,50 @@ impl Viewport {
         let needed = camera.px_per_m_at(nearest_m.max(0.05 * camera.distance_m));
         if needed > gpu.mesh_px_per_m || needed < gpu.mesh_px_per_m / 3.0 {
             gpu.mesh_px_per_m = 1.5 * needed;
-            gpu.renderer.set_mesh(
+            renderer.set_mesh(
                 &rs.device,
                 BodyMesh::for_view(scene.skeleton, gpu.mesh_px_per_m),
             );
         }
         for (i, c) in colors.iter().enumerate() {
-            gpu.renderer.set_joint_color(JointId(i as u16), *c);
+            renderer.set_joint_color(JointId(i as u16), *c);
         }
         let s = Scene {
             positions: scene.positions,
             rotations: scene.rotations,
             floor_y_m: scene.floor_y_m,
         };
-        gpu.target
-            .render(&rs.device, &rs.queue, &mut gpu.renderer, &s, &self.camera);
-        gpu.texture
+        match &gpu.texture {
+            Some((target, id)) => {
+                target.render(&rs.device, &rs.queue, &mut renderer, &s, &self.camera);
+                Drawn::Texture(*id)
+            }
+            None => {
+                // The buffers are written now and reach the GPU with egui's submission, ahead
+                // of the pass the callback paints in.
+                renderer.prepare(&rs.queue, &s, &camera);
+                drop(renderer);
+                Drawn::InWindow(Arc::clone(&gpu.renderer))
+            }
+        }
     }
 }
+
+/// How [`Viewport::show`]'s frame of the 3-D view reaches the screen.
+enum Drawn {
+    /// Rendered into this texture, to show as an image.
+    Texture(TextureId),
+    /// Prepared in this renderer, to paint in the window's pass ([`WindowPaint`]).
+    InWindow(Arc<Mutex<Renderer>>),
+}
+
+/// The depth format the studio asks eframe for, which the 3-D view draws with when it draws
+/// straight into the window ([`Viewport::window_depth`]); egui itself never tests or writes it.
+pub const WINDOW_DEPTH_FORMAT: wgpu::TextureFormat = crate::render::offscreen::DEPTH_FORMAT;
+
+/// Bits of depth to ask eframe for (`NativeOptions::depth_buffer`) to get
+/// [`WINDOW_DEPTH_FORMAT`].
+pub const WINDOW_DEPTH_BITS: u8 = 32;
 
 /// The ball picked around a joint (what the renderer draws, at least a couple of centimetres).
 /// Cursor distance, points, within which a joint is picked even off its ball.
