@@ -785,8 +785,9 @@ const WINDOW_CLEAR: wgpu::Color = wgpu::Color {
 
 /// One frame of an egui window of `SIZE` showing `viewport` over all of it, drawn the way eframe
 /// draws the studio's window: egui's pass (cleared to [`WINDOW_CLEAR`], with a depth buffer of
-/// [`WINDOW_DEPTH_FORMAT`] cleared to far) into a `Bgra8Unorm` texture, X11's usual window
-/// format. Returns the window's bytes (BGRA) and whether the view came as a paint callback.
+/// [`WINDOW_DEPTH_FORMAT`] that egui does not clear: it starts at 0, the nearest, which hides
+/// everything drawn unless the view resets its rectangle) into a `Bgra8Unorm` texture, X11's
+/// usual window format. Returns the window's bytes (BGRA) and whether the view came as a paint callback.
 fn studio_frame(
     rs: &eframe::egui_wgpu::RenderState,
     viewport: &mut pirouette::studio::viewport::Viewport,
@@ -860,8 +861,8 @@ fn studio_frame(
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &depth_view,
                     depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
+                        load: wgpu::LoadOp::Clear(0.0),
+                        store: wgpu::StoreOp::Store,
                     }),
                     stencil_ops: None,
                 }),

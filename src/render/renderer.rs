@@ -487,11 +487,11 @@ impl Renderer {
                 buffers: &[],
             },
             primitive: Default::default(),
-            // Only where nothing was drawn: the depth is still the clear's far 1.
+            // Every pixel, depth reset to far: it stands in for a clear of the view's rectangle.
             depth_stencil: Some(wgpu::DepthStencilState {
                 format: settings.depth_format,
-                depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Always),
                 stencil: Default::default(),
                 bias: Default::default(),
             }),
@@ -832,10 +832,10 @@ impl Renderer {
         self.paint_balls(pass, &self.bind_group);
     }
 
-    /// Fills with the background every pixel of `pass`'s viewport that nothing was drawn on
-    /// since its depth was cleared to far: for a pass not cleared to the background, such as the
-    /// studio's window, whose egui pass leaves the depth untouched. Record it after
-    /// [`Renderer::paint`], so that only the uncovered pixels are shaded.
+    /// Fills `pass`'s viewport with the background and resets its depth to far, as clearing a
+    /// target of its own would: for a pass that was not cleared for the scene, such as the
+    /// studio's window, whose egui pass neither clears nor tests its depth. Record it before
+    /// [`Renderer::paint`].
     pub fn paint_background(&self, pass: &mut wgpu::RenderPass<'_>) {
         pass.set_bind_group(0, &self.bind_group, &[]);
         pass.set_pipeline(&self.background_pipeline);

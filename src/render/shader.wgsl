@@ -195,9 +195,9 @@ fn fs_composite(@builtin(position) pixel: vec4<f32>) -> @location(0) vec4<f32> {
     return textureLoad(body_image, texel, 0);
 }
 
-// The background, for a pass not cleared to it (the studio's window): a triangle covering the
-// picture at the far plane, drawn last with a test that passes only where the depth is still far,
-// so it shades just the pixels nothing else covered. Its colour is encoded once a vertex.
+// The background, for a pass not cleared for the scene (the studio's window): a triangle covering
+// the picture at the far plane, drawn first, writing its colour and far depth everywhere as a
+// clear of the picture's rectangle would. Its colour is encoded once a vertex.
 struct BackgroundOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) @interpolate(flat) colour: vec4<f32>,

@@ -75,9 +75,9 @@ struct GpuView {
 }
 
 /// Paints the 3-D view inside egui's own render pass (the window's), with the renderer as
-/// [`Viewport::show`] last prepared it: the scene, then the background where the scene left
-/// the depth at far. egui sets the pass's viewport to the view's rectangle and its scissor to
-/// the clip.
+/// [`Viewport::show`] last prepared it: the background, which also resets the rectangle's depth
+/// (the window's depth is never cleared: egui does not use it), then the scene. egui sets the
+/// pass's viewport to the view's rectangle and its scissor to the clip.
 struct WindowPaint(Arc<Mutex<Renderer>>);
 
 impl eframe::egui_wgpu::CallbackTrait for WindowPaint {
@@ -88,8 +88,8 @@ impl eframe::egui_wgpu::CallbackTrait for WindowPaint {
         _resources: &eframe::egui_wgpu::CallbackResources,
     ) {
         let renderer = lock(&self.0);
-        renderer.paint(pass);
         renderer.paint_background(pass);
+        renderer.paint(pass);
     }
 }
 
