@@ -56,6 +56,21 @@ fn load(model: &str) -> (Model, BodyMesh) {
     }
 }
 
+/// `model`'s joints in its postures layered at their extents.
+fn posed(model: &Model, postures: &[(&str, f32)]) -> PosedJoints {
+    let layers: Vec<Layer> = postures
+        .iter()
+        .map(|&(posture, extent)| Layer {
+            posture: posture.to_owned(),
+            extent,
+        })
+        .collect();
+    PosedJoints::new(
+        &model.skeleton,
+        &model.pool.mix(&model.skeleton, &layers).unwrap(),
+    )
+}
+
 /// The floor height that stands `posed` on its lowest contact joint, as grounding would.
 fn standing_floor_y_m(skeleton: &Skeleton, posed: &PosedJoints) -> f32 {
     skeleton
@@ -88,15 +103,7 @@ fn snapshot_via(
 ) {
     let (model, body) = load(model);
     let skeleton = &model.skeleton;
-    let layers: Vec<Layer> = postures
-        .iter()
-        .map(|&(posture, extent)| Layer {
-            posture: posture.to_owned(),
-            extent,
-        })
-        .collect();
-    let pose = model.pool.mix(skeleton, &layers).unwrap();
-    let posed = PosedJoints::new(skeleton, &pose);
+    let posed = posed(&model, postures);
     let floor_y_m = standing_floor_y_m(skeleton, &posed);
     let camera = Camera::framing(skeleton, SIZE, yaw_deg.to_radians());
     let (rgba, adapter) = match via {
@@ -916,14 +923,7 @@ fn the_view_drawn_in_the_window_is_the_view_drawn_as_an_image() {
 
     let (model, _) = load("human");
     let skeleton = &model.skeleton;
-    let layers: Vec<Layer> = HUMAN_POSE
-        .iter()
-        .map(|&(posture, extent)| Layer {
-            posture: posture.to_owned(),
-            extent,
-        })
-        .collect();
-    let posed = PosedJoints::new(skeleton, &model.pool.mix(skeleton, &layers).unwrap());
+    let posed = posed(&model, HUMAN_POSE);
     let fixed = [skeleton.root()];
     let scene = ViewScene {
         skeleton,

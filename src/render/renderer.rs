@@ -477,41 +477,18 @@ impl Renderer {
             (pipeline, texture_layout)
         });
 
-        let background_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("background"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_background"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: Default::default(),
-            // Every pixel, depth reset to far: it stands in for a clear of the view's rectangle.
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: settings.depth_format,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Always),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState {
-                count: samples,
-                ..Default::default()
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_background"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: settings.color_format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        // A triangle over the picture at every pixel, depth reset to far: it stands in for a
+        // clear of the view's rectangle.
+        let background_pipeline = pipeline(
+            "background",
+            &pipeline_layout,
+            "vs_background",
+            "fs_background",
+            &[],
+            None,
+            Some(wgpu::CompareFunction::Always),
+            samples,
+        );
 
         let [vertex_buffer, capsule_index_buffer, blade_index_buffer] = mesh_buffers(device, &mesh);
         let index_buffer = |label, indices: &[u32]| index_buffer(device, label, indices);
