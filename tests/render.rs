@@ -845,11 +845,13 @@ fn studio_frame(
         depth.create_view(&Default::default()),
     );
     let mut renderer = rs.renderer.write();
-    for (id, deltas) in &output.textures_delta.set {
+    let mut textures = output.textures_delta;
+    for (id, deltas) in &textures.set {
         for delta in deltas {
             renderer.update_texture(&rs.device, &rs.queue, *id, delta);
         }
     }
+
     let mut encoder = rs.device.create_command_encoder(&Default::default());
     let user = renderer.update_buffers(&rs.device, &rs.queue, &mut encoder, &jobs, &screen);
     {
@@ -881,6 +883,10 @@ fn studio_frame(
         renderer.render(&mut pass, &jobs, &screen);
     }
     rs.queue.submit(user.into_iter().chain([encoder.finish()]));
+    for id in &textures.free {
+        renderer.free_texture(id);
+    }
+    textures.clear();
     drop(renderer);
     (read_texture(&rs.device, &rs.queue, &window), callback)
 }
