@@ -183,10 +183,14 @@ fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
 // floor by a triangle covering the picture; a scissor keeps it to the image's pixels.
 @group(1) @binding(0) var body_image: texture_2d<f32>;
 
+// Corner `i` (0, 1, 2) of one triangle that covers the whole picture, in clip space.
+fn picture_corner(i: u32) -> vec2<f32> {
+    return vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0;
+}
+
 @vertex
 fn vs_composite(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    let corner = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0;
-    return vec4<f32>(corner, 0.0, 1.0);
+    return vec4<f32>(picture_corner(i), 0.0, 1.0);
 }
 
 @fragment
@@ -205,9 +209,8 @@ struct BackgroundOut {
 
 @vertex
 fn vs_background(@builtin(vertex_index) i: u32) -> BackgroundOut {
-    let corner = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0;
     var out: BackgroundOut;
-    out.clip = vec4<f32>(corner, 1.0, 1.0);
+    out.clip = vec4<f32>(picture_corner(i), 1.0, 1.0);
     out.colour = encode_srgb(frame.fog.rgb);
     return out;
 }
