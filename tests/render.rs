@@ -21,7 +21,7 @@ use pirouette::render::{
 };
 use pirouette::skeleton::model_file::Model;
 use pirouette::skeleton::{Skeleton, builtin, gltf_import};
-use pirouette::studio::viewport::WINDOW_DEPTH_FORMAT;
+use pirouette::studio::viewport::window_depth_format;
 
 const SIZE: UVec2 = UVec2::new(400, 300);
 /// A channel further off than this makes a pixel differ.
@@ -792,7 +792,7 @@ const WINDOW_CLEAR: wgpu::Color = wgpu::Color {
 
 /// One frame of an egui window of `SIZE` showing `viewport` over all of it, drawn the way eframe
 /// draws the studio's window: egui's pass (cleared to [`WINDOW_CLEAR`], with a depth buffer of
-/// [`WINDOW_DEPTH_FORMAT`] that egui does not clear: it starts at 0, the nearest, which hides
+/// [`window_depth_format`] that egui does not clear: it starts at 0, the nearest, which hides
 /// everything drawn unless the view resets its rectangle) into a `Bgra8Unorm` texture, X11's
 /// usual window format. Returns the window's bytes (BGRA) and whether the view came as a paint callback.
 fn studio_frame(
@@ -839,7 +839,7 @@ fn studio_frame(
         })
     };
     let window = texture("window", rs.target_format);
-    let depth = texture("window depth", WINDOW_DEPTH_FORMAT);
+    let depth = texture("window depth", window_depth_format());
     let (window_view, depth_view) = (
         window.create_view(&Default::default()),
         depth.create_view(&Default::default()),
@@ -897,12 +897,7 @@ fn studio_frame(
 /// level, the background filled where the scene left the window's clear, the body there.
 #[test]
 fn the_view_drawn_in_the_window_is_the_view_drawn_as_an_image() {
-    use pirouette::studio::viewport::{ViewScene, Viewport, WINDOW_DEPTH_BITS};
-    // What the studio asks eframe for is the format the view draws with.
-    assert_eq!(
-        eframe::egui_wgpu::depth_format_from_bits(WINDOW_DEPTH_BITS, 0),
-        Some(WINDOW_DEPTH_FORMAT)
-    );
+    use pirouette::studio::viewport::{ViewScene, Viewport};
     let mut setup = eframe::egui_wgpu::WgpuSetupCreateNew::without_display_handle();
     setup.device_descriptor = std::sync::Arc::new(|adapter| wgpu::DeviceDescriptor {
         required_limits: required_limits(adapter),
@@ -911,7 +906,7 @@ fn the_view_drawn_in_the_window_is_the_view_drawn_as_an_image() {
     let mut rs = egui_kittest::wgpu::create_render_state(
         eframe::egui_wgpu::WgpuSetup::CreateNew(setup),
         eframe::egui_wgpu::RendererOptions {
-            depth_stencil_format: Some(WINDOW_DEPTH_FORMAT),
+            depth_stencil_format: Some(window_depth_format()),
             dithering: false,
             ..Default::default()
         },
@@ -921,7 +916,7 @@ fn the_view_drawn_in_the_window_is_the_view_drawn_as_an_image() {
         &rs.device,
         rs.target_format,
         eframe::egui_wgpu::RendererOptions {
-            depth_stencil_format: Some(WINDOW_DEPTH_FORMAT),
+            depth_stencil_format: Some(window_depth_format()),
             dithering: false,
             ..Default::default()
         },
@@ -948,7 +943,7 @@ fn the_view_drawn_in_the_window_is_the_view_drawn_as_an_image() {
         studio_frame(&rs, &mut viewport, &scene)
     };
     let (image, as_image) = draw(None);
-    let (window, as_callback) = draw(Some(WINDOW_DEPTH_FORMAT));
+    let (window, as_callback) = draw(Some(window_depth_format()));
     assert!(
         !as_image && as_callback,
         "the two ways were not the ones asked for"

@@ -177,7 +177,7 @@ pub struct StudioOptions {
     /// When the studio was asked for (the first frame is timed from here).
     pub started: Option<Instant>,
     /// The depth format of the window's egui pass, if it has one: [`super::run`] asks eframe
-    /// for [`super::viewport::WINDOW_DEPTH_FORMAT`], so that the 3-D view draws straight into
+    /// for [`super::viewport::window_depth_format`], so that the 3-D view draws straight into
     /// the window ([`Viewport::window_depth`]); a test harness's pass has none.
     pub window_depth: Option<wgpu::TextureFormat>,
 }

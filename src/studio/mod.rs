@@ -25,7 +25,7 @@ pub use session::{AudioMode, Session};
 pub fn run(mut options: StudioOptions) -> anyhow::Result<()> {
     options.started.get_or_insert_with(std::time::Instant::now);
     // A depth buffer in the window's pass, for the 3-D view to draw into (egui ignores it).
-    options.window_depth = Some(viewport::WINDOW_DEPTH_FORMAT);
+    options.window_depth = Some(viewport::window_depth_format());
     let mut wgpu_options = eframe::egui_wgpu::WgpuConfiguration::default();
     if let eframe::egui_wgpu::WgpuSetup::CreateNew(setup) = &mut wgpu_options.wgpu_setup {
         // The 3-D view's limits, not egui's WebGL2 defaults on the GL backend (they leave out

@@ -109,7 +109,7 @@ pub struct Viewport {
     /// quarter, shown a little soft).
     pub render_scale: f32,
     /// The depth format of the window's egui pass, when it has one (the studio asks eframe
-    /// for [`WINDOW_DEPTH_FORMAT`]). With it, one sample a pixel and full resolution, the view is
+    /// for [`window_depth_format`]). With it, one sample a pixel and full resolution, the view is
     /// drawn straight into the window through egui's paint callback; else into a texture of its
     /// own that egui shows as an image, which costs a software rasteriser a second pass over
     /// every pixel of the view.
@@ -449,13 +449,16 @@ enum Drawn {
     InWindow(Arc<Mutex<Renderer>>),
 }
 
-/// The depth format the studio asks eframe for, which the 3-D view draws with when it draws
-/// straight into the window ([`Viewport::window_depth`]); egui itself never tests or writes it.
-pub const WINDOW_DEPTH_FORMAT: wgpu::TextureFormat = crate::render::offscreen::DEPTH_FORMAT;
-
-/// Bits of depth to ask eframe for (`NativeOptions::depth_buffer`) to get
-/// [`WINDOW_DEPTH_FORMAT`].
+/// Bits of depth the studio asks eframe for (`NativeOptions::depth_buffer`), for the 3-D view to
+/// draw with when it draws straight into the window ([`Viewport::window_depth`]); egui itself
+/// never tests or writes it.
 pub const WINDOW_DEPTH_BITS: u8 = 32;
+
+/// The depth format eframe gives the window for [`WINDOW_DEPTH_BITS`] (egui-wgpu's own table).
+pub fn window_depth_format() -> wgpu::TextureFormat {
+    eframe::egui_wgpu::depth_format_from_bits(WINDOW_DEPTH_BITS, 0)
+        .expect("egui-wgpu has a depth format for WINDOW_DEPTH_BITS")
+}
 
 /// The ball picked around a joint (what the renderer draws, at least a couple of centimetres).
 /// Cursor distance, points, within which a joint is picked even off its ball.
