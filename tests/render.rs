@@ -794,7 +794,8 @@ const WINDOW_CLEAR: wgpu::Color = wgpu::Color {
 /// draws the studio's window: egui's pass (cleared to [`WINDOW_CLEAR`], with a depth buffer of
 /// [`window_depth_format`] that egui does not clear: it starts at 0, the nearest, which hides
 /// everything drawn unless the view resets its rectangle) into a `Bgra8Unorm` texture, X11's
-/// usual window format. Returns the window's bytes (BGRA) and whether the view came as a paint callback.
+/// usual window format. Returns the window's bytes (BGRA) and whether the view came as a paint
+/// callback.
 fn studio_frame(
     rs: &eframe::egui_wgpu::RenderState,
     viewport: &mut pirouette::studio::viewport::Viewport,
@@ -851,7 +852,6 @@ fn studio_frame(
             renderer.update_texture(&rs.device, &rs.queue, *id, delta);
         }
     }
-
     let mut encoder = rs.device.create_command_encoder(&Default::default());
     let user = renderer.update_buffers(&rs.device, &rs.queue, &mut encoder, &jobs, &screen);
     {
@@ -894,7 +894,7 @@ fn studio_frame(
 /// The studio's 3-D view drawn straight into the window's egui pass (a paint callback, as the
 /// studio draws it at one sample a pixel and full resolution) is the picture the view draws into
 /// a texture of its own and egui shows as an image: every channel of every pixel within one
-/// level, the background filled where the scene left the window's clear, the body there.
+/// level, the background filled in where the window was cleared, the body there.
 #[test]
 fn the_view_drawn_in_the_window_is_the_view_drawn_as_an_image() {
     use pirouette::studio::viewport::{ViewScene, Viewport};
@@ -903,23 +903,22 @@ fn the_view_drawn_in_the_window_is_the_view_drawn_as_an_image() {
         required_limits: required_limits(adapter),
         ..Default::default()
     });
+    // egui's renderer as the studio's window has it: a depth buffer, no dithering, and (made
+    // again for it) X11's window format.
+    let options = eframe::egui_wgpu::RendererOptions {
+        depth_stencil_format: Some(window_depth_format()),
+        dithering: false,
+        ..Default::default()
+    };
     let mut rs = egui_kittest::wgpu::create_render_state(
         eframe::egui_wgpu::WgpuSetup::CreateNew(setup),
-        eframe::egui_wgpu::RendererOptions {
-            depth_stencil_format: Some(window_depth_format()),
-            dithering: false,
-            ..Default::default()
-        },
+        options,
     );
     rs.target_format = wgpu::TextureFormat::Bgra8Unorm;
     rs.renderer = std::sync::Arc::new(egui::mutex::RwLock::new(eframe::egui_wgpu::Renderer::new(
         &rs.device,
         rs.target_format,
-        eframe::egui_wgpu::RendererOptions {
-            depth_stencil_format: Some(window_depth_format()),
-            dithering: false,
-            ..Default::default()
-        },
+        options,
     )));
 
     let (model, _) = load("human");
