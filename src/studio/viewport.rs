@@ -116,8 +116,6 @@ pub struct Viewport {
     pub window_depth: Option<wgpu::TextureFormat>,
     /// The joint under the mouse.
     pub hovered: Option<JointId>,
-    /// Time the last frame of the 3-D view took to record and submit, milliseconds.
-    pub render_ms: f32,
     /// Where the view was last drawn, points.
     pub rect: Rect,
     framed: Option<String>,
@@ -140,7 +138,6 @@ impl Default for Viewport {
             render_scale: 1.0,
             window_depth: None,
             hovered: None,
-            render_ms: 0.0,
             rect: Rect::NOTHING,
             framed: None,
             drag_plane: None,
@@ -277,7 +274,6 @@ impl Viewport {
         let painter = ui.painter_at(rect);
         match render_state {
             Some(rs) => {
-                let started = std::time::Instant::now();
                 let ppp = ui.ctx().pixels_per_point() * self.render_scale.clamp(0.25, 1.0);
                 let px = UVec2::new(
                     (size_pt.x * ppp).round() as u32,
@@ -298,7 +294,6 @@ impl Viewport {
                         ))
                     }
                 };
-                self.render_ms = started.elapsed().as_secs_f32() * 1000.0;
             }
             None => draw_stick_figure(&painter, rect, &self.camera, scene, &colors),
         }
