@@ -745,30 +745,38 @@ impl SpringModel {
             {
                 continue;
             }
-            let axis = skeleton.bone_axis(id);
-            let r = rotation_vector(self.local[i]);
-            let allowed = test.limit().project(axis, r);
-            if allowed == r {
+            let Some(allowed) = test.project_quat(self.local[i]) else {
                 continue;
-            }
+            };
             let parent_world = skeleton
                 .parent(id)
                 .map_or(Quat::IDENTITY, |p| self.world[p.index()]);
             let pivot = self.positions[i];
-            // The whole turn, as a world rotation about the joint.
-            let full = (parent_world * Quat::from_scaled_axis(allowed)) * self.world[i].inverse();
-            let mut turn = rotation_vector(full);
-            if below != NO_PIN {
+            // The whole turn, as a world rotation about the joint, the shorter way round.
+            let mut full = (parent_world * allowed) * self.world[i].inverse();
+            if full.w < 0.0 {
+                full = -full;
+            }
+            let v = Vec3::new(full.x, full.y, full.z);
+            let sin_half = v.length();
+            if sin_half < 1e-8 {
+                continue;
+            }
+            let dir = v / sin_half;
+            let angle = 2.0 * half_angle(sin_half, full.w);
+            let (axis, angle) = if below == NO_PIN {
+                (dir, angle)
+            } else {
                 let Some(line) = (self.positions[below as usize] - pivot).try_normalize() else {
                     continue;
                 };
-                turn = line * turn.dot(line);
-            }
+                (line, angle * dir.dot(line))
+            };
             // A bounded turn per round: a big correction at once would stretch the springs past
             // what the next round can undo; over rounds and frames the joint comes into range.
-            let turn = turn.clamp_length_max(MAX_LIMIT_CORRECTION_RAD);
-            largest_rad = largest_rad.max(turn.length());
-            let correction = Quat::from_scaled_axis(turn);
+            let angle = angle.clamp(-MAX_LIMIT_CORRECTION_RAD, MAX_LIMIT_CORRECTION_RAD);
+            largest_rad = largest_rad.max(angle.abs());
+            let correction = small_turn(axis, angle);
             self.turn_subtree(skeleton, id, correction);
             self.local[i] = renormalize(parent_world.inverse() * self.world[i]);
         }
@@ -1011,6 +1019,36 @@ fn arc_onto(from: Vec3, to: Vec3) -> Option<Quat> {
     }
     let c = from.cross(to);
     Some(Quat::from_xyzw(c.x, c.y, c.z, w).normalize())
+}
+
+/// `atan2(sin, cos)` for `sin, cos ≥ 0` (a half-angle of the shorter turn): a series where the
+/// tangent `τ` is at most 1/8 (nearly every turn the limit projection gives), truncated past
+/// `τ⁷/7`, so the first term left out, `τ⁹/9`, is at most 7e-9 of the angle, below `f32` rounding;
+/// else `atan2`.
+#[inline]
+fn half_angle(sin: f32, cos: f32) -> f32 {
+    if sin > 0.125 * cos {
+        return sin.atan2(cos);
+    }
+    let t = sin / cos;
+    let t2 = t * t;
+    t * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 * (1.0 / 7.0))))
+}
+
+// `small_turn`'s series are exact to `f32` rounding for half-angles up to 0.025 rad.
+const _: () = assert!(MAX_LIMIT_CORRECTION_RAD <= 0.05);
+
+/// The turn by `angle` (radians, `|angle| ≤ 0.05`) about the unit `axis`, its half-angle `x`'s
+/// sine and cosine by the series `x − x³/6` and `1 − x²/2`: the first terms left out, `x⁵/120`
+/// and `x⁴/24`, are below 9e-11 and 2e-8 (half an `f32` ulp of 1 is 6e-8).
+#[inline]
+fn small_turn(axis: Vec3, angle: f32) -> Quat {
+    let x = 0.5 * angle;
+    let x2 = x * x;
+    let sin = x * (1.0 - x2 * (1.0 / 6.0));
+    let cos = 1.0 - 0.5 * x2;
+    let v = axis * sin;
+    Quat::from_xyzw(v.x, v.y, v.z, cos)
 }
 
 /// `q` scaled back to unit length when it is already within rounding of it (a product of unit

@@ -128,6 +128,8 @@ pub struct LimitTest {
     axis: Vec3,
     inner_sq: f32,
     cos_half_swing_sq: f32,
+    /// `(sin, cos)` of half the largest swing (at most a half turn).
+    half_swing: (f32, f32),
     twist_lo: (f32, f32),
     twist_hi: (f32, f32),
     /// The hinge axis made perpendicular to the bone (as [`JointLimit::project`] does).
@@ -145,6 +147,7 @@ impl LimitTest {
             axis: bone_axis,
             inner_sq: inner * inner,
             cos_half_swing_sq: swing_half.cos().powi(2),
+            half_swing: swing_half.sin_cos(),
             twist_lo: half(limit.twist_min_rad),
             twist_hi: half(limit.twist_max_rad),
             hinge_axis: limit.hinge.map_or(Vec3::ZERO, |h| {
@@ -228,6 +231,78 @@ impl LimitTest {
             (angle * along_hinge, angle * across)
         };
         bend >= hinge.bend_min_rad && bend <= hinge.bend_max_rad && off <= self.limit.swing_max_rad
+    }
+
+    /// [`JointLimit::project`] on quaternions: the allowed rotation nearest `q` (the same rotation
+    /// to rounding), or `None` where the limit leaves `q` as it is. `q = swing · twist` is split as
+    /// [`LimitTest::contains_quat`] does; a twist or cone swing out of range is replaced by the
+    /// bound's half-angle sine and cosine, kept from [`LimitTest::new`], so a cone and a twist range
+    /// cost no trigonometry. A hinge clamps its bend and off-plane parts of the swing's rotation
+    /// vector as [`JointLimit::project`] does (one arc tangent, and one sine and cosine when it
+    /// clamps). A swing within rounding of a half turn, where the twist has no direction, goes
+    /// through [`JointLimit::project`].
+    pub fn project_quat(&self, mut q: Quat) -> Option<Quat> {
+        if q.w < 0.0 {
+            q = -q;
+        }
+        let t = self.axis;
+        let v = Vec3::new(q.x, q.y, q.z);
+        let along = v.dot(t);
+        let m_sq = q.w * q.w + along * along;
+        if m_sq < 1e-12 {
+            let r = rotation_vector(q);
+            let allowed = self.limit.project(t, r);
+            return (allowed != r).then(|| Quat::from_scaled_axis(allowed));
+        }
+        let m = m_sq.sqrt();
+        // Twist half-angle α = atan2(along, w) ∈ [−π/2, π/2], compared through sines and cosines.
+        let (sin_hi, cos_hi) = self.twist_hi;
+        let (sin_lo, cos_lo) = self.twist_lo;
+        let twist_bound = if along * cos_hi > q.w * sin_hi {
+            Some((sin_hi, cos_hi))
+        } else if along * cos_lo < q.w * sin_lo {
+            Some((sin_lo, cos_lo))
+        } else {
+            None
+        };
+        let twist = match twist_bound {
+            Some((sin, cos)) => Quat::from_xyzw(sin * t.x, sin * t.y, sin * t.z, cos),
+            None => {
+                let (c, s) = (q.w / m, along / m);
+                Quat::from_xyzw(s * t.x, s * t.y, s * t.z, c)
+            }
+        };
+        // The swing q·twist⁻¹ = (m, (w (v − a t) − a (v × t)) / m): half-angle cosine m.
+        let swing_v = (q.w * (v - along * t) - along * v.cross(t)) / m;
+        let sin_half = swing_v.length();
+        let swing = match self.limit.hinge {
+            None => {
+                let (sin_max, cos_max) = self.half_swing;
+                // β/2 > max/2 ⇔ sin(β/2) cos(max/2) > cos(β/2) sin(max/2), both in [0, π/2].
+                (sin_half * cos_max > m * sin_max).then(|| {
+                    let dir = swing_v / sin_half;
+                    Quat::from_xyzw(sin_max * dir.x, sin_max * dir.y, sin_max * dir.z, cos_max)
+                })
+            }
+            Some(hinge) => {
+                let h = self.hinge_axis;
+                let swing = if sin_half < 1e-9 {
+                    Vec3::ZERO
+                } else {
+                    swing_v * (2.0 * sin_half.atan2(m) / sin_half)
+                };
+                let bend = swing.dot(h);
+                let off = swing - h * bend;
+                let bend_c = bend.clamp(hinge.bend_min_rad, hinge.bend_max_rad);
+                let off_c = off.clamp_length_max(self.limit.swing_max_rad);
+                (bend_c != bend || off_c != off).then(|| Quat::from_scaled_axis(h * bend_c + off_c))
+            }
+        };
+        if swing.is_none() && twist_bound.is_none() {
+            return None;
+        }
+        let swing = swing.unwrap_or_else(|| Quat::from_xyzw(swing_v.x, swing_v.y, swing_v.z, m));
+        Some(swing * twist)
     }
 
     /// The nearest allowed rotation ([`JointLimit::project`]).

@@ -327,3 +327,63 @@ fn fast_limit_test_agrees_with_projection() {
         }
     }
 }
+
+/// The quaternion projection the spring model uses gives the rotation [`JointLimit::project`]
+/// gives (to 1e-5 rad), and leaves alone what it leaves alone, for every limit of every built-in
+/// model (and the same limits opened by the spring model's slack), over random rotations most of
+/// which lie outside.
+#[test]
+fn quaternion_projection_is_the_rotation_vector_projection() {
+    use super::limits::{LimitTest, rotation_vector};
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut rand = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 33) as f32 / (1u64 << 31) as f32) * 2.0 - 1.0
+    };
+    let (mut limits, mut projected, mut left) = (0, 0, 0);
+    for name in builtin::names() {
+        let s = builtin::load(name).unwrap().skeleton;
+        for id in s.ids() {
+            let Some(limit) = s.joint(id).limit else {
+                continue;
+            };
+            let axis = s.bone_axis(id);
+            for limit in [limit, limit.widened(1e-3)] {
+                limits += 1;
+                let test = LimitTest::new(limit, axis);
+                let mut disagreements = 0;
+                for k in 0..2000 {
+                    // Half the draws within 0.3 rad of rest, where most joints move.
+                    let scale = if k % 2 == 0 { 0.3 } else { 3.0 };
+                    let r = Vec3::new(rand(), rand(), rand()) * scale;
+                    let exact = limit.project(axis, r);
+                    match test.project_quat(Quat::from_scaled_axis(r)) {
+                        None if exact == r => left += 1,
+                        Some(q) if exact != r => {
+                            projected += 1;
+                            let off = rotation_vector(q.inverse() * Quat::from_scaled_axis(exact))
+                                .length();
+                            assert!(
+                                off < 1e-5,
+                                "{name} {} {r}: {off} rad from the projection",
+                                s.joint(id).name
+                            );
+                        }
+                        _ => disagreements += 1,
+                    }
+                }
+                assert!(
+                    disagreements <= 2,
+                    "{name} {}: {disagreements} disagreements on what is allowed",
+                    s.joint(id).name
+                );
+            }
+        }
+    }
+    assert!(
+        limits >= 40 && projected > 10_000 && left > 10_000,
+        "{limits} {projected} {left}"
+    );
+}
