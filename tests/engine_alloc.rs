@@ -1,6 +1,9 @@
 //! The real-time contract: nothing allocates in the engine's step, in live message handling, in
 //! the audio callback, or in the running engine threads. A counting global allocator (this test
-//! binary only) counts every allocation; the test is alone in its binary so nothing else counts.
+//! binary only) counts every allocation of every thread, so the binary runs without libtest's
+//! harness (`harness = false` in Cargo.toml), its `main` the only thread besides the engine's:
+//! libtest's main thread, waiting on the test's thread, allocates now and then (4 allocations in a
+//! quarter of the runs, 26 000 beside a busy process), which read as the engine's.
 #![allow(unsafe_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -100,7 +103,11 @@ fn song(seconds: usize) -> Arc<Sequence> {
     Arc::new(Sequence::from_messages(messages, seconds as f64))
 }
 
-#[test]
+fn main() {
+    nothing_allocates_in_the_real_time_paths();
+    println!("test nothing_allocates_in_the_real_time_paths ... ok");
+}
+
 fn nothing_allocates_in_the_real_time_paths() {
     // The counter sees allocations (so a zero below means something).
     let probe = count();
