@@ -330,31 +330,15 @@ impl SpringModel {
     /// [`max_elongation`] of these springs at `positions`, from the squared lengths scaled by
     /// `1/rest²` (a multiplication per spring; one square root for the largest).
     fn max_elongation_at(&self, positions: &[Vec3]) -> f32 {
-        let mut largest = [0.0f32; 4];
-        let mut nan = false;
-        let springs = self.springs.chunks_exact(4);
-        let scales = self.inverse_rest_sq.chunks_exact(4);
-        let (rest, rest_scales) = (springs.remainder(), scales.remainder());
-        let ratio = |s: &Spring, scale: f32| {
-            positions[s.a.index()].distance_squared(positions[s.b.index()]) * scale
-        };
-        for (four, four_scales) in springs.zip(scales) {
-            for k in 0..4 {
-                let r = ratio(&four[k], four_scales[k]);
-                nan |= r.is_nan();
-                largest[k] = largest[k].max(r);
-            }
+        match largest_ratio_sq(
+            &self.springs,
+            &self.inverse_rest_sq,
+            positions,
+            f32::INFINITY,
+        ) {
+            Ok(ratio_sq) => (ratio_sq.sqrt() - 1.0).max(0.0),
+            Err(_) => f32::NAN,
         }
-        for (s, &scale) in rest.iter().zip(rest_scales) {
-            let r = ratio(s, scale);
-            nan |= r.is_nan();
-            largest[0] = largest[0].max(r);
-        }
-        if nan {
-            return f32::NAN;
-        }
-        let ratio_sq = largest[0].max(largest[1]).max(largest[2].max(largest[3]));
-        (ratio_sq.sqrt() - 1.0).max(0.0)
     }
 
     /// The largest `|length − rest| / rest` over all springs, stretched or compressed.
@@ -584,35 +568,33 @@ impl SpringModel {
     }
 
     /// The relaxation's stop test: `None` when a spring is longer than `(1 + stretch) · rest` (or
-    /// NaN long), found without a square root and stopping at the first; else, the scan having
-    /// seen every spring, [`max_elongation`](Self::max_elongation), bit for bit (the same squared
+    /// NaN long: its `|D|²/rest²` above `(1 + stretch)²`), found without a square root and stopping
+    /// at the first group of four ([`largest_ratio_sq`]); else, the scan having seen every spring, [`max_elongation`](Self::max_elongation), bit for bit (the same squared
     /// ratios, one square root for the largest), so the frame need not measure it again. The spring
     /// found stretched last time is tried first: in a frame that relaxes round after round it is
     /// usually still the one.
     fn elongation_within(&mut self, stretch: f32) -> Option<f32> {
         let scale_sq = (1.0 + stretch) * (1.0 + stretch);
-        let over = |s: &Spring, positions: &[Vec3]| {
-            let len_sq = positions[s.a.index()].distance_squared(positions[s.b.index()]);
-            (
-                len_sq > scale_sq * s.rest_m * s.rest_m || len_sq.is_nan(),
-                len_sq,
-            )
-        };
-        if let Some(s) = self.springs.get(self.last_stretched)
-            && over(s, &self.positions).0
-        {
-            return None;
-        }
-        let mut largest = 0.0f32;
-        for (k, (s, &scale)) in self.springs.iter().zip(&self.inverse_rest_sq).enumerate() {
-            let (stretched, len_sq) = over(s, &self.positions);
-            if stretched {
-                self.last_stretched = k;
+        if let Some(s) = self.springs.get(self.last_stretched) {
+            let ratio_sq = self.positions[s.a.index()]
+                .distance_squared(self.positions[s.b.index()])
+                * self.inverse_rest_sq[self.last_stretched];
+            if above(ratio_sq, scale_sq) {
                 return None;
             }
-            largest = largest.max(len_sq * scale);
         }
-        Some((largest.sqrt() - 1.0).max(0.0))
+        match largest_ratio_sq(
+            &self.springs,
+            &self.inverse_rest_sq,
+            &self.positions,
+            scale_sq,
+        ) {
+            Ok(ratio_sq) => Some((ratio_sq.sqrt() - 1.0).max(0.0)),
+            Err(k) => {
+                self.last_stretched = k;
+                None
+            }
+        }
     }
 
     /// The first guess before relaxing: every free joint drawn [`ANCHOR_PULL`] of the way towards
@@ -1057,6 +1039,50 @@ fn small_turn(axis: Vec3, angle: f32) -> Quat {
 #[inline]
 fn renormalize(q: Quat) -> Quat {
     q * (1.5 - 0.5 * q.length_squared())
+}
+
+/// Whether `ratio` is above `limit` or NaN (a body torn to NaN is never within a stretch).
+#[inline]
+fn above(ratio: f32, limit: f32) -> bool {
+    ratio > limit || ratio.is_nan()
+}
+
+/// The largest `|D|² / rest²` over `springs` at `positions` (`inverse_rest_sq` their `1/rest²`),
+/// or `Err(k)` with the first spring `k` whose ratio is above `limit_sq` or NaN. Springs go four
+/// at a time, a running largest for each of the four and one test of all four, so the scan needs
+/// no square root and branches once a group.
+fn largest_ratio_sq(
+    springs: &[Spring],
+    inverse_rest_sq: &[f32],
+    positions: &[Vec3],
+    limit_sq: f32,
+) -> Result<f32, usize> {
+    let ratio = |s: &Spring, scale: f32| {
+        positions[s.a.index()].distance_squared(positions[s.b.index()]) * scale
+    };
+    let over = |r: f32| above(r, limit_sq);
+    let mut largest = [0.0f32; 4];
+    let fours = springs.chunks_exact(4);
+    let scales = inverse_rest_sq.chunks_exact(4);
+    let (rest, rest_scales) = (fours.remainder(), scales.remainder());
+    for (group, (four, four_scales)) in fours.zip(scales).enumerate() {
+        let r: [f32; 4] = std::array::from_fn(|k| ratio(&four[k], four_scales[k]));
+        if over(r[0]) | over(r[1]) | over(r[2]) | over(r[3]) {
+            let k = r.iter().position(|&r| over(r)).unwrap_or(0);
+            return Err(4 * group + k);
+        }
+        for k in 0..4 {
+            largest[k] = largest[k].max(r[k]);
+        }
+    }
+    for (k, (s, &scale)) in rest.iter().zip(rest_scales).enumerate() {
+        let r = ratio(s, scale);
+        if over(r) {
+            return Err(springs.len() - rest.len() + k);
+        }
+        largest[0] = largest[0].max(r);
+    }
+    Ok(largest[0].max(largest[1]).max(largest[2].max(largest[3])))
 }
 
 /// `springs` reordered so that springs sharing no joint come side by side, with the same
