@@ -569,8 +569,9 @@ impl SpringModel {
 
     /// The relaxation's stop test: `None` when a spring is longer than `(1 + stretch) · rest` (or
     /// NaN long: its `|D|²/rest²` above `(1 + stretch)²`), found without a square root and stopping
-    /// at the first group of four ([`largest_ratio_sq`]); else, the scan having seen every spring, [`max_elongation`](Self::max_elongation), bit for bit (the same squared
-    /// ratios, one square root for the largest), so the frame need not measure it again. The spring
+    /// at the first group of four ([`largest_ratio_sq`]); else, the scan having seen every spring,
+    /// [`max_elongation`](Self::max_elongation), bit for bit (the same squared ratios, one square
+    /// root for the largest), so the frame need not measure it again. The spring
     /// found stretched last time is tried first: in a frame that relaxes round after round it is
     /// usually still the one.
     fn elongation_within(&mut self, stretch: f32) -> Option<f32> {
