@@ -190,8 +190,9 @@ pub struct SpringModel {
     /// Per joint, the cosine of the bend under which its parent keeps its twist in
     /// [`twist_for_hinge`] (`max(swing_max, 2°)` for a hinge, unused otherwise).
     hinge_slack_cos: Vec<f32>,
-    /// Per joint, the sum of its children's rest offsets (metres; zero for a leaf).
-    child_offset_sum: Vec<Vec3>,
+    /// Per joint, the sum of its children's rest offsets turned by its local rotation when the
+    /// interaction started (`base`), in its parent's frame (metres; zero for a leaf).
+    base_child_dir: Vec<Vec3>,
     /// Limit projections run since the interaction started (for tests of how often rounds skip
     /// them).
     projections: u64,
@@ -281,14 +282,15 @@ impl SpringModel {
                     slack.min(std::f32::consts::PI).cos()
                 })
                 .collect(),
-            child_offset_sum: skeleton
+            base_child_dir: skeleton
                 .ids()
                 .map(|id| {
-                    skeleton
+                    let sum: Vec3 = skeleton
                         .children(id)
                         .iter()
                         .map(|c| skeleton.joint(*c).rest_offset)
-                        .sum()
+                        .sum();
+                    Quat::from_scaled_axis(pose.rotations[id.index()]) * sum
                 })
                 .collect(),
             projections: 0,
@@ -805,7 +807,9 @@ impl SpringModel {
                 .map_or(Quat::IDENTITY, |p| self.world[p.index()]);
             let old_local = self.base[i];
             let world = parent_world * old_local;
-            if let Some(world) = self.swing_onto_children(skeleton, children, i, world) {
+            if let Some(world) =
+                self.swing_onto_children(skeleton, children, i, parent_world, world)
+            {
                 self.world[i] = renormalize(world);
                 self.local[i] = renormalize(parent_world.inverse() * self.world[i]);
             } else {
@@ -816,21 +820,24 @@ impl SpringModel {
         }
     }
 
-    /// Joint `i`'s world rotation `world` (its parent's new one with its old local rotation)
-    /// swung so that its rest bone points where its `children` now are, and twisted to match
-    /// them; `None` for a leaf, or where the bone has no direction.
+    /// Joint `i`'s world rotation `world` (its parent's new one, `parent_world`, with its old
+    /// local rotation) swung so that its rest bone points where its `children` now are, and
+    /// twisted to match them; `None` for a leaf, or where the bone has no direction.
     #[inline]
     fn swing_onto_children(
         &self,
         skeleton: &Skeleton,
         children: &[JointId],
         i: usize,
+        parent_world: Quat,
         world: Quat,
     ) -> Option<Quat> {
         let (&first, _) = children.split_first()?;
         let p = self.positions[i];
-        // The children's rest offsets summed, turned as the joint is: Σ world·o = world·Σ o.
-        let mut rest_dir = world * self.child_offset_sum[i];
+        // The children's rest offsets summed, turned as the joint is: Σ world·o = world·Σ o, and
+        // `world · Σ o = parent_world · (old_local · Σ o)`, the latter kept from the start, so
+        // the turn does not wait for `world`.
+        let mut rest_dir = parent_world * self.base_child_dir[i];
         let mut new_dir = Vec3::ZERO;
         for c in children {
             new_dir += self.positions[c.index()] - p;
@@ -988,7 +995,8 @@ fn turn_by(axis: Vec3, sin: f32, cos: f32, r: f32) -> Quat {
 
 /// The shortest turn taking the direction of `from` (any length above zero) onto the unit `to`:
 /// `(from × to, |from| + from · to)` normalised (the half-way quaternion, without normalising
-/// `from` first); opposite directions take glam's half turn about a perpendicular. `None` when
+/// `from` first; within a quarter turn by its length squared, `2 |from| w`, known without the
+/// quaternion's dot product); opposite directions take glam's half turn about a perpendicular. `None` when
 /// `from` has no direction (zero or not finite).
 #[inline]
 fn arc_onto(from: Vec3, to: Vec3) -> Option<Quat> {
@@ -1001,7 +1009,15 @@ fn arc_onto(from: Vec3, to: Vec3) -> Option<Quat> {
         return Some(Quat::from_rotation_arc(from / len, to));
     }
     let c = from.cross(to);
-    Some(Quat::from_xyzw(c.x, c.y, c.z, w).normalize())
+    if w < len {
+        // More than a quarter turn: `w` has lost digits to cancellation.
+        return Some(Quat::from_xyzw(c.x, c.y, c.z, w).normalize());
+    }
+    // |(from × to, w)|² = |from|² − (from·to)² + (|from| + from·to)² = 2 |from| w (unit `to`),
+    // with no cancellation within a quarter turn (every swing a round reads).
+    let scale = (2.0 * len * w).sqrt().recip();
+    let c = c * scale;
+    Some(Quat::from_xyzw(c.x, c.y, c.z, w * scale))
 }
 
 /// `atan2(sin, cos)` for `sin, cos ≥ 0` (a half-angle of the shorter turn): a series where the
