@@ -290,18 +290,22 @@ fn human_is_rigged_as_promised() {
     assert!(model.pool.len() >= 12);
 }
 
+/// Numbers spread evenly over `[-1, 1)`, the same from the same `seed` (a 64-bit LCG's top bits).
+fn uniform_symmetric(mut seed: u64) -> impl FnMut() -> f32 {
+    move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 33) as f32 / (1u64 << 31) as f32) * 2.0 - 1.0
+    }
+}
+
 /// The fast limit test agrees with projection on random rotations for every limited joint of the
 /// human and the quadruped.
 #[test]
 fn fast_limit_test_agrees_with_projection() {
     use super::limits::LimitTest;
-    let mut seed = 12345u64;
-    let mut rand = move || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((seed >> 33) as f32 / (1u64 << 31) as f32) * 2.0 - 1.0
-    };
+    let mut rand = uniform_symmetric(12345);
     for name in ["human", "quadruped"] {
         let model = builtin::load(name).unwrap();
         let s = &model.skeleton;
@@ -335,13 +339,7 @@ fn fast_limit_test_agrees_with_projection() {
 #[test]
 fn quaternion_projection_is_the_rotation_vector_projection() {
     use super::limits::{LimitTest, rotation_vector};
-    let mut seed = 0x2545_f491_4f6c_dd1du64;
-    let mut rand = move || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((seed >> 33) as f32 / (1u64 << 31) as f32) * 2.0 - 1.0
-    };
+    let mut rand = uniform_symmetric(0x2545_f491_4f6c_dd1d);
     let (mut limits, mut projected, mut left) = (0, 0, 0);
     for name in builtin::names() {
         let s = builtin::load(name).unwrap().skeleton;
