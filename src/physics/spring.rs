@@ -74,7 +74,8 @@ pub const ANCHOR_PULL: f32 = 0.003;
 /// degree is a tenth of [`LIMIT_TOLERANCE_RAD`].
 pub const PROJECTION_SLACK_RAD: f32 = 1e-3;
 
-/// Largest turn (radians) the limit projection gives one joint in one round.
+/// Largest turn (radians) the limit projection gives one joint in one round (at most 0.05, where
+/// the series of `small_turn` hold to `f32` rounding; a compile-time assertion checks it).
 pub const MAX_LIMIT_CORRECTION_RAD: f32 = 0.05;
 
 /// How springs are relaxed in one round.
@@ -579,10 +580,8 @@ impl SpringModel {
     fn elongation_within(&mut self, stretch: f32) -> Option<f32> {
         let scale_sq = (1.0 + stretch) * (1.0 + stretch);
         if let Some(s) = self.springs.get(self.last_stretched) {
-            let ratio_sq = self.positions[s.a.index()]
-                .distance_squared(self.positions[s.b.index()])
-                * self.inverse_rest_sq[self.last_stretched];
-            if above(ratio_sq, scale_sq) {
+            let scale = self.inverse_rest_sq[self.last_stretched];
+            if above(ratio_sq(&self.positions, s, scale), scale_sq) {
                 return None;
             }
         }
@@ -996,8 +995,8 @@ fn turn_by(axis: Vec3, sin: f32, cos: f32, r: f32) -> Quat {
 /// The shortest turn taking the direction of `from` (any length above zero) onto the unit `to`:
 /// `(from × to, |from| + from · to)` normalised (the half-way quaternion, without normalising
 /// `from` first; within a quarter turn by its length squared, `2 |from| w`, known without the
-/// quaternion's dot product); opposite directions take glam's half turn about a perpendicular. `None` when
-/// `from` has no direction (zero or not finite).
+/// quaternion's dot product); opposite directions take glam's half turn about a perpendicular.
+/// `None` when `from` has no direction (zero or not finite).
 #[inline]
 fn arc_onto(from: Vec3, to: Vec3) -> Option<Quat> {
     let len = from.length();
@@ -1058,6 +1057,12 @@ fn renormalize(q: Quat) -> Quat {
     q * (1.5 - 0.5 * q.length_squared())
 }
 
+/// A spring's `|D|² / rest²` at `positions`, `scale` its `1/rest²`.
+#[inline]
+fn ratio_sq(positions: &[Vec3], s: &Spring, scale: f32) -> f32 {
+    positions[s.a.index()].distance_squared(positions[s.b.index()]) * scale
+}
+
 /// Whether `ratio` is above `limit` or NaN (a body torn to NaN is never within a stretch).
 #[inline]
 fn above(ratio: f32, limit: f32) -> bool {
@@ -1074,9 +1079,7 @@ fn largest_ratio_sq(
     positions: &[Vec3],
     limit_sq: f32,
 ) -> Result<f32, usize> {
-    let ratio = |s: &Spring, scale: f32| {
-        positions[s.a.index()].distance_squared(positions[s.b.index()]) * scale
-    };
+    let ratio = |s: &Spring, scale: f32| ratio_sq(positions, s, scale);
     let over = |r: f32| above(r, limit_sq);
     let mut largest = [0.0f32; 4];
     let fours = springs.chunks_exact(4);
