@@ -709,3 +709,53 @@ fn scheduled_rounds_match_the_joint_by_joint_sweep_bit_for_bit() {
         assert_eq!(bits(&m.positions), bits(&expected), "{name}");
     }
 }
+
+/// Dragging the deepest leaf of every model by 5 % of the model's size, with the root fixed, in
+/// each of the six axis directions, with limits on and off: no spring ends stretched more than
+/// `d_max` = 5 % (compression is not bounded: it is how joints bend; up to 7.3 % is seen), and
+/// the leaf reaches its target (to 0.1 mm) in at least four of the six directions. Seen: five or
+/// six; the rest pull a straight chain along itself, out of reach, and the leaf stops short.
+#[test]
+fn dragging_the_deepest_leaf_of_every_model_keeps_every_spring_within_d_max() {
+    for name in builtin::names() {
+        let s = builtin::load(name).unwrap().skeleton;
+        let rest = s.rest_positions();
+        let (lo, hi) = rest.iter().fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+        );
+        let size_m = (hi - lo).max_element();
+        let leaf = s
+            .ids()
+            .filter(|&j| s.children(j).is_empty())
+            .max_by_key(|&j| (s.depth(j), j.index()))
+            .unwrap();
+        for limits in [true, false] {
+            let mut reached = 0;
+            for dir in [Vec3::X, Vec3::Y, Vec3::Z, -Vec3::X, -Vec3::Y, -Vec3::Z] {
+                let settings = SpringSettings {
+                    limits,
+                    ..Default::default()
+                };
+                let mut m = SpringModel::new(&s, &Pose::rest(s.len()), settings);
+                m.set_fixed(s.root(), true);
+                let target = rest[leaf.index()] + dir * 0.05 * size_m;
+                let (_, report) = settle(&mut m, &s, &[(leaf, target)], 600);
+                let stretch = m.max_elongation();
+                assert!(
+                    stretch <= settings.max_elongation && report.max_elongation == stretch,
+                    "{name} {} {dir} (limits {limits}): stretched {stretch}",
+                    s.joint(leaf).name
+                );
+                if m.positions()[leaf.index()].distance(target) < 1e-4 {
+                    reached += 1;
+                }
+            }
+            assert!(
+                reached >= 4,
+                "{name} {} (limits {limits}): reached {reached} of 6",
+                s.joint(leaf).name
+            );
+        }
+    }
+}
