@@ -8,12 +8,12 @@ use std::hint::black_box;
 use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::timeline::{Keyframe, Timeline};
 use pirouette::export::{self, bvh};
+use pirouette::model::builtin;
 use pirouette::pose::Layer;
-use pirouette::skeleton::builtin;
 
 /// One keyframe per beat at 120 BPM for ten minutes, cycling through the human's pool, each sent
 /// when the one before lands (as the scheduler sends them).
-fn ten_minutes(model: &pirouette::skeleton::model_file::Model) -> Timeline {
+fn ten_minutes(model: &pirouette::model::file::Model) -> Timeline {
     let names: Vec<String> = model
         .pool
         .postures()

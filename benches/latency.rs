@@ -14,7 +14,7 @@ use pirouette::engine::virtual_audio::device_or_virtual_audio;
 use pirouette::engine::{ClockSource, Engine, EngineCore, EngineSetup};
 use pirouette::midi::keymap::KeyMap;
 use pirouette::midi::live::message;
-use pirouette::skeleton::builtin;
+use pirouette::model::builtin;
 
 const MESSAGES: usize = 4000;
 

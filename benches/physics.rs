@@ -6,10 +6,10 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
 use std::hint::black_box;
 
+use pirouette::model::builtin;
 use pirouette::physics::Body;
 use pirouette::physics::spring::{SpringModel, SpringSettings, settle};
 use pirouette::pose::Pose;
-use pirouette::skeleton::builtin;
 
 /// One frame of dragging the human's left hand (hips fixed), as a studio user does: the solve the
 /// viewport runs every frame. Three drags: a 2 cm circle just in front of the hand that the body

@@ -21,8 +21,8 @@ use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::schedule::plan;
 use pirouette::export::video::{self, FilmSettings, VideoWriter};
 use pirouette::midi;
+use pirouette::model::builtin;
 use pirouette::render::{CameraPreset, Offscreen};
-use pirouette::skeleton::builtin;
 
 fn main() {
     // `cargo bench` passes `--bench`; a filter that does not name this bench skips it.

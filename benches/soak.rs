@@ -20,8 +20,8 @@ use pirouette::engine::{
     ClockSource, Engine, EngineCore, EngineSetup, LATE_AFTER_PERIODS, raise_priority,
 };
 use pirouette::midi::keymap::KeyMap;
+use pirouette::model::builtin;
 use pirouette::pose::Layer;
-use pirouette::skeleton::builtin;
 
 fn main() {
     let seconds: f64 = std::env::var("PIROUETTE_SOAK_S")

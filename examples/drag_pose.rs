@@ -4,9 +4,9 @@
 //! Run with `cargo run --example drag_pose`.
 
 use glam::Vec3;
+use pirouette::model::builtin;
 use pirouette::physics::spring::{SpringModel, SpringSettings, settle};
 use pirouette::pose::{Pose, Posture};
-use pirouette::skeleton::builtin;
 
 fn main() {
     let model = builtin::load("human").expect("the human is built in");

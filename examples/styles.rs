@@ -3,9 +3,9 @@
 //!
 //! Run with `cargo run --release --example styles`.
 
+use pirouette::model::builtin;
 use pirouette::physics::Body;
 use pirouette::physics::elastic::Style;
-use pirouette::skeleton::builtin;
 
 fn main() {
     let model = builtin::load("human").expect("the human is built in");

@@ -4,10 +4,10 @@
 //! Run with `cargo run --release --example wind_lily`.
 
 use glam::Vec3;
+use pirouette::model::builtin;
 use pirouette::physics::Body;
 use pirouette::physics::wind::Wind;
 use pirouette::pose::Pose;
-use pirouette::skeleton::builtin;
 
 fn main() {
     let model = builtin::load("lily").expect("the lily is built in");

@@ -18,7 +18,7 @@
 //! ```
 //! use pirouette::physics::elastic::{ElasticModel, JointDynamics};
 //! use pirouette::pose::Pose;
-//! use pirouette::skeleton::builtin;
+//! use pirouette::model::builtin;
 //!
 //! let model = builtin::load("human").unwrap();
 //! let skeleton = &model.skeleton;
@@ -39,6 +39,7 @@ pub mod engine;
 pub mod export;
 pub mod fsutil;
 pub mod midi;
+pub mod model;
 pub mod physics;
 pub mod pose;
 pub mod render;

@@ -10,8 +10,8 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Instant;
 
-use pirouette::pose::user_pool;
-use pirouette::skeleton::builtin;
+use pirouette::model::builtin;
+use pirouette::model::user_pool;
 
 /// Kills that must land on a running process.
 const KILLS: usize = 250;

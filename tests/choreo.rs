@@ -21,9 +21,9 @@ use pirouette::choreo::mapping::{MappingRules, OVERRIDE_SOURCE, mapping_path_for
 use pirouette::choreo::schedule::{mirror_twin, plan, schedule, total_rotation_rad};
 use pirouette::choreo::timeline::{Keyframe, Timeline};
 use pirouette::midi::{self, Score};
+use pirouette::model::builtin;
+use pirouette::model::file::Model;
 use pirouette::physics::elastic::Style;
-use pirouette::skeleton::builtin;
-use pirouette::skeleton::model_file::Model;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

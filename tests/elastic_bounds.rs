@@ -15,12 +15,12 @@
 use glam::{DVec3, Vec3};
 use proptest::prelude::*;
 
+use pirouette::model::builtin;
 use pirouette::physics::Body;
 use pirouette::physics::elastic::{
     DAMPING_RANGE, ElasticModel, INERTIA_RANGE, JointDynamics, STIFFNESS_RANGE,
 };
 use pirouette::physics::wind::Wind;
-use pirouette::skeleton::builtin;
 
 /// The shortest and longest steps used: the engine's 1 kHz and below, export down to 30 fps.
 const DT_RANGE_S: (f64, f64) = (1e-4, 1.0 / 30.0);

@@ -22,8 +22,8 @@ use pirouette::engine::virtual_audio::VirtualAudio;
 use pirouette::engine::{ClockSource, Engine, EngineCore, EngineSetup};
 use pirouette::midi::keymap::KeyMap;
 use pirouette::midi::live::message;
+use pirouette::model::builtin;
 use pirouette::pose::{Layer, Pose};
-use pirouette::skeleton::builtin;
 
 struct Counting;
 
@@ -52,7 +52,7 @@ fn count() -> u64 {
     ALLOCATIONS.load(Ordering::SeqCst)
 }
 
-fn timeline(model: &pirouette::skeleton::model_file::Model, seconds: usize) -> Timeline {
+fn timeline(model: &pirouette::model::file::Model, seconds: usize) -> Timeline {
     let names: Vec<String> = model
         .pool
         .postures()

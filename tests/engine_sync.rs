@@ -14,9 +14,9 @@ use pirouette::choreo::timeline::{Keyframe, Timeline};
 use pirouette::engine::virtual_audio::{CapturedBuffer, engine_audio};
 use pirouette::engine::{Engine, EngineCore, EngineSetup};
 use pirouette::midi::keymap::KeyMap;
+use pirouette::model::builtin;
+use pirouette::model::file::Model;
 use pirouette::pose::Layer;
-use pirouette::skeleton::builtin;
-use pirouette::skeleton::model_file::Model;
 
 const RATE: u32 = 48_000;
 const BUFFER: usize = 256;

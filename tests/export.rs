@@ -12,9 +12,9 @@ use pirouette::choreo::timeline::{Keyframe, Timeline};
 use pirouette::choreo::{metrics, schedule};
 use pirouette::export::{self, bvh, json};
 use pirouette::midi::{self, Score};
+use pirouette::model::builtin;
+use pirouette::model::file::Model;
 use pirouette::pose::Layer;
-use pirouette::skeleton::builtin;
-use pirouette::skeleton::model_file::Model;
 
 const FPS: f64 = 60.0;
 

@@ -7,10 +7,10 @@ use std::path::Path;
 use glam::{Mat4, Quat, Vec3};
 use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::schedule::plan;
-use pirouette::export::gltf::{SkinnedMesh, to_glb};
+use pirouette::export::gltf::to_glb;
 use pirouette::export::record;
 use pirouette::midi;
-use pirouette::skeleton::builtin;
+use pirouette::model::builtin;
 
 #[test]
 fn glb_animation_reproduces_the_recorded_positions() {
@@ -24,7 +24,7 @@ fn glb_animation_reproduces_the_recorded_positions() {
         let recording = record(&mut performer, 30.0, 8.0);
         let glb = to_glb(
             &recording,
-            &SkinnedMesh::from_render(&pirouette::render::mesh::BodyMesh::new(&recording.skeleton)),
+            &pirouette::render::mesh::BodyMesh::new(&recording.skeleton).to_skinned(),
         );
         let (doc, buffers, _) = gltf::import_slice(&glb).unwrap();
         let n = recording.joint_count();

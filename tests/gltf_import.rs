@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use glam::Vec3;
+use pirouette::model::builtin;
+use pirouette::model::gltf_import::{load, pool_path_for};
 use pirouette::pose::Layer;
-use pirouette::skeleton::builtin;
-use pirouette::skeleton::gltf_import::{load, pool_path_for};
 
 /// A copy of a test rig in a fresh folder (importing writes `postures/` beside the file).
 fn rig(name: &str) -> PathBuf {
@@ -76,7 +76,7 @@ fn humanoid_rigs_import_with_the_human_presets_mapped_by_name() {
             .unwrap();
         let mut positions = vec![Vec3::ZERO; s.len()];
         let mut world = vec![glam::Quat::IDENTITY; s.len()];
-        s.forward_kinematics(&pose, &mut positions, &mut world);
+        pose.forward_kinematics(s, &mut positions, &mut world);
         let lifted = positions[h.index()];
         assert!(lifted.y > p.y + 0.4, "{file}: raised hand at {lifted}");
         // Feet carry weight; the mesh came with weights for every vertex.

@@ -162,7 +162,7 @@ fn jack_midiseq_notes_trigger_postures_within_a_millisecond() {
     );
     // Each note-on triggered its key's posture (default key map: C4 → the pool's first, D#4 →
     // its fourth).
-    let model = pirouette::skeleton::builtin::load("human").unwrap();
+    let model = pirouette::model::builtin::load("human").unwrap();
     let names = model.pool.postures();
     for on in &ons {
         let want = &names[usize::from(on.key - 60)].name;

@@ -3,11 +3,11 @@
 //! non-trivial, mirror-safe), its dynamics suit dancing, and the plants sway in wind as plants do.
 
 use glam::Vec3;
+use pirouette::model::builtin::{self, BUILTIN};
+use pirouette::model::file::Model;
 use pirouette::physics::Body;
 use pirouette::physics::wind::Wind;
 use pirouette::pose::Pose;
-use pirouette::skeleton::builtin::{self, BUILTIN};
-use pirouette::skeleton::model_file::Model;
 use pirouette::skeleton::{JointId, Skeleton};
 
 const PLANTS: [&str; 3] = ["lily", "rose", "willow"];
@@ -178,8 +178,9 @@ fn every_pool_has_six_postures_that_move_something() {
                 s.name(),
                 p.name
             );
-            let moved = s
-                .positions(&p.to_pose(s, 1.0))
+            let moved = p
+                .to_pose(s, 1.0)
+                .positions(s)
                 .iter()
                 .zip(&rest)
                 .map(|(a, b)| a.distance(*b))

@@ -13,14 +13,15 @@
 use std::path::PathBuf;
 
 use glam::UVec2;
+use pirouette::model::file::Model;
+use pirouette::model::{builtin, gltf_import};
 use pirouette::pose::Layer;
 use pirouette::render::mesh::BodyMesh;
 use pirouette::render::offscreen::FRAMES_IN_FLIGHT;
 use pirouette::render::{
     Camera, Offscreen, PosedJoints, Renderer, Scene, TextureTarget, required_limits,
 };
-use pirouette::skeleton::model_file::Model;
-use pirouette::skeleton::{Skeleton, builtin, gltf_import};
+use pirouette::skeleton::Skeleton;
 use pirouette::studio::viewport::window_depth_format;
 
 const SIZE: UVec2 = UVec2::new(400, 300);

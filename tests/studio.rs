@@ -327,7 +327,7 @@ fn the_computer_keyboard_plays_postures_while_dancing() {
 #[test]
 fn live_mode_plays_the_given_key_map_without_a_song() {
     let dir = tempfile::tempdir().unwrap();
-    let model = pirouette::skeleton::builtin::load("human").unwrap();
+    let model = pirouette::model::builtin::load("human").unwrap();
     let star = model
         .pool
         .postures()
@@ -406,11 +406,11 @@ fn postures_are_saved_renamed_and_deleted_in_the_users_pool() {
             None,
         )
         .unwrap();
-    let on_disk = pirouette::pose::user_pool::load(&file, &app.session.model.skeleton).unwrap();
+    let on_disk = pirouette::model::user_pool::load(&file, &app.session.model.skeleton).unwrap();
     assert!(on_disk.get("my_bend").is_some());
 
     app.session.rename_posture("my_bend", "elbow_up").unwrap();
-    let on_disk = pirouette::pose::user_pool::load(&file, &app.session.model.skeleton).unwrap();
+    let on_disk = pirouette::model::user_pool::load(&file, &app.session.model.skeleton).unwrap();
     assert!(on_disk.get("my_bend").is_none() && on_disk.get("elbow_up").is_some());
     assert!(
         app.session
@@ -424,7 +424,7 @@ fn postures_are_saved_renamed_and_deleted_in_the_users_pool() {
 
     app.session.delete_posture("elbow_up").unwrap();
     assert!(app.session.model.pool.get("elbow_up").is_none());
-    let on_disk = pirouette::pose::user_pool::load(&file, &app.session.model.skeleton).unwrap();
+    let on_disk = pirouette::model::user_pool::load(&file, &app.session.model.skeleton).unwrap();
     assert!(on_disk.get("elbow_up").is_none());
     assert!(
         app.session

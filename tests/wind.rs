@@ -3,10 +3,10 @@
 
 use glam::Vec3;
 
+use pirouette::model::builtin;
 use pirouette::physics::Body;
 use pirouette::physics::wind::Wind;
 use pirouette::pose::Pose;
-use pirouette::skeleton::builtin;
 
 /// Standard deviation over time of a joint's position (how much it sways), metres.
 fn sway(track: &[Vec3]) -> f32 {

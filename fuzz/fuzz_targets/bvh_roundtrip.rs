@@ -13,7 +13,7 @@ use glam::{DQuat, DVec3, Vec3};
 use libfuzzer_sys::fuzz_target;
 use pirouette::export::Recording;
 use pirouette::export::bvh::{self, CM_PER_M, Channel};
-use pirouette::skeleton::builtin;
+use pirouette::model::builtin;
 
 /// Reads `f32`s from the fuzz bytes (zeros once they run out; non-finite values become 0).
 struct Values<'a>(&'a [u8]);

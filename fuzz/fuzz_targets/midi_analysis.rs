@@ -12,8 +12,8 @@ use std::sync::OnceLock;
 use libfuzzer_sys::fuzz_target;
 use pirouette::choreo::{auto, schedule};
 use pirouette::midi;
-use pirouette::skeleton::builtin;
-use pirouette::skeleton::model_file::Model;
+use pirouette::model::builtin;
+use pirouette::model::file::Model;
 
 fn human() -> &'static Model {
     static MODEL: OnceLock<Model> = OnceLock::new();

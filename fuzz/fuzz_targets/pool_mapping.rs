@@ -14,9 +14,9 @@ use libfuzzer_sys::fuzz_target;
 use pirouette::choreo::mapping::MappingRules;
 use pirouette::choreo::timeline::Timeline;
 use pirouette::midi::keymap::KeyMap;
-use pirouette::pose::user_pool;
-use pirouette::skeleton::builtin;
-use pirouette::skeleton::model_file::{self, Model};
+use pirouette::model::user_pool;
+use pirouette::model::builtin;
+use pirouette::model::file::{self, Model};
 
 fn human() -> &'static Model {
     static MODEL: OnceLock<Model> = OnceLock::new();
@@ -37,7 +37,7 @@ fuzz_target!(|data: &[u8]| {
             let _ = user_pool::parse(text, path, &model.skeleton);
         }
         1 => {
-            let _ = model_file::parse_model(text, path);
+            let _ = file::parse_model(text, path);
         }
         2 => {
             let _ = MappingRules::parse(text, path, Some(model));

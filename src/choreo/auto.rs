@@ -39,10 +39,10 @@ use super::mapping::{
 };
 use super::schedule::{bar_energy, mirror_twin};
 use crate::midi::{DrumKind, Score};
+use crate::model::file::Model;
 use crate::physics::elastic::Style;
 use crate::pose::Layer;
 use crate::skeleton::Skeleton;
-use crate::skeleton::model_file::Model;
 
 /// Longest run of one posture the auto-choreographer allows.
 pub const MAX_RUN: u32 = 4;

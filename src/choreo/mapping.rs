@@ -132,11 +132,11 @@ use toml::Spanned;
 use super::timeline::{format_layer, parse_layer, parse_style, style_name};
 use crate::fsutil::{nearest, write_atomic};
 use crate::midi::{Channel, DrumKind};
+use crate::model::file::{Model, ModelFileError};
 use crate::physics::elastic::Style;
 use crate::pose::pool::MAX_EXTENT;
 use crate::pose::pool::UnknownPosture;
 use crate::pose::{Layer, PosturePool};
-use crate::skeleton::model_file::{Model, ModelFileError};
 
 /// The extent at velocity 0 and 127 when a rule says `extent = "velocity"` without a range.
 pub const DEFAULT_VELOCITY_RANGE: [f64; 2] = [0.5, 1.5];

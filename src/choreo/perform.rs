@@ -37,6 +37,7 @@ use std::sync::Arc;
 use glam::{DVec3, Quat, Vec3};
 
 use super::timeline::Timeline;
+use crate::model::file::Model;
 use crate::physics::elastic::{JointDynamics, Style};
 use crate::physics::ground::{Ground, GroundSettings};
 use crate::physics::wind::Wind;
@@ -44,7 +45,6 @@ use crate::physics::{Body, KinematicsScope};
 use crate::pose::Pose;
 use crate::pose::pool::UnknownPosture;
 use crate::skeleton::limits::rotation_vector;
-use crate::skeleton::model_file::Model;
 
 /// How keyframes become motion.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -652,8 +652,8 @@ const MIN_FIT_INTERVAL_S: f64 = 0.05;
 mod tests {
     use super::*;
     use crate::choreo::timeline::Keyframe;
+    use crate::model::builtin;
     use crate::pose::Layer;
-    use crate::skeleton::builtin;
 
     fn keyframe(time_s: f64, send_s: f64, posture: &str, extent: f32) -> Keyframe {
         Keyframe {

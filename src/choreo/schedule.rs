@@ -36,10 +36,10 @@ use super::mapping::{
 use super::perform::{DEFAULT_TEMPO_FIT, MAX_TEMPO_FIT_SCALE};
 use super::timeline::{Keyframe, Timeline};
 use crate::midi::{Bar, Score};
+use crate::model::file::{Model, ModelFileError};
 use crate::physics::elastic::{JointDynamics, Style};
 use crate::pose::pool::MAX_EXTENT;
 use crate::pose::{Layer, Pose, Posture, mirror_name};
-use crate::skeleton::model_file::{Model, ModelFileError};
 
 /// Two keyframes closer than this (seconds) never both stay: the later-ranked one is dropped.
 pub const MIN_GAP_S: f64 = 0.05;

@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 use super::timeline::{Keyframe, Timeline};
 use crate::engine::LogRecord;
 use crate::midi::keymap::KeyMap;
+use crate::model::file::Model;
 use crate::pose::Layer;
-use crate::skeleton::model_file::Model;
 
 /// What [`write_take`] wrote.
 #[derive(Clone, Debug, PartialEq)]

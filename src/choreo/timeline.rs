@@ -24,10 +24,10 @@ use serde::{Deserialize, Serialize};
 use toml::Spanned;
 
 use crate::fsutil::{nearest, write_atomic};
+use crate::model::file::ModelFileError;
 use crate::physics::elastic::Style;
 use crate::pose::pool::MAX_EXTENT;
 use crate::pose::{Layer, PosturePool};
-use crate::skeleton::model_file::ModelFileError;
 
 /// One keyframe: a posture mix that lands at `time_s`, its target sent at `send_s`.
 #[derive(Clone, Debug, PartialEq)]

@@ -23,12 +23,13 @@ use pirouette::audio::synth::{self, Synth};
 use pirouette::choreo::perform::{Interp, Performer, PerformerSettings};
 use pirouette::choreo::schedule::plan;
 use pirouette::choreo::timeline::Timeline;
-use pirouette::export::gltf::{self, SkinnedMesh};
+use pirouette::export::gltf;
 use pirouette::export::{self, bvh, json};
 use pirouette::midi;
+use pirouette::model::SkinnedMesh;
+use pirouette::model::file::ModelFileError;
+use pirouette::model::{builtin, gltf_import};
 use pirouette::physics::wind::Wind;
-use pirouette::skeleton::model_file::ModelFileError;
-use pirouette::skeleton::{builtin, gltf_import};
 
 use super::models::ModelArg;
 
@@ -164,9 +165,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
             // renderer's procedural body.
             let mesh = match args.source.imported_mesh()? {
                 Some(mesh) => mesh,
-                None => SkinnedMesh::from_render(&pirouette::render::mesh::BodyMesh::new(
-                    &recording.skeleton,
-                )),
+                None => pirouette::render::mesh::BodyMesh::new(&recording.skeleton).to_skinned(),
             };
             gltf::save_gltf(&args.output, &recording, &mesh)?
         }

@@ -8,9 +8,9 @@ use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
 
-use pirouette::pose::user_pool;
-use pirouette::skeleton::builtin;
-use pirouette::skeleton::model_file::Model;
+use pirouette::model::builtin;
+use pirouette::model::file::Model;
+use pirouette::model::user_pool;
 
 /// Arguments of `pirouette models`.
 #[derive(Args, Debug)]

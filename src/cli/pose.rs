@@ -10,9 +10,10 @@ use glam::Vec3;
 use serde::Serialize;
 
 use pirouette::fsutil::nearest;
+use pirouette::model::user_pool;
 use pirouette::physics::spring::{SpringModel, SpringSettings, max_elongation, settle};
 use pirouette::pose::pool::MAX_EXTENT;
-use pirouette::pose::{Layer, Posture, user_pool};
+use pirouette::pose::{Layer, Posture};
 use pirouette::skeleton::{JointId, Skeleton};
 
 use super::models::ModelArg;
@@ -142,7 +143,7 @@ pub fn run(args: &PoseArgs) -> anyhow::Result<()> {
     let mut frames = 0;
     // Without a drag the positions are the posture's; with one, the spring model's solution (the
     // saved rotations reproduce it up to the springs' residual stretch).
-    let mut positions = skeleton.positions(&pose);
+    let mut positions = pose.positions(skeleton);
     if let Some(pin) = drag {
         for &f in &fixed {
             springs.set_fixed(f, true);

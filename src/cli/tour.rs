@@ -1,8 +1,8 @@
 //! `pirouette tour`: a short tour of the commands and a small demo of the elastic model in the
 //! terminal (`pirouette` alone opens the studio window).
 
+use pirouette::model::builtin;
 use pirouette::physics::Body;
-use pirouette::skeleton::builtin;
 
 /// Prints the tour and runs the demo.
 pub fn run() -> anyhow::Result<()> {

@@ -14,9 +14,9 @@ use glam::Vec3;
 
 use crate::choreo::perform::Performer;
 use crate::midi::keymap::KeyMap;
+use crate::model::file::Model;
 use crate::physics::wind::Wind;
 use crate::pose::Pose;
-use crate::skeleton::model_file::Model;
 
 /// Postures that can be held live at once (more presses replace the oldest).
 pub const MAX_LIVE_LAYERS: usize = 16;
@@ -330,7 +330,7 @@ mod tests {
     use super::*;
     use crate::choreo::perform::PerformerSettings;
     use crate::choreo::timeline::Timeline;
-    use crate::skeleton::builtin;
+    use crate::model::builtin;
 
     fn core() -> EngineCore {
         let model = Arc::new(builtin::load("human").unwrap());

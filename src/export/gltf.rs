@@ -17,58 +17,7 @@ use gltf::json;
 use gltf::json::validation::{Checked, USize64};
 
 use super::{ExportError, Recording};
-
-/// A skinned triangle mesh in the bind (rest) pose, ready for export or the GPU.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct SkinnedMesh {
-    /// Vertex positions, metres, world rest pose.
-    pub positions: Vec<[f32; 3]>,
-    /// Unit vertex normals.
-    pub normals: Vec<[f32; 3]>,
-    /// Up to four joints (indices) per vertex.
-    pub joints: Vec<[u16; 4]>,
-    /// Their weights, summing to 1.
-    pub weights: Vec<[f32; 4]>,
-    /// Triangles, counter-clockwise seen from outside.
-    pub indices: Vec<u32>,
-}
-
-impl SkinnedMesh {
-    /// The renderer's procedural body (capsules and blades, two joints a vertex), for export.
-    pub fn from_render(mesh: &crate::render::mesh::BodyMesh) -> Self {
-        let v = &mesh.vertices;
-        let mut indices = mesh.capsule_indices.clone();
-        indices.extend_from_slice(&mesh.blade_indices);
-        Self {
-            positions: v.iter().map(|v| v.position).collect(),
-            normals: v
-                .iter()
-                .map(|v| {
-                    glam::Vec3::from_array(v.normal)
-                        .normalize_or(glam::Vec3::Y)
-                        .to_array()
-                })
-                .collect(),
-            joints: v.iter().map(|v| skin_slots(v).0).collect(),
-            weights: v.iter().map(|v| skin_slots(v).1).collect(),
-            indices,
-        }
-    }
-}
-
-/// A render vertex's two joints as glTF's four slots: an unused slot (weight 0, or the same joint
-/// twice) names joint 0, as the validator requires.
-fn skin_slots(v: &crate::render::mesh::SkinVertex) -> ([u16; 4], [f32; 4]) {
-    let (a, b) = (v.joints[0] as u16, v.joints[1] as u16);
-    let w = v.weight.clamp(0.0, 1.0);
-    if a == b || w == 0.0 {
-        ([a, 0, 0, 0], [1.0, 0.0, 0.0, 0.0])
-    } else if w == 1.0 {
-        ([b, 0, 0, 0], [1.0, 0.0, 0.0, 0.0])
-    } else {
-        ([a, b, 0, 0], [1.0 - w, w, 0.0, 0.0])
-    }
-}
+use crate::model::SkinnedMesh;
 
 /// Builds the glTF document and its binary buffer for `recording` with `mesh`.
 pub fn build(recording: &Recording, mesh: &SkinnedMesh) -> (json::Root, Vec<u8>) {

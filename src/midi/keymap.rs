@@ -22,8 +22,8 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use toml::Spanned;
 
+use crate::model::file::ModelFileError;
 use crate::pose::PosturePool;
-use crate::skeleton::model_file::ModelFileError;
 
 /// Keys the default layout covers (two octaves).
 pub const DEFAULT_KEY_SPAN: usize = 24;
@@ -314,9 +314,9 @@ enum KeyToml {
 }
 
 /// Where a model's own key map is kept: `keymaps/<model>.toml` in the user folder (beside
-/// `postures/`, see [`crate::pose::user_pool::default_dir`]).
+/// `postures/`, see [`crate::model::user_pool::default_dir`]).
 pub fn user_keymap_path(model: &str) -> PathBuf {
-    let postures = crate::pose::user_pool::default_dir();
+    let postures = crate::model::user_pool::default_dir();
     postures
         .parent()
         .map_or_else(|| PathBuf::from("keymaps"), |d| d.join("keymaps"))
@@ -326,7 +326,7 @@ pub fn user_keymap_path(model: &str) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::skeleton::builtin;
+    use crate::model::builtin;
 
     #[test]
     fn default_layout_covers_two_octaves_from_middle_c() {

@@ -212,9 +212,9 @@ fn xz(v: Vec3) -> Vec2 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::builtin;
+    use crate::model::file::Model;
     use crate::physics::elastic::JointDynamics;
-    use crate::skeleton::builtin;
-    use crate::skeleton::model_file::Model;
 
     fn grounded(name: &str) -> (Body, Ground, Model) {
         let model = builtin::load(name).unwrap();

@@ -209,7 +209,7 @@ impl SpringModel {
     /// pose's joint positions.
     pub fn new(skeleton: &Skeleton, pose: &Pose, settings: SpringSettings) -> Self {
         let n = skeleton.len();
-        let positions = skeleton.positions(pose);
+        let positions = pose.positions(skeleton);
         let max_hops = settings.hops.clamp(1, 3) as usize;
         let mut springs = Vec::new();
         for a in skeleton.ids() {

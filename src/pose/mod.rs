@@ -6,7 +6,6 @@
 //! so mirroring across the character's sagittal plane (`x = 0`) maps `(x, y, z) ↦ (x, −y, −z)`.
 
 pub mod pool;
-pub mod user_pool;
 
 use glam::{Quat, Vec3};
 
@@ -32,6 +31,30 @@ impl Pose {
             root_translation: Vec3::ZERO,
             rotations: vec![Vec3::ZERO; joint_count],
         }
+    }
+
+    /// Forward kinematics: world positions and world rotations of every joint of `skeleton` in
+    /// this pose.
+    ///
+    /// `W_i = W_parent · R_i` and `P_i = P_parent + W_parent · offset_i` (the root at
+    /// `offset_root + root_translation`), with `R_i` this pose's local rotation of joint `i`.
+    pub fn forward_kinematics(
+        &self,
+        skeleton: &Skeleton,
+        positions: &mut [Vec3],
+        world: &mut [Quat],
+    ) {
+        let local = |i: usize| Quat::from_scaled_axis(self.rotations[i]);
+        skeleton.forward_kinematics_with(local, self.root_translation, positions, world);
+    }
+
+    /// World positions of every joint of `skeleton` in this pose (allocating convenience over
+    /// [`Pose::forward_kinematics`]).
+    pub fn positions(&self, skeleton: &Skeleton) -> Vec<Vec3> {
+        let mut positions = vec![Vec3::ZERO; skeleton.len()];
+        let mut world = vec![Quat::IDENTITY; skeleton.len()];
+        self.forward_kinematics(skeleton, &mut positions, &mut world);
+        positions
     }
 
     /// Largest angle between the two poses' rotations of any one joint, radians.

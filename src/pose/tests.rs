@@ -1,5 +1,5 @@
 use super::*;
-use crate::skeleton::builtin;
+use crate::model::{builtin, user_pool};
 
 /// Extent scales every rotation vector of a posture linearly (0.5 half, 2 double).
 #[test]
@@ -91,8 +91,8 @@ fn mirror_swaps_sides() {
     let mirrored = right.mirrored(s, "m");
     assert_eq!(mirrored.rotations, left.rotations);
     let pose = right.to_pose(s, 1.0);
-    let pm = s.positions(&pose.mirrored(s));
-    let p = s.positions(&pose);
+    let pm = pose.mirrored(s).positions(s);
+    let p = pose.positions(s);
     for id in s.ids() {
         let twin = mirror_joint(s, id).index();
         let reflected = p[id.index()] * Vec3::new(-1.0, 1.0, 1.0);

@@ -12,6 +12,7 @@
 
 use glam::{Quat, Vec3};
 
+use crate::model::SkinnedMesh;
 use crate::skeleton::{JointId, Skeleton};
 
 /// What the bone from a joint's parent to the joint is drawn as.
@@ -148,7 +149,7 @@ impl BodyMesh {
     /// four joints a vertex) drawn on `skeleton`: each vertex keeps its two heaviest joints,
     /// renormalised; colours come from the joint's palette. The joint and bone radii (balls,
     /// shadows, picking) stay those of the procedural body of the same skeleton.
-    pub fn from_skinned(skeleton: &Skeleton, skinned: &crate::export::gltf::SkinnedMesh) -> Self {
+    pub fn from_skinned(skeleton: &Skeleton, skinned: &SkinnedMesh) -> Self {
         let mut mesh = Self::new(skeleton);
         let n = skeleton.len();
         mesh.vertices = (0..skinned.positions.len())
@@ -592,5 +593,43 @@ pub fn bone_matrices(rest: &[Vec3], positions: &[Vec3], rotations: &[Quat], out:
             positions[i] - rotations[i] * rest[i],
         );
         out[i] = m.to_cols_array();
+    }
+}
+
+impl BodyMesh {
+    /// This procedural body (capsules and blades, two joints a vertex) as a skinned mesh, for
+    /// export.
+    pub fn to_skinned(&self) -> SkinnedMesh {
+        let v = &self.vertices;
+        let mut indices = self.capsule_indices.clone();
+        indices.extend_from_slice(&self.blade_indices);
+        SkinnedMesh {
+            positions: v.iter().map(|v| v.position).collect(),
+            normals: v
+                .iter()
+                .map(|v| {
+                    glam::Vec3::from_array(v.normal)
+                        .normalize_or(glam::Vec3::Y)
+                        .to_array()
+                })
+                .collect(),
+            joints: v.iter().map(|v| skin_slots(v).0).collect(),
+            weights: v.iter().map(|v| skin_slots(v).1).collect(),
+            indices,
+        }
+    }
+}
+
+/// A render vertex's two joints as glTF's four slots: an unused slot (weight 0, or the same joint
+/// twice) names joint 0, as the validator requires.
+fn skin_slots(v: &SkinVertex) -> ([u16; 4], [f32; 4]) {
+    let (a, b) = (v.joints[0] as u16, v.joints[1] as u16);
+    let w = v.weight.clamp(0.0, 1.0);
+    if a == b || w == 0.0 {
+        ([a, 0, 0, 0], [1.0, 0.0, 0.0, 0.0])
+    } else if w == 1.0 {
+        ([b, 0, 0, 0], [1.0, 0.0, 0.0, 0.0])
+    } else {
+        ([a, b, 0, 0], [1.0 - w, w, 0.0, 0.0])
     }
 }

@@ -11,7 +11,7 @@
 //! ```no_run
 //! use glam::UVec2;
 //! use pirouette::render::{Camera, CameraPreset, Offscreen, PosedJoints, Scene};
-//! use pirouette::skeleton::builtin;
+//! use pirouette::model::builtin;
 //!
 //! let model = builtin::load("lily").unwrap();
 //! let size = UVec2::new(640, 360);
@@ -70,7 +70,7 @@ impl PosedJoints {
             positions: vec![Vec3::ZERO; n],
             rotations: vec![Quat::IDENTITY; n],
         };
-        skeleton.forward_kinematics(pose, &mut out.positions, &mut out.rotations);
+        pose.forward_kinematics(skeleton, &mut out.positions, &mut out.rotations);
         out
     }
 

@@ -4,7 +4,8 @@ use glam::{UVec2, Vec2, Vec3};
 
 use super::camera::{Camera, CameraPreset, dance_bounds, pick, ray_sphere};
 use super::mesh::{BodyMesh, PartKind, part_kind};
-use crate::skeleton::{JointId, builtin};
+use crate::model::builtin;
+use crate::skeleton::JointId;
 
 /// Every built-in model gets a non-empty skin whose indices and joint references are in range.
 #[test]

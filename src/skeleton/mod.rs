@@ -6,16 +6,11 @@
 //! [`Skeleton::children`]. Coordinates: Y up, metres, radians; a joint's local rotation rotates the
 //! bones from it to its children, expressed in its parent's frame (at rest every frame is the world's).
 
-pub mod builtin;
-pub mod gltf_import;
 pub mod limits;
-pub mod model_file;
 
 use glam::{Quat, Vec3};
 
 pub use limits::{Hinge, JointLimit};
-
-use crate::pose::Pose;
 
 /// Dense index of a joint in its [`Skeleton`]; a parent's index is always smaller than its children's.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -458,15 +453,6 @@ impl Skeleton {
         hops
     }
 
-    /// Forward kinematics: world positions and world rotations of every joint for `pose`.
-    ///
-    /// `W_i = W_parent · R_i` and `P_i = P_parent + W_parent · offset_i` (the root at
-    /// `offset_root + pose.root_translation`), with `R_i` the pose's local rotation of joint `i`.
-    pub fn forward_kinematics(&self, pose: &Pose, positions: &mut [Vec3], world: &mut [Quat]) {
-        let local = |i: usize| Quat::from_scaled_axis(pose.rotations[i]);
-        self.forward_kinematics_with(local, pose.root_translation, positions, world);
-    }
-
     /// Forward kinematics with local rotations given as a function of the joint index (so callers
     /// holding quaternions or `f64` rotation vectors need no intermediate pose).
     pub fn forward_kinematics_with(
@@ -535,15 +521,6 @@ impl Skeleton {
         (0..self.len() as u16)
             .filter(|&i| needed[i as usize])
             .collect()
-    }
-
-    /// World positions of every joint for `pose` (allocating convenience over
-    /// [`Skeleton::forward_kinematics`]).
-    pub fn positions(&self, pose: &Pose) -> Vec<Vec3> {
-        let mut positions = vec![Vec3::ZERO; self.len()];
-        let mut world = vec![Quat::IDENTITY; self.len()];
-        self.forward_kinematics(pose, &mut positions, &mut world);
-        positions
     }
 }
 

@@ -1,6 +1,8 @@
 use super::limits::LimitTest;
-use super::model_file::{ModelFileError, parse_model};
 use super::*;
+use crate::model::builtin;
+use crate::model::file::{ModelFileError, parse_model};
+use crate::pose::Pose;
 use std::path::Path;
 
 fn chain() -> Vec<Joint> {
@@ -36,7 +38,7 @@ fn forward_kinematics_composes_rotations() {
     let mut pose = Pose::rest(3);
     pose.rotations[1] = Vec3::new(0.0, 0.0, std::f32::consts::FRAC_PI_2);
     pose.root_translation = Vec3::new(1.0, 0.0, 0.0);
-    let p = s.positions(&pose);
+    let p = pose.positions(&s);
     assert!((p[1] - Vec3::new(1.0, 1.5, 0.0)).length() < 1e-6);
     assert!(
         (p[2] - Vec3::new(1.0, 2.0, 0.0)).length() < 1e-6,
@@ -227,7 +229,7 @@ fn forward_kinematics_equals_a_walk_from_each_parent() {
     let s = &model.skeleton;
     let mut pose = model.pool.get("jump_ready").unwrap().to_pose(s, 1.2);
     pose.root_translation = Vec3::new(0.1, -0.2, 0.3);
-    let got = s.positions(&pose);
+    let got = pose.positions(s);
     let mut positions = vec![Vec3::ZERO; s.len()];
     let mut world = vec![Quat::IDENTITY; s.len()];
     for id in s.ids() {

@@ -363,7 +363,7 @@ impl StudioApp {
         let user_dir = options
             .user_dir
             .clone()
-            .unwrap_or_else(crate::pose::user_pool::default_dir);
+            .unwrap_or_else(crate::model::user_pool::default_dir);
         let mut session = match Session::new(
             &model,
             song.as_deref(),
@@ -521,7 +521,7 @@ impl StudioApp {
             Pending::SetModel(source) => self.attempt(|app| {
                 app.session.set_model(&source)?;
                 app.settings.model = source.clone();
-                if crate::skeleton::gltf_import::is_gltf_path(Path::new(&source))
+                if crate::model::gltf_import::is_gltf_path(Path::new(&source))
                     && !app.settings.characters.contains(&source)
                 {
                     app.settings.characters.push(source.clone());
@@ -604,8 +604,8 @@ impl StudioApp {
         let frame = self.session.engine().latest();
         if frame.pose.rotations.len() == skeleton.len() {
             self.dance_pose.clone_from(&frame.pose);
-            skeleton.forward_kinematics(
-                &self.dance_pose,
+            self.dance_pose.forward_kinematics(
+                skeleton,
                 &mut self.dance_positions,
                 &mut self.dance_rotations,
             );

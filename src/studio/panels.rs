@@ -9,13 +9,14 @@ use egui::{Color32, RichText};
 use glam::Vec3;
 
 use super::app::{Mode, Pending, StudioApp};
+use crate::model::builtin;
 use crate::physics::elastic::{
     DAMPING_RANGE, INERTIA_RANGE, JointDynamics, STIFFNESS_RANGE, Style,
 };
 use crate::physics::wind::Wind;
 use crate::pose::Layer;
 use crate::pose::pool::MAX_EXTENT;
-use crate::skeleton::{JointId, builtin};
+use crate::skeleton::JointId;
 
 /// The posture panel's state.
 #[derive(Clone, Debug)]
@@ -65,7 +66,7 @@ pub fn gltf_characters(app: &StudioApp) -> Vec<String> {
     {
         let mut here: Vec<String> = entries
             .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| crate::skeleton::gltf_import::is_gltf_path(p))
+            .filter(|p| crate::model::gltf_import::is_gltf_path(p))
             .map(|p| p.display().to_string())
             .collect();
         here.sort();

@@ -150,7 +150,7 @@ impl PoseEditor {
     pub fn world(&self, skeleton: &Skeleton) -> (Vec<Vec3>, Vec<Quat>) {
         let n = skeleton.len();
         let (mut p, mut q) = (vec![Vec3::ZERO; n], vec![Quat::IDENTITY; n]);
-        skeleton.forward_kinematics(&self.pose, &mut p, &mut q);
+        self.pose.forward_kinematics(skeleton, &mut p, &mut q);
         (p, q)
     }
 
@@ -251,7 +251,7 @@ pub fn ray_plane(origin: Vec3, dir: Vec3, point: Vec3, normal: Vec3) -> Option<V
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::skeleton::builtin;
+    use crate::model::builtin;
 
     #[test]
     fn a_dragged_hand_follows_and_undo_restores_the_pose() {

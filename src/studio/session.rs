@@ -23,11 +23,13 @@ use crate::choreo::timeline::{Keyframe, Timeline};
 use crate::engine::{ClockSource, Command, Engine, EngineCore, EngineSetup, StatsSnapshot};
 use crate::midi::keymap::{self, KeyMap};
 use crate::midi::{self, Score};
+use crate::model::builtin;
+use crate::model::file::Model;
+use crate::model::user_pool;
 use crate::physics::elastic::{JointDynamics, Style};
 use crate::physics::wind::Wind;
-use crate::pose::{Layer, Pose, Posture, user_pool};
-use crate::skeleton::model_file::Model;
-use crate::skeleton::{JointId, Skeleton, builtin};
+use crate::pose::{Layer, Pose, Posture};
+use crate::skeleton::{JointId, Skeleton};
 
 /// Sample rate used for the clock when there is no device to ask, Hz.
 const FALLBACK_RATE_HZ: u32 = 48_000;

@@ -622,7 +622,7 @@ impl Thumbnails {
             return response;
         }
         let (mut positions, mut rotations) = (vec![Vec3::ZERO; n], vec![Quat::IDENTITY; n]);
-        skeleton.forward_kinematics(pose, &mut positions, &mut rotations);
+        pose.forward_kinematics(skeleton, &mut positions, &mut rotations);
         let mut camera = Camera::framing(skeleton, UVec2::splat(THUMBNAIL_PX), 0.45);
         let floor_y_m = skeleton
             .rest_positions()

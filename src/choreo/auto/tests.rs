@@ -5,8 +5,8 @@ use std::path::Path;
 
 use super::*;
 use crate::midi::load_score;
+use crate::model::builtin;
 use crate::pose::PosturePool;
-use crate::skeleton::builtin;
 
 fn song(name: &str) -> Score {
     load_score(&Path::new("tests/data/midi").join(name)).unwrap()

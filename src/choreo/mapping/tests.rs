@@ -2,7 +2,7 @@
 //! the line with a suggestion.
 
 use super::*;
-use crate::skeleton::builtin;
+use crate::model::builtin;
 
 /// The TOML example of the module docs, taken from the source so that docs and tests agree.
 fn doc_example() -> String {

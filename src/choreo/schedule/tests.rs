@@ -7,7 +7,7 @@ use midly::{Format, Header, MetaMessage, MidiMessage, Smf, Timing, TrackEvent, T
 use super::*;
 use crate::choreo::mapping::{EnergyRange, Extent, Override, Repeats, Rule};
 use crate::midi::{Channel, DrumKind, parse_score};
-use crate::skeleton::builtin;
+use crate::model::builtin;
 
 const TPQ: u64 = 480;
 

@@ -166,7 +166,7 @@ fn nan_is_quarantined() {
 /// outside the range is clamped onto it.
 #[test]
 fn soft_limit_holds_the_knee() {
-    let model = crate::skeleton::builtin::load("human").unwrap();
+    let model = crate::model::builtin::load("human").unwrap();
     let s = &model.skeleton;
     let knee = s.find("left_knee").unwrap().index();
     let mut e = ElasticModel::for_skeleton(s, model.joint_dynamics());

@@ -1,5 +1,5 @@
 use super::*;
-use crate::skeleton::builtin;
+use crate::model::builtin;
 
 fn human() -> Skeleton {
     builtin::load("human").unwrap().skeleton
@@ -306,8 +306,8 @@ fn positions_to_rotations_round_trip() {
     for name in ["jump_ready", "bow", "twist_torso", "star"] {
         let posture = model.pool.get(name).unwrap().to_pose(s, 1.0);
         let mut m = SpringModel::new(s, &posture, SpringSettings::default());
-        let back = s.positions(&m.to_pose(s));
-        for (a, b) in back.iter().zip(s.positions(&posture).iter()) {
+        let back = m.to_pose(s).positions(s);
+        for (a, b) in back.iter().zip(posture.positions(s).iter()) {
             assert!(a.distance(*b) < 1e-5, "{name}: {a} vs {b}");
         }
     }

@@ -40,10 +40,10 @@ use glam::Vec3;
 use serde::Deserialize;
 use toml::Spanned;
 
-use super::{Hinge, Joint, JointDynamicsOverride, JointLimit, Skeleton, SkeletonError};
 use crate::fsutil::{line_col, nearest};
 use crate::physics::elastic::JointDynamics;
 use crate::pose::{Posture, PosturePool};
+use crate::skeleton::{Hinge, Joint, JointDynamicsOverride, JointLimit, Skeleton, SkeletonError};
 
 /// A model: skeleton, default elastic parameters, and the posture pool that suits it.
 #[derive(Clone, Debug)]

@@ -16,12 +16,13 @@ use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Quat, Vec3};
 
-use super::limits::rotation_vector;
-use super::model_file::{Model, ModelFileError};
-use super::{Joint, JointId, Skeleton};
-use crate::export::gltf::SkinnedMesh;
+use super::SkinnedMesh;
+use super::file::{Model, ModelFileError};
+use super::user_pool;
 use crate::physics::elastic::JointDynamics;
-use crate::pose::{Posture, PosturePool, user_pool};
+use crate::pose::{Posture, PosturePool};
+use crate::skeleton::limits::rotation_vector;
+use crate::skeleton::{Joint, JointId, Skeleton};
 
 /// Why a glTF character could not be imported.
 #[derive(Debug, thiserror::Error)]
@@ -556,35 +557,4 @@ pub fn human_joint_for(name: &str) -> Option<&'static str> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::human_joint_for;
-
-    #[test]
-    fn common_rig_names_map_to_the_human() {
-        for (name, want) in [
-            ("mixamorig:Hips", Some("hips")),
-            ("mixamorig:Spine2", Some("spine2")),
-            ("mixamorig:LeftArm", Some("left_shoulder")),
-            ("mixamorig:LeftForeArm", Some("left_elbow")),
-            ("mixamorig:RightUpLeg", Some("right_hip")),
-            ("mixamorig:RightToeBase", Some("right_toe")),
-            ("DEF-spine", Some("hips")),
-            ("DEF-spine.001", Some("spine")),
-            ("DEF-spine.006", Some("head")),
-            ("DEF-upper_arm.L", Some("left_shoulder")),
-            ("DEF-forearm.R", Some("right_elbow")),
-            ("DEF-shin.L", Some("left_knee")),
-            ("J_Bip_C_UpperChest", Some("spine2")),
-            ("J_Bip_L_LowerArm", Some("left_elbow")),
-            ("J_Bip_R_Foot", Some("right_ankle")),
-            ("leftUpperArm", Some("left_shoulder")),
-            ("left_elbow", Some("left_elbow")),
-            ("spine", Some("spine")),
-            ("hips", Some("hips")),
-            ("tail_base", None),
-            ("mixamorig:LeftHandIndex1", None),
-        ] {
-            assert_eq!(human_joint_for(name), want, "{name}");
-        }
-    }
-}
+mod tests;

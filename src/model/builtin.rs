@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use super::model_file::{Model, ModelFileError, load_model_file, parse_model};
+use super::file::{Model, ModelFileError, load_model_file, parse_model};
 
 /// Name and file text of every built-in model, in the order the model pool lists them.
 pub const BUILTIN: [(&str, &str); 6] = [

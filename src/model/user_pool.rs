@@ -10,10 +10,10 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use toml::Spanned;
 
-use super::{Posture, PosturePool};
+use super::file::{ModelFileError, PostureToml};
 use crate::fsutil::write_atomic;
+use crate::pose::{Posture, PosturePool};
 use crate::skeleton::Skeleton;
-use crate::skeleton::model_file::{ModelFileError, PostureToml};
 
 /// Directory of the user's pool files.
 pub fn default_dir() -> PathBuf {
