@@ -16,7 +16,7 @@
 //! * **CHANNELS**: the root `Xposition Yposition Zposition Zrotation Xrotation Yrotation`, every
 //!   other joint `Zrotation Xrotation Yrotation`. Channel order is rotation order, applied
 //!   left to right as intrinsic rotations: `R = Rz(z) · Rx(x) · Ry(y)` — the local rotation of
-//!   the joint in its parent's frame, exactly what [`crate::skeleton::Skeleton::forward_kinematics`]
+//!   the joint in its parent's frame, exactly what [`crate::pose::Pose::forward_kinematics`]
 //!   uses. Each angle is unwrapped (±360°) to stay nearest the previous frame, so curves do not flip.
 //! * **MOTION**: `Frames:`, `Frame Time:` (seconds, 8 decimals), then one line per frame, every
 //!   value with 4 decimals.
@@ -516,38 +516,4 @@ fn parse_joint(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// `to_euler(ZXY)` means `Rz · Rx · Ry`, the order the CHANNELS line states.
-    #[test]
-    fn euler_order_is_z_x_y() {
-        let q = DQuat::from_scaled_axis(DVec3::new(0.3, -1.1, 0.7));
-        let (z, x, y) = q.to_euler(EulerRot::ZXY);
-        let back =
-            DQuat::from_rotation_z(z) * DQuat::from_rotation_x(x) * DQuat::from_rotation_y(y);
-        assert!(back.abs_diff_eq(q, 1e-12) || back.abs_diff_eq(-q, 1e-12));
-    }
-
-    /// Unwrapping keeps an angle within 180° of the previous frame's.
-    #[test]
-    fn unwrap_keeps_curves_continuous() {
-        let a = unwrap_degrees(
-            DVec3::new(-179.0, 10.0, 181.0),
-            DVec3::new(179.0, 370.0, -170.0),
-        );
-        assert!(a.abs_diff_eq(DVec3::new(181.0, 370.0, -179.0), 1e-9), "{a}");
-    }
-
-    /// Bad files are errors naming the file and line.
-    #[test]
-    fn errors_name_the_line() {
-        let text =
-            "HIERARCHY\nROOT a\n{\n\tOFFSET 0 0 0\n\tCHANNELS 3 Xrotation Yrotation Wrotation\n}\n";
-        let e = parse(text, Path::new("d.bvh")).unwrap_err().to_string();
-        assert_eq!(e, "d.bvh:5: unknown channel `Wrotation`");
-        let text = "HIERARCHY\nROOT a\n{\n\tOFFSET 0 0 0\n\tCHANNELS 1 Xrotation\n}\nMOTION\nFrames: 2\nFrame Time: 0.1\n1\n";
-        let e = parse(text, Path::new("d.bvh")).unwrap_err().to_string();
-        assert!(e.starts_with("d.bvh:10: file ends"), "{e}");
-    }
-}
+mod tests;

@@ -1,6 +1,7 @@
 //! Joint positions as JSON: `{"fps": …, "joints": [names], "frames": [[[x, y, z], …], …]}`, one
-//! line per frame, positions in **metres** (Y up) with 6 decimals (1 µm, fine enough for jerk), for plotting, metrics and
-//! other tools. [`read`] loads such a file back (what `pirouette score` does with `.json`).
+//! line per frame, positions in **metres** (Y up) with 6 decimals (1 µm, fine enough for jerk),
+//! for plotting, metrics and other tools. [`read`] loads such a file back (what `pirouette score`
+//! does with `.json`).
 //!
 //! Touch this if the shape changes; it is a stable interface, so add keys rather than change them.
 

@@ -1,12 +1,13 @@
 //! Export: taking a dance elsewhere. [`record`] samples a [`Performer`] into a [`Recording`]
 //! (poses and joint positions at a fixed frame rate); [`bvh`] writes it as BVH (and reads BVH back,
-//! for `pirouette score` and round trips); [`json`] writes joint positions as JSON.
+//! for `pirouette score` and round trips), [`json`] as joint positions, [`gltf`] as a skinned glTF
+//! character with one animation; [`video`] renders the dance offscreen into MP4, GIF or PNG frames.
 //!
 //! Touch this to add an export format (a sibling file taking a [`Recording`]). Every writer formats
-//! numbers with a fixed precision and saves through [`crate::fsutil::write_atomic`], so the same
-//! inputs give a byte-identical file and a crash never leaves half of one. Units: the library works
-//! in metres; BVH files are written in **centimetres** (what Blender and most tools expect), JSON in
-//! metres. [`video`] renders the dance offscreen into MP4, GIF or PNG frames. Later: glTF.
+//! numbers with a fixed precision (`fixed`) and saves through [`crate::fsutil::write_atomic`], so
+//! the same inputs give a byte-identical file and a crash never leaves half of one. Units: the
+//! library works in metres; BVH files are written in **centimetres** (what Blender and most tools
+//! expect), JSON and glTF in metres.
 
 pub mod bvh;
 pub mod gltf;
@@ -213,56 +214,4 @@ fn fixed_exact(x: f64, decimals: usize, out: &mut String) -> bool {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::{fixed, fixed_std};
-
-    /// The integer formatter prints exactly what the standard one prints.
-    #[test]
-    fn fixed_matches_the_standard_formatter() {
-        let mut seed = 0x9e3779b97f4a7c15u64;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
-        let mut values = vec![
-            0.0,
-            -0.0,
-            0.5,
-            1.5,
-            2.5,
-            -2.5,
-            0.125,
-            0.375,
-            -0.00005,
-            0.00005,
-            0.00015,
-            1e-300,
-            -1e-310,
-            9_007_199_254_740_991.0,
-            123.456_75,
-            -359.999_95,
-            1e20,
-            f64::NAN,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            5e-324,
-        ];
-        for _ in 0..20_000 {
-            let r = next();
-            values.push(f64::from_bits(r));
-            // Values of the size BVH and JSON files hold, and exact ties at 4 decimals.
-            values.push((r >> 11) as f64 / (1u64 << 53) as f64 * 720.0 - 360.0);
-            values.push(((r >> 40) as i64 - (1 << 23)) as f64 / 32768.0);
-        }
-        for x in values {
-            for decimals in [0, 1, 2, 4, 8, 9, 12] {
-                let (mut a, mut b) = (String::new(), String::new());
-                fixed(x, decimals, &mut a);
-                fixed_std(x, decimals, &mut b);
-                assert_eq!(a, b, "{x:e} with {decimals} decimals");
-            }
-        }
-    }
-}
+mod tests;
