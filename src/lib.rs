@@ -2,15 +2,29 @@
 //!
 //! A MIDI file (or a keyboard played live) drives an articulated character through postures taken
 //! from a posture pool, and a per-joint elastic model makes every transition smooth and physical.
-//! The crate follows the flow of the design, one module per stage:
+//! The crate follows the flow of the design (`docs/design.md`), one module per stage, from the
+//! bottom layer up:
 //!
-//! * [`skeleton`] — topology, rest pose, joint limits, the built-in model pool, forward kinematics.
-//! * [`pose`] — poses as local rotation vectors, posture pools (extent, layering, mirroring, files).
-//! * [`physics`] — the massless spring model for drag posing, the elastic joint integrator, wind.
-//! * [`midi`] — MIDI files read into an owned, tempo-resolved [`midi::Score`].
-//! * [`choreo`] — mapping rules, the auto-choreographer and scheduler, the keyframe timeline.
-//! * [`export`] — the dance taken elsewhere (BVH, joint positions, video).
-//! * [`render`] — wgpu bodies, camera and offscreen frames.
+//! * [`skeleton`] — joint trees: topology, rest pose, joint limits, forward kinematics.
+//! * [`pose`] — poses as local rotation vectors; postures and pools (extent, layering, mirroring).
+//! * [`physics`] — the spring model for drag posing, the elastic joint integrator, wind,
+//!   grounding, and the [`physics::Body`] that steps them for one dancer.
+//! * [`model`] — models: a skeleton with its posture pool and elastic defaults; model files, the
+//!   built-in model pool, the user's own pools, glTF character import, [`model::SkinnedMesh`].
+//! * [`midi`] — MIDI files read into an owned, tempo-resolved [`midi::Score`] and its analysis;
+//!   key maps, live input and MIDI out.
+//! * [`audio`] — the synthesizer, the song player, the audio output and the playback clock.
+//! * [`choreo`] — mapping rules, the auto-choreographer and scheduler, the keyframe timeline, the
+//!   performer that plays it, live takes, and the metrics that judge a dance.
+//! * [`engine`] — the real-time thread that performs a dance on the audio clock (the only module
+//!   that knows about threads).
+//! * [`render`] — wgpu bodies, camera and picking, offscreen and texture targets.
+//! * [`export`] — the dance taken elsewhere: BVH (and its reader), joint positions as JSON, glTF,
+//!   video.
+//! * [`studio`] — the eframe window: the session, the pose editor, the viewport and the panels.
+//! * [`fsutil`] — atomic saves, line and column of an offset, "did you mean" suggestions.
+//!
+//! The `pirouette` binary (`src/main.rs`, `src/cli/`) parses the command line and calls these.
 //!
 //! Conventions, fixed once for the whole crate: right-handed coordinates, **Y up**, characters face
 //! **+Z** (their left is +X), lengths in **metres**, angles in **radians**, time in **seconds**.

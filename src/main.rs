@@ -1,4 +1,5 @@
-//! The `pirouette` command: parses arguments and runs one command (the commands live in `cli/`).
+//! The `pirouette` command: parses arguments and runs one command. It stays this thin: to add or
+//! change a command, touch `cli/` (each command is a file there).
 
 mod cli;
 

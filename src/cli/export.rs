@@ -99,8 +99,9 @@ pub struct ExportArgs {
     /// the built-in synth).
     #[arg(long, value_name = "SF2")]
     pub soundfont: Option<PathBuf>,
-    /// The file to write: `.bvh` (centimetres), `.json` (joint positions, metres) or `.wav` (the
-    /// song synthesized, 44.1 kHz 16-bit stereo).
+    /// The file to write: `.bvh` (centimetres), `.json` (joint positions, metres), `.glb` or
+    /// `.gltf` (skinned body and animation, metres) or `.wav` (the song synthesized, 44.1 kHz
+    /// 16-bit stereo).
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub output: PathBuf,
 }

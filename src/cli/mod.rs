@@ -1,8 +1,9 @@
 //! Command-line interface (clap): one file per command, all with `--json` where they print data.
 //!
 //! Touch this to add a command: a variant in [`Command`], a file beside this one with its `Args`
-//! struct and `run`, and one arm in [`run`]. `anyhow` is used here and in the studio (the two applications), nowhere else in the library.
-//! Errors print as one line, `error: …`, and exit with status 1 (clap's usage errors: 2).
+//! struct and `run`, and one arm in [`run`]. `anyhow` is used here and in the studio (the two
+//! applications), nowhere else in the library. Errors print as one line, `error: …`, and exit
+//! with status 1 (clap's usage errors: 2).
 
 pub mod analyze;
 mod choreograph;
@@ -43,7 +44,8 @@ pub enum Command {
     Analyze(analyze::AnalyzeArgs),
     /// Plan a dance for a song (its mapping rules, else auto-choreography) and write DANCE.toml.
     Choreograph(choreograph::ChoreographArgs),
-    /// Perform a dance over a whole song and write it as BVH (centimetres) or joint positions (JSON).
+    /// Perform a dance over a whole song and write it as BVH (centimetres), joint positions (JSON)
+    /// or glTF, or write the song itself as WAV.
     Export(export::ExportArgs),
     /// Render the dance of a song as a video (MP4 with sound, GIF, or PNG frames).
     Render(render::RenderArgs),

@@ -1,5 +1,9 @@
 //! `pirouette tour`: a short tour of the commands and a small demo of the elastic model in the
 //! terminal (`pirouette` alone opens the studio window).
+//!
+//! Touch this when a command is added or renamed. `tests/cli.rs` runs every line here that starts
+//! with `pirouette` (up to the two spaces before its description), so each must work as printed
+//! from a folder holding `songs/`, and checks the demo's figures.
 
 use pirouette::model::builtin;
 use pirouette::physics::Body;
