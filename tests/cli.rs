@@ -1,5 +1,8 @@
 //! The command-line interface as a user types it: `models`, `skeleton`, `postures` and `pose`,
-//! their `--json` shapes, saving to the user pool, and one-line errors with the right exit status.
+//! their `--json` shapes, saving to the user pool, one-line errors with the right exit status, and
+//! `tour`, whose every printed command must run.
+//!
+//! Touch this when a command's output changes shape or the tour lists another command.
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
@@ -232,4 +235,150 @@ fn bad_input_is_one_clear_line() {
             assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
         }
     }
+}
+
+/// The commands `tour` prints, as a user would copy them: each line of the tour that starts with
+/// `pirouette`, up to the description that follows two spaces or more.
+fn tour_commands(tour: &str) -> Vec<Vec<String>> {
+    tour.lines()
+        .map(str::trim_start)
+        .filter(|line| line.starts_with("pirouette "))
+        .map(|line| {
+            let command = line.split("  ").next().unwrap_or(line);
+            command
+                .split_whitespace()
+                .skip(1)
+                .map(str::to_owned)
+                .collect()
+        })
+        .collect()
+}
+
+/// The hand heights of the tour's demo: each `  POSTURE h1 h2 … m` line, metres.
+fn demo_heights(tour: &str) -> Vec<(String, Vec<f64>)> {
+    tour.lines()
+        .filter_map(|line| line.strip_suffix(" m"))
+        .filter_map(|line| {
+            let mut words = line.split_whitespace();
+            let name = words.next()?.to_owned();
+            let heights: Option<Vec<f64>> = words.map(|w| w.parse().ok()).collect();
+            Some((name, heights?))
+        })
+        .collect()
+}
+
+/// `pirouette tour` keeps its promises: every command it prints runs and succeeds, in the order
+/// printed, from a folder holding the bundled songs (`render` with a small, short picture, `live`
+/// headless for half a second: the same commands, cheaper); and its demo's figures are what the
+/// elastic model says — the human's natural frequency and damping ratio, ten finite hand heights
+/// a posture, raising the arms lifting the hand, every posture settled by its last tenth.
+#[test]
+fn tour_commands_run_and_its_demo_is_sane() {
+    let dir = temp_dir("tour");
+    std::fs::create_dir_all(dir.join("songs")).unwrap();
+    for entry in std::fs::read_dir("songs").unwrap() {
+        let path = entry.unwrap().path();
+        std::fs::copy(&path, dir.join("songs").join(path.file_name().unwrap())).unwrap();
+    }
+    let user_dir = dir.join("user");
+    let tour = pirouette(&["tour"], &user_dir);
+    assert!(
+        tour.status.success(),
+        "{}",
+        String::from_utf8_lossy(&tour.stderr)
+    );
+    let text = String::from_utf8_lossy(&tour.stdout).into_owned();
+
+    let commands = tour_commands(&text);
+    let names: Vec<&str> = commands.iter().map(|c| c[0].as_str()).collect();
+    for expected in [
+        "models",
+        "skeleton",
+        "postures",
+        "pose",
+        "analyze",
+        "choreograph",
+        "export",
+        "render",
+        "score",
+        "live",
+    ] {
+        assert!(
+            names.contains(&expected),
+            "the tour lists no `{expected}`: {names:?}"
+        );
+    }
+    for command in &commands {
+        let mut args: Vec<&str> = command.iter().map(String::as_str).collect();
+        match args[0] {
+            "render" => args.extend(["--size", "96x54", "--fps", "4", "--msaa", "1"]),
+            "live" => args.extend(["--headless", "--no-audio", "--seconds", "0.5"]),
+            _ => {}
+        }
+        let out = Command::new(env!("CARGO_BIN_EXE_pirouette"))
+            .args(&args)
+            .current_dir(&dir)
+            .env("PIROUETTE_USER_DIR", &user_dir)
+            .output()
+            .expect("runs");
+        assert!(
+            out.status.success(),
+            "`pirouette {}` failed: {}",
+            args.join(" "),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    for written in [
+        "groove.bvh",
+        "groove.mp4",
+        "waltz.dance.toml",
+        "user/postures/human.toml",
+    ] {
+        assert!(
+            dir.join(written).is_file(),
+            "the tour's commands wrote no {written}"
+        );
+    }
+
+    let model = pirouette::model::builtin::load("human").unwrap();
+    let dynamics = format!(
+        "f = {:.2} Hz, damping ratio {:.2}",
+        model.dynamics.natural_frequency_hz(),
+        model.dynamics.damping_ratio()
+    );
+    assert!(
+        text.contains(&dynamics),
+        "the demo does not say {dynamics}:\n{text}"
+    );
+    let heights = demo_heights(&text);
+    let postures: Vec<&str> = heights.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(
+        postures,
+        ["raise_arms", "bend_knees", "clap", "bow"],
+        "{text}"
+    );
+    for name in &postures {
+        assert!(
+            model.pool.get(name).is_some(),
+            "the demo dances `{name}`, not in the pool"
+        );
+    }
+    let s = &model.skeleton;
+    let rest_hand_m = f64::from(s.rest_positions()[s.find("left_hand").unwrap().index()].y);
+    for (name, h) in &heights {
+        assert_eq!(h.len(), 10, "{name}: {h:?}");
+        assert!(
+            h.iter().all(|y| y.is_finite() && (0.0..2.5).contains(y)),
+            "{name}: {h:?}"
+        );
+        assert!(
+            (h[9] - h[8]).abs() <= 0.02,
+            "{name} is still moving at its end: {h:?}"
+        );
+    }
+    let raised_m = heights[0].1[9];
+    assert!(
+        raised_m > rest_hand_m + 0.3,
+        "raising the arms took the hand from {rest_hand_m:.2} m to {raised_m:.2} m"
+    );
 }

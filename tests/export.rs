@@ -114,8 +114,8 @@ fn all_songs() -> Vec<(PathBuf, Score)> {
         .collect()
 }
 
-/// A dance with one pose mix on every beat, each target sent on its beat (as DESIGN §4's
-/// measurement does): postures and extents drawn from the pool by a fixed pseudo-random sequence.
+/// A dance with one pose mix on every beat, each target sent on its beat (as the measurement in
+/// `docs/design.md`, *Landing on the beat*, does): postures and extents drawn from the pool by a fixed pseudo-random sequence.
 fn on_beat_dance(score: &Score, model: &Model) -> Timeline {
     let names: Vec<&str> = model
         .pool

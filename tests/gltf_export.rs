@@ -1,6 +1,8 @@
 //! glTF export: the file reads back (gltf crate) with every joint a node of the skin, one
 //! animation covering the whole dance, and the animation's node transforms reproducing the
 //! recorded joint positions at every frame. (The Khronos validator runs in CI, `.ci/run`.)
+//!
+//! Touch this when glTF export writes something new.
 
 use std::path::Path;
 
@@ -12,6 +14,8 @@ use pirouette::export::record;
 use pirouette::midi;
 use pirouette::model::builtin;
 
+/// For the human, the lily and the dog, a GLB export reads back with every joint a node of the
+/// skin and one animation whose node transforms reproduce the recorded joint positions.
 #[test]
 fn glb_animation_reproduces_the_recorded_positions() {
     for model_name in ["human", "lily", "quadruped"] {
