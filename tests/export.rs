@@ -2,6 +2,8 @@
 //! survives a round trip, the dancer stands on the floor without sliding, the linear baseline hits
 //! its keyframes, and the elastic dance lands on the beat (Beat Alignment Score) more smoothly (RMS
 //! jerk) than the linear baseline on every song longer than 10 s — the test songs and `songs/`.
+//!
+//! Touch this when the performer, grounding or a motion export changes what a dance looks like.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
