@@ -2,6 +2,8 @@
 //! survives a round trip, the dancer stands on the floor without sliding, the linear baseline hits
 //! its keyframes, and the elastic dance lands on the beat (Beat Alignment Score) more smoothly (RMS
 //! jerk) than the linear baseline on every song longer than 10 s — the test songs and `songs/`.
+//!
+//! Touch this when the performer, grounding or a motion export changes what a dance looks like.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -114,8 +116,8 @@ fn all_songs() -> Vec<(PathBuf, Score)> {
         .collect()
 }
 
-/// A dance with one pose mix on every beat, each target sent on its beat (as DESIGN §4's
-/// measurement does): postures and extents drawn from the pool by a fixed pseudo-random sequence.
+/// A dance with one pose mix on every beat, each target sent on its beat (as the measurement in
+/// `docs/design.md`, *Landing on the beat*, does): postures and extents drawn from the pool by a fixed pseudo-random sequence.
 fn on_beat_dance(score: &Score, model: &Model) -> Timeline {
     let names: Vec<&str> = model
         .pool
