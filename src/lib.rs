@@ -11,6 +11,8 @@
 //! * [`choreo`] — mapping rules, the auto-choreographer and scheduler, the keyframe timeline.
 //! * [`export`] — the dance taken elsewhere (BVH, joint positions, video).
 //! * [`render`] — wgpu bodies, camera and offscreen frames.
+//! * [`mmd`] — MikuMikuDance's bones, VMD motions and PMX models.
+//! * [`motion`] — BVH and VMD motions taken in as postures and dances.
 //!
 //! Conventions, fixed once for the whole crate: right-handed coordinates, **Y up**, characters face
 //! **+Z** (their left is +X), lengths in **metres**, angles in **radians**, time in **seconds**.
@@ -39,7 +41,9 @@ pub mod engine;
 pub mod export;
 pub mod fsutil;
 pub mod midi;
+pub mod mmd;
 pub mod model;
+pub mod motion;
 pub mod physics;
 pub mod pose;
 pub mod render;

@@ -1,8 +1,10 @@
 //! `pirouette export SONG.mid [--model M] [--mapping F | --dance F] [--fps 60]
-//! [--interp elastic|linear] [--wind STRENGTH] -o OUT.bvh|OUT.json|OUT.glb|OUT.wav`: performs a
-//! dance headlessly over the whole song and writes it as BVH (centimetres, rotation order ZXY), as
-//! joint positions in JSON (metres), or as glTF (skeleton, skinned body, the dance as an
-//! animation); `.wav` writes the song synthesized by the playback synth.
+//! [--interp elastic|linear] [--wind STRENGTH] [--pmx MODEL.pmx]
+//! -o OUT.bvh|OUT.json|OUT.glb|OUT.vmd|OUT.wav`: performs a dance headlessly over the whole song
+//! and writes it as BVH (centimetres, rotation order ZXY), as joint positions in JSON (metres), as
+//! glTF (skeleton, skinned body, the dance as an animation), or as a MikuMikuDance motion (VMD,
+//! 30 fps, MMD's standard bones or `--pmx`'s); `.wav` writes the song synthesized by the playback
+//! synth.
 //!
 //! Touch this when export grows an option or a format. The dance is `--dance` (a keyframe
 //! timeline), else planned by the scheduler ([`pirouette::choreo::schedule::plan`]: `--mapping`, the
@@ -99,8 +101,13 @@ pub struct ExportArgs {
     /// the built-in synth).
     #[arg(long, value_name = "SF2")]
     pub soundfont: Option<PathBuf>,
-    /// The file to write: `.bvh` (centimetres), `.json` (joint positions, metres) or `.wav` (the
-    /// song synthesized, 44.1 kHz 16-bit stereo).
+    /// A PMX model to write a `.vmd` for: its bones and rest pose (default: MMD's standard bones
+    /// on the dancer).
+    #[arg(long, value_name = "MODEL.pmx")]
+    pub pmx: Option<PathBuf>,
+    /// The file to write: `.bvh` (centimetres), `.json` (joint positions, metres), `.glb`/`.gltf`,
+    /// `.vmd` (MikuMikuDance, always 30 fps) or `.wav` (the song synthesized, 44.1 kHz 16-bit
+    /// stereo).
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub output: PathBuf,
 }
@@ -110,6 +117,7 @@ enum Format {
     Json,
     Wav,
     Gltf,
+    Vmd,
 }
 
 fn format_of(path: &Path) -> anyhow::Result<Format> {
@@ -123,8 +131,9 @@ fn format_of(path: &Path) -> anyhow::Result<Format> {
         Some("json") => Ok(Format::Json),
         Some("wav") => Ok(Format::Wav),
         Some("glb" | "gltf") => Ok(Format::Gltf),
+        Some("vmd") => Ok(Format::Vmd),
         _ => bail!(
-            "{}: unknown export format; name the output `.bvh`, `.json`, `.glb`, `.gltf` or `.wav`",
+            "{}: unknown export format; name the output `.bvh`, `.json`, `.glb`, `.gltf`, `.vmd` or `.wav`",
             path.display()
         ),
     }
@@ -155,7 +164,13 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
         rate_hz: args.rate,
         ..PerformerSettings::default()
     };
+    if args.pmx.is_some() && !matches!(format, Format::Vmd) {
+        bail!("--pmx retargets a `.vmd` export; name the output `.vmd`");
+    }
     let mut performer = performer_for(&score, &args.source, settings)?;
+    if let Format::Vmd = format {
+        return super::vmd::export(args, &score, &mut performer);
+    }
     let recording = export::record(&mut performer, args.fps, score.end_time_s());
     match format {
         Format::Bvh => bvh::save_bvh(&args.output, &recording)?,
@@ -169,7 +184,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
             };
             gltf::save_gltf(&args.output, &recording, &mesh)?
         }
-        Format::Wav => unreachable!("handled before the performance"),
+        Format::Wav | Format::Vmd => unreachable!("handled before the recording"),
     }
     println!(
         "wrote {}: {} joints, {} frames at {} fps ({:.2} s){}",
@@ -182,7 +197,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
             Format::Bvh => ", centimetres, rotations ZXY",
             Format::Json => ", metres",
             Format::Gltf => ", metres, skinned body, one animation",
-            Format::Wav => "",
+            Format::Wav | Format::Vmd => "",
         }
     );
     Ok(())

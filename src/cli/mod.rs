@@ -7,6 +7,7 @@
 pub mod analyze;
 mod choreograph;
 mod export;
+mod import;
 mod live;
 mod models;
 mod pose;
@@ -14,6 +15,7 @@ mod render;
 mod score;
 mod studio;
 mod tour;
+mod vmd;
 
 use std::process::ExitCode;
 
@@ -35,7 +37,7 @@ pub enum Command {
     Models(models::ModelsArgs),
     /// Print a model's skeleton (joints, parents, rest positions).
     Skeleton(models::SkeletonArgs),
-    /// List a model's postures (presets and the user's own).
+    /// List a model's postures (presets and the user's own), or import a motion as postures.
     Postures(models::PosturesArgs),
     /// Pose a model: apply postures, drag joints with the spring model, save the result.
     Pose(pose::PoseArgs),
@@ -43,7 +45,7 @@ pub enum Command {
     Analyze(analyze::AnalyzeArgs),
     /// Plan a dance for a song (its mapping rules, else auto-choreography) and write DANCE.toml.
     Choreograph(choreograph::ChoreographArgs),
-    /// Perform a dance over a whole song and write it as BVH (centimetres) or joint positions (JSON).
+    /// Perform a dance over a whole song and write it as BVH, JSON positions, glTF or VMD (MMD).
     Export(export::ExportArgs),
     /// Render the dance of a song as a video (MP4 with sound, GIF, or PNG frames).
     Render(render::RenderArgs),

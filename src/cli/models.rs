@@ -59,14 +59,30 @@ pub struct SkeletonArgs {
     json: bool,
 }
 
-/// Arguments of `pirouette postures`.
+/// Arguments of `pirouette postures`: list a model's postures, or import a motion as postures.
 #[derive(Args, Debug)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct PosturesArgs {
-    #[command(flatten)]
-    model: ModelArg,
+    /// `import MOTION`: a motion's key poses as postures (without it: the list).
+    #[command(subcommand)]
+    pub action: Option<PosturesAction>,
+    /// A built-in model (`human`, `lily`, …) or the path of a model file.
+    #[arg(required = true)]
+    model: Option<String>,
+    /// Folder of the user's posture pools (default: $PIROUETTE_USER_DIR/postures, else
+    /// $XDG_DATA_HOME/pirouette/postures).
+    #[arg(long, value_name = "DIR")]
+    user_dir: Option<PathBuf>,
     /// Print JSON: `[{"name": …, "joints": [names moved]}, …]`.
     #[arg(long)]
     json: bool,
+}
+
+/// What `pirouette postures` can do besides listing.
+#[derive(clap::Subcommand, Debug)]
+pub enum PosturesAction {
+    /// Import a motion (BVH or VMD) as postures in the user's pool, optionally as a dance too.
+    Import(super::import::ImportArgs),
 }
 
 #[derive(Serialize)]
@@ -175,7 +191,14 @@ struct PostureJson<'a> {
 
 /// Runs `pirouette postures MODEL`.
 pub fn run_postures(args: &PosturesArgs) -> anyhow::Result<()> {
-    let model = args.model.load()?;
+    if let Some(PosturesAction::Import(import)) = &args.action {
+        return super::import::run(import);
+    }
+    let model = ModelArg {
+        model: args.model.clone().context("a model to list the postures of")?,
+        user_dir: args.user_dir.clone(),
+    }
+    .load()?;
     let s = &model.skeleton;
     if args.json {
         let rows: Vec<PostureJson> = model

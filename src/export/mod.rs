@@ -12,6 +12,7 @@ pub mod bvh;
 pub mod gltf;
 pub mod json;
 pub mod video;
+pub mod vmd;
 
 use std::path::{Path, PathBuf};
 

@@ -1,0 +1,43 @@
+//! Where a motion's key poses are: at its kinematic beats (where the body's mean joint speed dips,
+//! as viewers and the Beat Alignment Score see beats), or at a song's beats.
+//!
+//! Touch this to find key poses differently. The speed is smoothed by a Gaussian of
+//! [`SMOOTHING_S`] (Bailando's 5 frames at 60 fps, in seconds so every frame rate smooths alike);
+//! of dips closer than [`MIN_GAP_S`] the slower one stays.
+
+use glam::Vec3;
+
+use crate::choreo::metrics::{gaussian_smooth, kinematic_speed, local_minima};
+
+/// Gaussian σ of the speed smoothing, seconds.
+pub const SMOOTHING_S: f64 = 5.0 / 60.0;
+/// Closest two kinematic beats may be, seconds.
+pub const MIN_GAP_S: f64 = 0.2;
+
+/// Frames of the kinematic beats of a motion (`frames × joints` world positions at `fps`).
+pub fn kinematic_beats(positions: &[Vec3], joint_count: usize, fps: f64) -> Vec<usize> {
+    let speed = gaussian_smooth(&kinematic_speed(positions, joint_count), SMOOTHING_S * fps);
+    let mut beats: Vec<usize> = Vec::new();
+    for i in local_minima(&speed) {
+        match beats.last() {
+            Some(&last) if ((i - last) as f64) < MIN_GAP_S * fps => {
+                if speed[i] < speed[last] {
+                    *beats.last_mut().expect("a last beat") = i;
+                }
+            }
+            _ => beats.push(i),
+        }
+    }
+    // A speed sample sits between two frames; the pose at the later frame ends the dip.
+    beats.iter().map(|&i| i + 1).collect()
+}
+
+/// Frames nearest each beat (seconds) that falls within a motion of `frames` frames at `fps`.
+pub fn beat_frames(beats_s: &[f64], frames: usize, fps: f64) -> Vec<usize> {
+    beats_s
+        .iter()
+        .map(|t| (t * fps).round())
+        .filter(|f| *f >= 0.0 && (*f as usize) < frames)
+        .map(|f| f as usize)
+        .collect()
+}
