@@ -82,7 +82,7 @@ pub fn fit(samples: &[(f64, f64, f64)]) -> Bezier {
         return Bezier::LINEAR;
     }
     let mut best = (f64::INFINITY, Bezier::LINEAR);
-    let mut consider = |x1: u8, x2: u8, best: &mut (f64, Bezier)| {
+    let consider = |x1: u8, x2: u8, best: &mut (f64, Bezier)| {
         let (error, curve) = fit_y(samples, x1, x2);
         if error < best.0 {
             *best = (error, curve);

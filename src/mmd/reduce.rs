@@ -163,7 +163,7 @@ fn fit_segment(
     };
     if let Some(t) = &track.translations {
         let (ta, tb) = (t[a], t[b]);
-        let mut axis_curve = |get: fn(Vec3) -> f32| {
+        let axis_curve = |get: fn(Vec3) -> f32| {
             let change = get(tb) - get(ta);
             if change.abs() < 1e-6 {
                 return Bezier::LINEAR;

@@ -12,7 +12,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use glam::{DQuat, DVec3, Quat, Vec3};
+use glam::{DQuat, DVec3, Quat};
 
 use crate::export::bvh::{self, Bvh, BvhError, Channel};
 use crate::mmd::frame;

@@ -21,10 +21,12 @@ def f32(x):
     return struct.unpack("<f", struct.pack("<f", x))[0]
 
 
-def quat_close(a, b, tol):
-    # a, b as (x, y, z, w); a quaternion and its negation are one rotation.
-    dot = abs(sum(p * q for p, q in zip(a, b)))
-    return 1.0 - min(dot, 1.0) < tol
+def quat_close(a, b, tol_rad):
+    # a, b as (x, y, z, w), normalised here (f32 quaternions are off unit length by ~1e-7); a
+    # quaternion and its negation are one rotation.
+    norm = math.sqrt(sum(p * p for p in a) * sum(q * q for q in b))
+    dot = abs(sum(p * q for p, q in zip(a, b))) / norm
+    return 2.0 * math.acos(min(dot, 1.0)) < tol_rad
 
 
 def euler_to_quat(euler):
@@ -78,7 +80,7 @@ def check(vmd_path, keys):
             fail(f"pypmxvmd key {i}: {got.bone_name}@{got.frame_number} != {k['name']}@{k['frame']}")
         if [float(v) for v in got.position] != [f32(v) for v in k["translation"]]:
             fail(f"pypmxvmd key {i} ({k['name']}): translation {got.position}")
-        if not quat_close(euler_to_quat(got.rotation), [f32(v) for v in k["rotation"]], 1e-9):
+        if not quat_close(euler_to_quat(got.rotation), [f32(v) for v in k["rotation"]], 1e-5):
             fail(f"pypmxvmd key {i} ({k['name']}): rotation {got.rotation} (Euler degrees)")
         b = k["interpolation"]
         # Control points in pypmxvmd's order: X (x1 y1 x2 y2), Y, Z, rotation.

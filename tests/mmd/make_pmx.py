@@ -10,8 +10,8 @@ import json
 import math
 import sys
 
-import pypmxvmd
-from pypmxvmd.common.models.pmx import BoneFlags, PmxBone, PmxBoneIkLink, PmxModel
+import pmx_io
+from pypmxvmd.common.models.pmx import BoneFlags, PmxModel
 
 
 def main():
@@ -30,7 +30,7 @@ def main():
             translateable=b["name"] in ("センター",) or chain is not None,
             ik=chain is not None,
         )
-        bone = PmxBone(
+        bone = pmx_io.Bone(
             name_jp=b["name"],
             name_en=b["name"],
             position=list(b["position"]),
@@ -43,7 +43,7 @@ def main():
             bone.ik_loop_count = chain["loops"]
             bone.ik_angle_limit = math.degrees(chain["limit_rad"])
             bone.ik_links = [
-                PmxBoneIkLink(
+                pmx_io.IkLink(
                     bone_index=l["bone"],
                     limit_min=[math.degrees(v) for v in l["limit"][0]] if l["limit"] else None,
                     limit_max=[math.degrees(v) for v in l["limit"][1]] if l["limit"] else None,
@@ -51,8 +51,8 @@ def main():
                 for l in chain["links"]
             ]
         model.bones.append(bone)
-    pypmxvmd.save_pmx(model, out)
-    back = pypmxvmd.load_pmx(out)
+    pmx_io.write(model, out)
+    back = pmx_io.read(out)
     assert [b.name_jp for b in back.bones] == [b["name"] for b in rig["bones"]]
     print(f"wrote {out}: {len(back.bones)} bones")
 

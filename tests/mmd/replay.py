@@ -93,9 +93,9 @@ def sample(keys, frame):
 
 
 def skeleton_from_pmx(path, rig):
-    import pypmxvmd
+    import pmx_io
 
-    model = pypmxvmd.load_pmx(path)
+    model = pmx_io.read(path)
     joint_of = {b["name"]: b["joint"] for b in rig["bones"]}
     return [
         {
