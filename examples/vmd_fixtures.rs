@@ -24,7 +24,11 @@ use pirouette::model::{Model, builtin, gltf_import};
 const DANCES: [(&str, &str, &str); 3] = [
     ("human_groove", "songs/groove_44.mid", "human"),
     ("human_waltz", "songs/waltz_34.mid", "human"),
-    ("mixamo_jig", "songs/jig_68.mid", "tests/data/rigs/mixamo_humanoid.glb"),
+    (
+        "mixamo_jig",
+        "songs/jig_68.mid",
+        "tests/data/rigs/mixamo_humanoid.glb",
+    ),
 ];
 
 fn model(name: &str) -> Model {
@@ -34,7 +38,9 @@ fn model(name: &str) -> Model {
         std::fs::create_dir_all(&scratch).expect("a scratch folder");
         let copy = scratch.join(Path::new(name).file_name().expect("a file name"));
         std::fs::copy(name, &copy).expect("the glTF character");
-        return gltf_import::load(&copy, &human).expect("the glTF character imports").model;
+        return gltf_import::load(&copy, &human)
+            .expect("the glTF character imports")
+            .model;
     }
     builtin::load(name).expect("a built-in model")
 }

@@ -30,7 +30,9 @@ fn human() -> Model {
 }
 
 fn song(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("songs").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("songs")
+        .join(name)
 }
 
 /// The first `seconds` of the song's planned dance on `model`, recorded at 30 fps.
@@ -95,7 +97,11 @@ fn vmd_replays_within_a_centimetre() {
     assert_eq!(back.ik[0].bones.len(), 4);
     assert!(back.ik[0].bones.iter().all(|(_, on)| !on));
     // The centre carries the body's translation.
-    assert!(back.bones.iter().any(|k| k.bone == "センター" && k.translation.length() > 1e-3));
+    assert!(
+        back.bones
+            .iter()
+            .any(|k| k.bone == "センター" && k.translation.length() > 1e-3)
+    );
 }
 
 /// A humanoid glTF character (Mixamo's names) exports to MMD's bones just as well.
@@ -108,15 +114,23 @@ fn gltf_character_exports_to_mmd_bones() {
         &glb,
     )
     .unwrap();
-    let model = pirouette::model::gltf_import::load(&glb, &human()).unwrap().model;
+    let model = pirouette::model::gltf_import::load(&glb, &human())
+        .unwrap()
+        .model;
     let recording = dance(&model, "jig_68.mid", 12.0);
     let rig = Rig::standard(&recording.skeleton).unwrap();
     for name in ["センター", "上半身", "首", "左腕", "右ひざ", "左足首"] {
-        assert!(rig.find(name).is_some_and(|b| rig.bones[b].joint.is_some()), "{name}");
+        assert!(
+            rig.find(name).is_some_and(|b| rig.bones[b].joint.is_some()),
+            "{name}"
+        );
     }
     let written = vmd::write(&recording, &rig).unwrap();
     let (rms, max, compared) = replay_against_joints(&written.vmd, &rig, &recording);
-    assert!(compared >= 15 && rms <= 0.01 && max <= 0.02, "{compared}: {rms} {max}");
+    assert!(
+        compared >= 15 && rms <= 0.01 && max <= 0.02,
+        "{compared}: {rms} {max}"
+    );
 }
 
 fn reference_pmx() -> PathBuf {
@@ -141,15 +155,30 @@ fn pmx_rig_replays_within_a_centimetre() {
     let recording = dance(&model, "waltz_34.mid", 15.0);
     let written = vmd::write(&recording, &rig).unwrap();
     let (rms, max, compared) = replay_against_joints(&written.vmd, &rig, &recording);
-    assert!(compared >= 30 && rms <= 0.01 && max <= 0.02, "{compared}: {rms} {max}");
+    assert!(
+        compared >= 30 && rms <= 0.01 && max <= 0.02,
+        "{compared}: {rms} {max}"
+    );
 }
 
 /// A dance of presets held around each beat of a song (linear interpolation, so the poses are
 /// exact), and the presets it uses in order.
-fn preset_dance(model: &Model, song_path: &Path, beats: usize) -> (Timeline, Vec<&'static str>, Vec<f64>) {
+fn preset_dance(
+    model: &Model,
+    song_path: &Path,
+    beats: usize,
+) -> (Timeline, Vec<&'static str>, Vec<f64>) {
     const CYCLE: [&str; 10] = [
-        "raise_arms", "bend_knees", "arms_out", "bow", "lean_left", "twist_torso", "star", "clap",
-        "hip_sway", "nod_head",
+        "raise_arms",
+        "bend_knees",
+        "arms_out",
+        "bow",
+        "lean_left",
+        "twist_torso",
+        "star",
+        "clap",
+        "hip_sway",
+        "nod_head",
     ];
     let score = midi::load_score(song_path).unwrap();
     let beats_s: Vec<f64> = score.beats_s()[1..=beats].to_vec();
@@ -226,34 +255,66 @@ fn import_round_trip_through_bvh_and_vmd() {
     };
     for path in [&bvh_path, &vmd_path] {
         let clip = clip::load(path, &model.skeleton).unwrap();
-        assert!(clip.unknown.is_empty() || path == &vmd_path, "{:?}", clip.unknown);
+        assert!(
+            clip.unknown.is_empty() || path == &vmd_path,
+            "{:?}",
+            clip.unknown
+        );
         let imported = import::import(&clip, &model.skeleton, &model.pool, &settings);
         assert_eq!(imported.key_poses.len(), used.len(), "{}", path.display());
         let distinct: std::collections::BTreeSet<&str> = used.iter().copied().collect();
-        assert_eq!(imported.postures.len(), distinct.len(), "{}", path.display());
+        assert_eq!(
+            imported.postures.len(),
+            distinct.len(),
+            "{}",
+            path.display()
+        );
         for (k, preset) in imported.key_poses.iter().zip(&used) {
-            let want = model.pool.get(preset).unwrap().to_pose(&model.skeleton, 1.0);
+            let want = model
+                .pool
+                .get(preset)
+                .unwrap()
+                .to_pose(&model.skeleton, 1.0);
             let got = imported.postures[k.posture].to_pose(&model.skeleton, 1.0);
             let gap = pose_gap(&model, &got, &want);
-            assert!(gap <= 0.02, "{}: {preset} at {:.2} s off by {gap} rad", path.display(), k.time_s);
+            assert!(
+                gap <= 0.02,
+                "{}: {preset} at {:.2} s off by {gap} rad",
+                path.display(),
+                k.time_s
+            );
         }
         // Choreograph with them.
         let mut with_imports = model.clone();
         for p in &imported.postures {
-            assert!(model.pool.get(&p.name).is_none(), "{} shadows a preset", p.name);
+            assert!(
+                model.pool.get(&p.name).is_none(),
+                "{} shadows a preset",
+                p.name
+            );
             with_imports.pool.insert(p.clone());
         }
         let danced = import::dance(&imported, &with_imports, "human", Some(&song_path));
         let text = danced.to_toml();
-        let reread = Timeline::parse_checked(&text, Path::new("d.toml"), &with_imports.pool).unwrap();
+        let reread =
+            Timeline::parse_checked(&text, Path::new("d.toml"), &with_imports.pool).unwrap();
         let mut performer = linear(&with_imports, &reread);
         let mut pose = Pose::rest(model.skeleton.len());
         for (k, preset) in imported.key_poses.iter().zip(&used) {
             performer.step_to(k.time_s);
             performer.write_pose(&mut pose);
-            let want = model.pool.get(preset).unwrap().to_pose(&model.skeleton, 1.0);
+            let want = model
+                .pool
+                .get(preset)
+                .unwrap()
+                .to_pose(&model.skeleton, 1.0);
             let gap = pose_gap(&model, &pose, &want);
-            assert!(gap <= 0.02, "{}: danced {preset} at {:.2} s off by {gap} rad", path.display(), k.time_s);
+            assert!(
+                gap <= 0.02,
+                "{}: danced {preset} at {:.2} s off by {gap} rad",
+                path.display(),
+                k.time_s
+            );
         }
     }
 }
@@ -268,8 +329,17 @@ fn kinematic_beats_find_key_poses() {
     let path = dir.path().join("waltz.bvh");
     bvh::save_bvh(&path, &recording).unwrap();
     let clip = clip::load(&path, &model.skeleton).unwrap();
-    let imported = import::import(&clip, &model.skeleton, &model.pool, &import::ImportSettings::default());
-    assert!(imported.key_poses.len() >= 8, "{} key poses", imported.key_poses.len());
+    let imported = import::import(
+        &clip,
+        &model.skeleton,
+        &model.pool,
+        &import::ImportSettings::default(),
+    );
+    assert!(
+        imported.key_poses.len() >= 8,
+        "{} key poses",
+        imported.key_poses.len()
+    );
     assert!(!imported.postures.is_empty());
     let names: Vec<&str> = imported.postures.iter().map(|p| p.name.as_str()).collect();
     assert!(names.iter().all(|n| n.starts_with("waltz_")), "{names:?}");
@@ -300,7 +370,11 @@ fn bad_motion_files_are_one_clear_line() {
     let model = human();
     let recording = dance(&model, "groove_44.mid", 2.0);
     let rig = Rig::standard(&recording.skeleton).unwrap();
-    let good = vmd::write(&recording, &rig).unwrap().vmd.to_bytes().unwrap();
+    let good = vmd::write(&recording, &rig)
+        .unwrap()
+        .vmd
+        .to_bytes()
+        .unwrap();
     std::fs::write(d.join("truncated.vmd"), &good[..good.len() / 2]).unwrap();
     let mut magic = good.clone();
     magic[..9].copy_from_slice(b"NOT A VMD");
@@ -322,7 +396,11 @@ fn bad_motion_files_are_one_clear_line() {
     std::fs::write(d.join("hair.vmd"), hair.to_bytes().unwrap()).unwrap();
     let bvh_text = bvh::write(&recording);
     std::fs::write(d.join("truncated.bvh"), &bvh_text[..bvh_text.len() / 2]).unwrap();
-    std::fs::write(d.join("magic.bvh"), bvh_text.replacen("HIERARCHY", "HIERARCHX", 1)).unwrap();
+    std::fs::write(
+        d.join("magic.bvh"),
+        bvh_text.replacen("HIERARCHY", "HIERARCHX", 1),
+    )
+    .unwrap();
     let strange = bvh_text
         .lines()
         .map(|l| match l.trim_start().split_once(' ') {
@@ -333,7 +411,11 @@ fn bad_motion_files_are_one_clear_line() {
         .join("\n");
     std::fs::write(d.join("unknown.bvh"), strange).unwrap();
     let motion_start = bvh_text.find("Frame Time:").unwrap();
-    let nan_bvh = format!("{}{}", &bvh_text[..motion_start], bvh_text[motion_start..].replacen(" 0.0000", " nan", 1));
+    let nan_bvh = format!(
+        "{}{}",
+        &bvh_text[..motion_start],
+        bvh_text[motion_start..].replacen(" 0.0000", " nan", 1)
+    );
     std::fs::write(d.join("nan.bvh"), nan_bvh).unwrap();
     let cases: [(&str, &[&str]); 8] = [
         ("truncated.vmd", &["truncated"]),
@@ -350,7 +432,10 @@ fn bad_motion_files_are_one_clear_line() {
         assert_eq!(code, 1, "{file}: {stderr}");
         let line = stderr.trim_end();
         assert!(!line.contains('\n'), "{file}: more than one line: {stderr}");
-        assert!(line.starts_with("error: ") && line.contains(file), "{file}: {line}");
+        assert!(
+            line.starts_with("error: ") && line.contains(file),
+            "{file}: {line}"
+        );
         for fact in facts {
             assert!(line.contains(fact), "{file}: {line} lacks {fact}");
         }
@@ -367,11 +452,21 @@ fn command_line_export_and_import() {
     let song_arg = song_path.to_str().unwrap();
     let (code, stdout, stderr) = run(d, &["export", song_arg, "-o", "waltz.vmd"]);
     assert_eq!(code, 0, "{stderr}");
-    assert!(stdout.contains("leg IK off") && stdout.contains("30 fps"), "{stdout}");
+    assert!(
+        stdout.contains("leg IK off") && stdout.contains("30 fps"),
+        "{stdout}"
+    );
     let pmx_arg = reference_pmx();
     let (code, stdout, stderr) = run(
         d,
-        &["export", song_arg, "--pmx", pmx_arg.to_str().unwrap(), "-o", "pmx.vmd"],
+        &[
+            "export",
+            song_arg,
+            "--pmx",
+            pmx_arg.to_str().unwrap(),
+            "-o",
+            "pmx.vmd",
+        ],
     );
     assert_eq!(code, 0, "{stderr}");
     assert!(stdout.contains("reference.pmx"), "{stdout}");
@@ -380,17 +475,43 @@ fn command_line_export_and_import() {
     assert!(stderr.contains("--pmx"), "{stderr}");
     let (code, stdout, stderr) = run(
         d,
-        &["postures", "import", "waltz.vmd", "--model", "human", "--song", song_arg, "--as-dance", "dance.toml", "--json"],
+        &[
+            "postures",
+            "import",
+            "waltz.vmd",
+            "--model",
+            "human",
+            "--song",
+            song_arg,
+            "--as-dance",
+            "dance.toml",
+            "--json",
+        ],
     );
     assert_eq!(code, 0, "{stderr}");
     let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
-    let names: Vec<&str> = v["postures"].as_array().unwrap().iter().map(|p| p["name"].as_str().unwrap()).collect();
+    let names: Vec<&str> = v["postures"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
     assert!(!names.is_empty());
     let (code, stdout, stderr) = run(d, &["postures", "human", "--json"]);
     assert_eq!(code, 0, "{stderr}");
     for n in &names {
         assert!(stdout.contains(n), "{n} not in the pool");
     }
-    let (code, _, stderr) = run(d, &["export", song_arg, "--dance", "dance.toml", "-o", "again.json"]);
+    let (code, _, stderr) = run(
+        d,
+        &[
+            "export",
+            song_arg,
+            "--dance",
+            "dance.toml",
+            "-o",
+            "again.json",
+        ],
+    );
     assert_eq!(code, 0, "{stderr}");
 }

@@ -135,7 +135,11 @@ pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
                 .enumerate()
                 .map(|(i, p)| PostureJson {
                     name: p.name.clone(),
-                    joints: p.joint_names(&skeleton).into_iter().map(str::to_owned).collect(),
+                    joints: p
+                        .joint_names(&skeleton)
+                        .into_iter()
+                        .map(str::to_owned)
+                        .collect(),
                     key_poses: count(i),
                 })
                 .collect(),
@@ -174,7 +178,12 @@ pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
         } else {
             format!(
                 " ({})",
-                clip.unknown.iter().take(8).cloned().collect::<Vec<_>>().join(", ")
+                clip.unknown
+                    .iter()
+                    .take(8)
+                    .cloned()
+                    .collect::<Vec<_>>()
+                    .join(", ")
             )
         }
     );
@@ -182,7 +191,10 @@ pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
         println!("  {:<32} {}", p.name, p.description);
     }
     if let Some(d) = dance {
-        println!("wrote {}: the motion as a dance of those postures", d.display());
+        println!(
+            "wrote {}: the motion as a dance of those postures",
+            d.display()
+        );
     }
     Ok(())
 }

@@ -195,7 +195,10 @@ pub fn run_postures(args: &PosturesArgs) -> anyhow::Result<()> {
         return super::import::run(import);
     }
     let model = ModelArg {
-        model: args.model.clone().context("a model to list the postures of")?,
+        model: args
+            .model
+            .clone()
+            .context("a model to list the postures of")?,
         user_dir: args.user_dir.clone(),
     }
     .load()?;

@@ -22,7 +22,8 @@ pub fn export(args: &ExportArgs, score: &Score, performer: &mut Performer) -> an
     let (rig, what) = match &args.pmx {
         Some(path) => {
             let model = pmx::load(path)?;
-            let rig = Rig::from_pmx(&model, skeleton).with_context(|| path.display().to_string())?;
+            let rig =
+                Rig::from_pmx(&model, skeleton).with_context(|| path.display().to_string())?;
             (rig, format!("the bones of {}", path.display()))
         }
         None => (

@@ -93,9 +93,12 @@ pub fn write(recording: &Recording, rig: &Rig) -> Result<VmdExport, VmdWriteErro
                 .iter()
                 .map(|p| frame::rotation_to_mmd(p.rotations[b]))
                 .collect(),
-            translations: rig
-                .translates(b)
-                .then(|| dense.iter().map(|p| frame::position_to_mmd(p.translations[b])).collect()),
+            translations: rig.translates(b).then(|| {
+                dense
+                    .iter()
+                    .map(|p| frame::position_to_mmd(p.translations[b]))
+                    .collect()
+            }),
             reach: reach_m(rig, b) / METRES_PER_UNIT,
         })
         .collect();

@@ -22,9 +22,8 @@ pub fn solve(rig: &Rig, chain: &IkChain, pose: &mut RigPose) {
             let parent_world = rig.bones[link]
                 .parent
                 .map_or(Quat::IDENTITY, |p| pose.world[p]);
-            let x_only = limit.is_some_and(|(lo, hi)| {
-                lo.y == 0.0 && hi.y == 0.0 && lo.z == 0.0 && hi.z == 0.0
-            });
+            let x_only = limit
+                .is_some_and(|(lo, hi)| lo.y == 0.0 && hi.y == 0.0 && lo.z == 0.0 && hi.z == 0.0);
             let current = pose.rotations[link];
             let turned = if x_only {
                 // The link's X axis in the world (a turn about X keeps it), and the angle that
@@ -36,7 +35,11 @@ pub fn solve(rig: &Rig, chain: &IkChain, pose: &mut RigPose) {
                 if e == Vec3::ZERO || g == Vec3::ZERO {
                     continue;
                 }
-                let angle = e.cross(g).dot(axis).atan2(e.dot(g)).clamp(-chain.limit_rad, chain.limit_rad);
+                let angle = e
+                    .cross(g)
+                    .dot(axis)
+                    .atan2(e.dot(g))
+                    .clamp(-chain.limit_rad, chain.limit_rad);
                 let (x, _, _) = current.to_euler(EulerRot::XYZ);
                 let (lo, hi) = limit.expect("x-only links have limits");
                 Quat::from_rotation_x((x + angle).clamp(lo.x, hi.x))
@@ -47,7 +50,11 @@ pub fn solve(rig: &Rig, chain: &IkChain, pose: &mut RigPose) {
                 if to_end == Vec3::ZERO || to_goal == Vec3::ZERO {
                     continue;
                 }
-                let angle = to_end.dot(to_goal).clamp(-1.0, 1.0).acos().min(chain.limit_rad);
+                let angle = to_end
+                    .dot(to_goal)
+                    .clamp(-1.0, 1.0)
+                    .acos()
+                    .min(chain.limit_rad);
                 let Some(axis) = to_end.cross(to_goal).try_normalize() else {
                     continue;
                 };

@@ -1,6 +1,7 @@
 //! MikuMikuDance interop: MMD's frame and unit, its standard bone names (Shift-JIS), the VMD
 //! motion format (read and write), PMX models' bones (read), VMD's Bézier interpolation curves,
-//! the rig a motion is written for, keyframe reduction, and the replay of a VMD on a rig.
+//! the rig a motion is written for, keyframe reduction, and the replay of a VMD on a rig (with
+//! MMD's leg IK where a motion leaves it on).
 //!
 //! Touch this when MMD files are read or written differently. What the rest of the crate uses:
 //! [`rig::Rig`] (which MMD bone follows which of our joints, and each bone's rest), [`vmd::Vmd`]

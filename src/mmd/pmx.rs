@@ -217,7 +217,9 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<PmxModel, PmxError> {
     }
     let globals = r.u8("the header")? as usize;
     if globals < 8 {
-        return Err(not_pmx(format!("{globals} header globals; PMX has at least 8")));
+        return Err(not_pmx(format!(
+            "{globals} header globals; PMX has at least 8"
+        )));
     }
     let g = r.take(globals, "the header")?.to_vec();
     r.utf8 = g[0] == 1;
@@ -351,9 +353,9 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<PmxModel, PmxError> {
     let n = bones.len();
     for (i, b) in bones.iter().enumerate() {
         let bad = b.parent.is_some_and(|p| p >= n)
-            || b.ik.as_ref().is_some_and(|ik| {
-                ik.target >= n || ik.links.iter().any(|l| l.bone >= n)
-            });
+            || b.ik
+                .as_ref()
+                .is_some_and(|ik| ik.target >= n || ik.links.iter().any(|l| l.bone >= n));
         if bad {
             return Err(PmxError::Invalid {
                 path: path.to_owned(),

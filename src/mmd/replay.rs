@@ -87,17 +87,16 @@ pub fn sample(track: &[&BoneKey], frame: f64) -> (Quat, Vec3) {
     };
     let next = track.partition_point(|k| f64::from(k.frame) <= frame);
     if next == 0 {
-        return (first.rotation, first.translation);
+        return (first.rotation.normalize(), first.translation);
     }
     let a = track[next - 1];
     let Some(b) = track.get(next) else {
-        return (a.rotation, a.translation);
+        return (a.rotation.normalize(), a.translation);
     };
     let t = (frame - f64::from(a.frame)) / f64::from(b.frame - a.frame);
     let c = b.curves;
-    let lerp = |x: f32, y: f32, curve: super::bezier::Bezier| {
-        x + (y - x) * curve.progress(t) as f32
-    };
+    let lerp =
+        |x: f32, y: f32, curve: super::bezier::Bezier| x + (y - x) * curve.progress(t) as f32;
     let translation = Vec3::new(
         lerp(a.translation.x, b.translation.x, c.x),
         lerp(a.translation.y, b.translation.y, c.y),
@@ -107,8 +106,10 @@ pub fn sample(track: &[&BoneKey], frame: f64) -> (Quat, Vec3) {
     (rotation, translation)
 }
 
-/// Spherical interpolation the short way round (as MMD and three.js do).
+/// Spherical interpolation the short way round (as MMD and three.js do), of `a` and `b` made
+/// unit length.
 pub fn slerp(a: Quat, b: Quat, u: f32) -> Quat {
+    let (a, b) = (a.normalize(), b.normalize());
     let b = if a.dot(b) < 0.0 { -b } else { b };
     a.slerp(b, u).normalize()
 }

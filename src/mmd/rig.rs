@@ -136,7 +136,9 @@ impl RigPose {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RigError {
     /// Too few humanoid joints.
-    #[error("model `{model}` is not humanoid enough for MMD's bones: it has {found} of the human's joints ({names}); it needs the hips and at least 6")]
+    #[error(
+        "model `{model}` is not humanoid enough for MMD's bones: it has {found} of the human's joints ({names}); it needs the hips and at least 6"
+    )]
     NotHumanoid {
         /// The model.
         model: String,
@@ -188,7 +190,10 @@ fn human_joints(skeleton: &Skeleton) -> HashMap<&'static str, JointId> {
     map
 }
 
-fn check_humanoid(skeleton: &Skeleton, joints: &HashMap<&'static str, JointId>) -> Result<JointId, RigError> {
+fn check_humanoid(
+    skeleton: &Skeleton,
+    joints: &HashMap<&'static str, JointId>,
+) -> Result<JointId, RigError> {
     let hips = joints.get("hips").copied();
     match hips {
         Some(h) if joints.len() >= 7 => Ok(h),
@@ -257,10 +262,9 @@ impl Rig {
                 Drive::None => (None, Some(Role::Plain)),
                 Drive::Joint(j) => (joints.get(j).copied(), joints.get(j).map(|_| Role::Plain)),
                 Drive::Centre(_) => (Some(hips), Some(Role::Centre)),
-                Drive::LegIk(ankle) => (
-                    None,
-                    index_of.get(ankle).map(|&a| Role::LegIk { ankle: a }),
-                ),
+                Drive::LegIk(ankle) => {
+                    (None, index_of.get(ankle).map(|&a| Role::LegIk { ankle: a }))
+                }
             };
             match (rest, role) {
                 (Some(rest_m), Some(role)) if b.parent.is_none() || parent.is_some() => {
@@ -331,7 +335,11 @@ impl Rig {
         let hips = check_humanoid(skeleton, &joints)?;
         let standard: Vec<Option<&'static StandardBone>> =
             pmx.bones.iter().map(|b| bones::find(&b.name)).collect();
-        let index_of = |name: &str| standard.iter().position(|s| s.is_some_and(|s| s.name == name));
+        let index_of = |name: &str| {
+            standard
+                .iter()
+                .position(|s| s.is_some_and(|s| s.name == name))
+        };
         let Some(centre) = index_of(bones::CENTRE) else {
             return Err(RigError::NoCentre {
                 model: pmx.name.clone(),
@@ -357,7 +365,10 @@ impl Rig {
                 if let Some(s) = standard[c]
                     && let Some(&j) = rest_joint(s).and_then(|name| joints.get(name))
                 {
-                    let rank = bones::STANDARD.iter().position(|b| b.name == s.name).unwrap_or(usize::MAX);
+                    let rank = bones::STANDARD
+                        .iter()
+                        .position(|b| b.name == s.name)
+                        .unwrap_or(usize::MAX);
                     if best.is_none_or(|(r, _, _)| rank < r) {
                         best = Some((rank, c, j));
                     }
@@ -422,10 +433,7 @@ impl Rig {
                         .map(|l| {
                             // MMD's Euler limits in our frame: X turns the other way, Y too.
                             let limit = l.limit.map(|(lo, hi)| {
-                                (
-                                    Vec3::new(-hi.x, -hi.y, lo.z),
-                                    Vec3::new(-lo.x, -lo.y, hi.z),
-                                )
+                                (Vec3::new(-hi.x, -hi.y, lo.z), Vec3::new(-lo.x, -lo.y, hi.z))
                             });
                             (l.bone, limit)
                         })
@@ -592,7 +600,9 @@ impl Rig {
         let mut out = Pose::rest(n);
         for id in skeleton.ids() {
             let j = id.index();
-            let parent = skeleton.parent(id).map_or(Quat::IDENTITY, |p| world[p.index()]);
+            let parent = skeleton
+                .parent(id)
+                .map_or(Quat::IDENTITY, |p| world[p.index()]);
             world[j] = match driver[j] {
                 Some(b) => (pose.world[b] * self.bones[b].align.inverse()).normalize(),
                 None => parent,

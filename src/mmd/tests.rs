@@ -114,14 +114,40 @@ fn vmd_round_trip() {
 #[test]
 fn interpolation_layout() {
     let c = Curves {
-        x: Bezier { x1: 1, y1: 2, x2: 3, y2: 4 },
-        y: Bezier { x1: 5, y1: 6, x2: 7, y2: 8 },
-        z: Bezier { x1: 9, y1: 10, x2: 11, y2: 12 },
-        rotation: Bezier { x1: 13, y1: 14, x2: 15, y2: 16 },
+        x: Bezier {
+            x1: 1,
+            y1: 2,
+            x2: 3,
+            y2: 4,
+        },
+        y: Bezier {
+            x1: 5,
+            y1: 6,
+            x2: 7,
+            y2: 8,
+        },
+        z: Bezier {
+            x1: 9,
+            y1: 10,
+            x2: 11,
+            y2: 12,
+        },
+        rotation: Bezier {
+            x1: 13,
+            y1: 14,
+            x2: 15,
+            y2: 16,
+        },
     };
     let b = c.to_bytes();
-    assert_eq!(&b[..16], &[1, 5, 9, 13, 2, 6, 10, 14, 3, 7, 11, 15, 4, 8, 12, 16]);
-    assert_eq!(&b[16..32], &[5, 9, 13, 2, 6, 10, 14, 3, 7, 11, 15, 4, 8, 12, 16, 1]);
+    assert_eq!(
+        &b[..16],
+        &[1, 5, 9, 13, 2, 6, 10, 14, 3, 7, 11, 15, 4, 8, 12, 16]
+    );
+    assert_eq!(
+        &b[16..32],
+        &[5, 9, 13, 2, 6, 10, 14, 3, 7, 11, 15, 4, 8, 12, 16, 1]
+    );
     assert_eq!(b[17], b[2]);
     assert_eq!(Curves::from_bytes(&b), c);
 }
@@ -137,16 +163,25 @@ fn bad_vmd_is_reported() {
     for cut in [10, 40, 54, 60, 54 + 111 + 50, bytes.len() - 3] {
         let e = Vmd::parse(&bytes[..cut], path).unwrap_err();
         let text = e.to_string();
-        assert!(text.starts_with("bad.vmd: ") && !text.contains('\n'), "{text}");
+        assert!(
+            text.starts_with("bad.vmd: ") && !text.contains('\n'),
+            "{text}"
+        );
         assert!(matches!(e, VmdError::Truncated { .. }), "{cut}: {text}");
     }
     let mut nan = bytes.clone();
     nan[54 + 15 + 4..54 + 15 + 8].copy_from_slice(&f32::NAN.to_le_bytes());
     let e = Vmd::parse(&nan, path).unwrap_err().to_string();
-    assert!(e.contains("non-finite translation") && e.contains("センター"), "{e}");
+    assert!(
+        e.contains("non-finite translation") && e.contains("センター"),
+        "{e}"
+    );
     let mut huge = bytes;
     huge[50..54].copy_from_slice(&u32::MAX.to_le_bytes());
-    assert!(matches!(Vmd::parse(&huge, path), Err(VmdError::Truncated { .. })));
+    assert!(matches!(
+        Vmd::parse(&huge, path),
+        Err(VmdError::Truncated { .. })
+    ));
 }
 
 /// Keys interpolate with their curves: linear halfway, eased with the curve, held outside.
@@ -185,9 +220,16 @@ fn standard_rig_follows_the_human() {
     let (_, stance_positions, _) = stance(s);
     let arm = rig.find("左ひじ").unwrap();
     let elbow = s.find("left_elbow").unwrap();
-    assert!(rig.bones[arm].rest_m.abs_diff_eq(stance_positions[elbow.index()], 1e-6));
+    assert!(
+        rig.bones[arm]
+            .rest_m
+            .abs_diff_eq(stance_positions[elbow.index()], 1e-6)
+    );
     let drop = (rig.bones[arm].rest_m - rig.bones[rig.find("左腕").unwrap()].rest_m).normalize();
-    assert!((drop.y + super::rig::ARM_DROP_DEG.to_radians().sin()).abs() < 1e-4, "{drop}");
+    assert!(
+        (drop.y + super::rig::ARM_DROP_DEG.to_radians().sin()).abs() < 1e-4,
+        "{drop}"
+    );
     for posture in model.pool.postures() {
         let mut pose = posture.to_pose(s, 1.0);
         pose.root_translation = Vec3::new(0.1, -0.2, 0.3);
@@ -211,7 +253,13 @@ fn standard_rig_follows_the_human() {
                 rig.bones[b].name
             );
         }
-        for (name, joint) in [("左手首", "left_wrist"), ("右足首", "right_ankle"), ("頭先", "head_top"), ("左人指先", "left_index"), ("左足ＩＫ", "left_ankle")] {
+        for (name, joint) in [
+            ("左手首", "left_wrist"),
+            ("右足首", "right_ankle"),
+            ("頭先", "head_top"),
+            ("左人指先", "left_index"),
+            ("左足ＩＫ", "left_ankle"),
+        ] {
             let b = rig.find(name).unwrap();
             let j = s.find(joint).unwrap();
             assert!(
@@ -225,10 +273,19 @@ fn standard_rig_follows_the_human() {
         // Back from the rig: the same rotations on every joint that has children.
         let back = rig.to_pose(&rig_pose, s);
         for id in s.ids().filter(|&id| !s.children(id).is_empty()) {
-            let a = crate::pose::angle_between(back.rotations[id.index()], pose.rotations[id.index()]);
-            assert!(a < 1e-3, "{}: {} off by {a}", posture.name, s.joint(id).name);
+            let a =
+                crate::pose::angle_between(back.rotations[id.index()], pose.rotations[id.index()]);
+            assert!(
+                a < 1e-3,
+                "{}: {} off by {a}",
+                posture.name,
+                s.joint(id).name
+            );
         }
-        assert!(back.root_translation.abs_diff_eq(pose.root_translation, 1e-5));
+        assert!(
+            back.root_translation
+                .abs_diff_eq(pose.root_translation, 1e-5)
+        );
     }
 }
 
@@ -253,7 +310,11 @@ fn reduction_keeps_within_tolerance() {
         .collect();
     let track = Track {
         rotations: rotations.clone(),
-        translations: Some((0..frames).map(|f| Vec3::new(0.0, (f as f32 / 10.0).sin(), 0.0)).collect()),
+        translations: Some(
+            (0..frames)
+                .map(|f| Vec3::new(0.0, (f as f32 / 10.0).sin(), 0.0))
+                .collect(),
+        ),
         reach: 5.0,
     };
     let tolerance = Tolerance {
@@ -276,7 +337,10 @@ fn reduction_keeps_within_tolerance() {
     for (f, q) in rotations.iter().enumerate() {
         let (r, t) = sample(&refs, f as f64);
         let angle = crate::skeleton::limits::rotation_vector(r.inverse() * *q).length();
-        assert!(angle <= 0.0101 && angle * 5.0 <= 0.0501, "frame {f}: {angle}");
+        assert!(
+            angle <= 0.0101 && angle * 5.0 <= 0.0501,
+            "frame {f}: {angle}"
+        );
         let want = track.translations.as_ref().unwrap()[f];
         assert!((t - want).length() <= 0.0501, "frame {f}: {t} vs {want}");
     }
@@ -320,6 +384,9 @@ fn leg_ik_reaches_its_goal() {
     assert!(d < 0.01, "ankle {} from its goal", d);
     let knee = rig.find("左ひざ").unwrap();
     let bend = crate::skeleton::limits::rotation_vector(pose.rotations[knee]);
-    assert!(bend.x > 0.1 && bend.y.abs() < 1e-4 && bend.z.abs() < 1e-4, "{bend}");
+    assert!(
+        bend.x > 0.1 && bend.y.abs() < 1e-4 && bend.z.abs() < 1e-4,
+        "{bend}"
+    );
     let _ = Pose::rest(1);
 }

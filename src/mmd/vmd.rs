@@ -108,7 +108,8 @@ pub struct BoneKey {
     pub frame: u32,
     /// Translation from the bone's rest, MMD units, in its parent's frame.
     pub translation: Vec3,
-    /// Rotation from rest, in its parent's frame (MMD's left-handed frame).
+    /// Rotation from rest, in its parent's frame (MMD's left-handed frame), as the file holds
+    /// it (players make it unit length).
     pub rotation: Quat,
     /// The curves of the segment that ends at this key.
     pub curves: Curves,
@@ -268,11 +269,7 @@ impl Vmd {
 
     /// Parses a VMD file's bytes; `path` is only for messages.
     pub fn parse(bytes: &[u8], path: &Path) -> Result<Vmd, VmdError> {
-        let mut r = Reader {
-            bytes,
-            at: 0,
-            path,
-        };
+        let mut r = Reader { bytes, at: 0, path };
         let header = r.take(30, "the header")?;
         let name_bytes = if header.starts_with(MAGIC) {
             MODEL_NAME_BYTES
@@ -329,7 +326,7 @@ impl Vmd {
                 bone,
                 frame,
                 translation,
-                rotation: rotation / length,
+                rotation,
                 curves: Curves::from_bytes(curve_bytes),
             });
         }

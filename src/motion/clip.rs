@@ -97,7 +97,12 @@ pub fn load(path: &Path, skeleton: &Skeleton) -> Result<Clip, MotionError> {
         .as_deref()
     {
         Some("bvh") => from_bvh(&bvh::load(path)?, path, skeleton),
-        Some("vmd") => from_vmd(&Vmd::load(path)?, path, &standard_rig(path, skeleton)?, skeleton),
+        Some("vmd") => from_vmd(
+            &Vmd::load(path)?,
+            path,
+            &standard_rig(path, skeleton)?,
+            skeleton,
+        ),
         _ => Err(MotionError::Format {
             path: path.to_owned(),
         }),
@@ -126,7 +131,12 @@ fn first_names(names: impl Iterator<Item = String>) -> String {
 
 /// A VMD replayed on `rig` (IK solved where the file leaves it on), frame 0 to its last key, as
 /// poses of `skeleton` (the skeleton the rig was made for).
-pub fn from_vmd(vmd: &Vmd, path: &Path, rig: &Rig, skeleton: &Skeleton) -> Result<Clip, MotionError> {
+pub fn from_vmd(
+    vmd: &Vmd,
+    path: &Path,
+    rig: &Rig,
+    skeleton: &Skeleton,
+) -> Result<Clip, MotionError> {
     let replay = Replay::new(vmd, rig);
     let driven_keyed: Vec<usize> = (0..rig.bones.len())
         .filter(|&b| rig.bones[b].joint.is_some() && replay.has_keys(b))
@@ -150,7 +160,10 @@ pub fn from_vmd(vmd: &Vmd, path: &Path, rig: &Rig, skeleton: &Skeleton) -> Resul
         .iter()
         .map(|&b| {
             let joint = rig.bones[b].joint.expect("driven bones have a joint");
-            (rig.bones[b].name.clone(), skeleton.joint(joint).name.clone())
+            (
+                rig.bones[b].name.clone(),
+                skeleton.joint(joint).name.clone(),
+            )
         })
         .collect();
     Ok(Clip {
@@ -187,7 +200,10 @@ fn bvh_world(bvh: &Bvh) -> Vec<Vec<(DQuat, DVec3)>> {
                 }
                 if let Some(p) = position.filter(|_| {
                     joint.channels.iter().any(|c| {
-                        matches!(c, Channel::Xposition | Channel::Yposition | Channel::Zposition)
+                        matches!(
+                            c,
+                            Channel::Xposition | Channel::Yposition | Channel::Zposition
+                        )
                     })
                 }) {
                     translation = p;
@@ -209,8 +225,10 @@ fn bvh_world(bvh: &Bvh) -> Vec<Vec<(DQuat, DVec3)>> {
 pub fn from_bvh(bvh: &Bvh, path: &Path, skeleton: &Skeleton) -> Result<Clip, MotionError> {
     let n = skeleton.len();
     // Model joint for each BVH joint: the same name, else the same human joint.
-    let by_name: HashMap<&str, JointId> =
-        skeleton.ids().map(|id| (skeleton.joint(id).name.as_str(), id)).collect();
+    let by_name: HashMap<&str, JointId> = skeleton
+        .ids()
+        .map(|id| (skeleton.joint(id).name.as_str(), id))
+        .collect();
     let mut by_human: HashMap<&'static str, JointId> = HashMap::new();
     for id in skeleton.ids() {
         if let Some(h) = human_joint(&skeleton.joint(id).name) {
@@ -249,7 +267,9 @@ pub fn from_bvh(bvh: &Bvh, path: &Path, skeleton: &Skeleton) -> Result<Clip, Mot
     // Rest positions of the BVH's joints (offsets summed).
     let mut source_rest = vec![DVec3::ZERO; bvh.joints.len()];
     for (s, joint) in bvh.joints.iter().enumerate() {
-        source_rest[s] = joint.parent.map_or(joint.offset, |p| source_rest[p] + joint.offset);
+        source_rest[s] = joint
+            .parent
+            .map_or(joint.offset, |p| source_rest[p] + joint.offset);
     }
     let model_rest = skeleton.rest_positions();
     // Alignment per mapped joint: the shortest arc from the model's rest bone (to its first
@@ -293,7 +313,9 @@ pub fn from_bvh(bvh: &Bvh, path: &Path, skeleton: &Skeleton) -> Result<Clip, Mot
         let mut pose = Pose::rest(n);
         for id in skeleton.ids() {
             let j = id.index();
-            let parent = skeleton.parent(id).map_or(Quat::IDENTITY, |p| world[p.index()]);
+            let parent = skeleton
+                .parent(id)
+                .map_or(Quat::IDENTITY, |p| world[p.index()]);
             world[j] = match source_of[j] {
                 Some(s) => (frame_world[s].0.as_quat() * align[j].inverse()).normalize(),
                 None => parent,

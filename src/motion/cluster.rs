@@ -63,7 +63,12 @@ pub fn cluster(poses: &[Pose], merge_rad: f32) -> Vec<Cluster> {
 
 /// A name for `pose`: `prefix` and the two joints it turns most (`prefix_rest` if none turns),
 /// with `_2`, `_3`… added while `taken` says the name is used.
-pub fn name(prefix: &str, pose: &Pose, skeleton: &Skeleton, taken: impl Fn(&str) -> bool) -> String {
+pub fn name(
+    prefix: &str,
+    pose: &Pose,
+    skeleton: &Skeleton,
+    taken: impl Fn(&str) -> bool,
+) -> String {
     let mut turned: Vec<(f32, usize)> = pose
         .rotations
         .iter()
@@ -82,7 +87,13 @@ pub fn name(prefix: &str, pose: &Pose, skeleton: &Skeleton, taken: impl Fn(&str)
     }
     let base: String = base
         .chars()
-        .map(|c| if c.is_alphanumeric() || c == '_' || c == '-' { c } else { '_' })
+        .map(|c| {
+            if c.is_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect();
     let mut candidate = base.clone();
     let mut n = 2;

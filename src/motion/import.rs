@@ -85,7 +85,11 @@ pub fn import(
     let frames = match &settings.beats_s {
         Some(beats) => keyposes::beat_frames(beats, clip.poses.len(), clip.fps),
         None => {
-            let positions: Vec<Vec3> = clip.poses.iter().flat_map(|p| p.positions(skeleton)).collect();
+            let positions: Vec<Vec3> = clip
+                .poses
+                .iter()
+                .flat_map(|p| p.positions(skeleton))
+                .collect();
             keyposes::kinematic_beats(&positions, skeleton.len(), clip.fps)
         }
     };

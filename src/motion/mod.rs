@@ -14,3 +14,6 @@ pub mod import;
 pub mod keyposes;
 
 pub use clip::{Clip, MotionError};
+
+#[cfg(test)]
+mod tests;

@@ -66,5 +66,9 @@ fn fit_eases() {
             .fold(0.0, f64::max)
     };
     let fitted = fit(&samples);
-    assert!(err(fitted) < 0.01 && err(Bezier::LINEAR) > 0.09, "{}", err(fitted));
+    assert!(
+        err(fitted) < 0.01 && err(Bezier::LINEAR) > 0.09,
+        "{}",
+        err(fitted)
+    );
 }
