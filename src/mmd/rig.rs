@@ -14,7 +14,9 @@
 //! `W_bone = W_joint · A`. For the standard rig `A` is the inverse of the stance's world rotation
 //! at that joint (exact for every child); for a PMX rig it is the shortest arc that turns the
 //! rig's rest bone onto ours (from the bone to its first standard child). A bone's local rotation
-//! is then `W_parent⁻¹ · W_bone`. The centre (センター) also carries the translation that puts the
+//! is then `W_parent⁻¹ · W_bone`. A joint with no bone to follow it (our `spine2` on a model
+//! without 上半身3) still turns the bones below it, whose world rotations are its children's, but
+//! no longer moves them: the positions below it then stray by what its turn would have moved. The centre (センター) also carries the translation that puts the
 //! rig's hips (下半身, else センター) where our hips are, scaled by the ratio of hip heights. The leg
 //! IK bones are keyed where the ankles are, turned like them, so a player that solves IK anyway
 //! finds the feet where FK put them.

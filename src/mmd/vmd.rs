@@ -386,11 +386,12 @@ impl Vmd {
         let mut on = true;
         let mut at = None;
         for switch in &self.ik {
-            if switch.frame <= frame && at.is_none_or(|f| switch.frame >= f) {
-                if let Some((_, o)) = switch.bones.iter().find(|(n, _)| n == name) {
-                    on = *o;
-                    at = Some(switch.frame);
-                }
+            if switch.frame <= frame
+                && at.is_none_or(|f| switch.frame >= f)
+                && let Some((_, o)) = switch.bones.iter().find(|(n, _)| n == name)
+            {
+                on = *o;
+                at = Some(switch.frame);
             }
         }
         on

@@ -46,7 +46,7 @@ impl Default for ImportSettings {
 pub struct KeyPose {
     /// Its frame in the motion.
     pub frame: usize,
-    /// Its time, seconds.
+    /// Its time, seconds: the song's beat it was taken at, else its frame's time.
     pub time_s: f64,
     /// The posture it became (index into [`Import::postures`]).
     pub posture: usize,
@@ -82,8 +82,11 @@ pub fn import(
     presets: &PosturePool,
     settings: &ImportSettings,
 ) -> Import {
-    let frames = match &settings.beats_s {
-        Some(beats) => keyposes::beat_frames(beats, clip.poses.len(), clip.fps),
+    // Key poses at the song's beats land on the beats; at kinematic beats, on their frames.
+    let (frames, times_s): (Vec<usize>, Vec<f64>) = match &settings.beats_s {
+        Some(beats) => keyposes::beat_frames(beats, clip.poses.len(), clip.fps)
+            .into_iter()
+            .unzip(),
         None => {
             let positions: Vec<Vec3> = clip
                 .poses
@@ -91,6 +94,9 @@ pub fn import(
                 .flat_map(|p| p.positions(skeleton))
                 .collect();
             keyposes::kinematic_beats(&positions, skeleton.len(), clip.fps)
+                .into_iter()
+                .map(|f| (f, f as f64 / clip.fps))
+                .unzip()
         }
     };
     let poses: Vec<Pose> = frames
@@ -130,7 +136,7 @@ pub fn import(
             .collect();
         let description = format!(
             "key pose of {file} at {:.2} s ({} alike){}{}",
-            frames[cluster.medoid] as f64 / clip.fps,
+            times_s[cluster.medoid],
             cluster.members.len(),
             if most.is_empty() { "" } else { ": " },
             most.join(", ")
@@ -145,7 +151,7 @@ pub fn import(
         .enumerate()
         .map(|(i, &frame)| KeyPose {
             frame,
-            time_s: frame as f64 / clip.fps,
+            time_s: times_s[i],
             posture: posture_of[i],
         })
         .collect();

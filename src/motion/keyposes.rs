@@ -37,12 +37,13 @@ pub fn kinematic_beats(positions: &[Vec3], joint_count: usize, fps: f64) -> Vec<
     beats
 }
 
-/// Frames nearest each beat (seconds) that falls within a motion of `frames` frames at `fps`.
-pub fn beat_frames(beats_s: &[f64], frames: usize, fps: f64) -> Vec<usize> {
+/// Each beat (seconds) that falls within a motion of `frames` frames at `fps`, with the frame
+/// nearest it.
+pub fn beat_frames(beats_s: &[f64], frames: usize, fps: f64) -> Vec<(usize, f64)> {
     beats_s
         .iter()
-        .map(|t| (t * fps).round())
-        .filter(|f| *f >= 0.0 && (*f as usize) < frames)
-        .map(|f| f as usize)
+        .map(|&t| ((t * fps).round(), t))
+        .filter(|(f, _)| *f >= 0.0 && (*f as usize) < frames)
+        .map(|(f, t)| (f as usize, t))
         .collect()
 }

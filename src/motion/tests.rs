@@ -62,7 +62,7 @@ fn face_forward_keeps_the_tilt() {
 fn key_pose_frames() {
     assert_eq!(
         beat_frames(&[0.0, 0.51, 1.0, 9.0], 31, 30.0),
-        vec![0, 15, 30]
+        vec![(0, 0.0), (15, 0.51), (30, 1.0)]
     );
     let fps = 30.0;
     let tau = std::f64::consts::TAU;
