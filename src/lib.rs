@@ -21,6 +21,8 @@
 //! * [`render`] — wgpu bodies, camera and picking, offscreen and texture targets.
 //! * [`export`] — the dance taken elsewhere: BVH (and its reader), joint positions as JSON, glTF,
 //!   video.
+//! * [`mmd`] — MikuMikuDance's bones, VMD motions and PMX models.
+//! * [`motion`] — BVH and VMD motions taken in as postures and dances.
 //! * [`studio`] — the eframe window: the session, the pose editor, the viewport and the panels.
 //! * [`fsutil`] — atomic saves, line and column of an offset, "did you mean" suggestions.
 //!
@@ -53,7 +55,9 @@ pub mod engine;
 pub mod export;
 pub mod fsutil;
 pub mod midi;
+pub mod mmd;
 pub mod model;
+pub mod motion;
 pub mod physics;
 pub mod pose;
 pub mod render;

@@ -20,7 +20,7 @@ use pirouette::choreo::schedule::{choose_mapping, plan};
 use pirouette::choreo::timeline::{Timeline, format_layer, style_name};
 use pirouette::midi;
 
-use super::models::ModelArg;
+use super::model_arg::ModelArg;
 
 /// Arguments of `pirouette choreograph`.
 #[derive(Args, Debug)]

@@ -39,7 +39,7 @@ use pirouette::midi::keymap::{self, KeyMap};
 use pirouette::midi::live::LiveInputs;
 use pirouette::midi::out::MidiOut;
 
-use super::models::ModelArg;
+use super::model_arg::ModelArg;
 
 /// Arguments of `pirouette live`.
 #[derive(Args, Debug)]

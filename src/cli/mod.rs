@@ -8,13 +8,16 @@
 pub mod analyze;
 mod choreograph;
 mod export;
+mod import;
 mod live;
+mod model_arg;
 mod models;
 mod pose;
 mod render;
 mod score;
 mod studio;
 mod tour;
+mod vmd;
 
 use std::process::ExitCode;
 
@@ -36,7 +39,7 @@ pub enum Command {
     Models(models::ModelsArgs),
     /// Print a model's skeleton (joints, parents, rest positions).
     Skeleton(models::SkeletonArgs),
-    /// List a model's postures (presets and the user's own).
+    /// List a model's postures (presets and the user's own), or import a motion as postures.
     Postures(models::PosturesArgs),
     /// Pose a model: apply postures, drag joints with the spring model, save the result.
     Pose(pose::PoseArgs),
@@ -44,8 +47,8 @@ pub enum Command {
     Analyze(analyze::AnalyzeArgs),
     /// Plan a dance for a song (its mapping rules, else auto-choreography) and write DANCE.toml.
     Choreograph(choreograph::ChoreographArgs),
-    /// Perform a dance over a whole song and write it as BVH (centimetres), joint positions (JSON)
-    /// or glTF, or write the song itself as WAV.
+    /// Perform a dance over a whole song and write it as BVH (centimetres), joint positions (JSON),
+    /// glTF or VMD (MikuMikuDance), or write the song itself as WAV.
     Export(export::ExportArgs),
     /// Render the dance of a song as a video (MP4 with sound, GIF, or PNG frames).
     Render(render::RenderArgs),

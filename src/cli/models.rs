@@ -8,9 +8,9 @@ use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
 
+use super::model_arg::ModelArg;
 use pirouette::model::builtin;
 use pirouette::model::file::Model;
-use pirouette::model::user_pool;
 
 /// Arguments of `pirouette models`.
 #[derive(Args, Debug)]
@@ -18,35 +18,6 @@ pub struct ModelsArgs {
     /// Print JSON: `[{"name": …, "joints": N}, …]`.
     #[arg(long)]
     pub json: bool,
-}
-
-/// Where a command finds a model and the user's postures for it.
-#[derive(Args, Debug, Clone)]
-pub struct ModelArg {
-    /// A built-in model (`human`, `lily`, …) or the path of a model file.
-    pub model: String,
-    /// Folder of the user's posture pools (default: $PIROUETTE_USER_DIR/postures, else
-    /// $XDG_DATA_HOME/pirouette/postures).
-    #[arg(long, value_name = "DIR")]
-    pub user_dir: Option<PathBuf>,
-}
-
-impl ModelArg {
-    /// The folder of user pools in force.
-    pub fn user_dir(&self) -> PathBuf {
-        self.user_dir.clone().unwrap_or_else(user_pool::default_dir)
-    }
-
-    /// Loads the model and merges the user's postures over its presets.
-    pub fn load(&self) -> anyhow::Result<Model> {
-        let mut model = builtin::resolve(&self.model)?;
-        let path = user_pool::path_for(&self.user_dir(), model.skeleton.name());
-        let user = user_pool::load(&path, &model.skeleton)?;
-        for posture in user.postures() {
-            model.pool.insert(posture.clone());
-        }
-        Ok(model)
-    }
 }
 
 /// Arguments of `pirouette skeleton`.
@@ -59,14 +30,30 @@ pub struct SkeletonArgs {
     json: bool,
 }
 
-/// Arguments of `pirouette postures`.
+/// Arguments of `pirouette postures`: list a model's postures, or import a motion as postures.
 #[derive(Args, Debug)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct PosturesArgs {
-    #[command(flatten)]
-    model: ModelArg,
+    /// `import MOTION`: a motion's key poses as postures (without it: the list).
+    #[command(subcommand)]
+    pub action: Option<PosturesAction>,
+    /// A built-in model (`human`, `lily`, …) or the path of a model file.
+    #[arg(required = true)]
+    model: Option<String>,
+    /// Folder of the user's posture pools (default: $PIROUETTE_USER_DIR/postures, else
+    /// $XDG_DATA_HOME/pirouette/postures).
+    #[arg(long, value_name = "DIR")]
+    user_dir: Option<PathBuf>,
     /// Print JSON: `[{"name": …, "joints": [names moved]}, …]`.
     #[arg(long)]
     json: bool,
+}
+
+/// What `pirouette postures` can do besides listing.
+#[derive(clap::Subcommand, Debug)]
+pub enum PosturesAction {
+    /// Import a motion (BVH or VMD) as postures in the user's pool, optionally as a dance too.
+    Import(super::import::ImportArgs),
 }
 
 #[derive(Serialize)]
@@ -175,7 +162,17 @@ struct PostureJson<'a> {
 
 /// Runs `pirouette postures MODEL`.
 pub fn run_postures(args: &PosturesArgs) -> anyhow::Result<()> {
-    let model = args.model.load()?;
+    if let Some(PosturesAction::Import(import)) = &args.action {
+        return super::import::run(import);
+    }
+    let model = ModelArg {
+        model: args
+            .model
+            .clone()
+            .context("a model to list the postures of")?,
+        user_dir: args.user_dir.clone(),
+    }
+    .load()?;
     let s = &model.skeleton;
     if args.json {
         let rows: Vec<PostureJson> = model

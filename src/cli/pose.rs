@@ -16,7 +16,7 @@ use pirouette::pose::pool::MAX_EXTENT;
 use pirouette::pose::{Layer, Posture};
 use pirouette::skeleton::{JointId, Skeleton};
 
-use super::models::ModelArg;
+use super::model_arg::ModelArg;
 
 /// Arguments of `pirouette pose`.
 #[derive(Args, Debug)]
