@@ -36,7 +36,7 @@ pub fn export(
             "MMD's standard bones".to_owned(),
         ),
     };
-    let written = vmd::save_vmd(&output, &recording, &rig)?;
+    let written = vmd::save_vmd(output, &recording, &rig)?;
     println!(
         "wrote {}: {} of {} bones keyed ({what}), {} frames at 30 fps ({:.2} s), {} keys ({:.1} % of \
          frames), leg IK off; replay within {:.1} mm RMS, {:.1} mm at most",
