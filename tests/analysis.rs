@@ -1,6 +1,6 @@
-//! The MIDI analysis against the independent reference analyses of DESIGN §4
-//! (`tests/data/midi/reference/*.json`, `tests/data/midi/peer-midly/reference/*.json`), damaged
-//! and hostile input, and `pirouette analyze --json` end to end.
+//! The MIDI analysis against the independent reference analyses (docs/design.md, *Analysis
+//! definitions*; `tests/data/midi/reference/*.json`, `tests/data/midi/peer-midly/reference/*.json`),
+//! damaged and hostile input, and `pirouette analyze --json` end to end.
 //!
 //! Touch this when a test file is added to `tests/data/midi/` (every file with a reference is
 //! checked automatically) or the analysis gains a key. Never edit a reference to make a test pass.

@@ -88,7 +88,10 @@ fn groove_is_four_four_with_a_full_drum_kit() {
         DrumKind::Cymbal,
         DrumKind::Tom,
     ] {
-        let n = counts.iter().find(|(k, _)| *k == kind).map_or(0, |c| c.1);
+        let n = counts
+            .iter()
+            .find(|c| c.kind == kind)
+            .map_or(0, |c| c.notes);
         assert!(n > 0, "no {} notes", kind.name());
     }
 }

@@ -1,5 +1,5 @@
-//! `pirouette analyze SONG.mid [--json]`: the musical analysis of DESIGN §4 for one MIDI file, as a
-//! readable summary or as the reference JSON document.
+//! `pirouette analyze SONG.mid [--json]`: the musical analysis of one MIDI file (docs/design.md,
+//! *Analysis definitions*), as a readable summary or as the reference JSON document.
 //!
 //! Touch this when the summary should show another feature; the analysis itself lives in
 //! `pirouette::midi`. With `--json`, stdout holds exactly one JSON document and anything read
@@ -15,7 +15,7 @@ use pirouette::midi::{self, Score, TempoChange};
 pub struct AnalyzeArgs {
     /// The MIDI file (`.mid`, or a RIFF `.rmi`).
     song: PathBuf,
-    /// Print the analysis as one JSON document (keys of DESIGN §4) instead of a summary.
+    /// Print the analysis as one JSON document (the reference keys) instead of a summary.
     #[arg(long)]
     json: bool,
 }
@@ -170,8 +170,8 @@ fn summary(name: &str, score: &Score) -> String {
     let kinds: Vec<String> = score
         .drum_kind_counts()
         .into_iter()
-        .filter(|&(_, n)| n > 0)
-        .map(|(kind, n)| format!("{} {n}", kind.name()))
+        .filter(|c| c.notes > 0)
+        .map(|c| format!("{} {}", c.kind.name(), c.notes))
         .collect();
     if kinds.is_empty() {
         let _ = writeln!(s, "  drum notes:    {drums}");

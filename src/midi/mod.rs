@@ -1,11 +1,21 @@
-//! MIDI input: files read with midly into an owned, tempo-resolved [`Score`], and the analysis of
-//! DESIGN §4 (tempo map, meter, beats, downbeats, onsets, drums, bars, energy, repeated bars).
+//! MIDI: files read with midly into an owned, tempo-resolved [`Score`] and analysed (tempo map,
+//! meter, beats, downbeats, onsets, drums, bars, energy, repeated bars; the definitions are in
+//! docs/design.md, *Analysis definitions*), MIDI in and out for live play, and the key map.
 //!
 //! Touch this when the choreographer needs a new musical feature, or when a real-world file reads
-//! wrongly. The flow: [`load_score`] / [`parse_score`] (in `file.rs`) walk the chunks, read the
-//! channel messages and let midly decode the other events, and resolve every tick to seconds with
-//! the [`TempoMap`] and the beat grid of `tempo.rs`. Nothing borrowed from midly leaks out: notes carry the small newtypes below, so a key
-//! cannot be passed as a velocity.
+//! wrongly. Reading a file goes down these files, each using only those before it:
+//!
+//! - `error.rs`: [`LoadScoreError`], for every stage;
+//! - `container.rs`: the RIFF wrapper, the `MThd` header and the `MTrk` chunks;
+//! - `tempo.rs`: the [`TempoMap`] (ticks ↔ seconds) and the beat grid;
+//! - `track.rs`: one track's events, channel messages read directly and the rest by midly, notes
+//!   paired;
+//! - `score.rs`: [`load_score`] / [`parse_score`] and the [`Score`] they build;
+//! - `analysis.rs`: what the choreographer reads from a score (bars, energy, repeats, the JSON).
+//!
+//! Nothing borrowed from midly leaks out: notes carry the small newtypes below, so a key cannot be
+//! passed as a velocity. `live.rs`, `out.rs` and `keymap.rs` are the live side (ports, the
+//! scheduled output, note → posture).
 //!
 //! ```
 //! use std::path::Path;
@@ -17,16 +27,24 @@
 //! assert_eq!(score.downbeats_s(), &[0.0, 2.0]);
 //! ```
 
-mod file;
+mod analysis;
+mod container;
+mod error;
 pub mod keymap;
 pub mod live;
 pub mod out;
+mod score;
 pub mod tempo;
 #[cfg(test)]
 mod tests;
+mod track;
 
-pub use file::{Bar, Format, LoadScoreError, Note, Score, TrackInfo, load_score, parse_score};
-pub use tempo::{Division, GridBeat, TempoChange, TempoMap, TimeSignature};
+pub use analysis::{Bar, DrumCount};
+pub use container::Format;
+pub use error::LoadScoreError;
+pub use score::{Note, Score, load_score, parse_score};
+pub use tempo::{Division, GridBeat, TempoChange, TempoEvent, TempoMap, TimeSignature};
+pub use track::TrackInfo;
 
 use serde::{Deserialize, Serialize};
 

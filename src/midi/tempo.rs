@@ -1,5 +1,5 @@
 //! Musical time: the tempo map (ticks ↔ seconds) and the meter grid (time signatures → beats and
-//! downbeats), as DESIGN §4 defines them.
+//! downbeats), as docs/design.md (*Analysis definitions*) defines them.
 //!
 //! Touch this when the definition of a beat, a downbeat or a tempo change moves (the reference
 //! analyses in `tests/data/midi/reference/` pin it down), or when a new timing source appears.
@@ -78,6 +78,15 @@ impl TempoChange {
     }
 }
 
+/// A set-tempo event as a track holds it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TempoEvent {
+    /// Absolute tick.
+    pub tick: u64,
+    /// The new tempo, microseconds per quarter note.
+    pub us_per_quarter: u32,
+}
+
 /// Converts ticks to seconds and back, for the whole file.
 ///
 /// Built from the set_tempo events of every track merged by tick: 120 BPM until the first; of
@@ -90,12 +99,12 @@ pub struct TempoMap {
 }
 
 impl TempoMap {
-    /// Builds the map. `events` are `(tick, microseconds per quarter)` from every track, in any order
-    /// (ties keep their order, so pass them track by track); zero tempos are skipped. Under SMPTE
-    /// timecode the events are ignored and the map runs at the fixed rate.
+    /// Builds the map. `events` come from every track, in any order (ties keep their order, so
+    /// pass them track by track); zero tempos are skipped. Under SMPTE timecode the events are
+    /// ignored and the map runs at the fixed rate.
     ///
     /// `ticks_per_quarter` must be positive (see [`Division::ticks_per_quarter`]).
-    pub fn new(division: Division, events: &[(u64, u32)]) -> TempoMap {
+    pub fn new(division: Division, events: &[TempoEvent]) -> TempoMap {
         let ticks_per_quarter = division.ticks_per_quarter();
         let mut changes = vec![TempoChange {
             tick: 0,
@@ -103,10 +112,17 @@ impl TempoMap {
             us_per_quarter: DEFAULT_US_PER_QUARTER,
         }];
         if !division.is_timecode() {
-            let mut sorted: Vec<(u64, u32)> =
-                events.iter().copied().filter(|&(_, us)| us > 0).collect();
-            sorted.sort_by_key(|&(tick, _)| tick);
-            for (tick, us) in sorted {
+            let mut sorted: Vec<TempoEvent> = events
+                .iter()
+                .copied()
+                .filter(|e| e.us_per_quarter > 0)
+                .collect();
+            sorted.sort_by_key(|e| e.tick);
+            for TempoEvent {
+                tick,
+                us_per_quarter: us,
+            } in sorted
+            {
                 let last = changes[changes.len() - 1];
                 if tick == last.tick {
                     let n = changes.len();

@@ -9,8 +9,19 @@ use midly::{
     TrackEventKind,
 };
 
-use super::tempo::{self, Division, TempoMap, TimeSignature};
+use super::tempo::{self, Division, TempoEvent, TempoMap, TimeSignature};
 use super::*;
+
+/// Tempo events from `(tick, µs per quarter)` pairs.
+fn tempos(events: &[(u64, u32)]) -> Vec<TempoEvent> {
+    events
+        .iter()
+        .map(|&(tick, us_per_quarter)| TempoEvent {
+            tick,
+            us_per_quarter,
+        })
+        .collect()
+}
 
 /// One event at an absolute tick.
 type At = (u64, TrackEventKind<'static>);
@@ -107,7 +118,7 @@ fn all_close(a: &[f64], b: &[f64]) -> bool {
 /// Ticks convert to seconds through every tempo change, and back.
 #[test]
 fn tempo_map_converts_both_ways() {
-    let map = TempoMap::new(Division::TicksPerBeat(480), &[(960, 1_000_000)]);
+    let map = TempoMap::new(Division::TicksPerBeat(480), &tempos(&[(960, 1_000_000)]));
     assert!(close(map.seconds_at(480.0), 0.5));
     assert!(close(map.seconds_at(960.0), 1.0));
     assert!(close(map.seconds_at(1440.0), 2.0));
@@ -122,20 +133,20 @@ fn tempo_map_converts_both_ways() {
 fn tempo_changes_collapse() {
     let map = TempoMap::new(
         Division::TicksPerBeat(480),
-        &[
+        &tempos(&[
             (0, 400_000),
             (0, 600_000),
             (480, 600_000),
             (960, 500_000),
             (960, 600_000),
-        ],
+        ]),
     );
     let changes = map.changes();
     assert_eq!(changes.len(), 1, "{changes:?}");
     assert!(close(changes[0].bpm(), 100.0));
     let later = TempoMap::new(
         Division::TicksPerBeat(480),
-        &[(960, 500_000), (1920, 250_000)],
+        &tempos(&[(960, 500_000), (1920, 250_000)]),
     );
     assert_eq!(later.changes().len(), 2);
     assert_eq!(later.changes()[1].tick, 1920);
@@ -339,7 +350,7 @@ fn drums_are_channel_ten() {
             DrumKind::OtherPercussion
         ]
     );
-    assert!(score.drum_kind_counts().iter().all(|&(_, n)| n == 1));
+    assert!(score.drum_kind_counts().iter().all(|c| c.notes == 1));
     for (key, kind) in [
         (35, DrumKind::Kick),
         (37, DrumKind::Snare),
@@ -494,12 +505,12 @@ fn no_notes_no_beats() {
 fn tempo_cursor_matches_search() {
     let map = TempoMap::new(
         Division::TicksPerBeat(96),
-        &[
+        &tempos(&[
             (100, 400_000),
             (250, 700_000),
             (251, 300_000),
             (4000, 900_000),
-        ],
+        ]),
     );
     let mut ticks: Vec<f64> = (-20..5000).map(|t| f64::from(t) * 0.75).collect();
     ticks.extend([1e18, f64::NAN, 250.0, 0.0, 4000.0, 3999.5, -1.0]);
