@@ -18,7 +18,7 @@ use pirouette::audio::player::render_wav;
 use pirouette::audio::sequence::Sequence;
 use pirouette::audio::synth::Synth;
 use pirouette::choreo::perform::{Performer, PerformerSettings};
-use pirouette::choreo::schedule::plan;
+use pirouette::choreo::plan::plan;
 use pirouette::export::video::{self, FilmSettings, VideoWriter};
 use pirouette::midi;
 use pirouette::model::builtin;
@@ -75,7 +75,7 @@ fn film(song: &Path, output: &Path, size: UVec2, fps: f64, samples: u32) {
     let cpu_start = cpu_s();
     let score = midi::load_score(song).unwrap();
     let model = builtin::load("human").unwrap();
-    let (timeline, _) = plan(&score, &model, Some(song), None).unwrap();
+    let timeline = plan(&score, &model, Some(song), None).unwrap().timeline;
     let mut performer = Performer::new(&model, &timeline, PerformerSettings::default()).unwrap();
     let planned = start.elapsed().as_secs_f64();
 

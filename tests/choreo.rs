@@ -18,7 +18,8 @@ use midly::{Format, Header, MetaMessage, MidiMessage, Smf, Timing, TrackEvent, T
 use pirouette::choreo::auto::{self, classify};
 use pirouette::choreo::lead_s;
 use pirouette::choreo::mapping::{MappingRules, OVERRIDE_SOURCE, mapping_path_for};
-use pirouette::choreo::schedule::{mirror_twin, plan, schedule, total_rotation_rad};
+use pirouette::choreo::plan::{Plan, plan};
+use pirouette::choreo::schedule::{schedule, total_rotation_rad};
 use pirouette::choreo::timeline::{Keyframe, Timeline};
 use pirouette::midi::{self, Score};
 use pirouette::model::builtin;
@@ -317,7 +318,10 @@ fn repeated_bars_repeat_moves_mirrored_on_alternate_repeats() {
                     assert_eq!(o.layers.len(), c.layers.len(), "{what}");
                     for (lo, lc) in o.layers.iter().zip(&c.layers) {
                         let expected = if mirror {
-                            mirror_twin(&model, &lo.posture).unwrap_or_else(|| lo.posture.clone())
+                            model
+                                .pool
+                                .mirror_twin(&model.skeleton, &lo.posture)
+                                .unwrap_or_else(|| lo.posture.clone())
                         } else {
                             lo.posture.clone()
                         };
@@ -680,7 +684,7 @@ fn auto_mapping_round_trips() {
 }
 
 /// `plan` takes the song's own `NAME.map.toml` when there is one, and the auto-choreographer's
-/// rules otherwise; the timeline names its song.
+/// rules otherwise, and says which; the timeline names its song.
 #[test]
 fn plan_finds_the_songs_mapping() {
     let dir = temp_dir("plan");
@@ -688,7 +692,12 @@ fn plan_finds_the_songs_mapping() {
     std::fs::copy(data("music21_test06.mid"), &song).unwrap();
     let model = builtin::load("human").unwrap();
     let score = midi::load_score(&song).unwrap();
-    let (t, rules) = plan(&score, &model, Some(&song), None).unwrap();
+    let Plan {
+        timeline: t,
+        rules,
+        mapping,
+    } = plan(&score, &model, Some(&song), None).unwrap();
+    assert_eq!(mapping, None);
     assert!(
         rules
             .rules
@@ -697,7 +706,12 @@ fn plan_finds_the_songs_mapping() {
     );
     assert_eq!(t.song.as_deref(), Some(song.as_path()));
     std::fs::write(mapping_path_for(&song), MAPPING).unwrap();
-    let (t, rules) = plan(&score, &model, Some(&song), None).unwrap();
+    let Plan {
+        timeline: t,
+        rules,
+        mapping,
+    } = plan(&score, &model, Some(&song), None).unwrap();
+    assert_eq!(mapping, Some(mapping_path_for(&song)));
     assert_eq!(rules.rules[0].name.as_deref(), Some("every beat"));
     assert!(t.keyframes.iter().any(|k| k.source == "downbeats"));
 }
@@ -785,7 +799,9 @@ fn bundled_songs_have_mappings_that_schedule() {
         let map = mapping_path_for(&song);
         assert!(map.is_file(), "{what} has no {}", map.display());
         let score = midi::load_score(&song).unwrap();
-        let (t, rules) = plan(&score, &human, Some(&song), None).unwrap_or_else(|e| panic!("{e}"));
+        let Plan {
+            timeline: t, rules, ..
+        } = plan(&score, &human, Some(&song), None).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(rules, MappingRules::load(&map, Some(&human)).unwrap());
         check_valid_loosely(&t, &human, &what);
         for (i, rule) in rules.rules.iter().enumerate() {
@@ -800,7 +816,9 @@ fn bundled_songs_have_mappings_that_schedule() {
         // The other models dance these songs through the auto-choreographer: the song's mapping
         // says it is for the human.
         for (name, model) in models().into_iter().skip(1) {
-            let (t, rules) = plan(&score, &model, Some(&song), None).unwrap();
+            let Plan {
+                timeline: t, rules, ..
+            } = plan(&score, &model, Some(&song), None).unwrap();
             assert_eq!(rules, auto::choreograph(&score, &model), "{name} on {what}");
             check_valid(&t, &model, &score, &format!("{name} on {what}"));
         }

@@ -9,7 +9,7 @@ use std::process::{Command, Output};
 use glam::{Vec2, Vec3};
 use pirouette::choreo::perform::{Interp, Performer, PerformerSettings};
 use pirouette::choreo::timeline::{Keyframe, Timeline};
-use pirouette::choreo::{metrics, schedule};
+use pirouette::choreo::{metrics, plan};
 use pirouette::export::{self, bvh, json};
 use pirouette::midi::{self, Score};
 use pirouette::model::builtin;
@@ -386,9 +386,9 @@ fn the_dancer_stands_on_the_floor() {
     ] {
         let path = song(name);
         let score = midi::load_score(&path).unwrap();
-        let planned = pirouette::choreo::schedule::plan(&score, &model, Some(&path), None)
+        let planned = pirouette::choreo::plan::plan(&score, &model, Some(&path), None)
             .unwrap()
-            .0;
+            .timeline;
         for (kind, timeline) in [
             ("on the beat", on_beat_dance(&score, &model)),
             ("planned", planned),
@@ -520,8 +520,8 @@ fn elastic_lands_on_the_beat_smoothly() {
                     chunk
                         .iter()
                         .map(|(path, score)| {
-                            let (timeline, _) =
-                                schedule::plan(score, model, Some(path), None).unwrap();
+                            let timeline =
+                                plan::plan(score, model, Some(path), None).unwrap().timeline;
                             let measure = |interp| {
                                 let r = record(model, &timeline, interp, score.end_time_s());
                                 let n = r.joint_count();

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use glam::{Mat4, Quat, Vec3};
 use pirouette::choreo::perform::{Performer, PerformerSettings};
-use pirouette::choreo::schedule::plan;
+use pirouette::choreo::plan::plan;
 use pirouette::export::gltf::to_glb;
 use pirouette::export::record;
 use pirouette::midi;
@@ -18,7 +18,7 @@ fn glb_animation_reproduces_the_recorded_positions() {
         let song = Path::new("songs/waltz_34.mid");
         let score = midi::load_score(song).unwrap();
         let model = builtin::load(model_name).unwrap();
-        let (timeline, _) = plan(&score, &model, Some(song), None).unwrap();
+        let timeline = plan(&score, &model, Some(song), None).unwrap().timeline;
         let mut performer =
             Performer::new(&model, &timeline, PerformerSettings::default()).unwrap();
         let recording = record(&mut performer, 30.0, 8.0);

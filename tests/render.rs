@@ -494,8 +494,9 @@ impl Filming {
         let song = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("songs/groove_44.mid");
         let score = pirouette::midi::load_score(&song).unwrap();
         let model = builtin::load("human").unwrap();
-        let (timeline, _) =
-            pirouette::choreo::schedule::plan(&score, &model, Some(&song), None).unwrap();
+        let timeline = pirouette::choreo::plan::plan(&score, &model, Some(&song), None)
+            .unwrap()
+            .timeline;
         let target = Offscreen::new(&model.skeleton, size, samples, false)
             .unwrap_or_else(|e| panic!("needs a GPU adapter (CI installs lavapipe): {e}"));
         let film = pirouette::export::video::FilmSettings {

@@ -10,8 +10,8 @@
 //!   the joints it rotates, weighted by angle × lever (the reach of the joint's subtree). A
 //!   creature lying flat (less tall than a third of its length, like the myriapod) has no real up
 //!   and down: there height is the distance along the tree from the joints that touch the floor;
-//! - **side**: its mirror twin ([`super::schedule::mirror_twin`]), so that alternate repeats and
-//!   alternate passes of a cycle can swap left and right.
+//! - **side**: its mirror twin ([`crate::pose::PosturePool::mirror_twin`]), so that alternate
+//!   repeats and alternate passes of a cycle can swap left and right.
 //!
 //! From the score it reads the drum kinds present, the register of the notes, the energy of each
 //! bar and the repeated bars, and writes, from the highest priority down:
@@ -37,7 +37,6 @@ use glam::Vec3;
 use super::mapping::{
     EnergyRange, Event, Extent, MappingRules, Repeats, Rule, Section, StyleChoice,
 };
-use super::schedule::{bar_energy, mirror_twin};
 use crate::midi::{DrumKind, Score};
 use crate::model::file::Model;
 use crate::physics::elastic::Style;
@@ -75,6 +74,15 @@ pub struct PostureProfile {
     pub twin: Option<String>,
 }
 
+/// A posture of the pool and its mirror twin.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct MirrorPair {
+    /// The posture met first in pool order.
+    pub first: String,
+    /// Its twin.
+    pub twin: String,
+}
+
 /// A pool sorted into the groups the rules draw from. Every list holds posture names.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PoolClasses {
@@ -89,7 +97,7 @@ pub struct PoolClasses {
     /// The lowest third by height, lowest first.
     pub lower: Vec<String>,
     /// Postures with a mirror twin, each pair once (in pool order of the first).
-    pub sided: Vec<(String, String)>,
+    pub sided: Vec<MirrorPair>,
 }
 
 impl PoolClasses {
@@ -150,7 +158,7 @@ pub fn choreograph_with(score: &Score, model: &Model, settings: &AutoSettings) -
         };
 
     // Sections by loudness, relative to the song's own median bar.
-    let energy = bar_energy(score);
+    let energy = score.bar_energy();
     let mut sorted = energy.clone();
     sorted.sort_by(f64::total_cmp);
     let median = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
@@ -256,7 +264,7 @@ pub fn choreograph_with(score: &Score, model: &Model, settings: &AutoSettings) -
         let sided: Vec<String> = classes
             .sided
             .iter()
-            .flat_map(|(a, b)| [a.clone(), b.clone()])
+            .flat_map(|pair| [pair.first.clone(), pair.twin.clone()])
             .collect();
         let moves = if sided.len() >= 2 {
             sided
@@ -404,7 +412,7 @@ pub fn profile(model: &Model) -> Vec<PostureProfile> {
                 } else {
                     0.5
                 },
-                twin: mirror_twin(model, &p.name),
+                twin: model.pool.mirror_twin(skeleton, &p.name),
             })
         })
         .collect()
@@ -429,14 +437,17 @@ pub fn classify(model: &Model) -> PoolClasses {
     let upper = names(&by_height[..third.min(n)]);
     let mut lower = names(&by_height[n - third.min(n)..]);
     lower.reverse();
-    let mut sided: Vec<(String, String)> = Vec::new();
+    let mut sided: Vec<MirrorPair> = Vec::new();
     for p in &profiles {
         if let Some(twin) = &p.twin
             && !sided
                 .iter()
-                .any(|(a, b)| a == twin || b == twin || a == &p.name)
+                .any(|pair| &pair.first == twin || &pair.twin == twin || pair.first == p.name)
         {
-            sided.push((p.name.clone(), twin.clone()));
+            sided.push(MirrorPair {
+                first: p.name.clone(),
+                twin: twin.clone(),
+            });
         }
     }
     PoolClasses {

@@ -5,10 +5,13 @@
 //! same code serves the headless export, the studio and the real-time engine.
 
 pub mod auto;
+pub mod grid;
 pub mod mapping;
 pub mod metrics;
 pub mod perform;
+pub mod plan;
 pub mod schedule;
+pub mod send;
 pub mod take;
 pub mod timeline;
 

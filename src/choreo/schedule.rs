@@ -1,11 +1,11 @@
-//! The scheduler: `(score, model, mapping rules) → keyframe timeline`, and [`plan`], which finds the
-//! rules for a song (its `.map.toml`, or the auto-choreographer's) and schedules them.
+//! The scheduler: `(score, model, mapping rules) → keyframe timeline`. [`super::plan`] finds the
+//! rules for a song and calls it.
 //!
 //! Touch this when rules gain a new kind of event or keyframes a new way of being placed. The steps,
 //! in order (the rule format and its definitions are in [`super::mapping`]):
 //!
-//! 1. every rule's events become *hits* on the beat grid: each hit belongs to one beat, and lands
-//!    on that beat (or on the note itself with `snap = false`);
+//! 1. every rule's events become *hits* on the beat grid ([`super::grid`]): each hit belongs to one
+//!    beat, and lands on that beat (or on the note itself with `snap = false`);
 //! 2. on each beat the hits compete: the highest priority wins; more than one keyframe per beat
 //!    only where a rule asks (`per_beat`), and never two within [`MIN_GAP_S`];
 //! 3. the winners take their rule's mixes in turn (mirrored on alternate passes where asked),
@@ -14,38 +14,30 @@
 //! 4. bars that repeat earlier bars copy their keyframes (mirrored on alternate repeats), runs
 //!    longer than `max_run` are varied, and overrides replace whatever lands on their beat;
 //! 5. each keyframe's target is sent ahead of its landing by the rise time of the slowest joint it
-//!    moves, with its style applied ([`super::lead_s`]), so that the pose *arrives* on the beat
-//!    (DESIGN §4, "Landing on the beat"); send times never go below 0 nor before the previous
-//!    keyframe's, so keyframes keep their order.
+//!    moves, with its style applied ([`super::send`]), so that the pose *arrives* on the beat
+//!    (docs/design.md, *Landing on the beat*).
 //!
 //! Its limits: stiffness is not chosen from the tempo here (the timeline carries a style, not
 //! parameters), and a lead longer than the gap to the previous keyframe is clamped rather than
 //! shortened by a stiffer style.
 
 use std::ops::Range;
-use std::path::{Path, PathBuf};
-
-use glam::Vec3;
 
 use super::auto;
-use super::lead_s;
+use super::grid::{Grid, phrases_of};
 use super::mapping::{
     Event, MappingRules, OVERRIDE_SOURCE, OverrideTime, Section, StyleChoice, UnknownPostureIn,
-    find_mapping,
 };
-use super::perform::{DEFAULT_TEMPO_FIT, MAX_TEMPO_FIT_SCALE};
+use super::send::assign_send_times;
 use super::timeline::{Keyframe, Timeline};
-use crate::midi::{Bar, Score};
-use crate::model::file::{Model, ModelFileError};
-use crate::physics::elastic::{JointDynamics, Style};
+use crate::midi::Score;
+use crate::model::file::Model;
+use crate::physics::elastic::Style;
 use crate::pose::pool::MAX_EXTENT;
-use crate::pose::{Layer, Pose, Posture, mirror_name};
+use crate::pose::{Layer, Pose};
 
 /// Two keyframes closer than this (seconds) never both stay: the later-ranked one is dropped.
 pub const MIN_GAP_S: f64 = 0.05;
-
-/// A note in the last this-much of a beat belongs to the next beat (played early, not late).
-pub const EARLY_FRACTION: f64 = 0.25;
 
 /// Why rules could not be scheduled on a score.
 #[derive(Debug, thiserror::Error)]
@@ -67,76 +59,8 @@ pub enum ScheduleError {
     },
 }
 
-/// Why a song could not be planned: its mapping file, or scheduling it.
-#[derive(Debug, thiserror::Error)]
-pub enum PlanError {
-    /// The mapping file could not be read or is invalid.
-    #[error(transparent)]
-    Mapping(#[from] ModelFileError),
-    /// The rules do not fit the score or the model.
-    #[error("{origin}: {source}")]
-    Schedule {
-        /// The mapping file, or `auto-choreography`.
-        origin: String,
-        /// What went wrong.
-        source: ScheduleError,
-    },
-}
-
-/// Plans a dance for `score`: the rules from `mapping`, else from the song's own `.map.toml` (see
-/// [`choose_mapping`]), else from the auto-choreographer; returns the timeline and the rules used.
-/// Posture names in a mapping file are checked against the model's pool, with the file's line.
-pub fn plan(
-    score: &Score,
-    model: &Model,
-    song: Option<&Path>,
-    mapping: Option<&Path>,
-) -> Result<(Timeline, MappingRules), PlanError> {
-    let file = choose_mapping(model, song, mapping);
-    let rules = match &file {
-        Some(path) => MappingRules::load(path, Some(model))?,
-        None => auto::choreograph(score, model),
-    };
-    let mut timeline = schedule(score, model, &rules).map_err(|source| PlanError::Schedule {
-        origin: file.as_ref().map_or_else(
-            || "auto-choreography".to_owned(),
-            |p| p.display().to_string(),
-        ),
-        source,
-    })?;
-    timeline.song = song.map(Path::to_path_buf);
-    Ok((timeline, rules))
-}
-
-/// The mapping file [`plan`] uses: `mapping` when given; else the song's own `NAME.map.toml`
-/// ([`find_mapping`]) unless it says it is for another model (`model = "…"`), so that a song's
-/// mapping for the human does not stop the lily from dancing it; else none (auto-choreography).
-/// A song's mapping that does not parse is still chosen, so that its error is reported.
-pub fn choose_mapping(
-    model: &Model,
-    song: Option<&Path>,
-    mapping: Option<&Path>,
-) -> Option<PathBuf> {
-    if let Some(path) = mapping {
-        return Some(path.to_path_buf());
-    }
-    let path = find_mapping(song?)?;
-    let text = std::fs::read_to_string(&path).ok()?;
-    match MappingRules::parse(&text, &path, None) {
-        Ok(rules)
-            if rules
-                .model
-                .as_deref()
-                .is_some_and(|m| m != model.skeleton.name()) =>
-        {
-            None
-        }
-        _ => Some(path),
-    }
-}
-
 /// Schedules `rules` on `score` for `model` (the steps are in the module docs). The timeline's
-/// `model` is the skeleton's name and its `song` is empty; [`plan`] fills the song in.
+/// `model` is the skeleton's name and its `song` is empty; [`super::plan::plan`] fills the song in.
 pub fn schedule(
     score: &Score,
     model: &Model,
@@ -222,52 +146,6 @@ pub fn regenerate(
     })
 }
 
-/// Sets send times in time order. Where `recompute[i]`, a keyframe is sent when the previous one
-/// lands (the first: at time 0), but never earlier than its slowest moved joint's rise time can be
-/// stretched to fill ([`MAX_TEMPO_FIT_SCALE`] / [`DEFAULT_TEMPO_FIT`] rise times, so a pause does
-/// not start a move seconds early). The performer then fits each response so that its rise time is
-/// [`DEFAULT_TEMPO_FIT`] of that lead: the target is sent one (fitted) rise time ahead, the pose
-/// arrives on its beat still moving into it, and the body's speed dips — where viewers and the Beat
-/// Alignment Score see the beat — fall on the beats. A rest keyframe moves the joints of the one
-/// before it. Every send time is then clamped to `[previous send time, time_s]` and to ≥ 0, and
-/// rounded to the microsecond (so a saved timeline reads back identical). `keyframes` must be
-/// sorted by `time_s`.
-pub fn assign_send_times(keyframes: &mut [Keyframe], model: &Model, recompute: &[bool]) {
-    let mut leads = Leads::new(model);
-    let mut previous_send = 0.0f64;
-    let mut previous_landing = 0.0f64;
-    for i in 0..keyframes.len() {
-        if recompute.get(i).copied().unwrap_or(true) {
-            let moving = if keyframes[i].layers.is_empty() && i > 0 {
-                keyframes[i - 1].layers.clone()
-            } else {
-                keyframes[i].layers.clone()
-            };
-            let longest =
-                leads.lead_s(&moving, keyframes[i].style) * MAX_TEMPO_FIT_SCALE / DEFAULT_TEMPO_FIT;
-            let gap = (keyframes[i].time_s - previous_landing).max(0.0);
-            keyframes[i].send_s = round_us(keyframes[i].time_s - gap.min(longest));
-        }
-        let k = &mut keyframes[i];
-        let send = k.send_s.max(previous_send).max(0.0).min(k.time_s);
-        k.send_s = send;
-        previous_send = send;
-        previous_landing = k.time_s;
-    }
-}
-
-/// A time rounded to the microsecond.
-fn round_us(t: f64) -> f64 {
-    (t * 1e6).round() / 1e6
-}
-
-/// How far ahead of its landing a keyframe with `layers` and `style` is sent: the largest
-/// [`super::lead_s`] (rise time) over the joints its postures move, each joint's dynamics restyled
-/// by `style`; for a mix that moves nothing, the model's default dynamics restyled.
-pub fn keyframe_lead_s(model: &Model, layers: &[Layer], style: Option<Style>) -> f64 {
-    Leads::new(model).lead_s(layers, style)
-}
-
 /// Total rotation of a mix, radians: `Σ |φ_j|` over every joint of the layered pose (postures the
 /// pool does not hold count as nothing). How "big" a keyframe is.
 pub fn total_rotation_rad(model: &Model, layers: &[Layer]) -> f32 {
@@ -278,209 +156,6 @@ pub fn total_rotation_rad(model: &Model, layers: &[Layer]) -> f32 {
         }
     }
     pose.rotations.iter().map(|r| r.length()).sum()
-}
-
-/// The posture on the other side of the body: the pool's posture named with left and right swapped
-/// ([`mirror_name`]), else the pool's posture whose rotations are this one's mirrored; `None` for
-/// a symmetric posture, one without a twin in the pool, or a name the pool does not hold.
-pub fn mirror_twin(model: &Model, name: &str) -> Option<String> {
-    let posture = model.pool.get(name)?;
-    if let Some(twin) = mirror_name(name)
-        && twin != name
-        && model.pool.get(&twin).is_some()
-    {
-        return Some(twin);
-    }
-    let mirrored = posture.mirrored(&model.skeleton, String::new());
-    if same_rotations(&mirrored, posture) {
-        return None;
-    }
-    model
-        .pool
-        .postures()
-        .iter()
-        .find(|q| q.name != name && same_rotations(q, &mirrored))
-        .map(|q| q.name.clone())
-}
-
-fn same_rotations(a: &Posture, b: &Posture) -> bool {
-    const TOLERANCE_RAD: f32 = 1e-3;
-    let moved = |p: &Posture| -> Vec<(crate::skeleton::JointId, Vec3)> {
-        p.rotations
-            .iter()
-            .filter(|(_, r)| r.length() > TOLERANCE_RAD)
-            .copied()
-            .collect()
-    };
-    let (a, b) = (moved(a), moved(b));
-    a.len() == b.len()
-        && a.iter()
-            .zip(&b)
-            .all(|((ja, ra), (jb, rb))| ja == jb && (*ra - *rb).length() < TOLERANCE_RAD)
-}
-
-/// Energy of every bar of [`Score::bars`]: the mean of [`Score::beat_energy`] over its beats.
-pub fn bar_energy(score: &Score) -> Vec<f64> {
-    let beats = score.beat_energy();
-    score
-        .bars()
-        .iter()
-        .map(|bar| {
-            let end = (bar.first_beat + bar.beat_count).min(beats.len());
-            let span = &beats[bar.first_beat.min(end)..end];
-            if span.is_empty() {
-                0.0
-            } else {
-                span.iter().map(|&e| f64::from(e)).sum::<f64>() / span.len() as f64
-            }
-        })
-        .collect()
-}
-
-/// A phrase: a stretch of bars between changes of repetition (see [`super::mapping`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Phrase {
-    /// Index of its first bar in [`Score::bars`] (0-based).
-    pub first_bar: usize,
-    /// How many bars it spans.
-    pub bars: usize,
-    /// Whether its bars repeat earlier bars.
-    pub repeated: bool,
-}
-
-/// The phrases of a score, in order; together they cover every bar.
-pub fn phrases(score: &Score) -> Vec<Phrase> {
-    phrases_of(&score.repeated_bars())
-}
-
-fn phrases_of(repeated: &[Option<usize>]) -> Vec<Phrase> {
-    let mut out: Vec<Phrase> = Vec::new();
-    for (b, r) in repeated.iter().enumerate() {
-        let continues = b > 0
-            && match (repeated[b - 1], *r) {
-                (None, None) => true,
-                (Some(prev), Some(this)) => this == prev + 1,
-                _ => false,
-            };
-        match out.last_mut() {
-            Some(p) if continues => p.bars += 1,
-            _ => out.push(Phrase {
-                first_bar: b,
-                bars: 1,
-                repeated: r.is_some(),
-            }),
-        }
-    }
-    out
-}
-
-/// Rise times of every joint under every style, computed once each.
-struct Leads<'m> {
-    model: &'m Model,
-    dynamics: Vec<JointDynamics>,
-    /// Per joint: unstyled, then one per [`Style::ALL`]; NaN until computed.
-    cache: Vec<[f64; 6]>,
-}
-
-impl<'m> Leads<'m> {
-    fn new(model: &'m Model) -> Self {
-        let dynamics = model.joint_dynamics();
-        let cache = vec![[f64::NAN; 6]; dynamics.len()];
-        Self {
-            model,
-            dynamics,
-            cache,
-        }
-    }
-
-    fn styled(d: &JointDynamics, style: Option<Style>) -> JointDynamics {
-        style.map_or(*d, |s| d.styled(s))
-    }
-
-    fn joint(&mut self, joint: usize, style: Option<Style>) -> f64 {
-        let slot = style.map_or(0, |s| {
-            1 + Style::ALL.iter().position(|&x| x == s).unwrap_or(0)
-        });
-        let cached = self.cache[joint][slot];
-        if !cached.is_nan() {
-            return cached;
-        }
-        let lead = lead_s(&Self::styled(&self.dynamics[joint], style));
-        self.cache[joint][slot] = lead;
-        lead
-    }
-
-    fn lead_s(&mut self, layers: &[Layer], style: Option<Style>) -> f64 {
-        let mut lead: Option<f64> = None;
-        for layer in layers {
-            let Some(posture) = self.model.pool.get(&layer.posture) else {
-                continue;
-            };
-            for &(id, r) in &posture.rotations {
-                if r.length() * layer.extent > 0.0 {
-                    let l = self.joint(id.index(), style);
-                    lead = Some(lead.map_or(l, |m| m.max(l)));
-                }
-            }
-        }
-        lead.unwrap_or_else(|| lead_s(&Self::styled(&self.model.dynamics, style)))
-    }
-}
-
-/// The beat grid as the scheduler uses it.
-struct Grid {
-    beats_s: Vec<f64>,
-    bars: Vec<Bar>,
-    bar_of_beat: Vec<usize>,
-}
-
-impl Grid {
-    fn new(score: &Score) -> Self {
-        let beats_s = score.beats_s().to_vec();
-        let bars = score.bars();
-        let mut bar_of_beat = vec![0; beats_s.len()];
-        for (b, bar) in bars.iter().enumerate() {
-            let end = (bar.first_beat + bar.beat_count).min(beats_s.len());
-            for slot in &mut bar_of_beat[bar.first_beat.min(end)..end] {
-                *slot = b;
-            }
-        }
-        Self {
-            beats_s,
-            bars,
-            bar_of_beat,
-        }
-    }
-
-    /// Length of beat `i`, seconds (the last beat lasts as long as the one before it).
-    fn beat_len_s(&self, i: usize) -> f64 {
-        match (self.beats_s.get(i), self.beats_s.get(i + 1)) {
-            (Some(a), Some(b)) => b - a,
-            _ if i > 0 && i < self.beats_s.len() => self.beats_s[i] - self.beats_s[i - 1],
-            _ => 0.5,
-        }
-    }
-
-    /// The beat an event at `time_s` belongs to: the one it falls in, or the next one when it falls
-    /// in the last [`EARLY_FRACTION`] of a beat; `None` without beats or past the grid's end.
-    fn slot_of(&self, time_s: f64) -> Option<usize> {
-        let n = self.beats_s.len();
-        if n == 0 {
-            return None;
-        }
-        let after = self.beats_s.partition_point(|&b| b <= time_s);
-        if after == 0 {
-            return Some(0);
-        }
-        let floor = after - 1;
-        if after < n {
-            let next = self.beats_s[after];
-            let early = next - EARLY_FRACTION * (next - self.beats_s[floor]);
-            return Some(if time_s >= early { after } else { floor });
-        }
-        let end = self.beats_s[floor] + (1.0 - EARLY_FRACTION) * self.beat_len_s(floor);
-        (time_s < end).then_some(floor)
-    }
 }
 
 /// One event of one rule, placed on the grid.
@@ -535,7 +210,7 @@ struct Context<'a> {
 impl<'a> Context<'a> {
     fn new(score: &'a Score, model: &'a Model, rules: &'a MappingRules) -> Self {
         let grid = Grid::new(score);
-        let energy = bar_energy(score);
+        let energy = score.bar_energy();
         let section_of_bar = energy
             .iter()
             .map(|&e| rules.sections.iter().find(|s| s.energy.contains(e)))
@@ -755,7 +430,11 @@ impl<'a> Context<'a> {
         layers
             .iter()
             .map(|l| Layer {
-                posture: mirror_twin(self.model, &l.posture).unwrap_or_else(|| l.posture.clone()),
+                posture: self
+                    .model
+                    .pool
+                    .mirror_twin(&self.model.skeleton, &l.posture)
+                    .unwrap_or_else(|| l.posture.clone()),
                 extent: l.extent,
             })
             .collect()

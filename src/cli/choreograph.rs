@@ -4,7 +4,7 @@
 //! writes the keyframe timeline (atomically) and prints a summary.
 //!
 //! Touch this when the summary should say more. The planning itself is
-//! [`pirouette::choreo::schedule::plan`]. With `--json`, stdout holds exactly one JSON document:
+//! [`pirouette::choreo::plan::plan`]. With `--json`, stdout holds exactly one JSON document:
 //! `{song, model, mapping, rules, keyframes, end_s, sources, styles, output, mapping_written}`
 //! (`mapping` is the file used, or null for the auto-choreographer; `sources` and `styles` count
 //! keyframes by their source and style). Anything the MIDI reader read leniently goes to stderr.
@@ -16,7 +16,7 @@ use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
 
-use pirouette::choreo::schedule::{choose_mapping, plan};
+use pirouette::choreo::plan::{Plan, plan};
 use pirouette::choreo::timeline::{Timeline, format_layer, style_name};
 use pirouette::midi;
 
@@ -76,8 +76,11 @@ pub fn run(args: &ChoreographArgs) -> anyhow::Result<()> {
         user_dir: args.user_dir.clone(),
     }
     .load()?;
-    let mapping_used = choose_mapping(&model, Some(&args.song), args.mapping.as_deref());
-    let (mut timeline, rules) = plan(&score, &model, Some(&args.song), args.mapping.as_deref())?;
+    let Plan {
+        mut timeline,
+        rules,
+        mapping: mapping_used,
+    } = plan(&score, &model, Some(&args.song), args.mapping.as_deref())?;
     timeline.model = args.model.clone();
     if let Some(path) = &args.output {
         timeline

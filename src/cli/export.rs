@@ -5,7 +5,7 @@
 //! animation); `.wav` writes the song synthesized by the playback synth.
 //!
 //! Touch this when export grows an option or a format. The dance is `--dance` (a keyframe
-//! timeline), else planned by the scheduler ([`pirouette::choreo::schedule::plan`]: `--mapping`, the
+//! timeline), else planned by the scheduler ([`pirouette::choreo::plan::plan`]: `--mapping`, the
 //! song's own mapping, or the auto-choreographer). The performance is the library's [`Performer`]
 //! (1 kHz elastic steps, eased targets, stiffness fitted to the tempo, grounding) sampled at
 //! `--fps`, so the same arguments always give a byte-identical file.
@@ -21,7 +21,7 @@ use pirouette::audio::player::render_wav;
 use pirouette::audio::sequence::Sequence;
 use pirouette::audio::synth::{self, Synth};
 use pirouette::choreo::perform::{Interp, Performer, PerformerSettings};
-use pirouette::choreo::schedule::plan;
+use pirouette::choreo::plan::plan;
 use pirouette::choreo::timeline::Timeline;
 use pirouette::export::gltf;
 use pirouette::export::{self, bvh, json};
@@ -233,8 +233,8 @@ pub(super) fn performer_for(
             (timeline, path.display().to_string())
         }
         _ => {
-            let (timeline, _rules) =
-                plan(score, &model, Some(&source.song), source.mapping.as_deref())?;
+            let timeline =
+                plan(score, &model, Some(&source.song), source.mapping.as_deref())?.timeline;
             (timeline, source.song.display().to_string())
         }
     };

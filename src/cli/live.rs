@@ -28,7 +28,7 @@ use pirouette::audio::output;
 use pirouette::audio::sequence::Sequence;
 use pirouette::audio::synth;
 use pirouette::choreo::perform::{Performer, PerformerSettings};
-use pirouette::choreo::schedule::plan;
+use pirouette::choreo::plan::plan;
 use pirouette::choreo::take;
 use pirouette::choreo::timeline::Timeline;
 use pirouette::engine::{
@@ -122,7 +122,7 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
             let bytes =
                 std::fs::read(song).with_context(|| format!("{}: cannot read", song.display()))?;
             let score = midi::parse_score(&bytes, song)?;
-            let (timeline, _) = plan(&score, &model, Some(song), None)?;
+            let timeline = plan(&score, &model, Some(song), None)?.timeline;
             (timeline, Sequence::from_midi(&bytes, &score))
         }
         None => (

@@ -7,7 +7,7 @@
 
 use glam::{Quat, Vec3};
 
-use super::{Pose, mirror_joint, mirror_rotation};
+use super::{Pose, mirror_joint, mirror_name, mirror_rotation};
 use crate::skeleton::limits::rotation_vector;
 use crate::skeleton::{JointId, Skeleton};
 
@@ -190,4 +190,44 @@ impl PosturePool {
         }
         Ok(pose)
     }
+
+    /// The posture on the other side of the body: the posture named with left and right swapped
+    /// ([`mirror_name`]), else the posture whose rotations are this one's mirrored on `skeleton`;
+    /// `None` for a symmetric posture, one without a twin in the pool, or a name the pool does not
+    /// hold.
+    pub fn mirror_twin(&self, skeleton: &Skeleton, name: &str) -> Option<String> {
+        let posture = self.get(name)?;
+        if let Some(twin) = mirror_name(name)
+            && twin != name
+            && self.get(&twin).is_some()
+        {
+            return Some(twin);
+        }
+        let mirrored = posture.mirrored(skeleton, String::new());
+        if same_rotations(&mirrored, posture) {
+            return None;
+        }
+        self.postures
+            .iter()
+            .find(|q| q.name != name && same_rotations(q, &mirrored))
+            .map(|q| q.name.clone())
+    }
+}
+
+/// Whether two postures move the same joints by the same rotations, within 1 mrad (joints turned
+/// by less count as unmoved).
+fn same_rotations(a: &Posture, b: &Posture) -> bool {
+    const TOLERANCE_RAD: f32 = 1e-3;
+    let moved = |p: &Posture| -> Vec<(JointId, Vec3)> {
+        p.rotations
+            .iter()
+            .filter(|(_, r)| r.length() > TOLERANCE_RAD)
+            .copied()
+            .collect()
+    };
+    let (a, b) = (moved(a), moved(b));
+    a.len() == b.len()
+        && a.iter()
+            .zip(&b)
+            .all(|((ja, ra), (jb, rb))| ja == jb && (*ra - *rb).length() < TOLERANCE_RAD)
 }

@@ -18,7 +18,8 @@ use crate::audio::output;
 use crate::audio::sequence::Sequence;
 use crate::choreo::mapping::{MappingRules, OVERRIDE_SOURCE, mapping_path_for};
 use crate::choreo::perform::{Performer, PerformerSettings};
-use crate::choreo::schedule::{self, assign_send_times};
+use crate::choreo::schedule;
+use crate::choreo::send::assign_send_times;
 use crate::choreo::timeline::{Keyframe, Timeline};
 use crate::engine::{ClockSource, Command, Engine, EngineCore, EngineSetup, StatsSnapshot};
 use crate::midi::keymap::{self, KeyMap};
@@ -855,8 +856,11 @@ fn plan_for(model: &Model, song: Option<&Song>) -> anyhow::Result<Plan> {
             None,
         ));
     };
-    let (mut timeline, rules) = schedule::plan(&song.score, model, Some(&song.path), None)?;
-    let rules_path = schedule::choose_mapping(model, Some(&song.path), None);
+    let crate::choreo::plan::Plan {
+        mut timeline,
+        rules,
+        mapping: rules_path,
+    } = crate::choreo::plan::plan(&song.score, model, Some(&song.path), None)?;
     let dance = timeline_path_for(&song.path);
     if dance.is_file()
         && let Ok(saved) = Timeline::load(&dance)

@@ -39,10 +39,10 @@ fn human_pool_sorts_by_what_postures_do() {
         );
     }
     assert_eq!(c.big.len() + c.moderate.len(), c.profiles.len());
-    assert!(
-        c.sided
-            .contains(&("raise_right_arm".into(), "raise_left_arm".into()))
-    );
+    assert!(c.sided.contains(&MirrorPair {
+        first: "raise_right_arm".into(),
+        twin: "raise_left_arm".into(),
+    }));
     let p = c.profile("raise_arms").unwrap();
     assert_eq!(p.joints, 2);
     assert!((p.total_rotation_rad - 5.2).abs() < 1e-4);

@@ -1,11 +1,16 @@
 //! Unit tests of the scheduler on synthetic scores: beats and early notes, collisions, cycles and
 //! mirroring, runs, repeats, sections, overrides, send times and regeneration.
 
+use std::path::Path;
+
 use midly::num::{u4, u7, u15, u24, u28};
 use midly::{Format, Header, MetaMessage, MidiMessage, Smf, Timing, TrackEvent, TrackEventKind};
 
 use super::*;
+use crate::choreo::grid::{Grid, phrases_of};
+use crate::choreo::lead_s;
 use crate::choreo::mapping::{EnergyRange, Extent, Override, Repeats, Rule};
+use crate::choreo::send::keyframe_lead_s;
 use crate::midi::{Channel, DrumKind, parse_score};
 use crate::model::builtin;
 
@@ -275,7 +280,7 @@ fn sections_restyle_and_rescale() {
         }
     }
     let s = score(4, &notes);
-    let energy = bar_energy(&s);
+    let energy = s.bar_energy();
     assert!(energy[0] < 0.5 && energy[1] > 2.5, "{energy:?}");
     let m = human();
     let mut r = rules(vec![beat_rule(&[&["bow"]])]);
@@ -412,10 +417,11 @@ fn send_times_lead_and_keep_order() {
     assert!((styled - lead_s(&m.dynamics.styled(Style::Brisk))).abs() < 1e-12);
 }
 
-/// Mirror twins come from left/right names, else from the mirrored rotations; symmetric
-/// postures have none.
+/// Mirror twins (which mirrored cycles and repeats use) come from left/right names, else from
+/// the mirrored rotations; symmetric postures have none.
 #[test]
 fn mirror_twins() {
+    let mirror_twin = |m: &Model, name: &str| m.pool.mirror_twin(&m.skeleton, name);
     let m = human();
     assert_eq!(
         mirror_twin(&m, "raise_left_arm").as_deref(),
