@@ -3,10 +3,12 @@
 
 use super::*;
 use crate::model::builtin;
+use crate::model::file::Model;
 
-/// The TOML example of the module docs, taken from the source so that docs and tests agree.
+/// The TOML example of `format.rs`'s module docs, taken from the source so that docs and tests
+/// agree.
 fn doc_example() -> String {
-    let source = include_str!("../mapping.rs");
+    let source = include_str!("format.rs");
     let mut inside = false;
     let mut out = String::new();
     for line in source.lines() {
@@ -248,6 +250,43 @@ fn check_postures_names_the_place() {
     let e = rules.check_postures(&pool).unwrap_err().to_string();
     assert!(
         e.starts_with("rule 1 (arms):") && e.contains("raise_arms"),
+        "{e}"
+    );
+}
+
+/// Every event kind reads back from its name, `EVENT_KINDS` lists the names in order, and every
+/// filter key belongs to some kind; a key a kind does not take is refused with the kind's keys.
+#[test]
+fn event_kinds_know_their_keys() {
+    for (i, kind) in EventKind::ALL.into_iter().enumerate() {
+        assert_eq!(EventKind::from_name(kind.name()), Some(kind));
+        assert_eq!(EVENT_KINDS[i], kind.name());
+    }
+    assert_eq!(EventKind::from_name("bars"), None);
+    let keys = [
+        FilterKey::Every,
+        FilterKey::Offset,
+        FilterKey::Beat,
+        FilterKey::Channel,
+        FilterKey::Pitch,
+        FilterKey::MinVelocity,
+        FilterKey::Kind,
+        FilterKey::Repeated,
+        FilterKey::MinEnergy,
+        FilterKey::MaxEnergy,
+    ];
+    for key in keys {
+        assert!(
+            EventKind::ALL.iter().any(|k| k.keys().contains(&key)),
+            "{key:?} belongs to no kind"
+        );
+    }
+    let e = error("[[rules]]\non = \"drum\"\nkind = \"snare\"\npitch = [1, 2]\npostures = []\n");
+    assert!(
+        e.contains(":4:")
+            && e.contains(
+                "`pitch` does not apply to `on = \"drum\"` (it takes kind, min_velocity)"
+            ),
         "{e}"
     );
 }
