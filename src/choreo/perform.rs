@@ -11,7 +11,8 @@
 //!    keyframe interval);
 //! 2. the target is eased by a first-order filter `τ ẏ = u − y` (time constant
 //!    [`PerformerSettings::easing_s`]), integrated exactly; the elastic step is given the filter's
-//!    mean over the step, which removes the acceleration jump a stepped target causes (DESIGN §4);
+//!    mean over the step, which removes the acceleration jump a stepped target causes
+//!    (docs/design.md, *Landing on the beat*);
 //! 3. the body takes one exact elastic step (wind included), then grounding
 //!    ([`crate::physics::ground`]) puts it on the floor.
 //!
@@ -27,10 +28,8 @@
 //! speed dips, and the dip comes where a new target takes over from the last — near `send_s`. So
 //! the scheduler sends each target when the previous pose lands (a beat), one lead ahead of its own
 //! landing, and the tempo fit makes the response's rise time 90 % of that lead: the pose arrives on
-//! its beat still moving into it, and the dips fall on the beats. Measured before this rule: with
-//! targets sent one *unfitted* rise time (0.36 s) ahead of on-beat landings BAS was 0.00–0.45;
-//! sending at the previous landing with the fit gives 0.39–0.68 (the same figures as poses sent on
-//! the beat and fitted to the next interval, which is the same motion).
+//! its beat still moving into it, and the dips fall on the beats (docs/performance.md has the
+//! Beat Alignment Scores this rule gives against the ones it replaced).
 
 use std::sync::Arc;
 
@@ -70,8 +69,8 @@ pub struct PerformerSettings {
     /// Internal step rate, Hz (the integrator is exact, so this only sets the time resolution).
     pub rate_hz: f64,
     /// Time constant of the first-order filter that eases each new target, seconds (0: stepped
-    /// targets). DESIGN §4 measured 50 ms lifting the Beat Alignment Score from 0.11 to 0.31 and
-    /// cutting RMS jerk; longer delays the pose, shorter brings back the acceleration jump.
+    /// targets). Easing raises the Beat Alignment Score and cuts RMS jerk (docs/design.md,
+    /// *Landing on the beat*); longer delays the pose, shorter brings back the acceleration jump.
     pub easing_s: f64,
     /// Elastic dynamics or the linear baseline.
     pub interp: Interp,
@@ -84,7 +83,7 @@ pub struct PerformerSettings {
     /// the model's rise time becomes `ρ ×` the time the keyframe has: from its send time to its
     /// landing when it is sent ahead (as the scheduler does), else until the next landing — the
     /// response then settles in about one keyframe interval, still moving into the beat instead
-    /// of parked early (DESIGN §4). Per-joint ratios (a plant's stiff root, soft tips) and styles
+    /// of parked early (docs/design.md, *Landing on the beat*). Per-joint ratios (a plant's stiff root, soft tips) and styles
     /// are kept. `None` plays the model's own dynamics.
     pub tempo_fit: Option<f64>,
 }
@@ -93,11 +92,8 @@ impl Default for PerformerSettings {
     /// 1 kHz, targets eased over [`DEFAULT_EASING_S`], stiffness fitted to the tempo with
     /// [`DEFAULT_TEMPO_FIT`], elastic, grounded, no wind.
     ///
-    /// Chosen by measurement (the human, one random pose mix per beat sent on the beat, Bailando
-    /// BAS at 60 fps, the 24 songs over 10 s in `tests/data/midi` and `songs/`, 29 to 180 BPM):
-    /// without the tempo fit BAS ranged 0.03–0.62 (slow songs park early); fitted with ρ = 0.9 and
-    /// eased over 50 ms it ranges 0.39–0.68, with RMS jerk 0.19–0.34× the linear baseline's.
-    /// Easing 30 ms or 80 ms, or ρ = 0.6 or 1.2, scored lower.
+    /// ρ = 0.9 and 50 ms gave the best Beat Alignment Score over the test songs of 29 to 180 BPM
+    /// (docs/performance.md has the figures and the values tried).
     fn default() -> Self {
         Self {
             rate_hz: 1000.0,
@@ -108,6 +104,15 @@ impl Default for PerformerSettings {
             tempo_fit: Some(DEFAULT_TEMPO_FIT),
         }
     }
+}
+
+/// One keyframe as a [`Performer`] holds it: when it lands and the pose it targets.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KeyframeTarget<'a> {
+    /// Its landing time, seconds.
+    pub time_s: f64,
+    /// Its layered mix as one rotation vector per joint (radians).
+    pub rotations: &'a [Vec3],
 }
 
 /// Why a timeline cannot be performed.
@@ -318,9 +323,12 @@ impl Performer {
         self.cues.len()
     }
 
-    /// The target rotations of keyframe `i` (in the timeline's send order) and its landing time.
-    pub fn keyframe(&self, i: usize) -> (f64, &[Vec3]) {
-        (self.cues[i].time_s, self.cue(i))
+    /// Keyframe `i` (in the timeline's send order) as the performer plays it.
+    pub fn keyframe(&self, i: usize) -> KeyframeTarget<'_> {
+        KeyframeTarget {
+            time_s: self.cues[i].time_s,
+            rotations: self.cue(i),
+        }
     }
 
     fn cue(&self, i: usize) -> &[Vec3] {
@@ -649,159 +657,4 @@ pub fn style_rise_fraction(style: Option<Style>) -> f64 {
 const MIN_FIT_INTERVAL_S: f64 = 0.05;
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::choreo::timeline::Keyframe;
-    use crate::model::builtin;
-    use crate::pose::Layer;
-
-    fn keyframe(time_s: f64, send_s: f64, posture: &str, extent: f32) -> Keyframe {
-        Keyframe {
-            time_s,
-            send_s,
-            layers: vec![Layer {
-                posture: posture.into(),
-                extent,
-            }],
-            style: None,
-            source: String::new(),
-        }
-    }
-
-    fn dance() -> Timeline {
-        Timeline {
-            model: "human".into(),
-            song: None,
-            keyframes: vec![
-                keyframe(0.5, 0.0, "raise_arms", 1.0),
-                keyframe(1.0, 0.5, "bend_knees", 0.8),
-                keyframe(1.5, 1.0, "star", 1.0),
-                keyframe(2.0, 1.5, "bow", 0.6),
-            ],
-        }
-    }
-
-    fn performer(interp: Interp) -> (Performer, Model) {
-        let model = builtin::load("human").unwrap();
-        let settings = PerformerSettings {
-            interp,
-            ..Default::default()
-        };
-        (Performer::new(&model, &dance(), settings).unwrap(), model)
-    }
-
-    /// The linear baseline hits each keyframe pose exactly at its landing time.
-    #[test]
-    fn linear_hits_keyframes() {
-        let (mut p, model) = performer(Interp::Linear);
-        for k in &dance().keyframes {
-            p.step_to(k.time_s);
-            let expected = model.pool.mix(&model.skeleton, &k.layers).unwrap();
-            assert_eq!(p.pose().rotations, expected.rotations, "at {}", k.time_s);
-        }
-    }
-
-    /// Seeking back replays: the same time gives bit-identical positions, however it was reached.
-    #[test]
-    fn seek_is_deterministic() {
-        let (mut a, _) = performer(Interp::Elastic);
-        a.step_to(1.7);
-        let first: Vec<u32> = a
-            .positions()
-            .iter()
-            .flat_map(|p| p.to_array())
-            .map(f32::to_bits)
-            .collect();
-        a.seek(0.3);
-        a.seek(1.7);
-        let again: Vec<u32> = a
-            .positions()
-            .iter()
-            .flat_map(|p| p.to_array())
-            .map(f32::to_bits)
-            .collect();
-        assert_eq!(first, again);
-        let (mut b, _) = performer(Interp::Elastic);
-        for i in 0..=170 {
-            b.step_to(i as f64 * 0.01);
-        }
-        let stepped: Vec<u32> = b
-            .positions()
-            .iter()
-            .flat_map(|p| p.to_array())
-            .map(f32::to_bits)
-            .collect();
-        assert_eq!(first, stepped);
-    }
-
-    /// The elastic body settles into the last keyframe's pose, within its joint limits.
-    #[test]
-    fn elastic_settles_on_the_last_pose() {
-        let (mut p, model) = performer(Interp::Elastic);
-        p.step_to(6.0);
-        let last = model
-            .pool
-            .mix(&model.skeleton, &dance().keyframes[3].layers)
-            .unwrap();
-        assert!(p.pose().max_angle_to(&last) < 1e-3);
-        assert_eq!(p.body().elastic.stats().nan_resets, 0);
-    }
-
-    /// A keyframe's style restyles each joint's own dynamics (plants keep their per-joint ratios).
-    #[test]
-    fn style_is_per_joint() {
-        let model = builtin::load("lily").unwrap();
-        let mut t = Timeline {
-            model: "lily".into(),
-            song: None,
-            keyframes: vec![keyframe(0.5, 0.1, "bow", 1.0)],
-        };
-        t.keyframes[0].style = Some(Style::Brisk);
-        let settings = PerformerSettings {
-            tempo_fit: None,
-            ..PerformerSettings::default()
-        };
-        let mut p = Performer::new(&model, &t, settings).unwrap();
-        p.step_to(0.2);
-        for (j, base) in model.joint_dynamics().iter().enumerate() {
-            assert_eq!(p.body().elastic.dynamics(j), base.styled(Style::Brisk));
-        }
-    }
-
-    /// The tempo fit makes every joint's rise time 0.9 × the keyframe interval, damping ratio kept.
-    #[test]
-    fn tempo_fit_sets_the_rise_time() {
-        let model = builtin::load("human").unwrap();
-        let keyframes = (0..4)
-            .map(|i| keyframe(0.8 * i as f64 + 0.8, 0.8 * i as f64, "raise_arms", 1.0))
-            .collect();
-        let t = Timeline {
-            model: "human".into(),
-            song: None,
-            keyframes,
-        };
-        let mut p = Performer::new(&model, &t, PerformerSettings::default()).unwrap();
-        p.step_to(0.1);
-        let d = p.body().elastic.dynamics(0);
-        assert!(
-            (d.rise_time_s() - DEFAULT_TEMPO_FIT * 0.8).abs() < 1e-3,
-            "{}",
-            d.rise_time_s()
-        );
-        let own = model.joint_dynamics()[0];
-        assert!((d.damping_ratio() - own.damping_ratio()).abs() < 1e-9);
-    }
-
-    /// An unknown posture is an error naming the keyframe.
-    #[test]
-    fn unknown_posture_is_an_error() {
-        let model = builtin::load("human").unwrap();
-        let mut t = dance();
-        t.keyframes[1].layers[0].posture = "bend_kness".into();
-        let e = Performer::new(&model, &t, PerformerSettings::default()).unwrap_err();
-        assert!(
-            e.to_string().contains("1.000 s") && e.to_string().contains("bend_knees"),
-            "{e}"
-        );
-    }
-}
+mod tests;
