@@ -2,7 +2,11 @@
 //! keyframe [`timeline::Timeline`], and the metrics that judge a dance against its music.
 //!
 //! Touch this to add a stage of choreography. Nothing here knows about threads or devices: the
-//! same code serves the headless export, the studio and the real-time engine.
+//! same code serves the headless export, the studio and the real-time engine. The modules:
+//! [`mapping`] (the rules and their file), [`auto`] (rules written for a song), [`grid`] (beats
+//! and phrases as the scheduler sees them), [`send`] (when targets go out), [`schedule`] (rules →
+//! keyframes), [`plan`] (a song's rules found and scheduled), [`timeline`] and [`perform`]
+//! (keyframes played on a body), [`take`] (a live take recorded), [`metrics`].
 
 pub mod auto;
 pub mod grid;
