@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use serde_json::{Value, json};
 
 use pirouette::choreo::perform::{Performer, PerformerSettings};
-use pirouette::choreo::schedule::plan;
+use pirouette::choreo::plan::plan;
 use pirouette::export::{self, json as json_export, vmd};
 use pirouette::midi;
 use pirouette::mmd::frame::{self, FPS};
@@ -88,7 +88,9 @@ fn rig_json(rig: &Rig, skeleton: &pirouette::skeleton::Skeleton) -> Value {
 
 fn write_dance(dir: &Path, name: &str, song: &str, model: &Model, pmx: Option<&Path>) {
     let score = midi::load_score(Path::new(song)).expect("a bundled song");
-    let (timeline, _) = plan(&score, model, Some(Path::new(song)), None).expect("a plan");
+    let timeline = plan(&score, model, Some(Path::new(song)), None)
+        .expect("a plan")
+        .timeline;
     let mut performer =
         Performer::new(model, &timeline, PerformerSettings::default()).expect("a performer");
     let recording = export::record(&mut performer, FPS, score.end_time_s());

@@ -12,7 +12,7 @@ use std::process::Command;
 use glam::Vec3;
 
 use pirouette::choreo::perform::{Interp, Performer, PerformerSettings};
-use pirouette::choreo::schedule::plan;
+use pirouette::choreo::plan::plan;
 use pirouette::choreo::timeline::{Keyframe, Timeline};
 use pirouette::export::{self, Recording, bvh, vmd};
 use pirouette::midi;
@@ -39,7 +39,7 @@ fn song(name: &str) -> PathBuf {
 fn dance(model: &Model, song_name: &str, seconds: f64) -> Recording {
     let path = song(song_name);
     let score = midi::load_score(&path).unwrap();
-    let (timeline, _) = plan(&score, model, Some(&path), None).unwrap();
+    let timeline = plan(&score, model, Some(&path), None).unwrap().timeline;
     let mut performer = Performer::new(model, &timeline, PerformerSettings::default()).unwrap();
     export::record(&mut performer, FPS, seconds.min(score.end_time_s()))
 }

@@ -13,7 +13,7 @@ use glam::{Quat, Vec3};
 use super::clip::Clip;
 use super::cluster::{self, Cluster};
 use super::keyposes;
-use crate::choreo::schedule::assign_send_times;
+use crate::choreo::send::assign_send_times;
 use crate::choreo::timeline::{Keyframe, Timeline};
 use crate::model::Model;
 use crate::pose::{Layer, Pose, Posture, PosturePool};
