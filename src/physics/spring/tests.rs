@@ -433,7 +433,7 @@ fn rounds_within_tolerance_skip_the_projection() {
     let s = human();
     let hand = id(&s, "left_hand");
     let (mut springs, centre) = hand_on_circle(&s, Vec3::new(-0.05, 0.0, 0.05), 0.02);
-    let before = springs.projections;
+    let before = springs.projection.projections;
     let mut angle = 0.0f32;
     let mut rounds = 0u64;
     let frames = 4000u64;
@@ -442,7 +442,7 @@ fn rounds_within_tolerance_skip_the_projection() {
         let target = centre + 0.02 * Vec3::new(angle.cos(), angle.sin(), 0.0);
         rounds += u64::from(springs.drag(&s, hand, target).rounds);
     }
-    let projections = springs.projections - before;
+    let projections = springs.projection.projections - before;
     assert!(
         projections >= frames,
         "{projections} projections in {frames} frames"
@@ -451,118 +451,6 @@ fn rounds_within_tolerance_skip_the_projection() {
         (projections as f64) < 0.8 * rounds as f64,
         "{projections} projections in {rounds} rounds"
     );
-}
-
-/// The trigonometry-free turn used to read twists off positions matches `from_axis_angle` of
-/// `atan2(sin, cos)` for any angle (half turns included, where it falls back) and any scale of
-/// `(sin, cos)`, as a rotation (up to the quaternion's sign).
-#[test]
-fn turn_by_matches_the_angle_it_stands_for() {
-    let axis = Vec3::new(0.3, -0.5, 0.8).normalize();
-    for k in -400..=400 {
-        let angle = k as f32 / 400.0 * std::f32::consts::PI;
-        for scale in [1e-5f32, 0.7, 3.0, 250.0] {
-            let (sin, cos) = (scale * angle.sin(), scale * angle.cos());
-            let r = (sin * sin + cos * cos).sqrt();
-            let got = turn_by(axis, sin, cos, r);
-            let want = Quat::from_axis_angle(axis, sin.atan2(cos));
-            assert!(got.is_normalized(), "{angle}: {got}");
-            assert!(
-                got.dot(want).abs() > 1.0 - 1e-6,
-                "angle {angle}, scale {scale}: {got} vs {want}"
-            );
-        }
-    }
-}
-
-/// The series the limit projection uses instead of trigonometry agree with libm to `f32`
-/// rounding: the half-angle arc tangent over every tangent up to 1/8 and past it (where it falls
-/// back to `atan2`, half turns included), the small turn over every angle it is given.
-#[test]
-fn the_projections_series_match_the_trigonometry_they_replace() {
-    for k in 0..=4000 {
-        let half = k as f32 / 4000.0 * std::f32::consts::FRAC_PI_2;
-        for scale in [1e-6f32, 1.0, 40.0] {
-            let (sin, cos) = (scale * half.sin(), scale * half.cos());
-            let (got, want) = (half_angle(sin, cos), sin.atan2(cos));
-            assert!(
-                (got - want).abs() <= 2.0 * f32::EPSILON * want.max(1e-30),
-                "atan2({sin}, {cos}): {got} vs {want}"
-            );
-        }
-    }
-    let axis = Vec3::new(-0.2, 0.9, 0.4).normalize();
-    for k in -1000..=1000 {
-        let angle = k as f32 / 1000.0 * MAX_LIMIT_CORRECTION_RAD;
-        let (got, want) = (small_turn(axis, angle), Quat::from_axis_angle(axis, angle));
-        assert!(
-            (got - want).length() <= 2.0 * f32::EPSILON,
-            "{angle}: {got} vs {want}"
-        );
-    }
-}
-
-/// The swing arc built from an unnormalised rest bone turns that bone's direction onto the new
-/// one, is a unit quaternion, and is the same rotation as glam's arc between the normalised
-/// directions (opposite directions: some half turn that still lands on the target); a bone with
-/// no direction gives none.
-#[test]
-fn arc_onto_turns_a_bone_of_any_length_onto_its_new_direction() {
-    let dirs = [
-        Vec3::X,
-        Vec3::new(0.3, -0.8, 0.5),
-        Vec3::new(-0.9, 0.1, 0.2),
-        Vec3::new(1e-4, 1.0, -1e-4),
-    ];
-    for from_dir in dirs {
-        for to in dirs
-            .iter()
-            .map(|d| d.normalize())
-            .chain([-from_dir.normalize()])
-        {
-            for len in [1e-3f32, 0.08, 1.0, 40.0] {
-                let from = from_dir.normalize() * len;
-                let arc = arc_onto(from, to).unwrap();
-                assert!(arc.is_normalized(), "{arc}");
-                let landed = arc * from.normalize();
-                assert!(landed.distance(to) < 1e-5, "{from} → {to}: {landed}");
-                if from.normalize().dot(to) > -0.99 {
-                    let glam = Quat::from_rotation_arc(from.normalize(), to);
-                    assert!(arc.dot(glam).abs() > 1.0 - 1e-6, "{arc} vs {glam}");
-                }
-            }
-        }
-    }
-    assert_eq!(arc_onto(Vec3::ZERO, Vec3::X), None);
-    assert_eq!(arc_onto(Vec3::splat(f32::NAN), Vec3::X), None);
-}
-
-/// The Newton-step renormalisation brings products of unit quaternions (and anything within
-/// 1e-3 of unit length) back to unit length to `f32` precision, without turning them.
-#[test]
-fn renormalize_restores_unit_length_without_turning() {
-    let mut q = Quat::IDENTITY;
-    for k in 0..2000 {
-        let t = k as f32 * 0.37;
-        let turn = Quat::from_scaled_axis(Vec3::new(t.sin(), (1.3 * t).cos(), 0.5) * 0.9);
-        q = turn * q;
-        let r = renormalize(q);
-        assert!((r.length() - 1.0).abs() < 2e-7, "{k}: |r| = {}", r.length());
-        assert!(
-            (r - q.normalize()).length() < 1e-6,
-            "{k}: {r} vs {}",
-            q.normalize()
-        );
-        q = r;
-    }
-    for off in [-1e-3f32, -1e-5, 1e-5, 1e-3] {
-        let r = renormalize(Quat::from_xyzw(0.5, -0.5, 0.5, 0.5) * (1.0 + off));
-        assert!(
-            (r.length() - 1.0).abs() < 2e-6,
-            "{off}: |r| = {}",
-            r.length()
-        );
-    }
 }
 
 /// A joint a hair outside its range (a knee bent backwards by less than the projection's slack)
@@ -619,32 +507,6 @@ fn a_long_drag_does_not_let_the_body_wander() {
             off < 0.1,
             "{} wandered {off:.3} m from where it started",
             s.joint(JointId(j as u16)).name
-        );
-    }
-}
-
-/// The benchmark's drag with limits on (the followed 2 cm circle, 1 mm a frame) held for as long
-/// as a full `cargo bench` run holds it, the hand always on its target within the frame's rounds.
-/// Before the pull towards the start ([`ANCHOR_PULL`]) the body had turned about the spine and the
-/// hips–hand line by then, until from frame 506 527 the chest's limit fought the springs and the
-/// hand fell 3–4 cm behind. Run it with
-/// `cargo test --release -- --ignored a_half_million_frame_drag` (about 6 s; minutes unoptimised).
-#[test]
-#[ignore = "long: 520 000 frames, about 6 s in release"]
-fn a_half_million_frame_drag_stays_followed() {
-    let s = human();
-    let hand = id(&s, "left_hand");
-    let (mut springs, centre) = hand_on_circle(&s, Vec3::new(-0.05, 0.0, 0.05), 0.02);
-    let mut angle = 0.0f32;
-    for frame in 0..520_000u32 {
-        angle += 0.05;
-        let target = centre + 0.02 * Vec3::new(angle.cos(), angle.sin(), 0.0);
-        let report = springs.drag(&s, hand, target);
-        let off = springs.positions()[hand.index()].distance(target);
-        assert!(
-            off < 2e-3 && report.rounds <= 11,
-            "frame {frame}: the hand {off:.4} m off its target after {} rounds",
-            report.rounds
         );
     }
 }
