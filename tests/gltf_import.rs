@@ -23,6 +23,9 @@ fn rig(name: &str) -> PathBuf {
     to
 }
 
+/// Mixamo, Rigify and VRM rigs import with every joint mapped to the human's, their bind pose as
+/// rest, the human's presets meaning the same on them, a weighted mesh, and a pool file beside
+/// them whose edits are read back.
 #[test]
 fn humanoid_rigs_import_with_the_human_presets_mapped_by_name() {
     let human = builtin::load("human").unwrap();
@@ -104,6 +107,7 @@ fn humanoid_rigs_import_with_the_human_presets_mapped_by_name() {
     }
 }
 
+/// A rig with no human joint names (a tail) gets the generic bend and twist postures.
 #[test]
 fn a_non_humanoid_rig_gets_generic_postures() {
     let human = builtin::load("human").unwrap();
@@ -123,6 +127,8 @@ fn a_non_humanoid_rig_gets_generic_postures() {
     );
 }
 
+/// The CLI takes a `.glb` wherever it takes a model name (`skeleton`, `postures`, `export` with the
+/// rig's own joint names), and a file that is not a character fails with one line naming it.
 #[test]
 fn a_gltf_character_works_wherever_a_model_name_does() {
     let path = rig("mixamo_humanoid.glb");

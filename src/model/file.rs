@@ -403,3 +403,6 @@ fn limit_from_toml(l: LimitToml) -> Result<JointLimit, String> {
         hinge,
     })
 }
+
+#[cfg(test)]
+mod tests;

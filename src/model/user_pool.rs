@@ -110,3 +110,6 @@ fn to_toml(skeleton: &Skeleton, posture: &Posture) -> PostureToml {
             .collect(),
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -1,5 +1,7 @@
+//! Tests of poses and postures: extent, layering and mirroring.
+
 use super::*;
-use crate::model::{builtin, user_pool};
+use crate::model::builtin;
 
 /// Extent scales every rotation vector of a posture linearly (0.5 half, 2 double).
 #[test]
@@ -113,29 +115,4 @@ fn mirror_names() {
     assert_eq!(mirror_name("l_foot").as_deref(), Some("r_foot"));
     assert_eq!(mirror_name("thigh_R").as_deref(), Some("thigh_L"));
     assert_eq!(mirror_name("spine"), None);
-}
-
-/// A saved user posture reloads with the same rotations, and saving again replaces it in place.
-#[test]
-fn user_pool_round_trip() {
-    let model = builtin::load("human").unwrap();
-    let s = &model.skeleton;
-    let dir = std::env::temp_dir().join(format!("pirouette-pool-{}", std::process::id()));
-    let path = user_pool::path_for(&dir, "human");
-    let _ = std::fs::remove_file(&path);
-    let pose = model.pool.get("bow").unwrap().to_pose(s, 0.7);
-    let posture = Posture::from_pose("my_bow", &pose, 1e-4);
-    user_pool::save_posture(&path, s, posture.clone()).unwrap();
-    let pool = user_pool::load(&path, s).unwrap();
-    assert_eq!(pool.get("my_bow").unwrap().rotations, posture.rotations);
-    let smaller = Posture::from_pose(
-        "my_bow",
-        &model.pool.get("bow").unwrap().to_pose(s, 0.2),
-        1e-4,
-    );
-    user_pool::save_posture(&path, s, smaller.clone()).unwrap();
-    let pool = user_pool::load(&path, s).unwrap();
-    assert_eq!(pool.len(), 1);
-    assert_eq!(pool.get("my_bow").unwrap().rotations, smaller.rotations);
-    std::fs::remove_dir_all(&dir).unwrap();
 }

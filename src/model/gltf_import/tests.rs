@@ -1,7 +1,10 @@
-//! Tests of `gltf_import`.
+//! Tests of glTF import's joint naming: which rig joint names (Mixamo, Rigify, VRM, Pirouette's
+//! own) stand for which human joint. Whole rigs are imported in `tests/gltf_import.rs`.
 
 use super::human_joint_for;
 
+/// Mixamo, Rigify, VRM and our own joint names map to the human joint they stand for; a tail and
+/// a finger the human lacks map to none.
 #[test]
 fn common_rig_names_map_to_the_human() {
     for (name, want) in [

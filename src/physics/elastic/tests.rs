@@ -1,3 +1,8 @@
+//! Tests of the elastic joint model: the exact step against the analytic response, frame-rate
+//! independence, stability and energy, the derived figures and styles, the NaN guard, the soft
+//! limit and bit-for-bit determinism. The whole parameter ranges are swept by the property tests
+//! in `tests/elastic_bounds.rs`.
+
 use super::*;
 
 /// The analytic response of `m ẍ + c ẋ + k x = k·1` from rest at 0, by the textbook case formulas.
