@@ -260,15 +260,11 @@ fn principal_rotation(phi: DVec3) -> DVec3 {
 }
 
 /// Rotation-vector components smaller than this (radians) are left out of a joint's `f32`
-/// quaternion. A joint easing back to rest passes through ever tinier angles (1e-25 rad after a
-/// few held beats); in `f32`, their squares and the forward-kinematics products of such quaternions
-/// underflow into subnormals, which the CPU computes in microcode, ~100× slower: that doubled the
-/// export's time. 1e-12 rad moves a point a metre away by 1e-12 m, five orders below what an `f32`
-/// position near a metre resolves (6e-8 m); the `f64` state `φ` keeps every digit. At 1e-18 the
-/// 10-minute export benchmark's recording was bit-identical with and without it, but products of
-/// such components still underflowed in forward kinematics; at 1e-12 about 4 300 of its 8.5 M
-/// recorded values move, by at most 7e-12, the BVH files of the bundled songs are byte-identical,
-/// and the benchmark takes 0.94–0.97 s instead of 1.04–1.09 s.
+/// quaternion. A joint easing back to rest passes through ever tinier angles; in `f32`, their
+/// squares and the forward-kinematics products of such quaternions underflow into subnormals,
+/// which the CPU computes in microcode, far slower than normal numbers. 1e-12 rad moves a point a
+/// metre away by 1e-12 m, five orders below what an `f32` position near a metre resolves
+/// (6e-8 m); the `f64` state `φ` keeps every digit.
 const TINY_RAD: f64 = 1e-12;
 
 /// The `f32` quaternion of rotation vector `phi`, components under [`TINY_RAD`] dropped.
@@ -280,9 +276,8 @@ fn local_rotation(phi: DVec3) -> Quat {
 
 /// The state `(φ, φ̇, quaternion)` a joint is reset to, at `angle` and at rest, when its state
 /// went NaN or infinite: such a joint must not poison the pose (nor, through forward kinematics
-/// and wind, other joints). The caller counts it in [`ElasticStats::nan_resets`]. Marked
-/// `#[cold]`, it slowed the step's loop from 57 to 35 M joint-steps/s; inlined it costs nothing
-/// measurable.
+/// and wind, other joints). The caller counts it in [`ElasticStats::nan_resets`]. Inlined, not
+/// `#[cold]`: it sits in the step's inner loop, which an out-of-line call slows.
 #[inline]
 fn quarantined(angle: DVec3) -> (DVec3, DVec3, Quat) {
     (angle, DVec3::ZERO, local_rotation(angle))
@@ -314,9 +309,8 @@ pub struct ElasticModel {
     /// `φ` of every joint as a quaternion.
     local: Vec<Quat>,
     /// The last target each joint was given, and its projection onto the joint's limit. The
-    /// projection is kept in `f64`, as the step uses it: converting a stored `Vec3` there read its
-    /// 12 bytes back across two narrower stores, which the CPU cannot forward (a stall of a dozen
-    /// cycles per joint and step, a tenth of the step).
+    /// projection is kept in `f64`, as the step uses it: a stored `Vec3` converted there is read
+    /// back across two narrower stores, which the CPU cannot forward to the load.
     target_seen: Vec<Vec3>,
     target_allowed: Vec<DVec3>,
     limits_enabled: bool,

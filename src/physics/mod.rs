@@ -1,8 +1,11 @@
 //! The physics core: the spring model for drag posing ([`spring`]), the elastic joint integrator
-//! ([`elastic`]), wind ([`wind`]), and [`Body`], which steps them together for one dancer.
+//! ([`elastic`]), wind ([`wind`]), grounding ([`ground`]), and [`Body`], which steps the elastic
+//! model, wind and forward kinematics together for one dancer.
 //!
-//! Everything here is a plain struct stepped by the caller — no threads, no clocks — so tests,
-//! export and the real-time engine drive the same code and get bit-identical results.
+//! Touch this file to change what one step of a dancer does or which kinematics it keeps current.
+//! Everything here is a plain struct stepped by the caller — no threads, no clocks, no allocation
+//! in a step — so tests, export and the real-time engine drive the same code and get
+//! bit-identical results. The models are described in `docs/design.md` ("Physics").
 
 pub mod elastic;
 pub mod ground;

@@ -156,8 +156,7 @@ pub struct Skeleton {
     depths: Vec<u16>,
     /// Per joint, its rest offset, its parent's index (the root: its own, 0) and its own index,
     /// packed for forward kinematics, which reads nothing else of the joints; in the order of
-    /// [`Skeleton::ids_by_depth`] (0.73 → 0.68 µs for the human's elastic step with forward
-    /// kinematics).
+    /// [`Skeleton::ids_by_depth`], so one limb's chain of products overlaps another's.
     links: Vec<(Vec3, u32, u32)>,
 }
 
