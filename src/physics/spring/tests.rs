@@ -1,3 +1,6 @@
+//! Tests of the spring model: drags that settle, follow, stop short or stay within limits, the
+//! paper's solver comparisons, and the bit-for-bit guarantees (determinism, the round's schedule).
+
 use super::*;
 use crate::model::builtin;
 
@@ -331,9 +334,8 @@ fn hand_on_circle(s: &Skeleton, offset: Vec3, radius_m: f32) -> (SpringModel, Ve
 }
 
 /// A long drag around a circle partly out of reach (the hand at the arm's full stretch, hips
-/// fixed), limits on: measured before this test, the old over-reach rule took over-stretched
-/// frames and, after about 7000 frames, the body tore (springs 3300 % long, the hand 13 m from the
-/// target). Every frame must now end within `d_max`, and the hand must stay near its target.
+/// fixed), limits on, for 9000 frames: every frame ends within `d_max`, the hand trails its target
+/// by less than 2 cm on average (the README's figure) and never by more than 11 cm.
 #[test]
 fn a_long_circular_drag_never_tears() {
     let s = human();
@@ -341,8 +343,9 @@ fn a_long_circular_drag_never_tears() {
     let (mut springs, centre) = hand_on_circle(&s, Vec3::new(0.0, 0.05, 0.15), 0.05);
     let d_max = springs.settings().max_elongation;
     let mut angle = 0.0f32;
-    let mut worst_off = 0.0f32;
-    for frame in 0..9000 {
+    let (mut worst_off, mut total_off) = (0.0f32, 0.0f32);
+    let frames = 9000;
+    for frame in 0..frames {
         angle += 0.06;
         let target = centre + 0.05 * Vec3::new(angle.cos(), angle.sin(), 0.0);
         let report = springs.drag(&s, hand, target);
@@ -351,11 +354,14 @@ fn a_long_circular_drag_never_tears() {
             "frame {frame}: stretched {:.4}",
             report.max_elongation
         );
-        worst_off = worst_off.max(springs.positions()[hand.index()].distance(target));
+        let off = springs.positions()[hand.index()].distance(target);
+        worst_off = worst_off.max(off);
+        total_off += off;
     }
+    let mean_off = total_off / frames as f32;
     assert!(
-        worst_off < 0.15,
-        "the hand strayed {worst_off:.3} m from its target"
+        mean_off < 0.02 && worst_off < 0.11,
+        "the hand trailed its target by {mean_off:.4} m on average, {worst_off:.3} m at most"
     );
 }
 
@@ -384,12 +390,11 @@ fn a_reachable_circle_is_followed() {
 
 /// The followable circle with limits on (the default), for 20 000 frames: the body drifts
 /// through the springs' null space (the chest turning about the spine, the arm about the
-/// shoulder–hand line), and before the pinned chain's joints were held (turned only about the line
-/// to the pin) the chest read more than 2 rad outside its twist range, frames ran 27 rounds and
-/// the hand trailed by a centimetre. Every joint, pinned chain included, must now read within its
-/// range throughout, and the hand stay on its target. The one exception is the dragged arm's
-/// elbow, held straight on its hinge's boundary by the drag: turning about the shoulder–hand line
-/// cannot bend it, and it reads up to about 0.05 rad (3°) overstraightened, so it gets 0.06 rad.
+/// shoulder–hand line), which the projection must hold: every joint, pinned chain included, reads
+/// within its range throughout, and the hand stays on its target. The one exception is the
+/// dragged arm's elbow, held straight on its hinge's boundary by the drag: turning about the
+/// shoulder–hand line cannot bend it, and it reads up to about 0.05 rad (3°) overstraightened, so
+/// it gets 0.06 rad.
 #[test]
 fn a_long_followed_circle_stays_within_limits() {
     let s = human();
@@ -486,9 +491,9 @@ fn the_projection_leaves_a_joint_within_its_slack_alone() {
 }
 
 /// Circling a hand for 3000 frames (50 s at 60 fps; hips fixed, limits on) leaves every joint
-/// near where it started: the springs only hold distances, so without the pull towards the start
-/// the body drifted in the motions they do not resist (measured before the pull: the right heel
-/// 31 cm off after 3000 frames, 53 cm after 10 000; with it 6.5 cm, the farthest joint).
+/// within 6.5 cm of where it started (the README's figure): the springs only hold distances, and
+/// the pull towards the start ([`ANCHOR_PULL`]) keeps the body from drifting in the motions they
+/// do not resist.
 #[test]
 fn a_long_drag_does_not_let_the_body_wander() {
     let s = human();
@@ -504,8 +509,8 @@ fn a_long_drag_does_not_let_the_body_wander() {
     for (j, (now, then)) in springs.positions().iter().zip(&start).enumerate() {
         let off = now.distance(*then);
         assert!(
-            off < 0.1,
-            "{} wandered {off:.3} m from where it started",
+            off < 0.065,
+            "{} wandered {off:.4} m from where it started",
             s.joint(JointId(j as u16)).name
         );
     }
@@ -619,5 +624,66 @@ fn dragging_the_deepest_leaf_of_every_model_keeps_every_spring_within_d_max() {
                 s.joint(leaf).name
             );
         }
+    }
+}
+
+/// The same drags give the same frames bit for bit: two models started alike, and a clone taken
+/// mid-drag, step through every solver, limits on and off, to identical positions and reports.
+#[test]
+fn drags_are_deterministic_bit_for_bit() {
+    let s = human();
+    let hand = id(&s, "left_hand");
+    let bits = |m: &SpringModel| -> Vec<[u32; 3]> {
+        m.positions()
+            .iter()
+            .map(|v| v.to_array().map(f32::to_bits))
+            .collect()
+    };
+    for (solver, limits) in [
+        (SpringSolver::GaussSeidel, true),
+        (SpringSolver::GaussSeidel, false),
+        (SpringSolver::JacobiAveraged, true),
+    ] {
+        let settings = SpringSettings {
+            solver,
+            limits,
+            ..Default::default()
+        };
+        let pose = Pose::rest(s.len());
+        let (mut a, mut b) = (
+            SpringModel::new(&s, &pose, settings),
+            SpringModel::new(&s, &pose, settings),
+        );
+        for m in [&mut a, &mut b] {
+            m.set_fixed(id(&s, "hips"), true);
+        }
+        let start = s.rest_positions()[hand.index()];
+        let mut clone = None;
+        for frame in 0..300 {
+            let t = frame as f32 * 0.04;
+            let target = start + Vec3::new(0.3 * t.sin(), 0.2 * (1.0 - t.cos()), 0.25 * t.sin());
+            let (ra, rb) = (a.drag(&s, hand, target), b.drag(&s, hand, target));
+            let report_bits = |r: DragReport| {
+                let f = [r.reached_fraction, r.max_elongation, r.max_move_m];
+                (r.rounds, f.map(f32::to_bits))
+            };
+            assert_eq!(report_bits(ra), report_bits(rb), "{solver:?} frame {frame}");
+            assert_eq!(bits(&a), bits(&b), "{solver:?} frame {frame}");
+            if frame == 150 {
+                clone = Some(a.clone());
+            }
+            if let Some(c) = clone.as_mut().filter(|_| frame > 150) {
+                c.drag(&s, hand, target);
+                assert_eq!(bits(c), bits(&a), "{solver:?} clone, frame {frame}");
+            }
+        }
+        let (pa, pb) = (a.to_pose(&s), b.to_pose(&s));
+        let pose_bits = |p: &Pose| -> Vec<[u32; 3]> {
+            p.rotations
+                .iter()
+                .map(|r| r.to_array().map(f32::to_bits))
+                .collect()
+        };
+        assert_eq!(pose_bits(&pa), pose_bits(&pb), "{solver:?}");
     }
 }
