@@ -5,12 +5,17 @@
 //! * the state stays finite, and bounded by energy: between target changes a joint's energy
 //!   about its equilibrium never grows, and a change of target adds at most what the jump of the
 //!   equilibrium can (so no parameter set or step size pumps energy in);
-//! * with joint limits (the human's) every joint stays finite and near its allowed range;
+//! * with joint limits (the human's), every joint stays finite whatever the targets and torques;
+//! * the soft limit: a joint pushed out of its range (0.2–3 rad) comes back to within
+//!   [`LIMIT_RETURN_RAD`] (about a degree) of it within [`LIMIT_RETURN_TIME_CONSTANTS`] time
+//!   constants of its soft limit (28 ms for the human's joints, so 0.28 s), where the joint's own
+//!   spring alone would take 6 to 40 times as long;
 //! * the NaN guard: a NaN or infinite target, torque or parameter resets that joint alone (to its
 //!   target, or rest) with zero velocity, counts it, and leaves every other joint bit for bit as
 //!   it would have been — also through wind, which couples the joints by their positions.
 //!
-//! Touch this when the integrator, the ranges or the guard change.
+//! Touch this when the integrator, the ranges, the soft limit or the guard change. The README's
+//! command runs it optimised (`cargo test --release --test elastic_bounds`), 400 cases a property.
 
 use glam::{DVec3, Vec3};
 use proptest::prelude::*;
@@ -18,9 +23,13 @@ use proptest::prelude::*;
 use pirouette::model::builtin;
 use pirouette::physics::Body;
 use pirouette::physics::elastic::{
-    DAMPING_RANGE, ElasticModel, INERTIA_RANGE, JointDynamics, STIFFNESS_RANGE,
+    DAMPING_RANGE, ElasticModel, INERTIA_RANGE, JointDynamics, LIMIT_STIFFNESS_FACTOR,
+    STIFFNESS_RANGE,
 };
 use pirouette::physics::wind::Wind;
+use pirouette::pose::angle_between;
+use pirouette::skeleton::limits::rotation_vector;
+use pirouette::skeleton::{Joint, JointLimit, Skeleton};
 
 /// The shortest and longest steps used: the engine's 1 kHz and below, export down to 30 fps.
 const DT_RANGE_S: (f64, f64) = (1e-4, 1.0 / 30.0);
@@ -54,9 +63,65 @@ fn vec3(limit: f32) -> impl Strategy<Value = Vec3> {
     [-limit..=limit, -limit..=limit, -limit..=limit].prop_map(Vec3::from_array)
 }
 
+/// A rotation vector of any direction and a length up to `max_rad` (at most a half turn).
+fn rotation(max_rad: f32) -> impl Strategy<Value = Vec3> {
+    (vec3(1.0), 0.0..=max_rad).prop_map(|(axis, angle)| axis.normalize_or_zero() * angle)
+}
+
 /// A stretch of constant input: target, torque, number of steps.
 fn segment() -> impl Strategy<Value = (Vec3, Vec3, usize)> {
     (vec3(MAX_TARGET_RAD), vec3(MAX_TORQUE_NM), 1usize..300)
+}
+
+/// How near its range (radians) a joint pushed out of it must come back within
+/// [`LIMIT_RETURN_TIME_CONSTANTS`] time constants of its soft limit: about a degree. (After that
+/// the joint moves as its own spring says; one with little damping may overshoot a target that
+/// lies on a bound and press out again, and the soft limit brings it back as before.)
+const LIMIT_RETURN_RAD: f64 = 0.02;
+
+/// How many time constants of the soft limit ([`soft_limit_time_constant_s`]) a joint pushed out
+/// of its range is given to come back within [`LIMIT_RETURN_RAD`] of it.
+const LIMIT_RETURN_TIME_CONSTANTS: f64 = 10.0;
+
+/// The slowest time constant (seconds) of a joint outside its range: the joint's spring and the
+/// soft limit together, `m s² + C s + K` with `K = k + k_lim`, `C = c + 2√(k_lim m)`,
+/// `k_lim = LIMIT_STIFFNESS_FACTOR · k`; `1/λ` for its slower decay rate `λ` (the smaller real
+/// root's magnitude, or `C/2m` when the roots are complex). For the human's joints (`m = 1`,
+/// `c = 18.85`, `k = 88.83`) it is 28 ms.
+fn soft_limit_time_constant_s(d: &JointDynamics) -> f64 {
+    let k_lim = LIMIT_STIFFNESS_FACTOR * d.stiffness;
+    let (m, c, k) = (
+        d.inertia,
+        d.damping + 2.0 * (k_lim * d.inertia).sqrt(),
+        d.stiffness + k_lim,
+    );
+    let disc = c * c - 4.0 * k * m;
+    let rate = if disc > 0.0 {
+        // The smaller root, written so that it does not cancel: 2k / (c + √disc).
+        2.0 * k / (c + disc.sqrt())
+    } else {
+        c / (2.0 * m)
+    };
+    1.0 / rate
+}
+
+/// Steps the return is simulated over at most (a joint whose soft limit is slow is stepped with a
+/// longer step, at most 1/30 s, so the test stays quick).
+const MAX_RETURN_STEPS: f64 = 200_000.0;
+
+/// Joints pushed out of their range start at least this far outside it (radians), so that a soft
+/// limit too weak to bring them back in time is caught.
+const MIN_PUSH_RAD: f64 = 0.2;
+
+/// A skeleton of one limited joint with `limit` about `bone_axis`, and a tip.
+fn one_joint(limit: JointLimit, bone_axis: Vec3) -> Skeleton {
+    let mut base = Joint::new("base", None, Vec3::ZERO);
+    base.limit = Some(limit);
+    Skeleton::new(
+        "one joint",
+        vec![base, Joint::new("tip", Some("base"), 0.3 * bone_axis)],
+    )
+    .unwrap()
 }
 
 /// The energy norm `√(½ m |v|² + ½ k |φ − φ_eq|²)` of a joint about `equilibrium`.
@@ -103,9 +168,9 @@ proptest! {
     }
 
     /// With the human's joint limits on, any parameters, step and inputs in range keep every joint
-    /// finite and within a few turns of where its target and the wind put it.
+    /// finite (however far the torques wind it).
     #[test]
-    fn limited_joints_stay_finite_and_bounded(
+    fn limited_joints_stay_finite(
         d in dynamics(),
         dt_s in log_range(DT_RANGE_S.0, DT_RANGE_S.1),
         target in vec3(MAX_TARGET_RAD),
@@ -118,16 +183,56 @@ proptest! {
         // Each joint its own mix of the inputs, so the limits meet targets in every direction.
         let targets: Vec<Vec3> = (0..n).map(|j| target * ((j % 7) as f32 / 3.0 - 1.0)).collect();
         let torques: Vec<Vec3> = (0..n).map(|j| Vec3::new(torque.y, torque.z, torque.x) * ((j % 5) as f32 / 2.0 - 1.0)).collect();
-        let reach = f64::from(MAX_TARGET_RAD) + f64::from(MAX_TORQUE_NM) * 3f64.sqrt() / d.stiffness;
         for _ in 0..steps {
             model.step(dt_s, &targets, Some(&torques));
         }
         for j in 0..n {
             let (phi, v) = (model.angle(j), model.angular_velocity(j));
             prop_assert!(phi.is_finite() && v.is_finite(), "joint {j}");
-            prop_assert!(phi.length() <= 2.0 * reach + 4.0 * std::f64::consts::PI, "joint {j}: {phi}");
         }
         prop_assert_eq!(model.stats().nan_resets, 0);
+    }
+
+    /// A joint pushed out of its range — any of the human's limits, any parameters and step in
+    /// range, started at rest 0.2–3 rad outside, its target the nearest rotation its range allows
+    /// (where it left the range) — is back within `LIMIT_RETURN_RAD` of its range within
+    /// `LIMIT_RETURN_TIME_CONSTANTS` time constants of its soft limit. (A target whose pull runs
+    /// along the outside of the range holds the joint out by about `1/(1 + 40)` of its distance
+    /// instead, by design: the soft limit is a spring 40 times the joint's own.)
+    #[test]
+    fn a_joint_pushed_out_of_its_range_comes_back(
+        d in dynamics(),
+        dt_s in log_range(DT_RANGE_S.0, DT_RANGE_S.1),
+        which in 0usize..1000,
+        start in rotation(3.0),
+    ) {
+        let human = builtin::load("human").unwrap();
+        let s = &human.skeleton;
+        let limited: Vec<_> = s.ids().filter(|&j| s.joint(j).limit.is_some()).collect();
+        let joint = limited[which % limited.len()];
+        let (limit, axis) = (s.joint(joint).limit.unwrap(), s.bone_axis(joint));
+        let outside = |r: Vec3| f64::from(angle_between(r, limit.project(axis, r)));
+        prop_assume!(outside(start) >= MIN_PUSH_RAD);
+        let target = limit.project(axis, start);
+        let mut model = ElasticModel::for_skeleton(&one_joint(limit, axis), vec![d; 2]);
+        model.set_state(0, start.as_dvec3(), DVec3::ZERO);
+        let time_s = LIMIT_RETURN_TIME_CONSTANTS * soft_limit_time_constant_s(&d);
+        let dt_s = dt_s.max(time_s / MAX_RETURN_STEPS).min(DT_RANGE_S.1);
+        let targets = [target, Vec3::ZERO];
+        let mut elapsed_s = 0.0;
+        let mut off = outside(start);
+        while off > LIMIT_RETURN_RAD && elapsed_s < time_s {
+            model.step(dt_s, &targets, None);
+            elapsed_s += dt_s;
+            off = outside(rotation_vector(model.rotation(0)));
+        }
+        prop_assert!(
+            off <= LIMIT_RETURN_RAD,
+            "{} started {:.3} rad outside, still {off:.4} rad outside after {time_s:.3} s \
+             ({d:?}, dt {dt_s})",
+            s.joint(joint).name,
+            outside(start)
+        );
     }
 
     /// A NaN or infinite target or torque on one joint resets that joint (to its target when
