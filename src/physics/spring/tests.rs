@@ -1,3 +1,6 @@
+//! Tests of the spring model: drags that settle, follow, stop short or stay within limits, the
+//! paper's solver comparisons, and the bit-for-bit guarantees (determinism, the round's schedule).
+
 use super::*;
 use crate::model::builtin;
 
@@ -331,9 +334,8 @@ fn hand_on_circle(s: &Skeleton, offset: Vec3, radius_m: f32) -> (SpringModel, Ve
 }
 
 /// A long drag around a circle partly out of reach (the hand at the arm's full stretch, hips
-/// fixed), limits on: measured before this test, the old over-reach rule took over-stretched
-/// frames and, after about 7000 frames, the body tore (springs 3300 % long, the hand 13 m from the
-/// target). Every frame must now end within `d_max`, and the hand must stay near its target.
+/// fixed), limits on, for 9000 frames: every frame ends within `d_max`, the hand trails its target
+/// by less than 2 cm on average (the README's figure) and never by more than 11 cm.
 #[test]
 fn a_long_circular_drag_never_tears() {
     let s = human();
@@ -341,8 +343,9 @@ fn a_long_circular_drag_never_tears() {
     let (mut springs, centre) = hand_on_circle(&s, Vec3::new(0.0, 0.05, 0.15), 0.05);
     let d_max = springs.settings().max_elongation;
     let mut angle = 0.0f32;
-    let mut worst_off = 0.0f32;
-    for frame in 0..9000 {
+    let (mut worst_off, mut total_off) = (0.0f32, 0.0f32);
+    let frames = 9000;
+    for frame in 0..frames {
         angle += 0.06;
         let target = centre + 0.05 * Vec3::new(angle.cos(), angle.sin(), 0.0);
         let report = springs.drag(&s, hand, target);
@@ -351,11 +354,14 @@ fn a_long_circular_drag_never_tears() {
             "frame {frame}: stretched {:.4}",
             report.max_elongation
         );
-        worst_off = worst_off.max(springs.positions()[hand.index()].distance(target));
+        let off = springs.positions()[hand.index()].distance(target);
+        worst_off = worst_off.max(off);
+        total_off += off;
     }
+    let mean_off = total_off / frames as f32;
     assert!(
-        worst_off < 0.15,
-        "the hand strayed {worst_off:.3} m from its target"
+        mean_off < 0.02 && worst_off < 0.11,
+        "the hand trailed its target by {mean_off:.4} m on average, {worst_off:.3} m at most"
     );
 }
 
@@ -384,12 +390,11 @@ fn a_reachable_circle_is_followed() {
 
 /// The followable circle with limits on (the default), for 20 000 frames: the body drifts
 /// through the springs' null space (the chest turning about the spine, the arm about the
-/// shoulder–hand line), and before the pinned chain's joints were held (turned only about the line
-/// to the pin) the chest read more than 2 rad outside its twist range, frames ran 27 rounds and
-/// the hand trailed by a centimetre. Every joint, pinned chain included, must now read within its
-/// range throughout, and the hand stay on its target. The one exception is the dragged arm's
-/// elbow, held straight on its hinge's boundary by the drag: turning about the shoulder–hand line
-/// cannot bend it, and it reads up to about 0.05 rad (3°) overstraightened, so it gets 0.06 rad.
+/// shoulder–hand line), which the projection must hold: every joint, pinned chain included, reads
+/// within its range throughout, and the hand stays on its target. The one exception is the
+/// dragged arm's elbow, held straight on its hinge's boundary by the drag: turning about the
+/// shoulder–hand line cannot bend it, and it reads up to about 0.05 rad (3°) overstraightened, so
+/// it gets 0.06 rad.
 #[test]
 fn a_long_followed_circle_stays_within_limits() {
     let s = human();
@@ -433,7 +438,7 @@ fn rounds_within_tolerance_skip_the_projection() {
     let s = human();
     let hand = id(&s, "left_hand");
     let (mut springs, centre) = hand_on_circle(&s, Vec3::new(-0.05, 0.0, 0.05), 0.02);
-    let before = springs.projections;
+    let before = springs.projection.projections;
     let mut angle = 0.0f32;
     let mut rounds = 0u64;
     let frames = 4000u64;
@@ -442,7 +447,7 @@ fn rounds_within_tolerance_skip_the_projection() {
         let target = centre + 0.02 * Vec3::new(angle.cos(), angle.sin(), 0.0);
         rounds += u64::from(springs.drag(&s, hand, target).rounds);
     }
-    let projections = springs.projections - before;
+    let projections = springs.projection.projections - before;
     assert!(
         projections >= frames,
         "{projections} projections in {frames} frames"
@@ -451,118 +456,6 @@ fn rounds_within_tolerance_skip_the_projection() {
         (projections as f64) < 0.8 * rounds as f64,
         "{projections} projections in {rounds} rounds"
     );
-}
-
-/// The trigonometry-free turn used to read twists off positions matches `from_axis_angle` of
-/// `atan2(sin, cos)` for any angle (half turns included, where it falls back) and any scale of
-/// `(sin, cos)`, as a rotation (up to the quaternion's sign).
-#[test]
-fn turn_by_matches_the_angle_it_stands_for() {
-    let axis = Vec3::new(0.3, -0.5, 0.8).normalize();
-    for k in -400..=400 {
-        let angle = k as f32 / 400.0 * std::f32::consts::PI;
-        for scale in [1e-5f32, 0.7, 3.0, 250.0] {
-            let (sin, cos) = (scale * angle.sin(), scale * angle.cos());
-            let r = (sin * sin + cos * cos).sqrt();
-            let got = turn_by(axis, sin, cos, r);
-            let want = Quat::from_axis_angle(axis, sin.atan2(cos));
-            assert!(got.is_normalized(), "{angle}: {got}");
-            assert!(
-                got.dot(want).abs() > 1.0 - 1e-6,
-                "angle {angle}, scale {scale}: {got} vs {want}"
-            );
-        }
-    }
-}
-
-/// The series the limit projection uses instead of trigonometry agree with libm to `f32`
-/// rounding: the half-angle arc tangent over every tangent up to 1/8 and past it (where it falls
-/// back to `atan2`, half turns included), the small turn over every angle it is given.
-#[test]
-fn the_projections_series_match_the_trigonometry_they_replace() {
-    for k in 0..=4000 {
-        let half = k as f32 / 4000.0 * std::f32::consts::FRAC_PI_2;
-        for scale in [1e-6f32, 1.0, 40.0] {
-            let (sin, cos) = (scale * half.sin(), scale * half.cos());
-            let (got, want) = (half_angle(sin, cos), sin.atan2(cos));
-            assert!(
-                (got - want).abs() <= 2.0 * f32::EPSILON * want.max(1e-30),
-                "atan2({sin}, {cos}): {got} vs {want}"
-            );
-        }
-    }
-    let axis = Vec3::new(-0.2, 0.9, 0.4).normalize();
-    for k in -1000..=1000 {
-        let angle = k as f32 / 1000.0 * MAX_LIMIT_CORRECTION_RAD;
-        let (got, want) = (small_turn(axis, angle), Quat::from_axis_angle(axis, angle));
-        assert!(
-            (got - want).length() <= 2.0 * f32::EPSILON,
-            "{angle}: {got} vs {want}"
-        );
-    }
-}
-
-/// The swing arc built from an unnormalised rest bone turns that bone's direction onto the new
-/// one, is a unit quaternion, and is the same rotation as glam's arc between the normalised
-/// directions (opposite directions: some half turn that still lands on the target); a bone with
-/// no direction gives none.
-#[test]
-fn arc_onto_turns_a_bone_of_any_length_onto_its_new_direction() {
-    let dirs = [
-        Vec3::X,
-        Vec3::new(0.3, -0.8, 0.5),
-        Vec3::new(-0.9, 0.1, 0.2),
-        Vec3::new(1e-4, 1.0, -1e-4),
-    ];
-    for from_dir in dirs {
-        for to in dirs
-            .iter()
-            .map(|d| d.normalize())
-            .chain([-from_dir.normalize()])
-        {
-            for len in [1e-3f32, 0.08, 1.0, 40.0] {
-                let from = from_dir.normalize() * len;
-                let arc = arc_onto(from, to).unwrap();
-                assert!(arc.is_normalized(), "{arc}");
-                let landed = arc * from.normalize();
-                assert!(landed.distance(to) < 1e-5, "{from} → {to}: {landed}");
-                if from.normalize().dot(to) > -0.99 {
-                    let glam = Quat::from_rotation_arc(from.normalize(), to);
-                    assert!(arc.dot(glam).abs() > 1.0 - 1e-6, "{arc} vs {glam}");
-                }
-            }
-        }
-    }
-    assert_eq!(arc_onto(Vec3::ZERO, Vec3::X), None);
-    assert_eq!(arc_onto(Vec3::splat(f32::NAN), Vec3::X), None);
-}
-
-/// The Newton-step renormalisation brings products of unit quaternions (and anything within
-/// 1e-3 of unit length) back to unit length to `f32` precision, without turning them.
-#[test]
-fn renormalize_restores_unit_length_without_turning() {
-    let mut q = Quat::IDENTITY;
-    for k in 0..2000 {
-        let t = k as f32 * 0.37;
-        let turn = Quat::from_scaled_axis(Vec3::new(t.sin(), (1.3 * t).cos(), 0.5) * 0.9);
-        q = turn * q;
-        let r = renormalize(q);
-        assert!((r.length() - 1.0).abs() < 2e-7, "{k}: |r| = {}", r.length());
-        assert!(
-            (r - q.normalize()).length() < 1e-6,
-            "{k}: {r} vs {}",
-            q.normalize()
-        );
-        q = r;
-    }
-    for off in [-1e-3f32, -1e-5, 1e-5, 1e-3] {
-        let r = renormalize(Quat::from_xyzw(0.5, -0.5, 0.5, 0.5) * (1.0 + off));
-        assert!(
-            (r.length() - 1.0).abs() < 2e-6,
-            "{off}: |r| = {}",
-            r.length()
-        );
-    }
 }
 
 /// A joint a hair outside its range (a knee bent backwards by less than the projection's slack)
@@ -598,9 +491,9 @@ fn the_projection_leaves_a_joint_within_its_slack_alone() {
 }
 
 /// Circling a hand for 3000 frames (50 s at 60 fps; hips fixed, limits on) leaves every joint
-/// near where it started: the springs only hold distances, so without the pull towards the start
-/// the body drifted in the motions they do not resist (measured before the pull: the right heel
-/// 31 cm off after 3000 frames, 53 cm after 10 000; with it 6.5 cm, the farthest joint).
+/// within 6.5 cm of where it started (the README's figure): the springs only hold distances, and
+/// the pull towards the start ([`ANCHOR_PULL`]) keeps the body from drifting in the motions they
+/// do not resist.
 #[test]
 fn a_long_drag_does_not_let_the_body_wander() {
     let s = human();
@@ -616,35 +509,9 @@ fn a_long_drag_does_not_let_the_body_wander() {
     for (j, (now, then)) in springs.positions().iter().zip(&start).enumerate() {
         let off = now.distance(*then);
         assert!(
-            off < 0.1,
-            "{} wandered {off:.3} m from where it started",
+            off < 0.065,
+            "{} wandered {off:.4} m from where it started",
             s.joint(JointId(j as u16)).name
-        );
-    }
-}
-
-/// The benchmark's drag with limits on (the followed 2 cm circle, 1 mm a frame) held for as long
-/// as a full `cargo bench` run holds it, the hand always on its target within the frame's rounds.
-/// Before the pull towards the start ([`ANCHOR_PULL`]) the body had turned about the spine and the
-/// hips–hand line by then, until from frame 506 527 the chest's limit fought the springs and the
-/// hand fell 3–4 cm behind. Run it with
-/// `cargo test --release -- --ignored a_half_million_frame_drag` (about 6 s; minutes unoptimised).
-#[test]
-#[ignore = "long: 520 000 frames, about 6 s in release"]
-fn a_half_million_frame_drag_stays_followed() {
-    let s = human();
-    let hand = id(&s, "left_hand");
-    let (mut springs, centre) = hand_on_circle(&s, Vec3::new(-0.05, 0.0, 0.05), 0.02);
-    let mut angle = 0.0f32;
-    for frame in 0..520_000u32 {
-        angle += 0.05;
-        let target = centre + 0.02 * Vec3::new(angle.cos(), angle.sin(), 0.0);
-        let report = springs.drag(&s, hand, target);
-        let off = springs.positions()[hand.index()].distance(target);
-        assert!(
-            off < 2e-3 && report.rounds <= 11,
-            "frame {frame}: the hand {off:.4} m off its target after {} rounds",
-            report.rounds
         );
     }
 }
@@ -757,5 +624,66 @@ fn dragging_the_deepest_leaf_of_every_model_keeps_every_spring_within_d_max() {
                 s.joint(leaf).name
             );
         }
+    }
+}
+
+/// The same drags give the same frames bit for bit: two models started alike, and a clone taken
+/// mid-drag, step through every solver, limits on and off, to identical positions and reports.
+#[test]
+fn drags_are_deterministic_bit_for_bit() {
+    let s = human();
+    let hand = id(&s, "left_hand");
+    let bits = |m: &SpringModel| -> Vec<[u32; 3]> {
+        m.positions()
+            .iter()
+            .map(|v| v.to_array().map(f32::to_bits))
+            .collect()
+    };
+    for (solver, limits) in [
+        (SpringSolver::GaussSeidel, true),
+        (SpringSolver::GaussSeidel, false),
+        (SpringSolver::JacobiAveraged, true),
+    ] {
+        let settings = SpringSettings {
+            solver,
+            limits,
+            ..Default::default()
+        };
+        let pose = Pose::rest(s.len());
+        let (mut a, mut b) = (
+            SpringModel::new(&s, &pose, settings),
+            SpringModel::new(&s, &pose, settings),
+        );
+        for m in [&mut a, &mut b] {
+            m.set_fixed(id(&s, "hips"), true);
+        }
+        let start = s.rest_positions()[hand.index()];
+        let mut clone = None;
+        for frame in 0..300 {
+            let t = frame as f32 * 0.04;
+            let target = start + Vec3::new(0.3 * t.sin(), 0.2 * (1.0 - t.cos()), 0.25 * t.sin());
+            let (ra, rb) = (a.drag(&s, hand, target), b.drag(&s, hand, target));
+            let report_bits = |r: DragReport| {
+                let f = [r.reached_fraction, r.max_elongation, r.max_move_m];
+                (r.rounds, f.map(f32::to_bits))
+            };
+            assert_eq!(report_bits(ra), report_bits(rb), "{solver:?} frame {frame}");
+            assert_eq!(bits(&a), bits(&b), "{solver:?} frame {frame}");
+            if frame == 150 {
+                clone = Some(a.clone());
+            }
+            if let Some(c) = clone.as_mut().filter(|_| frame > 150) {
+                c.drag(&s, hand, target);
+                assert_eq!(bits(c), bits(&a), "{solver:?} clone, frame {frame}");
+            }
+        }
+        let (pa, pb) = (a.to_pose(&s), b.to_pose(&s));
+        let pose_bits = |p: &Pose| -> Vec<[u32; 3]> {
+            p.rotations
+                .iter()
+                .map(|r| r.to_array().map(f32::to_bits))
+                .collect()
+        };
+        assert_eq!(pose_bits(&pa), pose_bits(&pb), "{solver:?}");
     }
 }
