@@ -8,6 +8,8 @@
 //! * [`pose`] — poses as local rotation vectors, posture pools (extent, layering, mirroring, files).
 //! * [`physics`] — the massless spring model for drag posing, the elastic joint integrator, wind.
 //! * [`midi`] — MIDI files read into an owned, tempo-resolved [`midi::Score`].
+//! * [`recording`] — audio files (WAV, FLAC, OGG Vorbis, MP3) decoded and their beats, meter and
+//!   onsets tracked.
 //! * [`choreo`] — mapping rules, the auto-choreographer and scheduler, the keyframe timeline.
 //! * [`export`] — the dance taken elsewhere (BVH, joint positions, video).
 //! * [`render`] — wgpu bodies, camera and offscreen frames.
@@ -42,6 +44,7 @@ pub mod midi;
 pub mod model;
 pub mod physics;
 pub mod pose;
+pub mod recording;
 pub mod render;
 pub mod skeleton;
 pub mod studio;

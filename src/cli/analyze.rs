@@ -1,19 +1,21 @@
-//! `pirouette analyze SONG.mid [--json]`: the musical analysis of DESIGN §4 for one MIDI file, as a
-//! readable summary or as the reference JSON document.
+//! `pirouette analyze SONG [--json]`: the musical analysis of DESIGN §4 for one MIDI file, or the
+//! same facts tracked in a recording (WAV, FLAC, OGG Vorbis, MP3), as a readable summary or as
+//! the reference JSON document.
 //!
-//! Touch this when the summary should show another feature; the analysis itself lives in
-//! `pirouette::midi`. With `--json`, stdout holds exactly one JSON document and anything read
-//! leniently goes to stderr as `warning: …` lines.
+//! Touch this when the summary should show another feature; the analyses themselves live in
+//! `pirouette::midi` and `pirouette::recording`. With `--json`, stdout holds exactly one JSON
+//! document and anything read leniently goes to stderr as `warning: …` lines.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use pirouette::midi::{self, Score, TempoChange};
+use pirouette::recording::{self, RecordingAnalysis};
 
 /// Arguments of `pirouette analyze`.
 #[derive(clap::Args, Debug)]
 pub struct AnalyzeArgs {
-    /// The MIDI file (`.mid`, or a RIFF `.rmi`).
+    /// The MIDI file (`.mid`, or a RIFF `.rmi`) or recording (`.wav`, `.flac`, `.ogg`, `.mp3`).
     song: PathBuf,
     /// Print the analysis as one JSON document (keys of DESIGN §4) instead of a summary.
     #[arg(long)]
@@ -22,6 +24,21 @@ pub struct AnalyzeArgs {
 
 /// Runs `pirouette analyze`.
 pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
+    if recording::is_recording_path(&args.song) {
+        let analysis = recording::analyze_file(&args.song)?;
+        for warning in &analysis.warnings {
+            eprintln!("warning: {}: {warning}", args.song.display());
+        }
+        return if args.json {
+            super::print_json(&analysis.analysis_json())
+        } else {
+            print!(
+                "{}",
+                recording_summary(&args.song.display().to_string(), &analysis)
+            );
+            Ok(())
+        };
+    }
     let score = midi::load_score(&args.song)?;
     if args.json {
         for warning in score.warnings() {
@@ -59,6 +76,56 @@ fn list(items: &[String]) -> String {
 
 fn plural(n: usize, one: &str, many: &str) -> String {
     format!("{n} {}", if n == 1 { one } else { many })
+}
+
+/// The readable summary of a recording: length, tempo, meter, beats and bars, onsets, sections,
+/// drum hits.
+fn recording_summary(name: &str, analysis: &RecordingAnalysis) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "{name}");
+    let _ = writeln!(
+        s,
+        "  audio:         {} Hz, {}",
+        analysis.sample_rate_hz,
+        plural(analysis.channels, "channel", "channels")
+    );
+    let _ = writeln!(
+        s,
+        "  length:        {} ({:.3} s, sound to {:.3} s)",
+        clock(analysis.duration_s),
+        analysis.duration_s,
+        analysis.end_time_s
+    );
+    let tempi: Vec<String> = analysis
+        .tempo_changes
+        .iter()
+        .map(|t| format!("{:.1} BPM at {}", t.bpm, clock(t.time_s)))
+        .collect();
+    let _ = writeln!(s, "  tempo:         {}", list(&tempi));
+    let (numerator, denominator) = analysis.signature();
+    let _ = writeln!(s, "  meter:         {numerator}/{denominator}");
+    let _ = writeln!(
+        s,
+        "  beats:         {} in {}",
+        analysis.beats_s.len(),
+        plural(analysis.downbeats_s.len(), "bar", "bars")
+    );
+    let _ = writeln!(s, "  onsets:        {}", analysis.onsets.len());
+    let sections: Vec<String> = analysis.sections.iter().map(|x| clock(x.start_s)).collect();
+    let _ = writeln!(s, "  sections at:   {}", list(&sections));
+    let kinds: Vec<String> = [
+        recording::DrumKind::Kick,
+        recording::DrumKind::Snare,
+        recording::DrumKind::HiHat,
+    ]
+    .iter()
+    .map(|&kind| {
+        let n = analysis.drum_hits.iter().filter(|d| d.kind == kind).count();
+        format!("{} {n}", kind.name())
+    })
+    .collect();
+    let _ = writeln!(s, "  drum hits:     {}", kinds.join(", "));
+    s
 }
 
 /// The readable summary: format, tracks, tempi, meters, length, beats and bars, notes, drums by

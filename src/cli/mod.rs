@@ -39,7 +39,7 @@ pub enum Command {
     Postures(models::PosturesArgs),
     /// Pose a model: apply postures, drag joints with the spring model, save the result.
     Pose(pose::PoseArgs),
-    /// Analyse a MIDI file: tempo, meter, beats, bars, onsets, drums, repeated bars.
+    /// Analyse a MIDI file or a recording: tempo, meter, beats, bars, onsets, drums.
     Analyze(analyze::AnalyzeArgs),
     /// Plan a dance for a song (its mapping rules, else auto-choreography) and write DANCE.toml.
     Choreograph(choreograph::ChoreographArgs),
