@@ -173,7 +173,7 @@ pub fn analyze_features(features: &Features) -> RecordingAnalysis {
     }
 
     let envelope_onsets = onsets::detect(&onsets::envelope(&features.flux, &features.low_flux));
-    let activation = tempo::activation(&features.flux);
+    let activation = tempo::activation(&tempo::beat_envelope(&features.flux, &features.low_flux));
     let max_lag = (60.0 * fps / tempo::MIN_BPM * 3.5) as usize;
     let acf = tempo::autocorrelation(&activation, max_lag);
     let candidates = tempo::period_candidates(&acf);

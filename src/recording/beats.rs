@@ -11,14 +11,16 @@
 //! tempo range is the caller's (see `tempo.rs`): kept within a factor of about two, it also fixes
 //! the metrical level. Memory: the back-pointers, two bytes per frame per interval.
 
-/// How strongly the interval resists changing from one beat to the next (madmom's default).
-const TRANSITION_LAMBDA: f64 = 100.0;
+/// How strongly the interval resists changing from one beat to the next. Three times madmom's
+/// default: an onset envelope, unlike a trained network's activation, often peaks as strongly off
+/// the beat for a while (a syncopated riff), and a looser tempo lets the tracker slide there.
+const TRANSITION_LAMBDA: f64 = 300.0;
 /// One beat in this many frames of a beat is its beat region.
 const OBSERVATION_LAMBDA: f64 = 16.0;
+/// Frames each side an onset peak is widened by before decoding.
+const SPREAD_FRAMES: usize = 2;
 /// Activations are kept inside (EPSILON, 1 − EPSILON) so their logarithms are finite.
 const EPSILON: f32 = 1e-4;
-
-fn lambda() -> f64 { std::env::var("REC_LAMBDA").ok().and_then(|s| s.parse().ok()).unwrap_or(TRANSITION_LAMBDA) }
 
 /// The tracker's state space for one tempo range, built once and reusable.
 #[derive(Clone, Debug)]
@@ -58,7 +60,7 @@ impl BeatTracker {
         for (from, &a) in intervals.iter().enumerate() {
             let weights: Vec<f64> = intervals
                 .iter()
-                .map(|&b| (-lambda() * (b as f64 / a as f64 - 1.0).abs()).exp())
+                .map(|&b| (-TRANSITION_LAMBDA * (b as f64 / a as f64 - 1.0).abs()).exp())
                 .collect();
             let total: f64 = weights.iter().sum();
             for (to, w) in weights.iter().enumerate() {
@@ -105,23 +107,25 @@ impl BeatTracker {
         if act.len() < 2 {
             return Vec::new();
         }
-        let path = self.viterbi(act);
+        // Onset peaks are a frame or two wide, the beat region a few: widen the peaks so a beat
+        // region on an onset is not charged for the silent frames beside it.
+        let path = self.viterbi(&super::tempo::moving_max(act, SPREAD_FRAMES));
         let mut beats = Vec::new();
         let mut frame = 0;
         while frame < act.len() {
             let (k, position) = path[frame];
             if position < self.regions[k] {
-                let mut best = frame;
                 let mut run_end = frame;
                 while run_end < act.len() && path[run_end].1 < self.regions[path[run_end].0] {
-                    if act[run_end] > act[best] {
-                        best = run_end;
-                    }
                     run_end += 1;
                     if run_end < act.len() && path[run_end].1 == 0 {
                         break;
                     }
                 }
+                // The beat is the onset peak the widened region covered.
+                let lo = frame.saturating_sub(SPREAD_FRAMES);
+                let hi = (run_end + SPREAD_FRAMES).min(act.len());
+                let best = (lo..hi).fold(frame, |b, i| if act[i] > act[b] { i } else { b });
                 beats.push((start + best) as f64 / fps + refine(act, best) / fps);
                 frame = run_end;
             } else {

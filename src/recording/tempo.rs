@@ -1,5 +1,6 @@
 //! Tempo: the onset envelope turned into a beat activation, its autocorrelation, and the choice
-//! of the beat period (the metrical level the beats are counted at) that bounds the tracker.
+//! of the beat period (the metrical level the beats are counted at) and the tempo range that
+//! bound the tracker.
 //!
 //! Touch this when the tracker counts at the wrong level (twice or half the notated tempo), or to
 //! change the tempo prior. The activation is the flux above its local mean, divided by its local
@@ -18,8 +19,21 @@ pub const MIN_BPM: f64 = 40.0;
 /// See [`MIN_BPM`].
 pub const MAX_BPM: f64 = 240.0;
 /// Centre and width (in octaves) of the log-normal tempo prior.
-const PRIOR_BPM: f64 = 110.0;
-const PRIOR_OCTAVES: f64 = 0.9;
+const PRIOR_BPM: f64 = 120.0;
+const PRIOR_OCTAVES: f64 = 0.7;
+
+/// The extra weight of the bands below 150 Hz in the beat envelope: bass notes and kicks mark
+/// the beat more often than chords and melody do (an off-beat chord over a bass on the beat).
+const BASS_EMPHASIS: f32 = 1.5;
+
+/// The envelope the beats follow: the flux with the low bands' rise counted `1 + BASS_EMPHASIS`
+/// times.
+pub fn beat_envelope(flux: &[f32], low_flux: &[f32]) -> Vec<f32> {
+    flux.iter()
+        .zip(low_flux)
+        .map(|(&f, &low)| f + BASS_EMPHASIS * low)
+        .collect()
+}
 
 /// The beat activation of an onset envelope: values in 0–1, one a frame.
 pub fn activation(flux: &[f32]) -> Vec<f32> {
@@ -118,7 +132,7 @@ pub(crate) fn acf_peak_near(acf: &[f64], lag: f64) -> f64 {
 const LOCAL_WINDOW_FRAMES: usize = 800;
 const LOCAL_HOP_FRAMES: usize = 200;
 /// How far (as a log ratio) a local tempo may stray from the chosen period before it weighs less.
-const LOCAL_SPREAD: f64 = 0.15;
+const LOCAL_SPREAD: f64 = 0.5;
 /// The tracker's range reaches this factor beyond the local tempi found.
 const RANGE_MARGIN: f64 = 1.15;
 /// The tracker's range never reaches further than this factor from the chosen period, so it
@@ -171,9 +185,7 @@ pub fn tracking_range(activation: &[f32], period_frames: f64) -> (f64, f64) {
 
 /// The prior weight of a beat at `bpm`.
 pub fn tempo_prior(bpm: f64) -> f64 {
-    let c: f64 = std::env::var("REC_PC").ok().and_then(|s| s.parse().ok()).unwrap_or(PRIOR_BPM);
-    let w: f64 = std::env::var("REC_PW").ok().and_then(|s| s.parse().ok()).unwrap_or(PRIOR_OCTAVES);
-    let octaves = (bpm / c).log2() / w;
+    let octaves = (bpm / PRIOR_BPM).log2() / PRIOR_OCTAVES;
     (-0.5 * octaves * octaves).exp()
 }
 
