@@ -41,7 +41,10 @@ fn inputs() -> (PathBuf, PathBuf) {
             .arg("/usr/share/sounds/sf2/FluidR3_GM.sf2")
             .arg(root.join("songs/groove_44.mid")));
     }
-    for (out, codec) in [(&wav, &["-c:a", "pcm_s16le"][..]), (&mp3, &["-b:a", "192k"][..])] {
+    for (out, codec) in [
+        (&wav, &["-c:a", "pcm_s16le"][..]),
+        (&mp3, &["-b:a", "192k"][..]),
+    ] {
         if !out.exists() {
             run(Command::new("ffmpeg")
                 .args(["-v", "error", "-y", "-stream_loop", "3", "-i"])
@@ -85,7 +88,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| black_box(recording::load_features(&mp3).unwrap().0.len()))
     });
     group.bench_function("analysis_of_features", |b| {
-        b.iter(|| black_box(recording::analyze_features(black_box(&features)).beats_s.len()))
+        b.iter(|| {
+            black_box(
+                recording::analyze_features(black_box(&features))
+                    .beats_s
+                    .len(),
+            )
+        })
     });
     group.bench_function("mp3_analyze_file", |b| {
         b.iter(|| black_box(recording::analyze_file(&mp3).unwrap().beats_s.len()))

@@ -149,8 +149,18 @@ fn compose(p: &Piece) -> Vec<Note> {
         notes.push((start, p.beat_ticks - 20, 2, bass(root), 96));
         if !last {
             for beat in 1..p.beats_per_bar {
-                let d = if beat == p.beats_per_bar - 1 { root + 4 } else { root };
-                notes.push((start + beat * p.beat_ticks, p.beat_ticks - 20, 2, bass(d), 80));
+                let d = if beat == p.beats_per_bar - 1 {
+                    root + 4
+                } else {
+                    root
+                };
+                notes.push((
+                    start + beat * p.beat_ticks,
+                    p.beat_ticks - 20,
+                    2,
+                    bass(d),
+                    80,
+                ));
             }
         }
         // Accompaniment: chord tones on every subdivision but the beat's first (arpeggios
@@ -180,7 +190,11 @@ fn compose(p: &Piece) -> Vec<Note> {
             melody_degree
         };
         let mut at = start;
-        let end = if last { start + p.beat_ticks } else { start + bar_ticks };
+        let end = if last {
+            start + p.beat_ticks
+        } else {
+            start + bar_ticks
+        };
         while at < end {
             let on_beat = (at - start) % p.beat_ticks == 0;
             let len = if on_beat && rng.next(3) == 0 {

@@ -44,8 +44,10 @@ fn test_signal() -> Vec<f32> {
             .map(|r| (2.0 * std::f64::consts::PI * root * r * t).sin())
             .sum::<f64>()
             * (-(t % 1.0) / 0.6).exp();
-        let left = 0.2 * chord + 0.3 * click + 0.05 * (2.0 * std::f64::consts::PI * 440.0 * t).sin();
-        let right = 0.2 * chord + 0.2 * click + 0.05 * (2.0 * std::f64::consts::PI * 660.0 * t).sin();
+        let left =
+            0.2 * chord + 0.3 * click + 0.05 * (2.0 * std::f64::consts::PI * 440.0 * t).sin();
+        let right =
+            0.2 * chord + 0.2 * click + 0.05 * (2.0 * std::f64::consts::PI * 660.0 * t).sin();
         out.push(left as f32);
         out.push(right as f32);
     }
@@ -115,11 +117,19 @@ fn every_format_decodes_like_ffmpeg() {
     let cases: [(&str, &[&str], bool); 7] = [
         ("pcm16.wav", &[], true),
         ("float48k.wav", &["-c:a", "pcm_f32le", "-ar", "48000"], true),
-        ("mono24bit.wav", &["-c:a", "pcm_s24le", "-ac", "1", "-ar", "22050"], true),
+        (
+            "mono24bit.wav",
+            &["-c:a", "pcm_s24le", "-ac", "1", "-ar", "22050"],
+            true,
+        ),
         ("lossless.flac", &["-c:a", "flac"], true),
         ("vorbis.ogg", &["-c:a", "libvorbis", "-q:a", "5"], false),
         ("lame.mp3", &["-c:a", "libmp3lame", "-b:a", "192k"], false),
-        ("mono.mp3", &["-c:a", "libmp3lame", "-ac", "1", "-ar", "32000"], false),
+        (
+            "mono.mp3",
+            &["-c:a", "libmp3lame", "-ac", "1", "-ar", "32000"],
+            false,
+        ),
     ];
     for (name, codec, lossless) in cases {
         let path = dir.path().join(name);
@@ -202,7 +212,13 @@ fn bad_audio_is_one_line_naming_the_file() {
     add("random.flac", &random, "");
     cases.push((d.join("missing.wav"), "cannot read"));
     let opus = d.join("opus.ogg");
-    ffmpeg(&["-i", good.to_str().unwrap(), "-c:a", "libopus", opus.to_str().unwrap()]);
+    ffmpeg(&[
+        "-i",
+        good.to_str().unwrap(),
+        "-c:a",
+        "libopus",
+        opus.to_str().unwrap(),
+    ]);
     cases.push((opus, "opus"));
     for (path, expect) in cases {
         let output = analyze(&path);
@@ -211,8 +227,14 @@ fn bad_audio_is_one_line_naming_the_file() {
         assert_eq!(output.status.code(), Some(1), "{name}: {lines:?}");
         assert_eq!(lines.len(), 1, "{name}: {lines:?}");
         assert!(lines[0].starts_with("error: "), "{name}: {lines:?}");
-        assert!(lines[0].contains(path.to_str().unwrap()), "{name}: {lines:?}");
-        assert!(lines[0].contains(expect), "{name}: {lines:?} should say {expect:?}");
+        assert!(
+            lines[0].contains(path.to_str().unwrap()),
+            "{name}: {lines:?}"
+        );
+        assert!(
+            lines[0].contains(expect),
+            "{name}: {lines:?} should say {expect:?}"
+        );
     }
     // The same through the library: the error names the file too.
     let err = recording::analyze_file(&d.join("empty.wav")).unwrap_err();
@@ -257,7 +279,10 @@ fn cut_short_audio_is_read_with_a_warning() {
     let lines = stderr_lines(&output);
     assert_eq!(lines.len(), 1, "{lines:?}");
     assert!(lines[0].starts_with("warning: "), "{lines:?}");
-    assert!(lines[0].contains("cut.wav") && lines[0].contains("truncated"), "{lines:?}");
+    assert!(
+        lines[0].contains("cut.wav") && lines[0].contains("truncated"),
+        "{lines:?}"
+    );
     let json: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
     let duration = json["duration_s"].as_f64().unwrap();
     assert!((duration - 1.5).abs() < 0.05, "{duration}");
@@ -273,7 +298,10 @@ fn silence_warns() {
     assert_eq!(output.status.code(), Some(0));
     let lines = stderr_lines(&output);
     assert_eq!(lines.len(), 1, "{lines:?}");
-    assert!(lines[0].contains("silence.wav") && lines[0].contains("silent"), "{lines:?}");
+    assert!(
+        lines[0].contains("silence.wav") && lines[0].contains("silent"),
+        "{lines:?}"
+    );
     let json: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
     assert_eq!(json["beats_s"].as_array().unwrap().len(), 0);
     assert!((json["duration_s"].as_f64().unwrap() - 5.0).abs() < 0.01);
@@ -325,19 +353,42 @@ fn madmom_sample_beats_and_onsets() {
     let beats = first_column(&dir.join("sample.beats"));
     let onsets = first_column(&dir.join("sample.onsets"));
     let beat_f = f_measure(&beats, &analysis.beats_s, 0.07);
-    assert_eq!(beat_f, 1.0, "beats {:?} against {beats:?}", analysis.beats_s);
+    assert_eq!(
+        beat_f, 1.0,
+        "beats {:?} against {beats:?}",
+        analysis.beats_s
+    );
     let onset_f = f_measure(&onsets, &analysis.onsets_s(), 0.05);
     assert!(onset_f >= 0.9, "onset F {onset_f:.3}");
 }
 
-/// madmom's `stereo_sample.flac`: onsets F ≥ 0.9 against the notes it was played from.
+/// Onsets within `delta_s` of the previous (running mean) merged, as madmom's onset evaluation
+/// combines annotations (30 ms).
+fn combine_events(times: &[f64], delta_s: f64) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::new();
+    for &t in times {
+        match out.last_mut() {
+            Some(last) if t - *last <= delta_s => *last = 0.5 * (*last + t),
+            _ => out.push(t),
+        }
+    }
+    out
+}
+
+/// madmom's `stereo_sample.flac`: onsets F ≥ 0.9 against the notes it was played from (notes
+/// within 30 ms combined, as madmom's evaluation does: a rolled chord spreads four over 51 ms).
 #[test]
 fn madmom_stereo_sample_onsets() {
     let dir = shared_dir().join("audio/peer-madmom");
     let analysis = recording::analyze_file(&dir.join("stereo_sample.flac")).unwrap();
     assert_eq!(analysis.channels, 2);
-    let mut notes = first_column(&dir.join("stereo_sample.notes"));
-    notes.dedup_by(|a, b| (*a - *b).abs() < 1e-4);
+    let mut times = first_column(&dir.join("stereo_sample.notes"));
+    times.sort_by(f64::total_cmp);
+    let notes = combine_events(&times, 0.03);
     let onset_f = f_measure(&notes, &analysis.onsets_s(), 0.05);
-    assert!(onset_f >= 0.9, "onset F {onset_f:.3}: {:?} against {notes:?}", analysis.onsets_s());
+    assert!(
+        onset_f >= 0.9,
+        "onset F {onset_f:.3}: {:?} against {notes:?}",
+        analysis.onsets_s()
+    );
 }

@@ -210,16 +210,12 @@ pub fn analyze_features(features: &Features) -> RecordingAnalysis {
         first_beat: i,
     })
     .collect();
-    let kinds = structure::drum_kinds(features, &envelope_onsets);
-    let drum_hits = envelope_onsets
-        .iter()
-        .zip(&kinds)
-        .flat_map(|(o, ks)| {
-            ks.iter().map(move |&kind| DrumHit {
-                time_s: o.frame / fps,
-                kind,
-                strength: o.strength,
-            })
+    let drum_hits = structure::drum_hits(features, &envelope_onsets)
+        .into_iter()
+        .map(|(frame, kind, strength)| DrumHit {
+            time_s: frame / fps,
+            kind,
+            strength,
         })
         .collect();
     RecordingAnalysis {

@@ -236,10 +236,10 @@ impl AudioReader {
                     }
                     let spec = *decoded.spec();
                     if skipped > 0 {
-                        let at_s =
-                            self.frames_read as f64 / f64::from(self.info.sample_rate_hz);
-                        self.warnings
-                            .push(format!("{skipped} damaged packet(s) skipped at {at_s:.2} s"));
+                        let at_s = self.frames_read as f64 / f64::from(self.info.sample_rate_hz);
+                        self.warnings.push(format!(
+                            "{skipped} damaged packet(s) skipped at {at_s:.2} s"
+                        ));
                     }
                     if spec.rate != self.info.sample_rate_hz && spec.rate > 0 {
                         self.warnings.push(format!(

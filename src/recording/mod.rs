@@ -51,7 +51,9 @@ pub fn is_recording_path(path: &Path) -> bool {
 
 /// Decodes `path` as a stream and returns its frame features, what its header says, and what was
 /// read leniently.
-pub fn load_features(path: &Path) -> Result<(Features, AudioInfo, Vec<String>), LoadRecordingError> {
+pub fn load_features(
+    path: &Path,
+) -> Result<(Features, AudioInfo, Vec<String>), LoadRecordingError> {
     let mut reader = AudioReader::open(path)?;
     let rate = reader.info().sample_rate_hz;
     let mut stream =
@@ -61,7 +63,9 @@ pub fn load_features(path: &Path) -> Result<(Features, AudioInfo, Vec<String>), 
         })?;
     let mut extractor = spectrum::FeatureExtractor::new();
     while let Some(block) = reader.next_block()? {
-        stream.push(block.samples, block.channels, &mut |mono| extractor.push(mono));
+        stream.push(block.samples, block.channels, &mut |mono| {
+            extractor.push(mono)
+        });
     }
     stream.finish(&mut |mono| extractor.push(mono));
     let info = reader.info().clone();

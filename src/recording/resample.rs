@@ -99,7 +99,6 @@ impl MonoStream {
         self.drain(true, sink);
     }
 
-
     fn drain(&mut self, last: bool, sink: &mut impl FnMut(&[f32])) {
         let Some(resampler) = &mut self.resampler else {
             self.frames_out += self.pending.len() as u64;

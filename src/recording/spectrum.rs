@@ -297,9 +297,9 @@ impl FeatureExtractor {
             self.ring.drain(..start + HOP);
         }
         // The sizes are the planners' own, so the transforms cannot fail.
-        let _ = self
-            .fft
-            .process_with_scratch(&mut self.frame, &mut self.spectrum, &mut self.scratch);
+        let _ =
+            self.fft
+                .process_with_scratch(&mut self.frame, &mut self.spectrum, &mut self.scratch);
         for (m, c) in self.magnitude.iter_mut().zip(&self.spectrum) {
             *m = c.norm();
         }

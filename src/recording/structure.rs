@@ -5,7 +5,8 @@
 //! slid along the diagonal of the beats' self-similarity (chroma and loudness), whose peaks are
 //! where the music before differs most from the music after (Foote's novelty), kept at least
 //! eight bars apart and moved to the nearest downbeat. Drums: an onset whose rise is mostly below
-//! 150 Hz is a kick, one mostly above 5 kHz a hi-hat, one broad in mid and high bands a snare.
+//! 150 Hz is a kick, one broad in the mid and high bands a snare, and a peak of the band above
+//! 5 kHz alone a hi-hat. Coarse: a bass note can pass for a kick, a strummed chord for a snare.
 
 use super::onsets::EnvelopeOnset;
 use super::spectrum::{FRAMES_PER_S, Features};
@@ -14,6 +15,8 @@ use super::spectrum::{FRAMES_PER_S, Features};
 const NOVELTY_HALF_BEATS: usize = 8;
 /// Sections are at least this many bars long.
 const MIN_SECTION_BARS: usize = 8;
+/// A peak of the high band must reach this fraction of its typical peak to be a hi-hat.
+const HI_HAT_FRACTION: f32 = 0.3;
 /// A novelty peak must reach this fraction of the largest to start a section.
 const NOVELTY_FRACTION: f64 = 0.35;
 
@@ -154,8 +157,25 @@ impl DrumKind {
     }
 }
 
-/// The drum kinds of each onset (none, one or several), from the band fluxes at its frame.
-pub fn drum_kinds(features: &Features, onsets: &[EnvelopeOnset]) -> Vec<Vec<DrumKind>> {
+/// The 90th percentile of the peaks of `values` (1 when it has none), for scaling a band.
+fn typical_peak(values: &[f32]) -> f32 {
+    let mut peaks: Vec<f32> = (1..values.len().saturating_sub(1))
+        .filter(|&i| values[i] > values[i - 1] && values[i] >= values[i + 1] && values[i] > 0.0)
+        .map(|i| values[i])
+        .collect();
+    if peaks.is_empty() {
+        return 1.0;
+    }
+    let k = (peaks.len() * 9 / 10).min(peaks.len() - 1);
+    peaks.select_nth_unstable_by(k, f32::total_cmp).1.max(1e-6)
+}
+
+/// Drum hits: at each onset, a kick where the rise is mostly low and a snare where it is broad
+/// in the mid and high bands; and a hi-hat at each peak of the high band (hi-hats are often too
+/// quiet to be onsets of the whole envelope) that is not a snare. Frames (fractional), kinds and
+/// strengths 0–1, in time order.
+pub fn drum_hits(features: &Features, onsets: &[EnvelopeOnset]) -> Vec<(f64, DrumKind, f32)> {
+    // Each band is scaled by its typical value at onsets.
     let typical = |values: &[f32]| {
         let mut v: Vec<f32> = onsets
             .iter()
@@ -163,7 +183,7 @@ pub fn drum_kinds(features: &Features, onsets: &[EnvelopeOnset]) -> Vec<Vec<Drum
             .filter(|&x| x > 0.0)
             .collect();
         if v.is_empty() {
-            return 1.0;
+            return typical_peak(values);
         }
         let k = (v.len() * 9 / 10).min(v.len() - 1);
         v.select_nth_unstable_by(k, f32::total_cmp).1.max(1e-6)
@@ -173,24 +193,42 @@ pub fn drum_kinds(features: &Features, onsets: &[EnvelopeOnset]) -> Vec<Vec<Drum
         typical(&features.mid_flux),
         typical(&features.high_flux),
     );
-    onsets
-        .iter()
-        .map(|o| {
-            let low = at(&features.low_flux, o.frame) / low_t;
-            let mid = at(&features.mid_flux, o.frame) / mid_t;
-            let high = at(&features.high_flux, o.frame) / high_t;
-            let mut kinds = Vec::new();
-            if low > 0.5 && low > 1.5 * mid {
-                kinds.push(DrumKind::Kick);
-            }
-            if mid > 0.4 && high > 0.5 {
-                kinds.push(DrumKind::Snare);
-            } else if high > 0.5 && mid < 0.3 && low < 0.3 {
-                kinds.push(DrumKind::HiHat);
-            }
-            kinds
-        })
-        .collect()
+    let band = |frame: f64| {
+        (
+            at(&features.low_flux, frame) / low_t,
+            at(&features.mid_flux, frame) / mid_t,
+            at(&features.high_flux, frame) / high_t,
+        )
+    };
+    let mut hits = Vec::new();
+    let mut snare_frames = Vec::new();
+    for o in onsets {
+        let (low, mid, high) = band(o.frame);
+        if low > 0.5 && low > 1.5 * mid {
+            hits.push((o.frame, DrumKind::Kick, o.strength));
+        }
+        if mid > 0.4 && high > 0.5 {
+            hits.push((o.frame, DrumKind::Snare, o.strength));
+            snare_frames.push(o.frame);
+        }
+    }
+    let high = &features.high_flux;
+    let n = high.len();
+    for i in 1..n.saturating_sub(1) {
+        let v = high[i];
+        let lo = i.saturating_sub(3);
+        let hi = (i + 4).min(n);
+        if v / high_t < HI_HAT_FRACTION || high[lo..hi].iter().any(|&w| w > v) {
+            continue;
+        }
+        let frame = i as f64;
+        if snare_frames.iter().any(|&s| (s - frame).abs() <= 2.0) {
+            continue;
+        }
+        hits.push((frame, DrumKind::HiHat, (v / high_t).min(1.0)));
+    }
+    hits.sort_by(|a, b| a.0.total_cmp(&b.0));
+    hits
 }
 
 /// The largest value within a frame of `frame`.

@@ -70,7 +70,10 @@ pub(crate) fn moving_max(values: &[f32], half: usize) -> Vec<f32> {
     for (i, slot) in out.iter_mut().enumerate() {
         let hi = (i + half + 1).min(n);
         while next < hi {
-            while deque.back().is_some_and(|&j: &usize| values[j] <= values[next]) {
+            while deque
+                .back()
+                .is_some_and(|&j: &usize| values[j] <= values[next])
+            {
                 deque.pop_back();
             }
             deque.push_back(next);
@@ -211,7 +214,8 @@ impl PeriodCandidate {
 /// first.
 pub fn period_candidates(acf: &[f64]) -> Vec<PeriodCandidate> {
     let min_lag = (60.0 * FRAMES_PER_S / MAX_BPM).floor() as usize;
-    let max_lag = ((60.0 * FRAMES_PER_S / MIN_BPM).ceil() as usize).min(acf.len().saturating_sub(2));
+    let max_lag =
+        ((60.0 * FRAMES_PER_S / MIN_BPM).ceil() as usize).min(acf.len().saturating_sub(2));
     let mut out = Vec::new();
     for lag in min_lag.max(1)..=max_lag {
         if acf[lag] > acf[lag - 1] && acf[lag] >= acf[lag + 1] && acf[lag] > 0.0 {

@@ -76,11 +76,22 @@ fn piece(bpm: f64, beats_per_bar: usize, subdivision: usize, length_s: f64) -> V
     for (i, &b) in beats.iter().enumerate() {
         click(&mut out, b, 0.5, &mut noise);
         for s in 1..subdivision {
-            click(&mut out, b + period * s as f64 / subdivision as f64, 0.2, &mut noise);
+            click(
+                &mut out,
+                b + period * s as f64 / subdivision as f64,
+                0.2,
+                &mut noise,
+            );
         }
         if i % beats_per_bar == 0 {
             let chord = chords[(i / beats_per_bar) % 4];
-            tone(&mut out, b, period * beats_per_bar as f64, chord[0] / 4.0, 0.3);
+            tone(
+                &mut out,
+                b,
+                period * beats_per_bar as f64,
+                chord[0] / 4.0,
+                0.3,
+            );
             for &f in &chord {
                 tone(&mut out, b, period * beats_per_bar as f64, f, 0.1);
             }
@@ -103,7 +114,11 @@ fn tracks_a_steady_four_four_piece() {
     let analysis = analyze_features(&features(&piece(120.0, 4, 2, 30.0)));
     let truth = beat_times(120.0, 30.0);
     assert_eq!(matched(&truth, &analysis.beats_s, 0.02), truth.len());
-    assert!(analysis.beats_s.len() <= truth.len() + 1, "{:?}", analysis.beats_s);
+    assert!(
+        analysis.beats_s.len() <= truth.len() + 1,
+        "{:?}",
+        analysis.beats_s
+    );
     assert!((analysis.tempo_changes[0].bpm - 120.0).abs() < 1.0);
     assert_eq!(analysis.beats_per_bar, 4);
     assert!(!analysis.compound);
@@ -207,7 +222,10 @@ fn resampling_keeps_time() {
     let peak = (0..out.len())
         .max_by(|&a, &b| out[a].abs().total_cmp(&out[b].abs()))
         .unwrap();
-    assert!(peak.abs_diff(ANALYSIS_RATE_HZ as usize / 2) <= 1, "peak at {peak}");
+    assert!(
+        peak.abs_diff(ANALYSIS_RATE_HZ as usize / 2) <= 1,
+        "peak at {peak}"
+    );
 
     // A stereo 1 kHz tone: 2000 zero crossings a second after mixing to mono.
     let stereo: Vec<f32> = (0..n)
@@ -221,7 +239,10 @@ fn resampling_keeps_time() {
     stream.push(&stereo, 2, &mut |s| out.extend_from_slice(s));
     stream.finish(&mut |s| out.extend_from_slice(s));
     let middle = &out[ANALYSIS_RATE_HZ as usize / 2..3 * ANALYSIS_RATE_HZ as usize / 2];
-    let crossings = middle.windows(2).filter(|w| (w[0] < 0.0) != (w[1] < 0.0)).count();
+    let crossings = middle
+        .windows(2)
+        .filter(|w| (w[0] < 0.0) != (w[1] < 0.0))
+        .count();
     assert!(crossings.abs_diff(2000) <= 2, "{crossings} crossings");
 }
 
@@ -234,7 +255,9 @@ fn moving_max_is_the_window_maximum() {
     for (i, &m) in fast.iter().enumerate() {
         let lo = i.saturating_sub(7);
         let hi = (i + 8).min(values.len());
-        let slow = values[lo..hi].iter().fold(f32::NEG_INFINITY, |a, &b| a.max(b));
+        let slow = values[lo..hi]
+            .iter()
+            .fold(f32::NEG_INFINITY, |a, &b| a.max(b));
         assert_eq!(m, slow);
     }
 }
@@ -248,4 +271,59 @@ fn recordings_are_told_by_extension() {
     for name in ["a.mid", "b.rmi", "c", "d.wav.txt"] {
         assert!(!is_recording_path(Path::new(name)), "{name}");
     }
+}
+
+/// A low thump is a kick and a bright tick a hi-hat, each told from the band it rises in.
+#[test]
+fn drum_hits_tell_kick_from_hi_hat() {
+    let mut samples = vec![0.0f32; (8.0 * RATE) as usize];
+    let mut noise = Noise(5);
+    let kicks: Vec<f64> = (0..8).map(|i| 0.5 + i as f64 * 0.9).collect();
+    let hats: Vec<f64> = kicks.iter().map(|k| k + 0.45).collect();
+    for &k in &kicks {
+        tone(&mut samples, k, 0.25, 55.0, 0.8);
+    }
+    for &h in &hats {
+        // Noise differenced twice: its energy lies above 5 kHz.
+        let start = (h * RATE) as usize;
+        let burst: Vec<f32> = (0..(0.04 * RATE) as usize + 2)
+            .map(|i| noise.next() * (-(i as f32) / (0.008 * RATE as f32)).exp())
+            .collect();
+        for i in 2..burst.len() {
+            samples[start + i] += 0.3 * (burst[i] - 2.0 * burst[i - 1] + burst[i - 2]);
+        }
+    }
+    let analysis = analyze_features(&features(&samples));
+    let of = |kind: DrumKind| -> Vec<f64> {
+        analysis
+            .drum_hits
+            .iter()
+            .filter(|d| d.kind == kind)
+            .map(|d| d.time_s)
+            .collect()
+    };
+    assert!(matched(&kicks, &of(DrumKind::Kick), 0.03) >= 7, "{:?}", of(DrumKind::Kick));
+    assert!(matched(&hats, &of(DrumKind::HiHat), 0.03) >= 7, "{:?}", of(DrumKind::HiHat));
+    assert_eq!(matched(&hats, &of(DrumKind::Kick), 0.03), 0);
+}
+
+/// A quiet first half and a loud second half with other chords: a section starts near the
+/// middle, and the loud beats have about four times the energy.
+#[test]
+fn sections_split_at_the_change() {
+    let quiet = piece(120.0, 4, 2, 32.0);
+    let mut loud = piece(120.0, 4, 2, 32.0);
+    for (i, x) in loud.iter_mut().enumerate() {
+        let t = i as f64 / RATE;
+        *x = *x * 4.0 + 0.1 * (2.0 * std::f64::consts::PI * 155.56 * t).sin() as f32;
+    }
+    let mut samples = quiet;
+    samples.extend_from_slice(&loud);
+    let analysis = analyze_features(&features(&samples));
+    let starts: Vec<f64> = analysis.sections.iter().map(|s| s.start_s).collect();
+    assert!(starts.iter().any(|&s| (s - 32.0).abs() < 2.5), "{starts:?}");
+    let n = analysis.beat_energy.len();
+    let first: f32 = analysis.beat_energy[2..n / 2 - 2].iter().sum::<f32>() / (n / 2 - 4) as f32;
+    let second: f32 = analysis.beat_energy[n / 2 + 2..n - 2].iter().sum::<f32>() / (n / 2 - 4) as f32;
+    assert!(second > 3.0 * first, "{first} {second}");
 }
