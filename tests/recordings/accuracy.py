@@ -201,7 +201,7 @@ def peer_recordings(mir_eval, np, binary):
     )[0]
     stereo = ours(binary, peer / "stereo_sample.flac")
     notes = np.loadtxt(peer / "stereo_sample.notes", ndmin=2)
-    note_onsets = combine_events(sorted(notes[:, 0]), 0.03)
+    note_onsets = np.array(combine_events(sorted(notes[:, 0]), 0.03))
     results["stereo_sample.flac onset F"] = mir_eval.onset.f_measure(
         note_onsets, np.array(stereo["onsets_s"])
     )[0]
