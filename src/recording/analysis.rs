@@ -14,6 +14,11 @@ use super::{onsets, structure, tempo};
 
 /// Frames quieter than this RMS (about −60 dBFS) count as silence.
 const SILENCE_RMS: f32 = 1e-3;
+/// The autocorrelation reaches this many periods of the slowest beat (the period choice looks
+/// at two and three periods).
+const ACF_SPAN_PERIODS: f64 = 3.5;
+/// Beats are tracked from the first to the last frame whose activation is above this.
+const ACTIVE_FLOOR: f32 = 0.05;
 /// A tempo change is reported when the smoothed tempo moves by this fraction.
 const TEMPO_CHANGE_FRACTION: f64 = 0.02;
 /// Beats the tempo curve is smoothed over.
@@ -174,7 +179,7 @@ pub fn analyze_features(features: &Features) -> RecordingAnalysis {
 
     let envelope_onsets = onsets::detect(&onsets::envelope(&features.flux, &features.low_flux));
     let activation = tempo::activation(&tempo::beat_envelope(&features.flux, &features.low_flux));
-    let max_lag = (60.0 * fps / tempo::MIN_BPM * 3.5) as usize;
+    let max_lag = (60.0 * fps / tempo::MIN_BPM * ACF_SPAN_PERIODS) as usize;
     let acf = tempo::autocorrelation(&activation, max_lag);
     let candidates = tempo::period_candidates(&acf);
 
@@ -184,7 +189,7 @@ pub fn analyze_features(features: &Features) -> RecordingAnalysis {
     {
         let (min_bpm, max_bpm) = tempo::tracking_range(&activation, best.period_frames);
         let tracker = BeatTracker::new(min_bpm, max_bpm, fps);
-        beats_s = tracker.track(&activation, fps, 0.05);
+        beats_s = tracker.track(&activation, fps, ACTIVE_FLOOR);
     }
     if beats_s.len() < 2 && end_time_s > 0.0 {
         warnings.push("no steady beat found".to_owned());

@@ -301,7 +301,7 @@ impl FeatureExtractor {
             self.fft
                 .process_with_scratch(&mut self.frame, &mut self.spectrum, &mut self.scratch);
         for (m, c) in self.magnitude.iter_mut().zip(&self.spectrum) {
-            *m = c.norm();
+            *m = c.norm_sqr().sqrt();
         }
         let _ = self.flux_fft.process_with_scratch(
             &mut self.flux_frame,
@@ -309,12 +309,12 @@ impl FeatureExtractor {
             &mut self.flux_scratch,
         );
         for (m, c) in self.flux_magnitude.iter_mut().zip(&self.flux_spectrum) {
-            *m = c.norm();
+            *m = c.norm_sqr().sqrt();
         }
         for (value, filter) in self.log_bands.iter_mut().zip(&self.filters) {
             let bins = &self.flux_magnitude[filter.start..filter.start + filter.weights.len()];
             let energy: f32 = bins.iter().zip(&filter.weights).map(|(m, w)| m * w).sum();
-            *value = (1.0 + energy).log10();
+            *value = (1.0 + energy).ln() * std::f32::consts::LOG10_E;
         }
         let reference = &self.history[0];
         let (mut all, mut low, mut mid, mut high) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);

@@ -302,8 +302,16 @@ fn drum_hits_tell_kick_from_hi_hat() {
             .map(|d| d.time_s)
             .collect()
     };
-    assert!(matched(&kicks, &of(DrumKind::Kick), 0.03) >= 7, "{:?}", of(DrumKind::Kick));
-    assert!(matched(&hats, &of(DrumKind::HiHat), 0.03) >= 7, "{:?}", of(DrumKind::HiHat));
+    assert!(
+        matched(&kicks, &of(DrumKind::Kick), 0.03) >= 7,
+        "{:?}",
+        of(DrumKind::Kick)
+    );
+    assert!(
+        matched(&hats, &of(DrumKind::HiHat), 0.03) >= 7,
+        "{:?}",
+        of(DrumKind::HiHat)
+    );
     assert_eq!(matched(&hats, &of(DrumKind::Kick), 0.03), 0);
 }
 
@@ -324,6 +332,7 @@ fn sections_split_at_the_change() {
     assert!(starts.iter().any(|&s| (s - 32.0).abs() < 2.5), "{starts:?}");
     let n = analysis.beat_energy.len();
     let first: f32 = analysis.beat_energy[2..n / 2 - 2].iter().sum::<f32>() / (n / 2 - 4) as f32;
-    let second: f32 = analysis.beat_energy[n / 2 + 2..n - 2].iter().sum::<f32>() / (n / 2 - 4) as f32;
+    let second: f32 =
+        analysis.beat_energy[n / 2 + 2..n - 2].iter().sum::<f32>() / (n / 2 - 4) as f32;
     assert!(second > 3.0 * first, "{first} {second}");
 }
