@@ -196,7 +196,7 @@ fn compose(p: &Piece) -> Vec<Note> {
             start + bar_ticks
         };
         while at < end {
-            let on_beat = (at - start) % p.beat_ticks == 0;
+            let on_beat = (at - start).is_multiple_of(p.beat_ticks);
             let len = if on_beat && rng.next(3) == 0 {
                 p.beat_ticks
             } else if rng.next(4) == 0 {
