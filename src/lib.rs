@@ -13,6 +13,8 @@
 //!   built-in model pool, the user's own pools, glTF character import, [`model::SkinnedMesh`].
 //! * [`midi`] — MIDI files read into an owned, tempo-resolved [`midi::Score`] and its analysis;
 //!   key maps, live input and MIDI out.
+//! * [`recording`] — audio files (WAV, FLAC, OGG Vorbis, MP3) decoded, and their beats, meter,
+//!   onsets, energy, sections and drum hits tracked.
 //! * [`audio`] — the synthesizer, the song player, the audio output and the playback clock.
 //! * [`choreo`] — mapping rules, the auto-choreographer and scheduler, the keyframe timeline, the
 //!   performer that plays it, live takes, and the metrics that judge a dance.
@@ -60,6 +62,7 @@ pub mod model;
 pub mod motion;
 pub mod physics;
 pub mod pose;
+pub mod recording;
 pub mod render;
 pub mod skeleton;
 pub mod studio;
