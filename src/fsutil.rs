@@ -2,8 +2,9 @@
 //! "did you mean" suggestion for misspelt names.
 //!
 //! Touch this when saving needs a new guarantee. Every user file Pirouette writes goes through
-//! [`write_atomic`]: write a temporary file beside the target, fsync it, rename it over the target,
-//! fsync the directory — so a crash leaves either the old file or the new one, never half of one.
+//! [`write_atomic`] (or, for files written piece by piece, its [`AtomicFile`]): write a temporary
+//! file beside the target, fsync it, rename it over the target, fsync the directory — so a crash
+//! leaves either the old file or the new one, never half of one.
 
 use std::fs::{self, File};
 use std::io::{self, Write};
@@ -12,35 +13,102 @@ use std::path::Path;
 /// Writes `contents` to `path` atomically (temp file in the same directory, fsync, rename, fsync of
 /// the directory). Creates the parent directory if needed.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> io::Result<()> {
-    let dir = match path.parent() {
+    let mut file = AtomicFile::create(path)?;
+    file.write_all(contents)?;
+    file.commit()
+}
+
+/// A file written piece by piece and saved atomically, as [`write_atomic`] saves: it grows as a
+/// temporary file beside `path` and replaces `path` only at [`AtomicFile::commit`]; dropped
+/// before that, it is removed. For files too large to hold in memory first (long exports).
+/// Writes are buffered; seeking (to fill in a region laid out earlier) flushes the buffer.
+#[derive(Debug)]
+pub struct AtomicFile {
+    file: Option<io::BufWriter<File>>,
+    tmp: std::path::PathBuf,
+    path: std::path::PathBuf,
+}
+
+impl AtomicFile {
+    /// Starts the temporary file for `path`, creating the parent directory if needed.
+    pub fn create(path: &Path) -> io::Result<Self> {
+        let dir = parent_dir(path);
+        fs::create_dir_all(dir)?;
+        let file_name = path
+            .file_name()
+            .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "path has no file name"))?;
+        let tmp = dir.join(format!(
+            ".{}.tmp-{}",
+            file_name.to_string_lossy(),
+            std::process::id()
+        ));
+        let file = File::create(&tmp)?;
+        Ok(Self {
+            file: Some(io::BufWriter::with_capacity(1 << 20, file)),
+            tmp,
+            path: path.to_owned(),
+        })
+    }
+
+    fn writer(&mut self) -> &mut io::BufWriter<File> {
+        self.file.as_mut().expect("open until committed")
+    }
+
+    /// Flushes, fsyncs, renames over the target and fsyncs the directory.
+    pub fn commit(mut self) -> io::Result<()> {
+        let file = self.file.take().expect("open until committed");
+        let result = (|| {
+            let file = file.into_inner().map_err(io::IntoInnerError::into_error)?;
+            file.sync_all()?;
+            drop(file);
+            fs::rename(&self.tmp, &self.path)?;
+            // Make the rename itself durable.
+            if let Ok(d) = File::open(parent_dir(&self.path)) {
+                let _ = d.sync_all();
+            }
+            Ok(())
+        })();
+        if result.is_err() {
+            let _ = fs::remove_file(&self.tmp);
+        }
+        result
+    }
+}
+
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.writer().write(buf)
+    }
+
+    fn write_all(&mut self, buf: &[u8]) -> io::Result<()> {
+        self.writer().write_all(buf)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.writer().flush()
+    }
+}
+
+impl io::Seek for AtomicFile {
+    fn seek(&mut self, pos: io::SeekFrom) -> io::Result<u64> {
+        self.writer().seek(pos)
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.file.take().is_some() {
+            let _ = fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// The folder `path` is in (`.` for a bare file name).
+fn parent_dir(path: &Path) -> &Path {
+    match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
-    };
-    fs::create_dir_all(dir)?;
-    let file_name = path
-        .file_name()
-        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "path has no file name"))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        file_name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| {
-        let mut file = File::create(&tmp)?;
-        file.write_all(contents)?;
-        file.sync_all()?;
-        drop(file);
-        fs::rename(&tmp, path)?;
-        // Make the rename itself durable.
-        if let Ok(d) = File::open(dir) {
-            let _ = d.sync_all();
-        }
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
     }
-    result
 }
 
 /// 1-based line and column of byte `offset` in `text`.
