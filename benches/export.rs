@@ -1,13 +1,15 @@
 //! Export benchmark: a 10-minute dance performed at 1 kHz (elastic model, easing, tempo fit,
-//! grounding), sampled at 60 fps and written as BVH — what `pirouette export SONG -o OUT.bvh`
-//! does after planning. Run with `cargo bench --bench export`; the goal is ≤ 1 s.
+//! grounding), sampled at 60 fps and written as BVH as it is performed — what `pirouette export
+//! SONG -o OUT.bvh` does after planning, less the disk. Run with `cargo bench --bench export`;
+//! the goal is ≤ 1 s. Its memory against song length is `benches/export_memory.rs`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
 use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::timeline::{Keyframe, Timeline};
-use pirouette::export::{self, bvh};
+use pirouette::export::bvh::BvhWriter;
+use pirouette::export::{self, Frames};
 use pirouette::model::builtin;
 use pirouette::pose::Layer;
 
@@ -51,8 +53,11 @@ fn export_ten_minutes(c: &mut Criterion) {
         b.iter(|| {
             let mut performer =
                 Performer::new(&model, &timeline, PerformerSettings::default()).unwrap();
-            let recording = export::record(&mut performer, 60.0, 600.0);
-            black_box(bvh::write(&recording).len())
+            let frames = Frames::whole(60.0, 600.0);
+            let skeleton = performer.body().skeleton().clone();
+            let mut writer = BvhWriter::new(std::io::sink(), &skeleton, frames).unwrap();
+            export::perform(&mut performer, frames, &mut writer).unwrap();
+            black_box(writer.finish().unwrap())
         })
     });
     group.finish();

@@ -11,6 +11,9 @@
 //! prints one JSON line of timings, the median among them; `benches/compare_midi.py` runs this
 //! next to symusic and pretty_midi.
 //!
+//! `make_long_song --minutes N PATH` writes the same kind of song, `N` minutes long (at least one
+//! bar): `benches/export_memory.rs` makes songs of 1 to 120 minutes with it.
+//!
 //! Touch this when the benchmark should stress something else. Limits: the music is noise made
 //! from chord tones by a fixed pseudo-random sequence; it is meant to be parsed, not heard.
 
@@ -174,8 +177,14 @@ const VOICES: [Voice; 10] = [
 /// Chord roots (semitones above C) of the bar-by-bar progression I–vi–IV–V, and their qualities.
 const PROGRESSION: [(u8, bool); 4] = [(0, true), (9, false), (5, true), (7, true)];
 
-/// The long song as Standard MIDI File bytes (format 1). Deterministic.
+/// The long song as Standard MIDI File bytes (format 1), [`LENGTH_S`] long. Deterministic.
 pub fn long_song() -> Vec<u8> {
+    long_song_of(LENGTH_S)
+}
+
+/// A song like [`long_song`] that runs until at least `length_s` (whole bars; at least one).
+/// Deterministic, and each is the start of every longer one.
+pub fn long_song_of(length_s: f64) -> Vec<u8> {
     let mut seq = Sequence(0x9E37_79B9_7F4A_7C15);
     // (tick, rank, event) per track; rank orders events at one tick (meta, program, off, on).
     let mut tracks: Vec<Vec<(u64, u8, TrackEventKind<'static>)>> = vec![vec![(
@@ -205,7 +214,7 @@ pub fn long_song() -> Vec<u8> {
     }
 
     let (mut tick, mut time_s, mut bar) = (0u64, 0.0f64, 0u64);
-    while time_s < LENGTH_S {
+    while time_s < length_s || bar == 0 {
         let section = bar / 16;
         let bpm = TEMPOS_BPM[(section % TEMPOS_BPM.len() as u64) as usize];
         let (numerator, denominator) = METERS[((bar / 32) % METERS.len() as u64) as usize];
@@ -340,7 +349,11 @@ fn encode_track(
 
 /// Writes [`long_song`] to `path` unless a file with the same bytes is there already.
 pub fn ensure_long_song(path: &Path) -> std::io::Result<()> {
-    let bytes = long_song();
+    ensure_song(path, &long_song())
+}
+
+/// Writes `bytes` to `path` unless a file with the same bytes is there already.
+pub fn ensure_song(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     if std::fs::read(path).is_ok_and(|old| old == bytes) {
         return Ok(());
     }
@@ -404,6 +417,18 @@ fn main() -> Result<(), String> {
                 .map_err(|_| format!("--time RUNS: not a count: {runs}"))?;
             time_loads(Path::new(path), runs.max(1))
         }
+        [flag, minutes, path] if flag == "--minutes" => {
+            let minutes: f64 = minutes
+                .parse()
+                .ok()
+                .filter(|m: &f64| m.is_finite() && *m > 0.0)
+                .ok_or_else(|| format!("--minutes N: not a positive number: {minutes}"))?;
+            let path = Path::new(path);
+            ensure_song(path, &long_song_of(minutes * 60.0))
+                .map_err(|e| format!("{}: {e}", path.display()))?;
+            println!("{}", path.display());
+            Ok(())
+        }
         [] | [_] => {
             let path = args
                 .first()
@@ -412,6 +437,10 @@ fn main() -> Result<(), String> {
             println!("{}", path.display());
             Ok(())
         }
-        _ => Err("usage: make_long_song [PATH] | make_long_song --time RUNS PATH".to_owned()),
+        _ => Err(
+            "usage: make_long_song [PATH] | make_long_song --minutes N PATH | \
+             make_long_song --time RUNS PATH"
+                .to_owned(),
+        ),
     }
 }

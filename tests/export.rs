@@ -1,7 +1,9 @@
 //! Performing dances headlessly and taking them elsewhere: `pirouette export` is deterministic, BVH
-//! survives a round trip, the dancer stands on the floor without sliding, the linear baseline hits
-//! its keyframes, and the elastic dance lands on the beat (Beat Alignment Score) more smoothly (RMS
-//! jerk) than the linear baseline on every song longer than 10 s — the test songs and `songs/`.
+//! survives a round trip, exports streamed as they are performed are byte for byte the exports of
+//! the whole recording and hold a few blocks of frames at a time, never the whole dance, the
+//! dancer stands on the floor without sliding, the linear baseline hits its keyframes, and the
+//! elastic dance lands on the beat (Beat Alignment Score) more smoothly (RMS jerk) than the linear
+//! baseline on every song longer than 10 s — the test songs and `songs/`.
 //!
 //! Touch this when the performer, grounding or a motion export changes what a dance looks like.
 
@@ -12,7 +14,7 @@ use glam::{Vec2, Vec3};
 use pirouette::choreo::perform::{Interp, Performer, PerformerSettings};
 use pirouette::choreo::timeline::{Keyframe, Timeline};
 use pirouette::choreo::{metrics, schedule};
-use pirouette::export::{self, bvh, json};
+use pirouette::export::{self, Frames, bvh, gltf, json};
 use pirouette::midi::{self, Score};
 use pirouette::model::builtin;
 use pirouette::model::file::Model;
@@ -20,12 +22,15 @@ use pirouette::pose::Layer;
 
 const FPS: f64 = 60.0;
 
-/// The system allocator, counting the allocations of threads that ask it to.
+/// The system allocator, counting the allocations of threads that ask it to, and the bytes
+/// they hold (allocated less freed, on that thread) at most.
 struct CountingAllocator;
 
 thread_local! {
     static COUNTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
     static ALLOCATIONS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+    static HELD_BYTES: std::cell::Cell<isize> = const { std::cell::Cell::new(0) };
+    static PEAK_BYTES: std::cell::Cell<isize> = const { std::cell::Cell::new(0) };
 }
 
 // SAFETY: every call is forwarded unchanged to the system allocator; the counters are
@@ -35,12 +40,20 @@ unsafe impl std::alloc::GlobalAlloc for CountingAllocator {
     unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
         if COUNTING.with(|c| c.get()) {
             ALLOCATIONS.with(|a| a.set(a.get() + 1));
+            let held = HELD_BYTES.with(|h| {
+                h.set(h.get() + layout.size() as isize);
+                h.get()
+            });
+            PEAK_BYTES.with(|p| p.set(p.get().max(held)));
         }
         // SAFETY: forwarded with the caller's layout.
         unsafe { std::alloc::System.alloc(layout) }
     }
 
     unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
+        if COUNTING.with(|c| c.get()) {
+            HELD_BYTES.with(|h| h.set(h.get() - layout.size() as isize));
+        }
         // SAFETY: `ptr` came from `alloc` above, i.e. from the system allocator.
         unsafe { std::alloc::System.dealloc(ptr, layout) }
     }
@@ -56,6 +69,16 @@ fn allocations_in(f: impl FnOnce()) -> usize {
     f();
     COUNTING.with(|c| c.set(false));
     ALLOCATIONS.with(|a| a.get())
+}
+
+/// The most bytes this thread's allocations made while running `f` held at once.
+fn peak_bytes_in(f: impl FnOnce()) -> usize {
+    HELD_BYTES.with(|h| h.set(0));
+    PEAK_BYTES.with(|p| p.set(0));
+    COUNTING.with(|c| c.set(true));
+    f();
+    COUNTING.with(|c| c.set(false));
+    PEAK_BYTES.with(|p| p.get()).max(0) as usize
 }
 
 fn pirouette(args: &[&str]) -> Output {
@@ -411,6 +434,91 @@ fn the_dancer_stands_on_the_floor() {
                 "{name} ({kind}): lowest point {lowest}…{highest}"
             );
         }
+    }
+}
+
+/// Exports written as they are performed — BVH, JSON, `.glb` and `.gltf`, from the start and
+/// from a later frame, over more frames than a writer holds at once — are byte for byte what the
+/// writers make of the whole recording of the same frames.
+#[test]
+fn streamed_exports_are_the_recorded_exports() {
+    let dir = temp_dir("streamed");
+    let model = human();
+    let score = midi::load_score(&song("music21_k525short.mid")).unwrap();
+    let timeline = on_beat_dance(&score, &model);
+    let performer = || Performer::new(&model, &timeline, PerformerSettings::default()).unwrap();
+    let mesh = pirouette::render::mesh::BodyMesh::new(&model.skeleton).to_skinned();
+    // 100 fps over the song: about 5 000 frames, over one writer block.
+    for frames in [
+        Frames::whole(100.0, score.end_time_s()),
+        Frames::between(100.0, 7.3, 9.0),
+    ] {
+        let recording = export::record_frames(&mut performer(), frames);
+        assert_eq!(recording.frame_count() as u64, frames.count);
+        let path = |ext: &str| dir.join(format!("{}.{ext}", frames.first));
+        bvh::export(&path("bvh"), &mut performer(), frames).unwrap();
+        assert!(std::fs::read(path("bvh")).unwrap() == bvh::write(&recording).into_bytes());
+        json::export(&path("json"), &mut performer(), frames).unwrap();
+        assert!(std::fs::read(path("json")).unwrap() == json::write(&recording).into_bytes());
+        gltf::export(&path("glb"), &mut performer(), frames, &mesh).unwrap();
+        assert!(std::fs::read(path("glb")).unwrap() == gltf::to_glb(&recording, &mesh));
+        gltf::export(&path("gltf"), &mut performer(), frames, &mesh).unwrap();
+        assert!(
+            std::fs::read(path("gltf")).unwrap()
+                == gltf::to_gltf_text(&recording, &mesh).into_bytes()
+        );
+        // The saves of a whole recording write the same files.
+        bvh::save_bvh(&path("saved.bvh"), &recording).unwrap();
+        assert!(std::fs::read(path("saved.bvh")).unwrap() == std::fs::read(path("bvh")).unwrap());
+        gltf::save_gltf(&path("saved.gltf"), &recording, &mesh).unwrap();
+        assert!(std::fs::read(path("saved.gltf")).unwrap() == std::fs::read(path("gltf")).unwrap());
+    }
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|name| name.starts_with('.'))
+        .collect();
+    assert!(left.is_empty(), "scratch files left behind: {left:?}");
+}
+
+/// Exporting holds a few blocks of frames at a time, not the dance: every format's export of
+/// 36 000 frames holds under a third of what their recording would, and no more than an export
+/// of a quarter as many frames.
+#[test]
+fn exports_hold_a_few_blocks_not_the_dance() {
+    let dir = temp_dir("memory");
+    let model = human();
+    let score = midi::load_score(&song("music21_k525short.mid")).unwrap();
+    let timeline = on_beat_dance(&score, &model);
+    let mesh = pirouette::render::mesh::BodyMesh::new(&model.skeleton).to_skinned();
+    let n = model.skeleton.len();
+    // A high frame rate makes many frames of a short song (the memory grows with frames).
+    let fps = 36_000.0 / score.end_time_s();
+    let peak = |frames: Frames, ext: &str| {
+        let mut performer =
+            Performer::new(&model, &timeline, PerformerSettings::default()).unwrap();
+        let path = dir.join(format!("{}.{ext}", frames.count));
+        peak_bytes_in(|| match ext {
+            "bvh" => bvh::export(&path, &mut performer, frames).unwrap(),
+            "json" => json::export(&path, &mut performer, frames).unwrap(),
+            _ => gltf::export(&path, &mut performer, frames, &mesh).unwrap(),
+        })
+    };
+    let long = Frames::whole(fps, score.end_time_s());
+    let short = Frames::whole(fps / 4.0, score.end_time_s());
+    let recording_bytes = long.count as usize * (n * 24 + 12);
+    for ext in ["bvh", "json", "glb", "gltf"] {
+        let (long_peak, short_peak) = (peak(long, ext), peak(short, ext));
+        assert!(
+            long_peak < recording_bytes / 3,
+            "{ext}: {long_peak} bytes held at most, for {recording_bytes} of recording"
+        );
+        assert!(
+            long_peak <= short_peak + (1 << 20),
+            "{ext}: {long_peak} bytes held for {} frames, {short_peak} for {}",
+            long.count,
+            short.count
+        );
     }
 }
 

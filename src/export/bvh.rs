@@ -1,7 +1,8 @@
 //! BVH (Biovision Hierarchy) export and import: the dance as a skeleton plus one line of channel
 //! values per frame, which Blender, MotionBuilder and most retargeting tools read.
 //!
-//! Touch this if a tool reads the files wrongly. What [`write()`] produces:
+//! Touch this if a tool reads the files wrongly. What [`BvhWriter`] writes as frames are performed
+//! (and [`write()`] from a whole [`Recording`]):
 //!
 //! * **Units: centimetres** for offsets and positions (metres × 100), **degrees** for rotations.
 //!   BVH has no comment syntax, so the unit is stated here and in the README; Blender's importer
@@ -25,11 +26,15 @@
 //! which replace that joint's `OFFSET` as Blender reads them); [`Bvh::positions`] runs forward
 //! kinematics over its frames.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use glam::{DQuat, DVec3, EulerRot, Vec3};
 
-use super::{ExportError, Recording, fixed, save};
+use super::{ExportError, FrameSink, Frames, Recording, fixed, save_with};
+use crate::choreo::perform::Performer;
+use crate::pose::Pose;
+use crate::skeleton::Skeleton;
 
 /// Centimetres per metre: BVH files are written in centimetres.
 pub const CM_PER_M: f64 = 100.0;
@@ -37,77 +42,185 @@ pub const CM_PER_M: f64 = 100.0;
 /// Decimals of every number in the MOTION section.
 const DECIMALS: usize = 4;
 
-/// The BVH text of a recording (see the module docs for the conventions).
-pub fn write(recording: &Recording) -> String {
-    let s = &recording.skeleton;
-    let n = s.len();
-    let mut out = String::with_capacity(64 * n + recording.frame_count() * (n * 3 + 3) * 10);
-    out.push_str("HIERARCHY\n");
-    write_joint(recording, 0, 0, &mut out);
-    out.push_str("MOTION\n");
-    out.push_str(&format!("Frames: {}\n", recording.frame_count()));
-    out.push_str("Frame Time: ");
-    fixed(1.0 / recording.fps, 8, &mut out);
-    out.push('\n');
-    let frames = recording.frame_count();
-    let threads = writer_threads(frames);
-    let per_thread = frames.div_ceil(threads).max(1);
-    // Every joint's Euler angles, degrees, frame by frame: computed in parallel, then unwrapped in
-    // order (each frame's angles stay nearest the previous frame's), then formatted in parallel.
-    let mut angles = vec![DVec3::ZERO; frames * n];
-    std::thread::scope(|scope| {
-        for (c, chunk) in angles.chunks_mut(per_thread * n.max(1)).enumerate() {
-            let rotations = &recording.rotations[c * per_thread * n..];
-            scope.spawn(move || {
-                for (out, r) in chunk.iter_mut().zip(rotations) {
-                    let (z, x, y) = DQuat::from_scaled_axis(r.as_dvec3()).to_euler(EulerRot::ZXY);
-                    *out = DVec3::new(z, x, y) * (180.0 / std::f64::consts::PI);
-                }
-            });
-        }
-    });
-    for i in n..frames * n {
-        angles[i] = unwrap_degrees(angles[i], angles[i - n]);
-    }
-    let lines: Vec<String> = std::thread::scope(|scope| {
-        let workers: Vec<_> = (0..frames)
-            .step_by(per_thread)
-            .map(|first| {
-                let angles = &angles;
-                scope.spawn(move || {
-                    let last = (first + per_thread).min(frames);
-                    let mut text = String::with_capacity((last - first) * (n * 3 + 3) * 10);
-                    for f in first..last {
-                        write_frame(recording, &angles[f * n..(f + 1) * n], f, &mut text);
-                    }
-                    text
-                })
-            })
-            .collect();
-        workers
-            .into_iter()
-            .map(|w| w.join().expect("a BVH writer thread panicked"))
-            .collect()
-    });
-    for text in &lines {
-        out.push_str(text);
-    }
-    out
+/// Frames the writer holds before converting and writing them: enough to keep every core busy,
+/// few enough that a two-hour dance takes a few megabytes.
+const BLOCK_FRAMES: usize = 4096;
+
+/// Writes BVH to `out` as frames arrive (see the module docs for the conventions): the
+/// hierarchy and the frame count at once, then each block of [`BLOCK_FRAMES`] frames, its Euler
+/// angles and text computed on every core.
+pub struct BvhWriter<W: Write> {
+    out: W,
+    /// Root position at rest, metres.
+    root_rest: Vec3,
+    joints: usize,
+    /// Frames still to come, as the header promised.
+    frames_left: u64,
+    /// The block being filled: root translations and rotations, frame by frame.
+    roots: Vec<Vec3>,
+    rotations: Vec<Vec3>,
+    /// The block's unwrapped Euler angles, degrees, and the last frame's before it.
+    angles: Vec<DVec3>,
+    previous: Vec<DVec3>,
+    /// Text of the block, one string per thread.
+    texts: Vec<String>,
 }
 
-/// Threads formatting the MOTION section: the machine's cores, fewer for short recordings.
+impl<W: Write> BvhWriter<W> {
+    /// Starts a BVH of `skeleton` holding `frames`, writing the hierarchy and the MOTION header.
+    pub fn new(mut out: W, skeleton: &Skeleton, frames: Frames) -> std::io::Result<Self> {
+        let mut header = String::new();
+        header.push_str("HIERARCHY\n");
+        write_joint(skeleton, 0, 0, &mut header);
+        header.push_str("MOTION\n");
+        header.push_str(&format!("Frames: {}\n", frames.count));
+        header.push_str("Frame Time: ");
+        fixed(1.0 / frames.fps, 8, &mut header);
+        header.push('\n');
+        out.write_all(header.as_bytes())?;
+        let n = skeleton.len();
+        let block = BLOCK_FRAMES.min(frames.count as usize);
+        Ok(Self {
+            out,
+            root_rest: skeleton.rest_positions()[0],
+            joints: n,
+            frames_left: frames.count,
+            roots: Vec::with_capacity(block),
+            rotations: Vec::with_capacity(block * n),
+            angles: Vec::with_capacity(block * n),
+            previous: Vec::new(),
+            texts: Vec::new(),
+        })
+    }
+
+    /// Adds the next frame's pose.
+    pub fn push(&mut self, pose: &Pose) -> std::io::Result<()> {
+        assert!(self.frames_left > 0, "more frames than the BVH header says");
+        self.frames_left -= 1;
+        self.roots.push(pose.root_translation);
+        self.rotations.extend_from_slice(&pose.rotations);
+        if self.roots.len() == BLOCK_FRAMES {
+            self.write_block()?;
+        }
+        Ok(())
+    }
+
+    /// Writes what is left and returns the output.
+    pub fn finish(mut self) -> std::io::Result<W> {
+        assert_eq!(self.frames_left, 0, "fewer frames than the BVH header says");
+        self.write_block()?;
+        self.out.flush()?;
+        Ok(self.out)
+    }
+
+    /// Converts the block to Euler angles in parallel, unwraps them in order (each frame's angles
+    /// stay nearest the previous frame's), formats the lines in parallel and writes them.
+    fn write_block(&mut self) -> std::io::Result<()> {
+        let frames = self.roots.len();
+        let n = self.joints;
+        if frames == 0 {
+            return Ok(());
+        }
+        let threads = writer_threads(frames);
+        let per_thread = frames.div_ceil(threads).max(1);
+        self.angles.clear();
+        self.angles.resize(frames * n, DVec3::ZERO);
+        std::thread::scope(|scope| {
+            for (c, chunk) in self.angles.chunks_mut(per_thread * n.max(1)).enumerate() {
+                let rotations = &self.rotations[c * per_thread * n..];
+                scope.spawn(move || {
+                    for (out, r) in chunk.iter_mut().zip(rotations) {
+                        let (z, x, y) =
+                            DQuat::from_scaled_axis(r.as_dvec3()).to_euler(EulerRot::ZXY);
+                        *out = DVec3::new(z, x, y) * (180.0 / std::f64::consts::PI);
+                    }
+                });
+            }
+        });
+        if self.previous.len() == n {
+            for j in 0..n {
+                self.angles[j] = unwrap_degrees(self.angles[j], self.previous[j]);
+            }
+        }
+        for i in n..frames * n {
+            self.angles[i] = unwrap_degrees(self.angles[i], self.angles[i - n]);
+        }
+        self.previous.clear();
+        self.previous
+            .extend_from_slice(&self.angles[(frames - 1) * n..frames * n]);
+        self.texts.resize_with(threads, String::new);
+        let (angles, roots, root_rest) = (&self.angles, &self.roots, self.root_rest);
+        std::thread::scope(|scope| {
+            for (c, text) in self.texts.iter_mut().enumerate() {
+                scope.spawn(move || {
+                    text.clear();
+                    let first = c * per_thread;
+                    let last = (first + per_thread).min(frames);
+                    for f in first..last {
+                        write_frame(root_rest + roots[f], &angles[f * n..(f + 1) * n], text);
+                    }
+                });
+            }
+        });
+        for text in &self.texts {
+            self.out.write_all(text.as_bytes())?;
+        }
+        self.roots.clear();
+        self.rotations.clear();
+        Ok(())
+    }
+}
+
+impl<W: Write> FrameSink for BvhWriter<W> {
+    type Error = std::io::Error;
+
+    fn frame(&mut self, pose: &Pose, _positions: &[Vec3]) -> std::io::Result<()> {
+        self.push(pose)
+    }
+}
+
+/// The BVH text of a recording (see the module docs for the conventions).
+pub fn write(recording: &Recording) -> String {
+    let mut out = Vec::new();
+    let mut writer = BvhWriter::new(&mut out, &recording.skeleton, recording.frames())
+        .expect("writing to memory");
+    recording.replay(&mut writer).expect("writing to memory");
+    writer.finish().expect("writing to memory");
+    String::from_utf8(out).expect("BVH text is ASCII")
+}
+
+/// Writes a recording as BVH to `path`, atomically.
+pub fn save_bvh(path: &Path, recording: &Recording) -> Result<(), ExportError> {
+    save_with(path, |file| {
+        let mut writer = BvhWriter::new(file, &recording.skeleton, recording.frames())?;
+        recording.replay(&mut writer)?;
+        writer.finish().map(drop)
+    })
+}
+
+/// Performs `frames` of `performer` and writes them as BVH to `path` as they are performed,
+/// atomically.
+pub fn export(path: &Path, performer: &mut Performer, frames: Frames) -> Result<(), ExportError> {
+    let skeleton = performer.body().skeleton().clone();
+    save_with(path, |file| {
+        let mut writer = BvhWriter::new(file, &skeleton, frames)?;
+        super::perform(performer, frames, &mut writer)?;
+        writer.finish().map(drop)
+    })
+}
+
+/// Threads formatting a block: the machine's cores, fewer for short blocks.
 fn writer_threads(frames: usize) -> usize {
     const MIN_FRAMES_PER_THREAD: usize = 512;
     let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
     cores.min(frames / MIN_FRAMES_PER_THREAD).max(1)
 }
 
-/// Appends frame `f`'s line: the root position, centimetres, then every joint's unwrapped
-/// `angles_deg` (`Z X Y`, degrees).
-fn write_frame(recording: &Recording, angles_deg: &[DVec3], f: usize, out: &mut String) {
-    let s = &recording.skeleton;
+/// Appends one frame's line: the root position (`root_m`, written in centimetres), then every
+/// joint's unwrapped `angles_deg` (`Z X Y`, degrees).
+fn write_frame(root_m: Vec3, angles_deg: &[DVec3], out: &mut String) {
     let n = angles_deg.len();
-    let root = (s.rest_positions()[0] + recording.root_translations[f]).as_dvec3() * CM_PER_M;
+    let root = root_m.as_dvec3() * CM_PER_M;
     for v in root.to_array() {
         fixed(v, DECIMALS, out);
         out.push(' ');
@@ -121,11 +234,6 @@ fn write_frame(recording: &Recording, angles_deg: &[DVec3], f: usize, out: &mut 
         }
     }
     out.push('\n');
-}
-
-/// Writes a recording as BVH to `path`, atomically.
-pub fn save_bvh(path: &Path, recording: &Recording) -> Result<(), ExportError> {
-    save(path, &write(recording))
 }
 
 fn unwrap_degrees(angles: DVec3, previous: DVec3) -> DVec3 {
@@ -143,8 +251,7 @@ fn bvh_name(name: &str) -> String {
         .collect()
 }
 
-fn write_joint(recording: &Recording, joint: usize, depth: usize, out: &mut String) {
-    let s = &recording.skeleton;
+fn write_joint(s: &Skeleton, joint: usize, depth: usize, out: &mut String) {
     let id = crate::skeleton::JointId(joint as u16);
     let indent = "\t".repeat(depth);
     let name = bvh_name(&s.joint(id).name);
@@ -179,7 +286,7 @@ fn write_joint(recording: &Recording, joint: usize, depth: usize, out: &mut Stri
         out.push_str(&format!("{indent}\t}}\n"));
     }
     for c in children {
-        write_joint(recording, c.index(), depth + 1, out);
+        write_joint(s, c.index(), depth + 1, out);
     }
     out.push_str(&format!("{indent}}}\n"));
 }

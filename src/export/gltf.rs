@@ -6,24 +6,71 @@
 //! right-handed, characters facing +Z; each node's rest transform is its bone offset (no rest
 //! rotation), so a frame's node rotation is the joint's local rotation as the engine has it. The
 //! bind pose is the rest pose, so every inverse bind matrix is a translation by minus the joint's
-//! rest position. The JSON is built with `gltf-json` and wrapped by `gltf`'s GLB writer; the file
-//! is saved atomically.
+//! rest position. The JSON is built with `gltf-json`.
+//!
+//! Streaming: the document depends only on the skeleton, the mesh and the number of frames, so
+//! [`GltfWriter`] writes it first and then fills the animation's arrays in the buffer block by
+//! block as frames are performed (the buffer holds each joint's track whole, so a block's samples
+//! go to one place per track). A `.glb` is filled in place; a `.gltf`, whose buffer is base64
+//! text inside the document, has its buffer written to a scratch file beside it first and
+//! encoded at the end. Either way the file is saved atomically, and is byte for byte what
+//! [`to_glb`] and [`to_gltf_text`] make from a whole [`Recording`].
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::io::{Seek, SeekFrom, Write};
 
-use glam::Quat;
+use glam::{Quat, Vec3};
 use gltf::json;
 use gltf::json::validation::{Checked, USize64};
 
-use super::{ExportError, Recording};
+use super::{FrameSink, Frames, Recording};
 use crate::model::SkinnedMesh;
+use crate::pose::Pose;
+use crate::skeleton::Skeleton;
+
+/// Frames of animation samples held before they are written into the buffer.
+const BLOCK_FRAMES: usize = 4096;
+
+/// Where the animation's arrays lie in the binary buffer, bytes from its start: the sample
+/// times (`f32`), the root's translations (`[f32; 3]`), then each joint's rotations
+/// (`[f32; 4]`), each array whole.
+#[derive(Clone, Debug, PartialEq)]
+struct AnimationLayout {
+    times: usize,
+    root: usize,
+    tracks: Vec<usize>,
+}
 
 /// Builds the glTF document and its binary buffer for `recording` with `mesh`.
 pub fn build(recording: &Recording, mesh: &SkinnedMesh) -> (json::Root, Vec<u8>) {
-    let s = &recording.skeleton;
+    let (root, bin, animation) = layout(&recording.skeleton, recording.frames(), mesh);
+    let mut buffer = std::io::Cursor::new(bin.bytes);
+    if let Some(animation) = animation {
+        let mut samples = Samples::new(&recording.skeleton, recording.fps, animation);
+        recording
+            .replay(&mut SamplesInto {
+                samples: &mut samples,
+                out: &mut buffer,
+                base: 0,
+            })
+            .expect("writing to memory");
+        samples.write(&mut buffer, 0).expect("writing to memory");
+    }
+    let mut bytes = buffer.into_inner();
+    bytes.resize(bin.end, 0);
+    (root, bytes)
+}
+
+/// The document for `frames` of `skeleton` with `mesh`, the buffer's bytes before the animation
+/// (with its whole length), and where the animation's arrays go.
+fn layout(
+    s: &Skeleton,
+    frames: Frames,
+    mesh: &SkinnedMesh,
+) -> (json::Root, Bin, Option<AnimationLayout>) {
     let n = s.len();
-    let frames = recording.frame_count();
+    let fps = frames.fps;
+    let frames = frames.count as usize;
     let mut root = json::Root {
         asset: json::Asset {
             generator: Some(format!("pirouette {}", env!("CARGO_PKG_VERSION"))),
@@ -169,35 +216,26 @@ pub fn build(recording: &Recording, mesh: &SkinnedMesh) -> (json::Root, Vec<u8>)
     });
     root.scene = Some(json::Index::new(0));
 
-    // Animation.
+    // Animation: the arrays' places only; their samples are written as frames come.
+    let mut animation = None;
     if frames > 0 {
-        let times: Vec<f32> = (0..frames)
-            .map(|f| (f as f64 / recording.fps) as f32)
-            .collect();
-        let times: Vec<[f32; 1]> = times.into_iter().map(|t| [t]).collect();
-        let input = bin.array(
+        let time = |f: usize| (f as f64 / fps) as f32;
+        let (input, times) = bin.reserve(
             &mut root,
             buffer_index,
-            &times,
-            F32,
+            4,
+            frames,
             json::accessor::Type::Scalar,
-            true,
-            None,
+            Some((vec![time(0)], vec![time(frames - 1)])),
         );
         let mut samplers = Vec::new();
         let mut channels = Vec::new();
-        let root_track: Vec<[f32; 3]> = recording
-            .root_translations
-            .iter()
-            .map(|t| (rest[0] + *t).to_array())
-            .collect();
-        let output = bin.array(
+        let (output, root_at) = bin.reserve(
             &mut root,
             buffer_index,
-            &root_track,
-            F32,
+            12,
+            frames,
             json::accessor::Type::Vec3,
-            false,
             None,
         );
         push_channel(
@@ -208,27 +246,17 @@ pub fn build(recording: &Recording, mesh: &SkinnedMesh) -> (json::Root, Vec<u8>)
             0,
             json::animation::Property::Translation,
         );
+        let mut tracks = Vec::with_capacity(n);
         for j in 0..n {
-            let mut previous = Quat::IDENTITY;
-            let track: Vec<[f32; 4]> = (0..frames)
-                .map(|f| {
-                    let mut q = Quat::from_scaled_axis(recording.rotations[f * n + j]).normalize();
-                    if q.dot(previous) < 0.0 {
-                        q = -q;
-                    }
-                    previous = q;
-                    q.to_array()
-                })
-                .collect();
-            let output = bin.array(
+            let (output, at) = bin.reserve(
                 &mut root,
                 buffer_index,
-                &track,
-                F32,
+                16,
+                frames,
                 json::accessor::Type::Vec4,
-                false,
                 None,
             );
+            tracks.push(at);
             push_channel(
                 &mut samplers,
                 &mut channels,
@@ -245,15 +273,111 @@ pub fn build(recording: &Recording, mesh: &SkinnedMesh) -> (json::Root, Vec<u8>)
             extensions: None,
             extras: Default::default(),
         });
+        animation = Some(AnimationLayout {
+            times,
+            root: root_at,
+            tracks,
+        });
     }
     root.push(json::Buffer {
-        byte_length: USize64::from(bin.bytes.len()),
+        byte_length: USize64::from(bin.end),
         name: None,
         uri: None,
         extensions: None,
         extras: Default::default(),
     });
-    (root, bin.bytes)
+    (root, bin, animation)
+}
+
+/// Animation samples of a block of frames, in the buffer's types, and where they go.
+struct Samples {
+    layout: AnimationLayout,
+    fps: f64,
+    root_rest: Vec3,
+    /// Frames already written into the buffer.
+    written: usize,
+    times: Vec<f32>,
+    roots: Vec<[f32; 3]>,
+    /// Per joint, the block's rotations; each joint's last rotation written, whose hemisphere the
+    /// next keeps (so linear interpolation takes the short way).
+    tracks: Vec<Vec<[f32; 4]>>,
+    previous: Vec<Quat>,
+}
+
+impl Samples {
+    fn new(skeleton: &Skeleton, fps: f64, layout: AnimationLayout) -> Self {
+        let n = skeleton.len();
+        Self {
+            layout,
+            fps,
+            root_rest: skeleton.rest_positions()[0],
+            written: 0,
+            times: Vec::with_capacity(BLOCK_FRAMES),
+            roots: Vec::with_capacity(BLOCK_FRAMES),
+            tracks: (0..n).map(|_| Vec::with_capacity(BLOCK_FRAMES)).collect(),
+            previous: vec![Quat::IDENTITY; n],
+        }
+    }
+
+    /// Adds the next frame; true when the block is full.
+    fn push(&mut self, pose: &Pose) -> bool {
+        let f = self.written + self.times.len();
+        self.times.push((f as f64 / self.fps) as f32);
+        self.roots
+            .push((self.root_rest + pose.root_translation).to_array());
+        for ((track, previous), r) in self
+            .tracks
+            .iter_mut()
+            .zip(&mut self.previous)
+            .zip(&pose.rotations)
+        {
+            let mut q = Quat::from_scaled_axis(*r).normalize();
+            if q.dot(*previous) < 0.0 {
+                q = -q;
+            }
+            *previous = q;
+            track.push(q.to_array());
+        }
+        self.times.len() == BLOCK_FRAMES
+    }
+
+    /// Writes the block into the buffer, which starts at `base` in `out`.
+    fn write(&mut self, out: &mut (impl Write + Seek), base: u64) -> std::io::Result<()> {
+        let mut put = |at: usize, size: usize, bytes: &[u8]| {
+            out.seek(SeekFrom::Start(base + (at + size * self.written) as u64))?;
+            out.write_all(bytes)
+        };
+        put(self.layout.times, 4, bytemuck::cast_slice(&self.times))?;
+        put(self.layout.root, 12, bytemuck::cast_slice(&self.roots))?;
+        for (track, &at) in self.tracks.iter().zip(&self.layout.tracks) {
+            put(at, 16, bytemuck::cast_slice(track))?;
+        }
+        self.written += self.times.len();
+        self.times.clear();
+        self.roots.clear();
+        for track in &mut self.tracks {
+            track.clear();
+        }
+        Ok(())
+    }
+}
+
+/// A [`FrameSink`] filling `samples` and writing each full block into `out`.
+struct SamplesInto<'a, W: Write + Seek> {
+    samples: &'a mut Samples,
+    out: &'a mut W,
+    base: u64,
+}
+
+impl<W: Write + Seek> FrameSink for SamplesInto<'_, W> {
+    type Error = std::io::Error;
+
+    fn frame(&mut self, pose: &Pose, _positions: &[Vec3]) -> std::io::Result<()> {
+        if self.samples.push(pose) {
+            self.samples.write(self.out, self.base)?;
+        }
+        Ok(())
+    }
 }
 
 fn push_channel(
@@ -288,28 +412,37 @@ fn push_channel(
 /// Component type of every float array.
 const F32: json::accessor::ComponentType = json::accessor::ComponentType::F32;
 
-/// The binary buffer being filled, with a view and an accessor per array.
+/// The binary buffer being laid out, with a view and an accessor per array: the arrays given
+/// whole are kept (`bytes`), those reserved (the animation's, after every kept one) only
+/// counted, up to `end`.
 #[derive(Default)]
 struct Bin {
     bytes: Vec<u8>,
+    end: usize,
 }
 
 impl Bin {
+    /// A view of `len` bytes at the next 4-byte boundary, holding `data` if given.
     fn view(
         &mut self,
         root: &mut json::Root,
         buffer: json::Index<json::Buffer>,
-        data: &[u8],
+        data: Option<&[u8]>,
+        len: usize,
         target: Option<json::buffer::Target>,
     ) -> json::Index<json::buffer::View> {
-        while !self.bytes.len().is_multiple_of(4) {
-            self.bytes.push(0);
+        while !self.end.is_multiple_of(4) {
+            self.end += 1;
         }
-        let offset = self.bytes.len();
-        self.bytes.extend_from_slice(data);
+        let offset = self.end;
+        if let Some(data) = data {
+            self.bytes.resize(offset, 0);
+            self.bytes.extend_from_slice(data);
+        }
+        self.end += len;
         root.push(json::buffer::View {
             buffer,
-            byte_length: USize64::from(data.len()),
+            byte_length: USize64::from(len),
             byte_offset: Some(USize64::from(offset)),
             byte_stride: None,
             name: None,
@@ -324,14 +457,15 @@ impl Bin {
         &mut self,
         root: &mut json::Root,
         buffer: json::Index<json::Buffer>,
-        data: &[u8],
+        data: Option<&[u8]>,
+        len: usize,
         count: usize,
         component: json::accessor::ComponentType,
         type_: json::accessor::Type,
         bounds: Option<(Vec<f32>, Vec<f32>)>,
         target: Option<json::buffer::Target>,
     ) -> json::Index<json::Accessor> {
-        let view = self.view(root, buffer, data, target);
+        let view = self.view(root, buffer, data, len, target);
         root.push(json::Accessor {
             buffer_view: Some(view),
             byte_offset: Some(USize64(0)),
@@ -346,6 +480,31 @@ impl Bin {
             normalized: false,
             sparse: None,
         })
+    }
+
+    /// An accessor over `count` `f32` elements of `size` bytes whose values come later; with
+    /// their place in the buffer.
+    fn reserve(
+        &mut self,
+        root: &mut json::Root,
+        buffer: json::Index<json::Buffer>,
+        size: usize,
+        count: usize,
+        type_: json::accessor::Type,
+        bounds: Option<(Vec<f32>, Vec<f32>)>,
+    ) -> (json::Index<json::Accessor>, usize) {
+        let accessor = self.accessor(
+            root,
+            buffer,
+            None,
+            size * count,
+            count,
+            F32,
+            type_,
+            bounds,
+            None,
+        );
+        (accessor, self.end - size * count)
     }
 
     /// An accessor over `values` (plain `f32`/`u16`/`u32` arrays; glTF's little-endian layout is
@@ -377,7 +536,8 @@ impl Bin {
         self.accessor(
             root,
             buffer,
-            bytes,
+            Some(bytes),
+            bytes.len(),
             values.len(),
             component,
             type_,
@@ -414,28 +574,13 @@ pub fn to_gltf_text(recording: &Recording, mesh: &SkinnedMesh) -> String {
     let (mut root, bin) = build(recording, mesh);
     if let Some(buffer) = root.buffers.first_mut() {
         let data = base64::engine::general_purpose::STANDARD.encode(&bin);
-        buffer.uri = Some(format!("data:application/octet-stream;base64,{data}"));
+        buffer.uri = Some(format!("{DATA_URI}{data}"));
     }
     json::serialize::to_string_pretty(&root).expect("a glTF document serializes")
 }
 
-/// Writes `recording` as `.glb` (binary) or `.gltf` (text, buffer embedded), by the extension.
-pub fn save_gltf(
-    path: &Path,
-    recording: &Recording,
-    mesh: &SkinnedMesh,
-) -> Result<(), ExportError> {
-    let text_form = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
-    let bytes = if text_form {
-        to_gltf_text(recording, mesh).into_bytes()
-    } else {
-        to_glb(recording, mesh)
-    };
-    crate::fsutil::write_atomic(path, &bytes).map_err(|source| ExportError::Io {
-        path: path.to_owned(),
-        source,
-    })
-}
+/// How an embedded buffer's data URI starts.
+const DATA_URI: &str = "data:application/octet-stream;base64,";
+
+mod writer;
+pub use writer::{GltfForm, GltfWriter, export, save_gltf};

@@ -3,53 +3,119 @@
 //! for plotting, metrics and other tools. [`read`] loads such a file back (what `pirouette score`
 //! does with `.json`).
 //!
-//! Touch this if the shape changes; it is a stable interface, so add keys rather than change them.
+//! [`JsonWriter`] writes it as frames are performed. Touch this if the shape changes; it is a
+//! stable interface, so add keys rather than change them.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 use serde::Deserialize;
 
-use super::{ExportError, Recording, fixed, save};
+use super::{ExportError, FrameSink, Frames, Recording, fixed, save_with};
+use crate::choreo::perform::Performer;
+use crate::pose::Pose;
+use crate::skeleton::Skeleton;
 
 /// Decimals of every coordinate (metres).
 const DECIMALS: usize = 6;
 
-/// The JSON text of a recording's joint positions.
-pub fn write(recording: &Recording) -> String {
-    let n = recording.joint_count();
-    let mut out = String::with_capacity(64 + n * 24 + recording.frame_count() * n * 30);
-    out.push_str("{\"fps\":");
-    out.push_str(&serde_json::to_string(&recording.fps).expect("a finite number"));
-    out.push_str(",\"joints\":[");
-    for (i, j) in recording.skeleton.joints().iter().enumerate() {
-        if i > 0 {
-            out.push(',');
+/// Writes the JSON positions to `out` as frames arrive: the header at once, then one line a
+/// frame.
+pub struct JsonWriter<W: Write> {
+    out: W,
+    /// Frames written so far.
+    frames: u64,
+    /// The line being formatted.
+    line: String,
+}
+
+impl<W: Write> JsonWriter<W> {
+    /// Starts the positions of `skeleton` at `fps`, writing the header.
+    pub fn new(mut out: W, skeleton: &Skeleton, fps: f64) -> std::io::Result<Self> {
+        let mut header = String::new();
+        header.push_str("{\"fps\":");
+        header.push_str(&serde_json::to_string(&fps).expect("a finite number"));
+        header.push_str(",\"joints\":[");
+        for (i, j) in skeleton.joints().iter().enumerate() {
+            if i > 0 {
+                header.push(',');
+            }
+            header.push_str(&serde_json::to_string(&j.name).expect("a string"));
         }
-        out.push_str(&serde_json::to_string(&j.name).expect("a string"));
+        header.push_str("],\"frames\":[");
+        out.write_all(header.as_bytes())?;
+        Ok(Self {
+            out,
+            frames: 0,
+            line: String::with_capacity(32 * skeleton.len() + 8),
+        })
     }
-    out.push_str("],\"frames\":[");
-    for f in 0..recording.frame_count() {
-        out.push_str(if f == 0 { "\n[" } else { ",\n[" });
-        for (i, p) in recording.frame_positions(f).iter().enumerate() {
+
+    /// Adds the next frame's joint positions.
+    pub fn push(&mut self, positions: &[Vec3]) -> std::io::Result<()> {
+        let out = &mut self.line;
+        out.clear();
+        out.push_str(if self.frames == 0 { "\n[" } else { ",\n[" });
+        for (i, p) in positions.iter().enumerate() {
             out.push_str(if i == 0 { "[" } else { ",[" });
             for (c, v) in p.to_array().into_iter().enumerate() {
                 if c > 0 {
                     out.push(',');
                 }
-                fixed(f64::from(v), DECIMALS, &mut out);
+                fixed(f64::from(v), DECIMALS, out);
             }
             out.push(']');
         }
         out.push(']');
+        self.frames += 1;
+        self.out.write_all(self.line.as_bytes())
     }
-    out.push_str("\n]}\n");
-    out
+
+    /// Closes the document and returns the output.
+    pub fn finish(mut self) -> std::io::Result<W> {
+        self.out.write_all(b"\n]}\n")?;
+        self.out.flush()?;
+        Ok(self.out)
+    }
+}
+
+impl<W: Write> FrameSink for JsonWriter<W> {
+    type Error = std::io::Error;
+
+    fn frame(&mut self, _pose: &Pose, positions: &[Vec3]) -> std::io::Result<()> {
+        self.push(positions)
+    }
+}
+
+/// The JSON text of a recording's joint positions.
+pub fn write(recording: &Recording) -> String {
+    let mut out = Vec::new();
+    let mut writer =
+        JsonWriter::new(&mut out, &recording.skeleton, recording.fps).expect("writing to memory");
+    recording.replay(&mut writer).expect("writing to memory");
+    writer.finish().expect("writing to memory");
+    String::from_utf8(out).expect("JSON text is UTF-8")
 }
 
 /// Writes a recording's joint positions as JSON to `path`, atomically.
 pub fn save_json(path: &Path, recording: &Recording) -> Result<(), ExportError> {
-    save(path, &write(recording))
+    save_with(path, |file| {
+        let mut writer = JsonWriter::new(file, &recording.skeleton, recording.fps)?;
+        recording.replay(&mut writer)?;
+        writer.finish().map(drop)
+    })
+}
+
+/// Performs `frames` of `performer` and writes their joint positions as JSON to `path` as they
+/// are performed, atomically.
+pub fn export(path: &Path, performer: &mut Performer, frames: Frames) -> Result<(), ExportError> {
+    let skeleton = performer.body().skeleton().clone();
+    save_with(path, |file| {
+        let mut writer = JsonWriter::new(file, &skeleton, frames.fps)?;
+        super::perform(performer, frames, &mut writer)?;
+        writer.finish().map(drop)
+    })
 }
 
 /// Joint positions read back from a JSON export.

@@ -666,7 +666,7 @@ pub struct FilmTimes {
 /// Number of frames filmed over `duration_s` at `fps`: one at time 0 and one every `1/fps`, as
 /// [`super::record`] samples.
 pub fn frame_count(duration_s: f64, fps: f64) -> u64 {
-    (duration_s.max(0.0) * fps + 1e-9).floor() as u64 + 1
+    super::Frames::whole(fps, duration_s).count
 }
 
 /// Performs `performer` from time 0 to `duration_s`, renders every frame with `target` and
@@ -677,19 +677,41 @@ pub fn render_dance(
     settings: FilmSettings,
     target: &mut Offscreen,
     writer: &mut VideoWriter,
+    progress: impl FnMut(u64, u64),
+) -> Result<FilmTimes, VideoError> {
+    let frames = super::Frames::whole(settings.fps, duration_s);
+    render_dance_frames(performer, frames, settings.camera, target, writer, progress)
+}
+
+/// Performs `performer` from time 0 and films `frames` of it (`frames.fps` is the video's rate):
+/// the frames before the first are only performed, never rendered or encoded, so a short
+/// preview late in a song costs the physics up to it and its own frames. Each frame is rendered
+/// with `target` (the camera where it is at that time of the song) and written to `writer`;
+/// `progress` hears (frames done, frames in all) after each frame.
+pub fn render_dance_frames(
+    performer: &mut Performer,
+    frames: super::Frames,
+    camera: CameraPreset,
+    target: &mut Offscreen,
+    writer: &mut VideoWriter,
     mut progress: impl FnMut(u64, u64),
 ) -> Result<FilmTimes, VideoError> {
-    let total = frame_count(duration_s, settings.fps);
+    let total = frames.count;
     let skeleton = performer.body().skeleton().clone();
     let floor_y_m = performer.settings().ground.map_or(0.0, |g| g.floor_y_m);
     let mut times = FilmTimes::default();
+    let t0 = std::time::Instant::now();
     performer.seek(0.0);
-    for f in 0..total {
-        let time_s = f as f64 / settings.fps;
+    for f in 0..frames.first {
+        performer.step_to(f as f64 / frames.fps);
+    }
+    times.perform_s += t0.elapsed().as_secs_f64();
+    for i in 0..total {
+        let time_s = frames.time_s(i);
         let t0 = std::time::Instant::now();
         performer.step_to(time_s);
         let t1 = std::time::Instant::now();
-        let camera = Camera::preset(settings.camera, &skeleton, target.size_px(), time_s as f32);
+        let camera = Camera::preset(camera, &skeleton, target.size_px(), time_s as f32);
         let body = performer.body();
         let scene = Scene {
             positions: body.positions(),
@@ -708,8 +730,8 @@ pub fn render_dance(
         times.write_s += (t3 - t2).as_secs_f64();
         times.frames += 1;
         let frames_in_flight = crate::render::offscreen::FRAMES_IN_FLIGHT as u64;
-        if f >= frames_in_flight {
-            progress(f + 1 - frames_in_flight, total);
+        if i >= frames_in_flight {
+            progress(i + 1 - frames_in_flight, total);
         }
     }
     let t2 = std::time::Instant::now();
