@@ -382,22 +382,24 @@ fn broken_posture_pools_name_file_line_and_fact() {
     }
 }
 
-/// Unknown names on the command line get the nearest name as a suggestion.
+/// Unknown names on the command line get the nearest name as a suggestion; a joint or posture
+/// the model lacks, or a bad extent or target, is a usage error (exit 2), a model that is neither
+/// built in nor a file an error (exit 1).
 #[test]
 fn unknown_names_on_the_command_line_get_suggestions() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    fails(
+    misused(
         d,
         &["pose", "human", "--posture", "bwo"],
         &["`bwo`", "did you mean `bow`?"],
     );
-    fails(
+    misused(
         d,
         &["pose", "human", "--drag", "left_hnd=0,1,0"],
         &["`left_hnd`", "did you mean `left_hand`?"],
     );
-    fails(
+    misused(
         d,
         &[
             "pose",
@@ -410,17 +412,17 @@ fn unknown_names_on_the_command_line_get_suggestions() {
         &["`lefthand`", "did you mean `left_hand`?"],
     );
     fails(d, &["skeleton", "humna"], &["humna", "human"]);
-    fails(
+    misused(
         d,
         &["pose", "human", "--posture", "bow:nan"],
         &["bow:nan", "extent"],
     );
-    fails(
+    misused(
         d,
         &["pose", "human", "--posture", "bow:3"],
         &["bow:3", "between 0 and 2"],
     );
-    fails(
+    misused(
         d,
         &["pose", "human", "--drag", "left_hand=nan,1,0"],
         &["finite"],
@@ -663,10 +665,32 @@ fn garbage_gltf_and_soundfonts_are_one_line_errors() {
     assert!(!d.join("out.wav").exists());
 }
 
-/// Argument mistakes: exit status 2 (clap's usage errors); values clap accepts but the command
-/// refuses: 1, with the option named.
+/// Runs `args` and checks: exit status 2 (a usage error), standard error one line `error: …`
+/// holding every one of `facts`.
+fn misused(dir: &Path, args: &[&str], facts: &[&str]) {
+    let run = pirouette(dir, args);
+    assert_eq!(run.code, 2, "{args:?}: exit status; stderr: {}", run.stderr);
+    let lines: Vec<&str> = run.stderr.lines().collect();
+    assert_eq!(
+        lines.len(),
+        1,
+        "{args:?}: one line expected: {}",
+        run.stderr
+    );
+    assert!(lines[0].starts_with("error: "), "{args:?}: {}", lines[0]);
+    for fact in facts {
+        assert!(
+            lines[0].contains(fact),
+            "{args:?}: {:?} lacks {fact:?}",
+            lines[0]
+        );
+    }
+}
+
+/// Argument mistakes exit with status 2: clap's usage errors, and the values clap accepts but
+/// the command refuses, which say so in one line naming the option.
 #[test]
-fn argument_errors_exit_2_and_bad_values_1() {
+fn argument_errors_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let s = song("groove_44.mid");
@@ -690,27 +714,69 @@ fn argument_errors_exit_2_and_bad_values_1() {
             run.stderr
         );
     }
-    fails(
-        d,
-        &["export", &s, "-o", "x.bvh", "--fps", "0"],
-        &["--fps 0", "above 0"],
-    );
-    fails(
-        d,
-        &["export", &s, "-o", "x.bvh", "--wind", "nan"],
-        &["--wind"],
-    );
-    fails(d, &["export", &s, "-o", "x.xyz"], &["x.xyz", "format"]);
-    fails(
-        d,
-        &["render", &s, "-o", "x.mp4", "--size", "0x0"],
-        &["--size 0x0"],
-    );
-    fails(
-        d,
-        &["render", &s, "-o", "x.mp4", "--fps", "1000"],
-        &["--fps 1000"],
-    );
+    let cases: &[(&[&str], &[&str])] = &[
+        (
+            &["export", &s, "-o", "x.bvh", "--fps", "0"],
+            &["--fps 0", "above 0"],
+        ),
+        (&["export", &s, "-o", "x.bvh", "--wind", "nan"], &["--wind"]),
+        (&["export", &s, "-o", "x.bvh", "--rate=-5"], &["--rate -5"]),
+        (&["export", &s, "-o", "x.xyz"], &["x.xyz", "format"]),
+        (
+            &["export", &s, "-o", "x.bvh", "--start", "soon"],
+            &["--start soon"],
+        ),
+        (
+            &["export", &s, "-o", "x.bvh", "--start=-2"],
+            &["--start -2", "at least 0"],
+        ),
+        (
+            &["export", &s, "-o", "x.bvh", "--start", "900b"],
+            &["--start 900b", "bars"],
+        ),
+        (
+            &["export", &s, "-o", "x.bvh", "--duration", "0"],
+            &["--duration 0"],
+        ),
+        (
+            &["export", &s, "-o", "x.wav", "--start", "99999"],
+            &["--start 99999", "long"],
+        ),
+        (
+            &["render", &s, "-o", "x.mp4", "--size", "0x0"],
+            &["--size 0x0"],
+        ),
+        (
+            &["render", &s, "-o", "x.mp4", "--size", "321x180"],
+            &["--size 321x180", "even"],
+        ),
+        (
+            &["render", &s, "-o", "x.mp4", "--fps", "1000"],
+            &["--fps 1000"],
+        ),
+        (&["render", &s, "-o", "x.mkv"], &["x.mkv", "video format"]),
+        (
+            &["pose", "human", "--posture", "bow:-1"],
+            &["--posture bow:-1", "between 0 and 2"],
+        ),
+        (
+            &["pose", "human", "--posture", "bwo"],
+            &["`bwo`", "did you mean `bow`"],
+        ),
+        (
+            &["pose", "human", "--drag", "hand"],
+            &["--drag hand", "JOINT=X,Y,Z"],
+        ),
+        (
+            &["pose", "human", "--drag", "left_hand=1,2,inf"],
+            &["finite"],
+        ),
+        (&["live", "--headless", "--seconds=-1"], &["--seconds -1"]),
+        (&["score", "x.txt", &s], &["x.txt", "dance format"]),
+    ];
+    for (args, facts) in cases {
+        misused(d, args, facts);
+    }
 }
 
 /// Saving into a place that cannot be written is an error naming the place, and the old file is

@@ -1,30 +1,31 @@
 //! `pirouette export SONG.mid [--model M] [--mapping F | --dance F] [--fps 60]
-//! [--interp elastic|linear] [--wind STRENGTH] -o OUT.bvh|OUT.json|OUT.glb|OUT.wav`: performs a
-//! dance headlessly over the whole song and writes it as BVH (centimetres, rotation order ZXY), as
+//! [--interp elastic|linear] [--wind STRENGTH] [--start T] [--duration T]
+//! -o OUT.bvh|OUT.json|OUT.glb|OUT.wav`: performs a dance headlessly over the song and writes it
+//! (or the stretch `--start`/`--duration` name) as BVH (centimetres, rotation order ZXY), as
 //! joint positions in JSON (metres), or as glTF (skeleton, skinned body, the dance as an
-//! animation); `.wav` writes the song synthesized by the playback synth.
+//! animation); `.wav` writes the song synthesized by the playback synth, loudness-normalised.
 //!
 //! Touch this when export grows an option or a format. The dance is `--dance` (a keyframe
 //! timeline), else planned by the scheduler ([`pirouette::choreo::schedule::plan`]: `--mapping`, the
 //! song's own mapping, or the auto-choreographer). The performance is the library's [`Performer`]
 //! (1 kHz elastic steps, eased targets, stiffness fitted to the tempo, grounding) sampled at
-//! `--fps`, so the same arguments always give a byte-identical file.
+//! `--fps` and written as it is performed, so memory stays flat at any song length and the same
+//! arguments always give a byte-identical file.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use anyhow::{Context, bail};
+use anyhow::Context;
 use clap::{Args, ValueEnum};
 use glam::Vec3;
 
-use pirouette::audio::player::render_wav;
 use pirouette::audio::sequence::Sequence;
-use pirouette::audio::synth::{self, Synth};
+use pirouette::audio::synth;
 use pirouette::choreo::perform::{Interp, Performer, PerformerSettings};
 use pirouette::choreo::schedule::plan;
 use pirouette::choreo::timeline::Timeline;
-use pirouette::export::gltf;
-use pirouette::export::{self, bvh, json};
+use pirouette::export::sound::{self, SynthSource, WavReport};
+use pirouette::export::{Frames, bvh, gltf, json};
 use pirouette::midi;
 use pirouette::model::SkinnedMesh;
 use pirouette::model::file::ModelFileError;
@@ -32,6 +33,8 @@ use pirouette::model::{builtin, gltf_import};
 use pirouette::physics::wind::Wind;
 
 use super::models::ModelArg;
+use super::range::{RangeArgs, SongRange};
+use super::usage;
 
 /// How keyframes become motion, on the command line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -45,7 +48,8 @@ pub enum InterpArg {
 /// Where a dance comes from, as `export` and `render` take it on the command line.
 #[derive(Args, Debug)]
 pub struct DanceArgs {
-    /// The song (`.mid` or `.rmi`); the output covers all of it.
+    /// The song (`.mid` or `.rmi`); the output covers all of it, or what `--start` and
+    /// `--duration` say.
     pub song: PathBuf,
     /// The keyframe timeline to dance (`DANCE.toml`) instead of planning one.
     #[arg(long, value_name = "DANCE.toml", conflicts_with = "mapping")]
@@ -82,6 +86,9 @@ pub struct ExportArgs {
     /// The song and where its dance comes from.
     #[command(flatten)]
     pub source: DanceArgs,
+    /// Which stretch of the song to write.
+    #[command(flatten)]
+    pub range: RangeArgs,
     /// Frames per second of the export.
     #[arg(long, default_value_t = 60.0)]
     pub fps: f64,
@@ -101,7 +108,7 @@ pub struct ExportArgs {
     pub soundfont: Option<PathBuf>,
     /// The file to write: `.bvh` (centimetres), `.json` (joint positions, metres), `.glb` or
     /// `.gltf` (skinned body and animation, metres) or `.wav` (the song synthesized, 44.1 kHz
-    /// 16-bit stereo).
+    /// 16-bit stereo, at −16 LUFS with peaks at most −1 dBTP).
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub output: PathBuf,
 }
@@ -124,28 +131,41 @@ fn format_of(path: &Path) -> anyhow::Result<Format> {
         Some("json") => Ok(Format::Json),
         Some("wav") => Ok(Format::Wav),
         Some("glb" | "gltf") => Ok(Format::Gltf),
-        _ => bail!(
+        _ => usage!(
             "{}: unknown export format; name the output `.bvh`, `.json`, `.glb`, `.gltf` or `.wav`",
             path.display()
         ),
     }
 }
 
+/// Checks `--wind` (a speed ≥ 0).
+pub(super) fn check_wind(wind: f32) -> anyhow::Result<()> {
+    if !(wind.is_finite() && wind >= 0.0) {
+        usage!("--wind {wind} must be a speed ≥ 0 (m/s)");
+    }
+    Ok(())
+}
+
 /// Runs `pirouette export`.
 pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
     let format = format_of(&args.output)?;
     if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
-        bail!(
+        usage!(
             "--fps {}: give frames per second above 0 and at most 1000",
             args.fps
         );
     }
-    if !(args.wind.is_finite() && args.wind >= 0.0) {
-        bail!("--wind {} must be a speed ≥ 0 (m/s)", args.wind);
+    if !(args.rate.is_finite() && args.rate > 0.0 && args.rate <= 100_000.0) {
+        usage!(
+            "--rate {}: give steps per second above 0 and at most 100000",
+            args.rate
+        );
     }
+    check_wind(args.wind)?;
     let score = midi::load_score(&args.source.song)?;
+    let range = args.range.resolve(&score)?;
     if let Format::Wav = format {
-        return export_wav(args, &score);
+        return export_wav(args, &score, range);
     }
     let settings = PerformerSettings {
         interp: match args.interp {
@@ -157,28 +177,31 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
         ..PerformerSettings::default()
     };
     let mut performer = performer_for(&score, &args.source, settings)?;
-    let recording = export::record(&mut performer, args.fps, score.end_time_s());
+    let joints = performer.body().skeleton().len();
+    let frames = Frames::between(args.fps, range.start_s, range.end_s);
     match format {
-        Format::Bvh => bvh::save_bvh(&args.output, &recording)?,
-        Format::Json => json::save_json(&args.output, &recording)?,
+        Format::Bvh => bvh::export(&args.output, &mut performer, frames)?,
+        Format::Json => json::export(&args.output, &mut performer, frames)?,
         Format::Gltf => {
             // An imported character keeps its own skinned mesh; built-in models get the
             // renderer's procedural body.
             let mesh = match args.source.imported_mesh()? {
                 Some(mesh) => mesh,
-                None => pirouette::render::mesh::BodyMesh::new(&recording.skeleton).to_skinned(),
+                None => {
+                    pirouette::render::mesh::BodyMesh::new(performer.body().skeleton()).to_skinned()
+                }
             };
-            gltf::save_gltf(&args.output, &recording, &mesh)?
+            gltf::export(&args.output, &mut performer, frames, &mesh)?
         }
         Format::Wav => unreachable!("handled before the performance"),
     }
     println!(
-        "wrote {}: {} joints, {} frames at {} fps ({:.2} s){}",
+        "wrote {}: {} joints, {} frames at {} fps {}{}",
         args.output.display(),
-        recording.joint_count(),
-        recording.frame_count(),
+        joints,
+        frames.count,
         args.fps,
-        score.end_time_s(),
+        range.describe(),
         match format {
             Format::Bvh => ", centimetres, rotations ZXY",
             Format::Json => ", metres",
@@ -245,32 +268,58 @@ pub(super) fn performer_for(
 /// Sample rate of WAV exports, Hz.
 pub(super) const WAV_RATE_HZ: u32 = 44_100;
 
-/// The song at `song` (whose `score` is loaded) as the playback synth plays it, the synth for a
+/// Seconds of sound after the song's last note, for it to ring out.
+pub(super) const TAIL_S: f64 = 2.0;
+
+/// The song at `song` (whose `score` is loaded) as the playback synth plays it, the synths for a
 /// WAV (`soundfont`, else the usual places, else the built-in one) and which synth that is.
 pub(super) fn song_and_synth(
     song: &Path,
     score: &midi::Score,
     soundfont: Option<&Path>,
-) -> anyhow::Result<(Arc<Sequence>, Synth, String)> {
+) -> anyhow::Result<(Arc<Sequence>, SynthSource, String)> {
     let bytes = std::fs::read(song).with_context(|| format!("{}: cannot read", song.display()))?;
     let sequence = Arc::new(Sequence::from_midi(&bytes, score));
-    let (synth, which) = Synth::best(soundfont, WAV_RATE_HZ);
-    Ok((sequence, synth, which))
+    let (synths, which) = SynthSource::best(soundfont, WAV_RATE_HZ);
+    Ok((sequence, synths, which))
 }
 
-fn export_wav(args: &ExportArgs, score: &midi::Score) -> anyhow::Result<()> {
+/// How a WAV's loudness reads in a report: what it was and what it is.
+pub(super) fn loudness_note(report: &WavReport) -> String {
+    let (was, now) = (report.rendered, report.written());
+    if !was.integrated_lufs.is_finite() {
+        return "silent".to_owned();
+    }
+    format!(
+        "{:.1} LUFS, true peak {:.1} dBTP (rendered at {:.1} LUFS, {:.1} dBTP; {:+.1} dB)",
+        now.integrated_lufs,
+        now.true_peak_dbtp,
+        was.integrated_lufs,
+        was.true_peak_dbtp,
+        report.gain_db
+    )
+}
+
+fn export_wav(args: &ExportArgs, score: &midi::Score, range: SongRange) -> anyhow::Result<()> {
     if let Some(sf) = &args.soundfont {
         synth::load_soundfont(sf)?;
     }
-    let (sequence, synth, which) =
+    let (sequence, synths, which) =
         song_and_synth(&args.source.song, score, args.soundfont.as_deref())?;
-    let frames = render_wav(sequence, synth, WAV_RATE_HZ, 2.0, &args.output)
+    // A range to the song's end lets the last notes ring out.
+    let end_s = if range.reaches_end() {
+        sequence.end_s() + TAIL_S
+    } else {
+        range.end_s
+    };
+    let report = sound::write_wav(&args.output, &synths, &sequence, range.start_s, end_s)
         .with_context(|| format!("{}: cannot write", args.output.display()))?;
     println!(
-        "wrote {}: {:.2} s at {} Hz, 16-bit stereo ({which})",
+        "wrote {}: {:.2} s at {} Hz, 16-bit stereo, {} ({which})",
         args.output.display(),
-        frames as f64 / f64::from(WAV_RATE_HZ),
-        WAV_RATE_HZ
+        report.frames as f64 / f64::from(WAV_RATE_HZ),
+        WAV_RATE_HZ,
+        loudness_note(&report),
     );
     Ok(())
 }

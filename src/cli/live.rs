@@ -94,7 +94,7 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
     if let Some(s) = args.seconds
         && !(s.is_finite() && s > 0.0)
     {
-        anyhow::bail!("--seconds {s} must be a positive number");
+        super::usage!("--seconds {s} must be a positive number");
     }
     let model = Arc::new(
         ModelArg {

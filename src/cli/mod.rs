@@ -3,7 +3,9 @@
 //! Touch this to add a command: a variant in [`Command`], a file beside this one with its `Args`
 //! struct and `run`, and one arm in [`run`]. `anyhow` is used here and in the studio (the two
 //! applications), nowhere else in the library. Errors print as one line, `error: …`, and exit
-//! with status 1 (clap's usage errors: 2).
+//! with status 1; usage errors exit 2: clap's own, and every value a command checks itself (a
+//! number out of range, a malformed size, an unknown joint or posture named in an argument),
+//! which it returns as [`UsageError`] (the [`usage!`] macro).
 
 pub mod analyze;
 mod choreograph;
@@ -11,6 +13,7 @@ mod export;
 mod live;
 mod models;
 mod pose;
+mod range;
 mod render;
 mod score;
 mod studio;
@@ -59,7 +62,25 @@ pub enum Command {
     Tour,
 }
 
-/// Parses the command line, runs the command, and turns errors into one line and exit status 1.
+/// An argument mistake found by a command (a value out of range, malformed, or naming nothing
+/// there is): one line, exit status 2, as clap's own usage errors.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
+
+/// Returns a [`UsageError`] from the enclosing function, formatted as `format!` does.
+macro_rules! usage {
+    ($($arg:tt)*) => {
+        return Err(anyhow::Error::new($crate::cli::UsageError(format!($($arg)*))))
+    };
+}
+pub(crate) use usage;
+
+/// Exit status of usage errors (as clap's).
+const USAGE_STATUS: u8 = 2;
+
+/// Parses the command line, runs the command, and turns errors into one line and exit status 1
+/// (2 for usage errors).
 pub fn main() -> ExitCode {
     quiet_on_closed_stdout();
     let cli = Cli::parse();
@@ -67,7 +88,11 @@ pub fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {}", one_line(&e));
-            ExitCode::FAILURE
+            if e.chain().any(|cause| cause.is::<UsageError>()) {
+                ExitCode::from(USAGE_STATUS)
+            } else {
+                ExitCode::FAILURE
+            }
         }
     }
 }

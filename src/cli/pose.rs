@@ -4,7 +4,6 @@
 //! Touch this when posing from the command line gains options. Output with `--json`:
 //! `{"joints": [{"name", "position": [x, y, z]}, …], "max_elongation": f}`.
 
-use anyhow::{Context, bail};
 use clap::Args;
 use glam::Vec3;
 use serde::Serialize;
@@ -17,6 +16,7 @@ use pirouette::pose::{Layer, Posture};
 use pirouette::skeleton::{JointId, Skeleton};
 
 use super::models::ModelArg;
+use super::{UsageError, usage};
 
 /// Arguments of `pirouette pose`.
 #[derive(Args, Debug)]
@@ -65,26 +65,25 @@ struct JointPosition<'a> {
 }
 
 fn joint(skeleton: &Skeleton, name: &str) -> anyhow::Result<JointId> {
-    skeleton.find(name).with_context(|| {
+    let Some(id) = skeleton.find(name) else {
         let hint = nearest(name, skeleton.joints().iter().map(|j| j.name.as_str()))
             .map(|s| format!(" (did you mean `{s}`?)"))
             .unwrap_or_default();
-        format!("model `{}` has no joint `{name}`{hint}", skeleton.name())
-    })
+        usage!("model `{}` has no joint `{name}`{hint}", skeleton.name());
+    };
+    Ok(id)
 }
 
 fn parse_layer(arg: &str) -> anyhow::Result<Layer> {
     let (name, extent) = match arg.rsplit_once(':') {
-        Some((name, e)) => {
-            let extent: f32 = e
-                .parse()
-                .with_context(|| format!("--posture {arg}: extent `{e}` is not a number"))?;
-            (name, extent)
-        }
+        Some((name, e)) => match e.parse::<f32>() {
+            Ok(extent) => (name, extent),
+            Err(_) => usage!("--posture {arg}: extent `{e}` is not a number"),
+        },
         None => (arg, 1.0),
     };
     if !(0.0..=MAX_EXTENT).contains(&extent) {
-        bail!("--posture {arg}: extent must be between 0 and {MAX_EXTENT}");
+        usage!("--posture {arg}: extent must be between 0 and {MAX_EXTENT}");
     }
     Ok(Layer {
         posture: name.to_owned(),
@@ -93,20 +92,20 @@ fn parse_layer(arg: &str) -> anyhow::Result<Layer> {
 }
 
 fn parse_drag(skeleton: &Skeleton, arg: &str) -> anyhow::Result<(JointId, Vec3)> {
-    let (name, xyz) = arg
-        .split_once('=')
-        .with_context(|| format!("--drag {arg}: expected JOINT=X,Y,Z"))?;
+    let Some((name, xyz)) = arg.split_once('=') else {
+        usage!("--drag {arg}: expected JOINT=X,Y,Z");
+    };
     let v: Vec<f32> = xyz
         .split(',')
         .map(|c| c.trim().parse::<f32>())
         .collect::<Result<_, _>>()
-        .with_context(|| format!("--drag {arg}: expected three numbers X,Y,Z"))?;
+        .unwrap_or_default();
     let [x, y, z] = v[..] else {
-        bail!("--drag {arg}: expected three numbers X,Y,Z");
+        usage!("--drag {arg}: expected three numbers X,Y,Z");
     };
     let target = Vec3::new(x, y, z);
     if !target.is_finite() {
-        bail!("--drag {arg}: the target must be finite");
+        usage!("--drag {arg}: the target must be finite");
     }
     Ok((joint(skeleton, name)?, target))
 }
@@ -120,7 +119,11 @@ pub fn run(args: &PoseArgs) -> anyhow::Result<()> {
         .iter()
         .map(|a| parse_layer(a))
         .collect::<anyhow::Result<_>>()?;
-    let mut pose = model.pool.mix(skeleton, &layers)?;
+    // A posture the pool lacks was misnamed on the command line.
+    let mut pose = model
+        .pool
+        .mix(skeleton, &layers)
+        .map_err(|e| UsageError(format!("--posture: {e}")))?;
     if args.mirror {
         pose = pose.mirrored(skeleton);
     }

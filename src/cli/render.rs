@@ -1,9 +1,10 @@
 //! `pirouette render SONG.mid [--model M] [--mapping F | --dance F] [--wind S] [--size WxH]
 //! [--fps N] [--camera orbit|front|side] [--msaa 4|1] [--preset P] [--crf N] [--joints]
-//! -o OUT.mp4|OUT.gif|DIR/`: performs the dance exactly as `export` does, renders every frame
-//! offscreen (wgpu; Mesa's lavapipe where there is no GPU), synthesizes the song with the
-//! playback synth, and writes an MP4 (H.264 + AAC through ffmpeg), a GIF, or PNG frames with
-//! `song.wav`.
+//! [--start T] [--duration T] -o OUT.mp4|OUT.gif|DIR/`: performs the dance exactly as `export`
+//! does, renders every frame of the song (or of the stretch `--start`/`--duration` name: the
+//! frames before it are performed, not rendered) offscreen (wgpu; Mesa's lavapipe where there is
+//! no GPU), synthesizes the song with the playback synth (normalised as `export`'s WAV is), and
+//! writes an MP4 (H.264 + AAC through ffmpeg), a GIF, or PNG frames with `song.wav`.
 //!
 //! Touch this when `render` grows an option. The work is the library's
 //! ([`pirouette::export::video`]); this file parses, reports progress (a bar with ETA on stderr)
@@ -15,17 +16,18 @@ use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use glam::{UVec2, Vec3};
 
-use pirouette::audio::player::render_wav;
 use pirouette::audio::synth;
 use pirouette::choreo::perform::{Interp, PerformerSettings};
-use pirouette::export::video::{
-    self, FilmSettings, H264Settings, VideoFormat, VideoWriter, X264Preset,
-};
+use pirouette::export::Frames;
+use pirouette::export::sound;
+use pirouette::export::video::{self, H264Settings, VideoFormat, VideoWriter, X264Preset};
 use pirouette::midi;
 use pirouette::physics::wind::Wind;
 use pirouette::render::{CameraPreset, Offscreen};
 
-use super::export::{DanceArgs, InterpArg, WAV_RATE_HZ, performer_for, song_and_synth};
+use super::export::{DanceArgs, InterpArg, check_wind, performer_for, song_and_synth};
+use super::range::RangeArgs;
+use super::usage;
 
 /// Camera presets on the command line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -51,6 +53,9 @@ pub struct RenderArgs {
     /// The song and where its dance comes from.
     #[command(flatten)]
     pub source: DanceArgs,
+    /// Which stretch of the song to film (a preview renders only that).
+    #[command(flatten)]
+    pub range: RangeArgs,
     /// Image size, pixels (`WIDTHxHEIGHT`; even numbers for MP4).
     #[arg(long, default_value = "1280x720", value_name = "WxH")]
     pub size: String,
@@ -99,10 +104,10 @@ fn parse_size(text: &str, format: VideoFormat) -> anyhow::Result<UVec2> {
         .split_once(['x', 'X'])
         .and_then(|(w, h)| Some(UVec2::new(w.trim().parse().ok()?, h.trim().parse().ok()?)));
     let Some(size) = parsed.filter(|s| s.x >= 16 && s.y >= 16 && s.x <= 8192 && s.y <= 8192) else {
-        bail!("--size {text}: give WIDTHxHEIGHT in pixels, each 16 to 8192 (e.g. 1280x720)");
+        usage!("--size {text}: give WIDTHxHEIGHT in pixels, each 16 to 8192 (e.g. 1280x720)");
     };
     if format == VideoFormat::Mp4 && (size.x % 2 != 0 || size.y % 2 != 0) {
-        bail!("--size {text}: H.264 needs even width and height (e.g. 1280x720)");
+        usage!("--size {text}: H.264 needs even width and height (e.g. 1280x720)");
     }
     Ok(size)
 }
@@ -110,21 +115,19 @@ fn parse_size(text: &str, format: VideoFormat) -> anyhow::Result<UVec2> {
 /// Runs `pirouette render`.
 pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let Some(format) = VideoFormat::of(&args.output) else {
-        bail!(
+        usage!(
             "{}: unknown video format; name the output `.mp4`, `.gif` or `DIR/` (PNG frames)",
             args.output.display()
         );
     };
     let size = parse_size(&args.size, format)?;
     if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 240.0) {
-        bail!(
+        usage!(
             "--fps {}: give frames per second above 0 and at most 240",
             args.fps
         );
     }
-    if !(args.wind.is_finite() && args.wind >= 0.0) {
-        bail!("--wind {} must be a speed ≥ 0 (m/s)", args.wind);
-    }
+    check_wind(args.wind)?;
     if format != VideoFormat::Frames && !video::ffmpeg_available() {
         bail!(
             "{}: ffmpeg is needed for MP4 and GIF output and was not found ({}); install it \
@@ -137,6 +140,8 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         synth::load_soundfont(sf)?;
     }
     let score = midi::load_score(&args.source.song)?;
+    let range = args.range.resolve(&score)?;
+    let frames = Frames::between(args.fps, range.start_s, range.end_s);
     let settings = PerformerSettings {
         interp: match args.interp {
             InterpArg::Elastic => Interp::Elastic,
@@ -158,20 +163,24 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         preset: args.preset,
         crf: args.crf,
     };
-    // A GIF has no sound.
+    // A GIF has no sound. The sound covers the frames filmed, and is normalised as a WAV
+    // export's is.
     let (write_song, synth_name) = if format == VideoFormat::Gif {
         (None, String::new())
     } else {
-        let (sequence, synth, which) =
+        let (sequence, synths, which) =
             song_and_synth(&args.source.song, &score, args.soundfont.as_deref())?;
-        let write = move |wav: &Path| render_wav(sequence, synth, WAV_RATE_HZ, 2.0, wav);
+        let (start_s, end_s) = (
+            frames.start_s(),
+            frames.start_s() + frames.count as f64 / frames.fps,
+        );
+        let write = move |wav: &Path| sound::write_wav(wav, &synths, &sequence, start_s, end_s);
         (Some(write), which)
     };
     let mut writer = VideoWriter::create_with(&args.output, size, args.fps, h264, move |wav| {
         write_song.map_or(Ok(()), |write| write(wav).map(|_| ()))
     })?;
-    let duration_s = score.end_time_s();
-    let total = video::frame_count(duration_s, args.fps);
+    let total = frames.count;
     let bar = indicatif::ProgressBar::new(total);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -182,16 +191,13 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     );
     bar.set_message(format!("rendering {}", args.output.display()));
     let started = std::time::Instant::now();
-    let times = video::render_dance(
+    let times = video::render_dance_frames(
         &mut performer,
-        duration_s,
-        FilmSettings {
-            fps: args.fps,
-            camera: match args.camera {
-                CameraArg::Orbit => CameraPreset::Orbit,
-                CameraArg::Front => CameraPreset::Front,
-                CameraArg::Side => CameraPreset::Side,
-            },
+        frames,
+        match args.camera {
+            CameraArg::Orbit => CameraPreset::Orbit,
+            CameraArg::Front => CameraPreset::Front,
+            CameraArg::Side => CameraPreset::Side,
         },
         &mut target,
         &mut writer,
@@ -201,16 +207,16 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let wall_s = started.elapsed().as_secs_f64();
     println!(
-        "wrote {}: {} frames {}x{} at {} fps ({:.2} s of song) in {:.1} s ({:.1}x real time; \
+        "wrote {}: {} frames {}x{} at {} fps {} in {:.1} s ({:.1}x real time; \
          render {:.1} ms/frame on {}){}",
         path.display(),
         times.frames,
         size.x,
         size.y,
         args.fps,
-        duration_s,
+        range.describe(),
         wall_s,
-        duration_s / wall_s.max(1e-9),
+        (range.end_s - range.start_s) / wall_s.max(1e-9),
         1e3 * times.render_s / times.frames.max(1) as f64,
         target.adapter(),
         if synth_name.is_empty() {

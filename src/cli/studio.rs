@@ -62,7 +62,7 @@ pub fn run(args: &StudioArgs) -> anyhow::Result<()> {
     if let Some(s) = args.measure
         && !(s.is_finite() && s > 0.0)
     {
-        anyhow::bail!("--measure {s} must be a positive number of seconds");
+        super::usage!("--measure {s} must be a positive number of seconds");
     }
     studio::run(StudioOptions {
         song: args.song.clone(),
