@@ -1,6 +1,8 @@
 //! The command-line interface as a user types it: `models`, `skeleton`, `postures` and `pose`,
-//! their `--json` shapes, saving to the user pool, one-line errors with the right exit status, and
-//! `tour`, whose every printed command must run.
+//! their `--json` shapes, saving to the user pool, one-line errors with the right exit status
+//! (2 for every argument mistake), what `analyze` says of a compound meter's tempo, `score`'s
+//! warning when dance and song differ in length, and `tour`, whose every printed command must
+//! run.
 //!
 //! Touch this when a command's output changes shape or the tour lists another command.
 
@@ -56,8 +58,9 @@ fn models_json() {
     }
 }
 
-/// `skeleton human --json` gives parents as indices (root null, parents before children) and rest
-/// positions in metres with the feet on the floor.
+/// `skeleton human --json` gives parents as indices (root null, parents before children), rest
+/// positions in metres with the feet on the floor, and every joint's limits as the model file
+/// sets them (radians; the knee a hinge), free joints with none.
 #[test]
 fn skeleton_json() {
     let dir = temp_dir("skeleton");
@@ -72,6 +75,95 @@ fn skeleton_json() {
     }
     let head = joints.iter().find(|j| j["name"] == "head_top").unwrap();
     assert!(head["rest_position"][1].as_f64().unwrap() > 1.6);
+
+    let model = pirouette::model::builtin::load("human").unwrap();
+    let s = &model.skeleton;
+    for (id, j) in s.ids().zip(joints) {
+        let joint = s.joint(id);
+        assert_eq!(j["contact"], joint.contact, "{}", joint.name);
+        match &joint.limit {
+            None => assert!(j["limit"].is_null(), "{}: {}", joint.name, j["limit"]),
+            Some(limit) => {
+                let l = &j["limit"];
+                let rad = |key: &str| l[key].as_f64().unwrap() as f32;
+                assert_eq!(rad("swing_max_rad"), limit.swing_max_rad, "{}", joint.name);
+                assert_eq!(rad("twist_min_rad"), limit.twist_min_rad, "{}", joint.name);
+                assert_eq!(rad("twist_max_rad"), limit.twist_max_rad, "{}", joint.name);
+                assert_eq!(
+                    l["hinge"].is_null(),
+                    limit.hinge.is_none(),
+                    "{}",
+                    joint.name
+                );
+            }
+        }
+    }
+    assert!(
+        joints.iter().filter(|j| !j["limit"].is_null()).count() >= 10,
+        "the human's limits are listed"
+    );
+    let knee = joints.iter().find(|j| j["name"] == "left_knee").unwrap();
+    let bend = knee["limit"]["hinge"]["bend_max_rad"].as_f64().unwrap();
+    assert!(bend > 1.5, "a knee bends well past a right angle: {bend}");
+    let text = pirouette(&["skeleton", "human"], &dir);
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert!(
+        text.lines()
+            .any(|l| l.contains("left_knee") && l.contains("bends")),
+        "{text}"
+    );
+}
+
+/// `analyze` says a compound meter's tempo in its own beats with the file's quarter-note tempo
+/// beside it (the 6/8 jig: 112 dotted quarters a minute, 168 quarters), and a 4/4 song's plainly.
+#[test]
+fn analyze_says_the_tempo_in_the_meters_beats() {
+    let dir = temp_dir("analyze");
+    let jig = pirouette(&["analyze", "songs/jig_68.mid"], &dir);
+    let jig = String::from_utf8_lossy(&jig.stdout);
+    assert!(
+        jig.contains("tempo:         112.0 dotted-quarter beats a minute (168.0 quarter-note BPM)"),
+        "{jig}"
+    );
+    let groove = pirouette(&["analyze", "songs/groove_44.mid"], &dir);
+    let groove = String::from_utf8_lossy(&groove.stdout);
+    let tempo = groove.lines().find(|l| l.contains("tempo:")).unwrap();
+    assert!(
+        tempo.ends_with(" BPM") && !tempo.contains("beats a minute"),
+        "{tempo}"
+    );
+}
+
+/// `score` warns, on standard error, when the dance is shorter or longer than the song, saying by
+/// how much; a whole-song export draws no warning.
+#[test]
+fn score_warns_when_dance_and_song_differ_in_length() {
+    let dir = temp_dir("score");
+    let user = dir.join("user");
+    let (whole, part) = (dir.join("whole.json"), dir.join("part.json"));
+    for (out, range) in [(&whole, &[][..]), (&part, &["--duration", "30"][..])] {
+        let mut args = vec!["export", "songs/groove_44.mid", "--fps", "20"];
+        args.extend(range);
+        args.extend(["-o", out.to_str().unwrap()]);
+        assert!(pirouette(&args, &user).status.success());
+    }
+    let score = |dance: &PathBuf, song: &str| {
+        let out = pirouette(&["score", dance.to_str().unwrap(), song], &user);
+        assert!(out.status.success());
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    assert_eq!(score(&whole, "songs/groove_44.mid"), "");
+    let song_s = pirouette::midi::load_score(std::path::Path::new("songs/groove_44.mid"))
+        .unwrap()
+        .end_time_s();
+    let warning = score(&part, "songs/groove_44.mid");
+    assert!(
+        warning.starts_with("warning: the dance lasts 30.00 s")
+            && warning.contains(&format!("the dance is {:.2} s shorter", song_s - 30.0)),
+        "{warning}"
+    );
+    let longer = score(&whole, "songs/jig_68.mid");
+    assert!(longer.contains("s longer"), "{longer}");
 }
 
 /// `postures human --json` lists at least 12 presets with the joints each moves.
@@ -192,31 +284,73 @@ fn pose_layers_and_mirror() {
     assert!(position(&half, "left_hand")[1] < position(&one, "right_hand")[1]);
 }
 
-/// Bad arguments end in one line naming the problem, exit 1 (2 for usage errors), never a panic.
+/// Bad arguments end in one line naming the problem, exit 2 (every argument mistake: a value out
+/// of range or malformed, a joint or posture the model lacks), exit 1 for a file that is not
+/// there; never a panic.
 #[test]
 fn bad_input_is_one_clear_line() {
     let dir = temp_dir("bad");
-    let cases: [(&[&str], i32, &str); 7] = [
+    let cases: [(&[&str], i32, &str); 13] = [
         (&["skeleton", "humna"], 1, "did you mean `human`"),
         (
             &["pose", "human", "--posture", "raise_armz"],
-            1,
+            2,
             "did you mean `raise_arms`",
         ),
         (
             &["pose", "human", "--posture", "raise_arms:3"],
-            1,
+            2,
             "between 0 and 2",
         ),
         (
+            &["pose", "human", "--posture", "bow:-1"],
+            2,
+            "--posture bow:-1",
+        ),
+        (&["pose", "human", "--posture", "bow:x"], 2, "not a number"),
+        (
             &["pose", "human", "--drag", "left_hand=1,2"],
-            1,
+            2,
             "three numbers",
         ),
         (
             &["pose", "human", "--drag", "left_hnd=1,2,3"],
-            1,
+            2,
             "did you mean `left_hand`",
+        ),
+        (
+            &["pose", "human", "--fix", "hipz"],
+            2,
+            "did you mean `hips`",
+        ),
+        (
+            &["export", "songs/groove_44.mid", "--fps", "0", "-o", "x.bvh"],
+            2,
+            "--fps 0",
+        ),
+        (
+            &[
+                "render",
+                "songs/groove_44.mid",
+                "--size",
+                "321x180",
+                "-o",
+                "x.mp4",
+            ],
+            2,
+            "--size 321x180",
+        ),
+        (
+            &[
+                "export",
+                "songs/groove_44.mid",
+                "--start",
+                "1000",
+                "-o",
+                "x.bvh",
+            ],
+            2,
+            "the song is",
         ),
         (&["pose", "human", "--hops", "4"], 2, "hops"),
         (
@@ -231,8 +365,10 @@ fn bad_input_is_one_clear_line() {
         assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
         assert!(err.contains(needle), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{err}");
-        if code == 1 {
+        // clap's own usage errors add a usage line and a hint; everything else is one line.
+        if !args.contains(&"--hops") {
             assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+            assert!(err.starts_with("error: "), "{args:?}: {err}");
         }
     }
 }

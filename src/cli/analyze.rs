@@ -8,7 +8,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use pirouette::midi::{self, Score, TempoChange};
+use pirouette::midi::{self, Score, TempoChange, TimeSignature};
 
 /// Arguments of `pirouette analyze`.
 #[derive(clap::Args, Debug)]
@@ -57,6 +57,38 @@ fn list(items: &[String]) -> String {
     out
 }
 
+/// A tempo in the meter in force where it starts: `120.0 BPM` where the beat is a quarter note,
+/// else the beats a minute with the MIDI file's quarter-note tempo beside them, e.g.
+/// `112.0 dotted-quarter beats a minute (168.0 quarter-note BPM)` in 6/8.
+fn tempo_in(score: &Score, change: &TempoChange) -> String {
+    let signature = score
+        .time_signatures()
+        .iter()
+        .rev()
+        .find(|sig| score.signature_time_s(sig) <= change.time_s + 1e-9)
+        .copied()
+        .unwrap_or(TimeSignature::DEFAULT);
+    let beat_quarters = signature.beat_quarters();
+    if beat_quarters == 1.0 {
+        return format!("{:.1} BPM", change.bpm());
+    }
+    let note = match beat_quarters {
+        0.25 => "sixteenth".to_owned(),
+        0.5 => "eighth".to_owned(),
+        0.75 => "dotted-eighth".to_owned(),
+        1.5 => "dotted-quarter".to_owned(),
+        2.0 => "half-note".to_owned(),
+        3.0 => "dotted-half".to_owned(),
+        4.0 => "whole-note".to_owned(),
+        q => format!("{q}-quarter"),
+    };
+    format!(
+        "{:.1} {note} beats a minute ({:.1} quarter-note BPM)",
+        change.bpm() / beat_quarters,
+        change.bpm()
+    )
+}
+
 fn plural(n: usize, one: &str, many: &str) -> String {
     format!("{n} {}", if n == 1 { one } else { many })
 }
@@ -100,10 +132,10 @@ fn summary(name: &str, score: &Score) -> String {
         list(&tracks)
     );
 
-    let tempo = |c: &TempoChange| format!("{:.1} BPM at {}", c.bpm(), clock(c.time_s));
+    let tempo = |c: &TempoChange| format!("{} at {}", tempo_in(score, c), clock(c.time_s));
     let changes = score.tempo_map().changes();
     if let [only] = changes {
-        let _ = writeln!(s, "  tempo:         {:.1} BPM", only.bpm());
+        let _ = writeln!(s, "  tempo:         {}", tempo_in(score, only));
     } else {
         let items: Vec<String> = changes.iter().map(tempo).collect();
         let _ = writeln!(

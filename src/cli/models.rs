@@ -11,6 +11,7 @@ use serde::Serialize;
 use pirouette::model::builtin;
 use pirouette::model::file::Model;
 use pirouette::model::user_pool;
+use pirouette::skeleton::JointLimit;
 
 /// Arguments of `pirouette models`.
 #[derive(Args, Debug)]
@@ -54,7 +55,9 @@ impl ModelArg {
 pub struct SkeletonArgs {
     #[command(flatten)]
     model: ModelArg,
-    /// Print JSON: `{"name": …, "joints": [{"name", "parent", "rest_position"}, …]}`.
+    /// Print JSON: `{"name": …, "joints": [{"name", "parent", "rest_position", "limit",
+    /// "contact"}, …]}` (`limit`: null for a free joint, else `{"swing_max_rad", "twist_min_rad",
+    /// "twist_max_rad", "hinge"}`, `hinge` null or `{"axis", "bend_min_rad", "bend_max_rad"}`).
     #[arg(long)]
     json: bool,
 }
@@ -117,6 +120,58 @@ struct JointJson<'a> {
     name: &'a str,
     parent: Option<usize>,
     rest_position: [f32; 3],
+    limit: Option<LimitJson>,
+    contact: bool,
+}
+
+/// A joint's range of motion, radians (see [`JointLimit`]).
+#[derive(Serialize)]
+struct LimitJson {
+    swing_max_rad: f32,
+    twist_min_rad: f32,
+    twist_max_rad: f32,
+    hinge: Option<HingeJson>,
+}
+
+#[derive(Serialize)]
+struct HingeJson {
+    axis: [f32; 3],
+    bend_min_rad: f32,
+    bend_max_rad: f32,
+}
+
+impl From<&JointLimit> for LimitJson {
+    fn from(l: &JointLimit) -> Self {
+        Self {
+            swing_max_rad: l.swing_max_rad,
+            twist_min_rad: l.twist_min_rad,
+            twist_max_rad: l.twist_max_rad,
+            hinge: l.hinge.map(|h| HingeJson {
+                axis: h.axis.to_array(),
+                bend_min_rad: h.bend_min_rad,
+                bend_max_rad: h.bend_max_rad,
+            }),
+        }
+    }
+}
+
+/// A limit as the listing shows it, degrees: `swing ≤ 30°, twist −30…30°` (and the hinge's bend).
+fn limit_text(l: &JointLimit) -> String {
+    let deg = |r: f32| r.to_degrees().round();
+    let mut text = format!(
+        "swing ≤ {}°, twist {}…{}°",
+        deg(l.swing_max_rad),
+        deg(l.twist_min_rad),
+        deg(l.twist_max_rad)
+    );
+    if let Some(h) = l.hinge {
+        text.push_str(&format!(
+            ", bends {}…{}°",
+            deg(h.bend_min_rad),
+            deg(h.bend_max_rad)
+        ));
+    }
+    text
 }
 
 /// Runs `pirouette skeleton MODEL`.
@@ -129,6 +184,8 @@ pub fn run_skeleton(args: &SkeletonArgs) -> anyhow::Result<()> {
             name: &s.joint(id).name,
             parent: s.parent(id).map(|p| p.index()),
             rest_position: s.rest_positions()[id.index()].to_array(),
+            limit: s.joint(id).limit.as_ref().map(LimitJson::from),
+            contact: s.joint(id).contact,
         })
         .collect();
     if args.json {
@@ -145,11 +202,12 @@ pub fn run_skeleton(args: &SkeletonArgs) -> anyhow::Result<()> {
     for (id, j) in s.ids().zip(&joints) {
         let indent = "  ".repeat(s.depth(id));
         let p = j.rest_position;
-        let limit = if s.joint(id).limit.is_some() {
-            "  [limited]"
-        } else {
-            ""
-        };
+        let limit = s
+            .joint(id)
+            .limit
+            .as_ref()
+            .map(|l| format!("  [{}]", limit_text(l)))
+            .unwrap_or_default();
         let contact = if s.joint(id).contact {
             "  [contact]"
         } else {

@@ -84,7 +84,7 @@ pub fn run(args: &ScoreArgs) -> anyhow::Result<()> {
             let file = json::read(&args.dance)?;
             (file.fps, file.joints.len(), file.positions)
         }
-        _ => bail!(
+        _ => super::usage!(
             "{}: unknown dance format; give a `.bvh` or a `.json` positions export",
             args.dance.display()
         ),
@@ -94,6 +94,9 @@ pub fn run(args: &ScoreArgs) -> anyhow::Result<()> {
     }
     let score = midi::load_score(&args.song)?;
     let frames = positions.len() / joints;
+    if let Some(warning) = length_mismatch(frames, fps, score.end_time_s()) {
+        eprintln!("warning: {warning}");
+    }
     let bas = metrics::beat_alignment_score(&positions, joints, fps, score.beats_s());
     let jerk = metrics::rms_jerk(&positions, joints, fps);
     let beats = score
@@ -117,4 +120,23 @@ pub fn run(args: &ScoreArgs) -> anyhow::Result<()> {
     }
     println!("RMS jerk {jerk:.2} m/s³ ({frames} frames at {fps:.2} fps, {joints} joints)");
     Ok(())
+}
+
+/// What to say when a dance of `frames` at `fps` and a song of `song_s` seconds differ in length
+/// by more than a frame (a whole-song export's last frame lies within one of the song's end).
+fn length_mismatch(frames: usize, fps: f64, song_s: f64) -> Option<String> {
+    let dance_s = frames.saturating_sub(1) as f64 / fps;
+    let apart_s = dance_s - song_s;
+    (apart_s.abs() > 1.0 / fps + 1e-6).then(|| {
+        let which = if apart_s < 0.0 {
+            "shorter; beats after its end are not scored"
+        } else {
+            "longer"
+        };
+        format!(
+            "the dance lasts {dance_s:.2} s and the song {song_s:.2} s: the dance is {:.2} s \
+             {which}",
+            apart_s.abs()
+        )
+    })
 }
