@@ -172,9 +172,9 @@ impl Recording {
 
     /// Hands every frame, in order, to `sink` (what a writer gets from [`perform`]).
     pub fn replay<S: FrameSink>(&self, sink: &mut S) -> Result<(), S::Error> {
-        let mut pose = Pose::rest(self.joint_count());
+        let n = self.joint_count();
+        let mut pose = Pose::rest(n);
         for f in 0..self.frame_count() {
-            let n = self.joint_count();
             pose.root_translation = self.root_translations[f];
             pose.rotations
                 .copy_from_slice(&self.rotations[f * n..(f + 1) * n]);
