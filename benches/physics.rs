@@ -120,7 +120,7 @@ fn elastic_step(c: &mut Criterion) {
     group.bench_function("rapier_multibody_step", |b| {
         b.iter(|| {
             i = i.wrapping_add(1);
-            if i % SWITCH_STEPS == 0 {
+            if i.is_multiple_of(SWITCH_STEPS) {
                 world.set_targets(black_box(&target_at(i).rotations));
             }
             world.step();

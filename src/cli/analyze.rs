@@ -62,6 +62,9 @@ fn clock(time_s: f64) -> String {
 
 /// Joins the first [`LIST_MAX`] items, with `, … (N more)` after them.
 fn list(items: &[String]) -> String {
+    if items.is_empty() {
+        return "none".to_owned();
+    }
     let mut out = items
         .iter()
         .take(LIST_MAX)

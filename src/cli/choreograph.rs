@@ -1,4 +1,4 @@
-//! `pirouette choreograph SONG.mid [--model M] [--mapping F] [-o DANCE.toml]
+//! `pirouette choreograph SONG [--model M] [--mapping F] [-o DANCE.toml]
 //! [--write-mapping OUT.map.toml] [--json]`: plans a dance for a song — from `--mapping`, else the
 //! song's own `NAME.map.toml` (unless it is for another model), else the auto-choreographer —
 //! writes the keyframe timeline (atomically) and prints a summary.
@@ -18,14 +18,13 @@ use serde::Serialize;
 
 use pirouette::choreo::plan::{Plan, plan};
 use pirouette::choreo::timeline::{Timeline, format_layer, style_name};
-use pirouette::midi;
 
 use super::model_arg::ModelArg;
 
 /// Arguments of `pirouette choreograph`.
 #[derive(Args, Debug)]
 pub struct ChoreographArgs {
-    /// The song (`.mid` or `.rmi`).
+    /// The song: a MIDI file (`.mid`, `.rmi`) or a recording (`.wav`, `.flac`, `.ogg`, `.mp3`).
     pub song: PathBuf,
     /// A built-in model (`human`, `lily`, …) or the path of a model file.
     #[arg(long, value_name = "MODEL", default_value = "human")]
@@ -67,7 +66,7 @@ const LIST_MAX: usize = 12;
 
 /// Runs `pirouette choreograph`.
 pub fn run(args: &ChoreographArgs) -> anyhow::Result<()> {
-    let score = midi::load_score(&args.song)?;
+    let score = pirouette::recording::load_song(&args.song)?.score;
     for warning in score.warnings() {
         eprintln!("warning: {}: {warning}", args.song.display());
     }

@@ -1,4 +1,4 @@
-//! `pirouette export SONG.mid [--model M] [--mapping F | --dance F] [--fps 60]
+//! `pirouette export SONG [--model M] [--mapping F | --dance F] [--fps 60]
 //! [--interp elastic|linear] [--wind STRENGTH] [--start T] [--duration T] [--pmx MODEL.pmx]
 //! -o OUT.bvh|OUT.json|OUT.glb|OUT.vmd|OUT.wav`: performs a dance headlessly over the song and
 //! writes it (or the stretch `--start`/`--duration` name) as BVH (centimetres, rotation order
@@ -49,8 +49,8 @@ pub enum InterpArg {
 /// Where a dance comes from, as `export` and `render` take it on the command line.
 #[derive(Args, Debug)]
 pub struct DanceArgs {
-    /// The song (`.mid` or `.rmi`); the output covers all of it, or what `--start` and
-    /// `--duration` say.
+    /// The song: a MIDI file (`.mid`, `.rmi`) or a recording (`.wav`, `.flac`, `.ogg`, `.mp3`);
+    /// the output covers all of it, or what `--start` and `--duration` say.
     pub song: PathBuf,
     /// The keyframe timeline to dance (`DANCE.toml`) instead of planning one.
     #[arg(long, value_name = "DANCE.toml", conflicts_with = "mapping")]
@@ -169,9 +169,18 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
         );
     }
     check_wind(args.wind)?;
-    let score = midi::load_score(&args.source.song)?;
+    let song = pirouette::recording::load_song(&args.source.song)?;
+    if song.is_recording() {
+        for warning in song.score.warnings() {
+            eprintln!("warning: {}: {warning}", args.source.song.display());
+        }
+    }
+    let score = song.score;
     let range = args.range.resolve(&score)?;
     if let Format::Wav = format {
+        if song.analysis.is_some() {
+            return export_recording_wav(args, range);
+        }
         return export_wav(args, &score, range);
     }
     let settings = PerformerSettings {
@@ -189,7 +198,9 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
     let mut performer = performer_for(&score, &args.source, settings)?;
     if let Format::Vmd = format {
         if !range.is_whole() {
-            usage!("--start and --duration do not apply to a `.vmd` export: it holds the whole song");
+            usage!(
+                "--start and --duration do not apply to a `.vmd` export: it holds the whole song"
+            );
         }
         return super::vmd::export(&args.output, args.pmx.as_deref(), &score, &mut performer);
     }
@@ -314,6 +325,21 @@ pub(super) fn loudness_note(report: &WavReport) -> String {
         was.true_peak_dbtp,
         report.gain_db
     )
+}
+
+/// `.wav` of a recording: the stretch of the recording itself, normalised.
+fn export_recording_wav(args: &ExportArgs, range: SongRange) -> anyhow::Result<()> {
+    let report =
+        sound::write_recording_wav(&args.output, &args.source.song, range.start_s, range.end_s)
+            .with_context(|| format!("{}: cannot write", args.output.display()))?;
+    println!(
+        "wrote {}: {} frames of {}, 16-bit stereo, {}",
+        args.output.display(),
+        report.frames,
+        args.source.song.display(),
+        loudness_note(&report),
+    );
+    Ok(())
 }
 
 fn export_wav(args: &ExportArgs, score: &midi::Score, range: SongRange) -> anyhow::Result<()> {

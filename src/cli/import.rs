@@ -13,7 +13,6 @@ use anyhow::{Context, bail};
 use clap::Args;
 use serde::Serialize;
 
-use pirouette::midi;
 use pirouette::model::builtin;
 use pirouette::model::user_pool;
 use pirouette::motion::{clip, import};
@@ -33,7 +32,7 @@ pub struct ImportArgs {
     /// $XDG_DATA_HOME/pirouette/postures).
     #[arg(long, value_name = "DIR")]
     pub user_dir: Option<PathBuf>,
-    /// Take key poses at this song's beats (`.mid`), not at the motion's kinematic beats.
+    /// Take key poses at this song's beats (MIDI or a recording), not at the motion's kinematic beats.
     #[arg(long, value_name = "SONG")]
     pub song: Option<PathBuf>,
     /// Key poses no joint of which differs by more than this merge into one posture, radians.
@@ -85,7 +84,7 @@ pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
     let clip = clip::load(&args.motion, &skeleton)?;
     let beats_s = match &args.song {
         Some(song) => {
-            let score = midi::load_score(song)?;
+            let score = pirouette::recording::load_song(song)?.score;
             Some(score.beats_s().to_vec())
         }
         None => None,

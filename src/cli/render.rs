@@ -1,4 +1,4 @@
-//! `pirouette render SONG.mid [--model M] [--mapping F | --dance F] [--wind S] [--size WxH]
+//! `pirouette render SONG [--model M] [--mapping F | --dance F] [--wind S] [--size WxH]
 //! [--fps N] [--camera orbit|front|side] [--msaa 4|1] [--preset P] [--crf N] [--joints]
 //! [--start T] [--duration T] -o OUT.mp4|OUT.gif|DIR/`: performs the dance exactly as `export`
 //! does, renders every frame of the song (or of the stretch `--start`/`--duration` name: the
@@ -21,7 +21,6 @@ use pirouette::choreo::perform::{Interp, PerformerSettings};
 use pirouette::export::Frames;
 use pirouette::export::sound;
 use pirouette::export::video::{self, H264Settings, VideoFormat, VideoWriter, X264Preset};
-use pirouette::midi;
 use pirouette::physics::wind::Wind;
 use pirouette::render::{CameraPreset, Offscreen};
 
@@ -139,7 +138,14 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     if let Some(sf) = &args.soundfont {
         synth::load_soundfont(sf)?;
     }
-    let score = midi::load_score(&args.source.song)?;
+    let song = pirouette::recording::load_song(&args.source.song)?;
+    let is_recording = song.is_recording();
+    if is_recording {
+        for warning in song.score.warnings() {
+            eprintln!("warning: {}: {warning}", args.source.song.display());
+        }
+    }
+    let score = song.score;
     let range = args.range.resolve(&score)?;
     let frames = Frames::between(args.fps, range.start_s, range.end_s);
     let settings = PerformerSettings {
@@ -165,8 +171,21 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     };
     // A GIF has no sound. The sound covers the frames filmed, and is normalised as a WAV
     // export's is.
-    let (write_song, synth_name) = if format == VideoFormat::Gif {
+    type WriteSong = Box<dyn FnOnce(&Path) -> std::io::Result<sound::WavReport> + Send>;
+    let (write_song, synth_name): (Option<WriteSong>, String) = if format == VideoFormat::Gif {
         (None, String::new())
+    } else if is_recording {
+        // A recording's own sound, the stretch filmed.
+        let recording = args.source.song.clone();
+        let (start_s, end_s) = (
+            frames.start_s(),
+            frames.start_s() + frames.count as f64 / frames.fps,
+        );
+        let write = move |wav: &Path| sound::write_recording_wav(wav, &recording, start_s, end_s);
+        (
+            Some(Box::new(write)),
+            "the recording's own sound".to_owned(),
+        )
     } else {
         let (sequence, synths, which) =
             song_and_synth(&args.source.song, &score, args.soundfont.as_deref())?;
@@ -175,7 +194,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             frames.start_s() + frames.count as f64 / frames.fps,
         );
         let write = move |wav: &Path| sound::write_wav(wav, &synths, &sequence, start_s, end_s);
-        (Some(write), which)
+        (Some(Box::new(write)), which)
     };
     let mut writer = VideoWriter::create_with(&args.output, size, args.fps, h264, move |wav| {
         write_song.map_or(Ok(()), |write| write(wav).map(|_| ()))

@@ -1,4 +1,4 @@
-//! `pirouette score DANCE.bvh SONG.mid [--json]`: how well a dance fits its music — the Beat
+//! `pirouette score DANCE.bvh SONG [--json]`: how well a dance fits its music — the Beat
 //! Alignment Score (Bailando protocol) against the song's beats, and RMS jerk.
 //!
 //! Touch this when a metric is added. Reads BVH (any tool's; `--unit` says its length unit,
@@ -13,7 +13,6 @@ use serde::Serialize;
 
 use pirouette::choreo::metrics;
 use pirouette::export::{bvh, json};
-use pirouette::midi;
 
 /// Length unit of a BVH file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -44,7 +43,8 @@ impl UnitArg {
 pub struct ScoreArgs {
     /// The dance: a `.bvh` file, or a `.json` positions export.
     pub dance: PathBuf,
-    /// The song it dances to (`.mid` or `.rmi`).
+    /// The song it dances to: a MIDI file (`.mid`, `.rmi`) or a recording (`.wav`, `.flac`,
+    /// `.ogg`, `.mp3`).
     pub song: PathBuf,
     /// Length unit of a BVH file.
     #[arg(long, value_enum, default_value_t = UnitArg::Cm)]
@@ -92,7 +92,7 @@ pub fn run(args: &ScoreArgs) -> anyhow::Result<()> {
     if joints == 0 {
         bail!("{}: no joints", args.dance.display());
     }
-    let score = midi::load_score(&args.song)?;
+    let score = pirouette::recording::load_song(&args.song)?.score;
     let frames = positions.len() / joints;
     if let Some(warning) = length_mismatch(frames, fps, score.end_time_s()) {
         eprintln!("warning: {warning}");

@@ -11,7 +11,8 @@
 //! Touch this to change the target or the sound's format. Two passes: the first renders and
 //! measures, keeping the samples while they fit in [`HELD_SAMPLES_BYTES`]; the second writes
 //! them with the gain, or, for a longer song, renders them again with a fresh synth (the synth is
-//! deterministic, so the two renderings are the same). Memory stays bounded at any length.
+//! deterministic, so the two renderings are the same). Memory stays bounded at any length. A
+//! recording's own sound ([`write_recording_wav`]) is written the same way, decoded twice.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -20,6 +21,7 @@ use crate::audio::clock::seconds_to_frames;
 use crate::audio::player::Player;
 use crate::audio::sequence::Sequence;
 use crate::audio::synth::{self, Synth, SynthError};
+use crate::recording::AudioReader;
 
 /// Integrated loudness every written song is brought to, LUFS.
 pub const TARGET_LUFS: f64 = -16.0;
@@ -161,21 +163,114 @@ pub fn write_wav_holding(
     let rate_hz = synths.rate_hz();
     let first = seconds_to_frames(start_s, rate_hz);
     let frames = seconds_to_frames(end_s, rate_hz).saturating_sub(first);
+    let synth_error = |e: SynthError| std::io::Error::other(e.to_string());
+    write_normalised(path, rate_hz, frames, held_bytes, || {
+        let mut player = start(
+            synths.make().map_err(synth_error)?,
+            sequence,
+            start_s,
+            rate_hz,
+        );
+        Ok(move |chunk: &mut [f32]| {
+            player.render_interleaved(chunk, 2);
+            Ok(())
+        })
+    })
+}
+
+/// Writes the recording at `recording` from `start_s` to `end_s` (silence past its end) to
+/// `path` as a 16-bit stereo WAV at the recording's own rate, normalised as the module says,
+/// atomically: the sound of a video made to a recording. Mono is written to both channels;
+/// of more than two channels the first two are kept.
+pub fn write_recording_wav(
+    path: &Path,
+    recording: &Path,
+    start_s: f64,
+    end_s: f64,
+) -> std::io::Result<WavReport> {
+    let open = || AudioReader::open(recording).map_err(|e| std::io::Error::other(e.to_string()));
+    let rate_hz = open()?.info().sample_rate_hz;
+    let first = seconds_to_frames(start_s, rate_hz);
+    let frames = seconds_to_frames(end_s, rate_hz).saturating_sub(first);
+    write_normalised(path, rate_hz, frames, HELD_SAMPLES_BYTES, || {
+        let mut stream = RecordingStream {
+            reader: open()?,
+            skip_frames: first,
+            pending: Vec::new(),
+            taken: 0,
+        };
+        Ok(move |chunk: &mut [f32]| stream.fill(chunk))
+    })
+}
+
+/// A recording's frames as stereo, from a given frame on.
+struct RecordingStream {
+    reader: AudioReader,
+    skip_frames: u64,
+    /// Stereo samples decoded and not yet handed on.
+    pending: Vec<f32>,
+    /// How many of `pending` were handed on.
+    taken: usize,
+}
+
+impl RecordingStream {
+    /// Fills `chunk` (stereo) with the next frames, silence past the end.
+    fn fill(&mut self, chunk: &mut [f32]) -> std::io::Result<()> {
+        let mut done = 0;
+        while done < chunk.len() {
+            if self.taken == self.pending.len() {
+                self.pending.clear();
+                self.taken = 0;
+                let block = self
+                    .reader
+                    .next_block()
+                    .map_err(|e| std::io::Error::other(e.to_string()))?;
+                let Some(block) = block else {
+                    chunk[done..].fill(0.0);
+                    return Ok(());
+                };
+                let channels = block.channels.max(1);
+                for frame in block.samples.chunks_exact(channels) {
+                    if self.skip_frames > 0 {
+                        self.skip_frames -= 1;
+                        continue;
+                    }
+                    let left = frame[0];
+                    let right = if channels > 1 { frame[1] } else { left };
+                    self.pending.extend_from_slice(&[left, right]);
+                }
+                continue;
+            }
+            let n = (chunk.len() - done).min(self.pending.len() - self.taken);
+            chunk[done..done + n].copy_from_slice(&self.pending[self.taken..self.taken + n]);
+            done += n;
+            self.taken += n;
+        }
+        Ok(())
+    }
+}
+
+/// Measures `frames` stereo frames from a stream `open` makes (a closure filling a chunk), then
+/// writes them with the normalising gain: held in memory when they fit in `held_bytes`, else
+/// read again from a second stream (which must give the same samples).
+fn write_normalised<F>(
+    path: &Path,
+    rate_hz: u32,
+    frames: u64,
+    held_bytes: usize,
+    mut open: impl FnMut() -> std::io::Result<F>,
+) -> std::io::Result<WavReport>
+where
+    F: FnMut(&mut [f32]) -> std::io::Result<()>,
+{
     let samples = frames as usize * 2;
     let hold = samples * std::mem::size_of::<f32>() <= held_bytes;
-    let synth_error = |e: SynthError| std::io::Error::other(e.to_string());
 
     let mut meter = ebur128::EbuR128::new(2, rate_hz, ebur128::Mode::I | ebur128::Mode::TRUE_PEAK)
         .map_err(std::io::Error::other)?;
     let mut held = Vec::with_capacity(if hold { samples } else { 0 });
-    let mut player = start(
-        synths.make().map_err(synth_error)?,
-        sequence,
-        start_s,
-        rate_hz,
-    );
     let mut chunk = vec![0.0f32; 2 * CHUNK_FRAMES];
-    render(&mut player, frames, &mut chunk, |block| {
+    render(open()?, frames, &mut chunk, |block| {
         meter.add_frames_f32(block).map_err(std::io::Error::other)?;
         if hold {
             held.extend_from_slice(block);
@@ -213,13 +308,7 @@ pub fn write_wav_holding(
                 write(block)?;
             }
         } else {
-            let mut player = start(
-                synths.make().map_err(synth_error)?,
-                sequence,
-                start_s,
-                rate_hz,
-            );
-            render(&mut player, frames, &mut chunk, write)?;
+            render(open()?, frames, &mut chunk, write)?;
         }
         wav.finalize().map_err(std::io::Error::other)?;
     }
@@ -241,9 +330,9 @@ fn start(synth: Synth, sequence: &Arc<Sequence>, start_s: f64, rate_hz: u32) -> 
     player
 }
 
-/// Renders `frames` stereo frames from `player` through `chunk`, handing each block to `take`.
+/// Takes `frames` stereo frames from `stream` through `chunk`, handing each block to `take`.
 fn render(
-    player: &mut Player,
+    mut stream: impl FnMut(&mut [f32]) -> std::io::Result<()>,
     frames: u64,
     chunk: &mut [f32],
     mut take: impl FnMut(&[f32]) -> std::io::Result<()>,
@@ -251,7 +340,7 @@ fn render(
     let mut done = 0u64;
     while done < frames {
         let n = ((frames - done) as usize).min(chunk.len() / 2);
-        player.render_interleaved(&mut chunk[..2 * n], 2);
+        stream(&mut chunk[..2 * n])?;
         take(&chunk[..2 * n])?;
         done += n as u64;
     }

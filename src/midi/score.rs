@@ -270,6 +270,11 @@ fn resolve_notes<'a>(
 }
 
 impl Score {
+    /// Adds what was read leniently elsewhere (a recording's analysis) to [`Score::warnings`].
+    pub(crate) fn add_warnings(&mut self, warnings: Vec<String>) {
+        self.warnings.extend(warnings);
+    }
+
     /// The header's layout.
     pub fn format(&self) -> Format {
         self.format

@@ -7,7 +7,8 @@
 //! `decode.rs` (symphonia, packet by packet) → `resample.rs` (mono at 24 kHz, rubato) →
 //! `spectrum.rs` (frames at 100 a second and their features) → `onsets.rs`, `tempo.rs` and
 //! `beats.rs` (the beat tracker), `meter.rs` (beats in a bar, downbeats), `structure.rs`
-//! (energy, sections, drum hits) → [`RecordingAnalysis`] in `analysis.rs`. The audio itself is
+//! (energy, sections, drum hits) → [`RecordingAnalysis`] in `analysis.rs` → a [`Score`] for the
+//! choreographer in `score.rs`; `song.rs` reads either kind of song file. The audio itself is
 //! never held whole: memory grows with the length only by the frame features (about 7 kB a
 //! second) and the tracker's back-pointers.
 //!
@@ -26,6 +27,8 @@ mod error;
 pub mod meter;
 pub mod onsets;
 pub mod resample;
+mod score;
+mod song;
 pub mod spectrum;
 pub mod structure;
 pub mod tempo;
@@ -34,9 +37,13 @@ mod tests;
 
 use std::path::Path;
 
+use crate::midi::Score;
+
 pub use analysis::{DrumHit, DrumKind, Onset, RecordingAnalysis, Section, analyze_features};
 pub use decode::{AudioBlock, AudioInfo, AudioReader};
 pub use error::LoadRecordingError;
+pub use score::{FALLBACK_BPM, to_score};
+pub use song::{LoadSongError, Song, load_song};
 pub use spectrum::Features;
 
 /// File extensions read as recordings (compared without regard to case).
@@ -71,6 +78,13 @@ pub fn load_features(
     let info = reader.info().clone();
     let warnings = reader.warnings().to_vec();
     Ok((extractor.finish(), info, warnings))
+}
+
+/// Decodes and analyses the recording at `path`, and writes what was found as a score for the
+/// choreographer (see [`to_score`]).
+pub fn load_score(path: &Path) -> Result<(Score, RecordingAnalysis), LoadRecordingError> {
+    let analysis = analyze_file(path)?;
+    Ok((to_score(&analysis, path), analysis))
 }
 
 /// Decodes and analyses the recording at `path`.

@@ -1,0 +1,228 @@
+//! Dancing to recordings: a song's audio render, analysed, is choreographed into a dance that
+//! lands on the MIDI's own beats as well as the MIDI's dance does (Beat Alignment Score ≥ 0.30,
+//! elastic jerk at most half the linear baseline's, as `tests/export.rs` asks of MIDI dances);
+//! silence still gets a gentle dance and a warning; `render` puts the recording's own sound in
+//! the video, the stretch filmed.
+//!
+//! Touch this when the way a recording reaches the choreographer changes. The renders are made
+//! here, with `pirouette export SONG.mid -o SONG.wav` (the playback synth); FluidSynth renders,
+//! a synthesizer not ours, are scored in `tests/recordings/accuracy.py`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use pirouette::choreo::metrics;
+use pirouette::choreo::perform::{Interp, Performer, PerformerSettings};
+use pirouette::choreo::plan;
+use pirouette::export;
+use pirouette::midi;
+use pirouette::model::builtin;
+use pirouette::recording;
+use tempfile::TempDir;
+
+const FPS: f64 = 60.0;
+
+fn pirouette(args: &[&str]) -> Output {
+    let output = Command::new(env!("CARGO_BIN_EXE_pirouette"))
+        .args(args)
+        .env(
+            "PIROUETTE_USER_DIR",
+            std::env::temp_dir().join("pirouette-recording-dance"),
+        )
+        .output()
+        .expect("the binary runs");
+    assert!(
+        output.status.success(),
+        "pirouette {args:?}: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output
+}
+
+fn song(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("songs")
+        .join(name)
+}
+
+/// The song's audio, rendered by the playback synth into `dir`.
+fn render_wav(dir: &Path, name: &str) -> PathBuf {
+    let wav = dir.join(name).with_extension("wav");
+    pirouette(&[
+        "export",
+        song(name).to_str().unwrap(),
+        "-o",
+        wav.to_str().unwrap(),
+    ]);
+    wav
+}
+
+/// The recording's dance (the auto-choreographer, as `export` plans it) as performed with
+/// `interp`: (Beat Alignment Score against `beats_s`, RMS jerk).
+fn dance_of(recording: &Path, interp: Interp, beats_s: &[f64]) -> (f64, f64) {
+    let model = builtin::load("human").unwrap();
+    let song = recording::load_song(recording).unwrap();
+    assert!(song.is_recording());
+    let timeline = plan::plan(&song.score, &model, Some(recording), None)
+        .unwrap()
+        .timeline;
+    let settings = PerformerSettings {
+        interp,
+        ..PerformerSettings::default()
+    };
+    let mut performer = Performer::new(&model, &timeline, settings).unwrap();
+    let r = export::record(&mut performer, FPS, song.score.end_time_s());
+    let n = r.joint_count();
+    let bas = metrics::beat_alignment_score(&r.positions, n, FPS, beats_s).unwrap_or(0.0);
+    (bas, metrics::rms_jerk(&r.positions, n, FPS))
+}
+
+/// A 4/4 groove with drums, a 3/4 waltz and a 6/8 jig, each rendered to audio: the dance of the
+/// recording scores BAS ≥ 0.30 against the MIDI's beats, and moves at most half as jerkily as
+/// the linear baseline.
+#[test]
+fn recordings_dance_on_the_midi_beats() {
+    let dir = TempDir::new().unwrap();
+    let mut failures = Vec::new();
+    for name in ["groove_44.mid", "waltz_34.mid", "jig_68.mid"] {
+        let wav = render_wav(dir.path(), name);
+        let score = midi::load_score(&song(name)).unwrap();
+        let (bas, jerk) = dance_of(&wav, Interp::Elastic, score.beats_s());
+        let (_, linear_jerk) = dance_of(&wav, Interp::Linear, score.beats_s());
+        let ratio = jerk / linear_jerk;
+        eprintln!("{name}: BAS {bas:.3}, jerk {jerk:.1} m/s³ = {ratio:.2}× linear");
+        if bas < 0.30 || ratio > 0.5 {
+            failures.push(format!("{name}: BAS {bas:.3}, jerk {ratio:.2}× linear"));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:?}");
+}
+
+/// Eight seconds of near silence: `export` warns, naming the file, and the dancer still moves
+/// (a steady grid at the fallback tempo), gently.
+#[test]
+fn silence_dances_gently_with_a_warning() {
+    let dir = TempDir::new().unwrap();
+    let wav = dir.path().join("hush.wav");
+    let spec = hound::WavSpec {
+        channels: 1,
+        sample_rate: 44_100,
+        bits_per_sample: 16,
+        sample_format: hound::SampleFormat::Int,
+    };
+    let mut writer = hound::WavWriter::create(&wav, spec).unwrap();
+    for i in 0..8 * 44_100u32 {
+        writer.write_sample(((i % 7) as i16) - 3).unwrap(); // −80 dBFS of hiss
+    }
+    writer.finalize().unwrap();
+    let json = dir.path().join("hush.json");
+    let out = pirouette(&[
+        "export",
+        wav.to_str().unwrap(),
+        "-o",
+        json.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr
+            .lines()
+            .any(|l| l.starts_with("warning:") && l.contains("hush.wav")),
+        "{stderr}"
+    );
+    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let frames = doc["frames"].as_array().expect("frames");
+    let hand = |f: &serde_json::Value| {
+        let joints = f.as_array().unwrap();
+        let p = joints[joints.len() / 2].as_array().unwrap();
+        [
+            p[0].as_f64().unwrap(),
+            p[1].as_f64().unwrap(),
+            p[2].as_f64().unwrap(),
+        ]
+    };
+    let first = hand(&frames[0]);
+    let furthest = frames
+        .iter()
+        .map(|f| {
+            let p = hand(f);
+            ((p[0] - first[0]).powi(2) + (p[1] - first[1]).powi(2) + (p[2] - first[2]).powi(2))
+                .sqrt()
+        })
+        .fold(0.0, f64::max);
+    assert!(furthest > 0.02, "the dancer stood still: {furthest} m");
+}
+
+/// `render` of a recording: the video's sound is the recording's, from `--start` on. The
+/// recording is a 440 Hz tone for 3 s, then 880 Hz; a second filmed from 4 s holds 880 Hz.
+#[test]
+fn render_muxes_the_recordings_own_sound() {
+    if Command::new("ffmpeg").arg("-version").output().is_err() {
+        panic!("ffmpeg is on the README's apt line");
+    }
+    let dir = TempDir::new().unwrap();
+    let wav = dir.path().join("tones.wav");
+    let spec = hound::WavSpec {
+        channels: 2,
+        sample_rate: 48_000,
+        bits_per_sample: 16,
+        sample_format: hound::SampleFormat::Int,
+    };
+    let mut writer = hound::WavWriter::create(&wav, spec).unwrap();
+    for i in 0..6 * 48_000u32 {
+        let t = f64::from(i) / 48_000.0;
+        let f = if t < 3.0 { 440.0 } else { 880.0 };
+        let s = (0.3 * (2.0 * std::f64::consts::PI * f * t).sin() * 32767.0) as i16;
+        writer.write_sample(s).unwrap();
+        writer.write_sample(s).unwrap();
+    }
+    writer.finalize().unwrap();
+    let mp4 = dir.path().join("tones.mp4");
+    pirouette(&[
+        "render",
+        wav.to_str().unwrap(),
+        "--start",
+        "4",
+        "--duration",
+        "1",
+        "--size",
+        "160x96",
+        "--fps",
+        "10",
+        "--msaa",
+        "1",
+        "-o",
+        mp4.to_str().unwrap(),
+    ]);
+    let decoded = Command::new("ffmpeg")
+        .args([
+            "-v",
+            "error",
+            "-i",
+            mp4.to_str().unwrap(),
+            "-map",
+            "0:a",
+            "-ac",
+            "1",
+        ])
+        .args(["-ar", "48000", "-f", "f32le", "-"])
+        .output()
+        .unwrap();
+    assert!(decoded.status.success(), "the video has a sound track");
+    let samples: Vec<f32> = decoded
+        .stdout
+        .chunks_exact(4)
+        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .collect();
+    assert!(samples.len() > 40_000, "{} samples", samples.len());
+    // Zero crossings a second, away from the ends the encoder pads.
+    let middle = &samples[4_800..samples.len() - 4_800];
+    let crossings = middle
+        .windows(2)
+        .filter(|w| (w[0] < 0.0) != (w[1] < 0.0))
+        .count() as f64;
+    let frequency_hz = crossings / 2.0 / (middle.len() as f64 / 48_000.0);
+    assert!(
+        (frequency_hz - 880.0).abs() < 30.0,
+        "the sound at 4 s is {frequency_hz:.0} Hz, not the recording's 880 Hz"
+    );
+}
