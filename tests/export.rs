@@ -348,7 +348,7 @@ fn score_reads_exports() {
     }
 }
 
-/// An output that is neither `.bvh` nor `.json` is a one-line error naming the file, status 1.
+/// An output of no format export writes is a usage error: one line naming the file, status 2.
 #[test]
 fn unknown_export_format_is_an_error() {
     let out = pirouette(&[
@@ -357,7 +357,7 @@ fn unknown_export_format_is_an_error() {
         "-o",
         "x.fbx",
     ]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.starts_with("error: x.fbx: unknown export format") && err.lines().count() == 1,
