@@ -15,7 +15,8 @@
 //!
 //! Live controllers, whatever the file: note-off releases the key's posture (the sustain pedal,
 //! CC 64, holds every posture released while it is down); the mod wheel (CC 1) scales every
-//! joint's stiffness by `4^((v − 64)/64)`; CC 74 scales damping the same way; pitch bend blows wind.
+//! joint's stiffness by `4^((v − 64)/64)`; CC 74 scales damping the same way; pitch bend blows
+//! wind.
 
 use std::path::{Path, PathBuf};
 
@@ -324,70 +325,4 @@ pub fn user_keymap_path(model: &str) -> PathBuf {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::model::builtin;
-
-    #[test]
-    fn default_layout_covers_two_octaves_from_middle_c() {
-        let model = builtin::load("human").unwrap();
-        let map = KeyMap::default_for(&model.pool);
-        let n = model.pool.len().min(DEFAULT_KEY_SPAN);
-        for k in 0..n {
-            assert_eq!(map.binding(60 + k as u8).unwrap().posture, k);
-        }
-        assert_eq!(map.binding(59), None);
-        assert_eq!(map.binding(60 + n as u8), None);
-        assert_eq!(map.bindings().count(), n);
-        // A small pool fills only its share of the two octaves.
-        let lily = builtin::load("lily").unwrap();
-        assert_eq!(
-            KeyMap::default_for(&lily.pool).bindings().count(),
-            lily.pool.len().min(24)
-        );
-        let b = map.binding(60).unwrap();
-        assert!((map.extent(b, 127) - 1.6).abs() < 1e-6);
-        assert!((map.extent(b, 1) - 0.4).abs() < 1e-6);
-    }
-
-    #[test]
-    fn key_names() {
-        assert_eq!(parse_key_name("C4"), Some(60));
-        assert_eq!(parse_key_name("F#3"), Some(54));
-        assert_eq!(parse_key_name("Bb5"), Some(82));
-        assert_eq!(parse_key_name("C-1"), Some(0));
-        assert_eq!(parse_key_name("H2"), None);
-        for k in 0..=127 {
-            assert_eq!(parse_key_name(&key_name(k)), Some(k));
-        }
-    }
-
-    #[test]
-    fn file_round_trips_and_errors_name_the_line() {
-        let model = builtin::load("human").unwrap();
-        let path = Path::new("keys.toml");
-        let text = "first_key = 0\n[[keys]]\nkey = \"D4\"\nposture = \"bow\"\nextent = 1.5\n";
-        let map = KeyMap::parse(text, path, &model.pool).unwrap();
-        let bow = model
-            .pool
-            .postures()
-            .iter()
-            .position(|p| p.name == "bow")
-            .unwrap();
-        assert_eq!(
-            map.binding(62),
-            Some(KeyBinding {
-                posture: bow,
-                extent: Some(1.5)
-            })
-        );
-        assert_eq!(map.bindings().count(), 1);
-        let back = KeyMap::parse(&map.to_toml(&model.pool), path, &model.pool).unwrap();
-        assert_eq!(back, map);
-        let err = KeyMap::parse("[[keys]]\nkey = 61\nposture = \"bwo\"\n", path, &model.pool)
-            .unwrap_err();
-        let msg = err.to_string();
-        assert!(msg.starts_with("keys.toml:3:"), "{msg}");
-        assert!(msg.contains("did you mean `bow`"), "{msg}");
-    }
-}
+mod tests;
