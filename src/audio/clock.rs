@@ -4,6 +4,9 @@
 //!
 //! Touch this to change how the position is interpolated between audio buffers. Lock-free: a
 //! sequence counter around plain atomics (a seqlock), so neither side ever waits or allocates.
+//! A clock's instants come from the monotonic clock, or, made with [`PlaybackClock::manual`],
+//! from a counter that moves only when told, for tests that must not depend on how fast the
+//! machine runs.
 //!
 //! A publication is `(epoch, frame F, instant T, playing)`: frame `F` of the song is heard at
 //! monotonic instant `T`. Read at `now`, the position is `F + (now − T)·rate` while playing
@@ -19,6 +22,8 @@ use std::time::Instant;
 #[derive(Debug)]
 pub struct PlaybackClock {
     origin: Instant,
+    /// The instant now, nanoseconds, for a manual clock (`None`: the monotonic clock's).
+    manual_ns: Option<AtomicU64>,
     seq: AtomicU64,
     epoch: AtomicU64,
     frame: AtomicU64,
@@ -45,8 +50,20 @@ pub struct ClockReading {
 impl PlaybackClock {
     /// A paused clock at the song's start, epoch 0, counting `sample_rate_hz` frames a second.
     pub fn new(sample_rate_hz: u32) -> Self {
+        Self::with_time(sample_rate_hz, None)
+    }
+
+    /// A clock as [`PlaybackClock::new`] makes, whose monotonic time stands at 0 until moved with
+    /// [`PlaybackClock::advance`]: readings, stamps and the wall-clock transport then depend on
+    /// nothing but the calls made.
+    pub fn manual(sample_rate_hz: u32) -> Self {
+        Self::with_time(sample_rate_hz, Some(AtomicU64::new(0)))
+    }
+
+    fn with_time(sample_rate_hz: u32, manual_ns: Option<AtomicU64>) -> Self {
         Self {
             origin: Instant::now(),
+            manual_ns,
             seq: AtomicU64::new(0),
             epoch: AtomicU64::new(0),
             frame: AtomicU64::new(0),
@@ -62,15 +79,34 @@ impl PlaybackClock {
     /// Monotonic seconds since the clock was made: the time base of every stamp in the engine
     /// (MIDI receive times, step times, log lines).
     pub fn now_s(&self) -> f64 {
-        self.origin.elapsed().as_secs_f64()
+        match &self.manual_ns {
+            Some(ns) => ns.load(Ordering::Acquire) as f64 * 1e-9,
+            None => self.origin.elapsed().as_secs_f64(),
+        }
     }
 
-    /// Monotonic nanoseconds since the clock was made.
+    /// Monotonic nanoseconds since the clock was made (a manual clock's: as far as it was moved).
     pub fn now_ns(&self) -> u64 {
-        u64::try_from(self.origin.elapsed().as_nanos()).unwrap_or(u64::MAX)
+        match &self.manual_ns {
+            Some(ns) => ns.load(Ordering::Acquire),
+            None => u64::try_from(self.origin.elapsed().as_nanos()).unwrap_or(u64::MAX),
+        }
     }
 
-    /// The instant all stamps count from.
+    /// Moves a manual clock's time on by `dt_ns`.
+    ///
+    /// # Panics
+    /// On a clock that follows the monotonic clock ([`PlaybackClock::new`]).
+    pub fn advance(&self, dt_ns: u64) {
+        let ns = self
+            .manual_ns
+            .as_ref()
+            .expect("only a manual PlaybackClock can be moved");
+        ns.fetch_add(dt_ns, Ordering::AcqRel);
+    }
+
+    /// The instant all stamps count from (stamps taken elsewhere, such as MIDI receive times,
+    /// are its `elapsed()`; a manual clock's readings do not follow it).
     pub fn origin(&self) -> Instant {
         self.origin
     }
@@ -284,72 +320,4 @@ pub fn seconds_to_frames(time_s: f64, rate_hz: u32) -> u64 {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn reading_interpolates_between_publications_and_stops_when_paused() {
-        let clock = PlaybackClock::new(48_000);
-        clock.configure(48_000, 512);
-        clock.publish(3, 48_000, 1_000_000_000, true);
-        // 2 ms after frame 48000 is heard: 1.002 s.
-        let r = clock.read_at(1_002_000_000);
-        assert_eq!(r.epoch, 3);
-        assert!((r.position_s - 1.002).abs() < 1e-9, "{r:?}");
-        // A late callback: the reading stops one buffer (512 frames) ahead.
-        let r = clock.read_at(2_000_000_000);
-        assert!((r.position_s - (48_000.0 + 512.0) / 48_000.0).abs() < 1e-9);
-        clock.publish(3, 48_000, 1_000_000_000, false);
-        assert_eq!(clock.read_at(5_000_000_000).position_s, 1.0);
-    }
-
-    #[test]
-    fn wall_transport_seeks_and_pauses() {
-        let clock = PlaybackClock::new(48_000);
-        let mut t = WallTransport::new(&clock);
-        assert_eq!(clock.read().position_s, 0.0);
-        t.seek(&clock, 2.5, 7);
-        let r = clock.read();
-        assert_eq!((r.epoch, r.position_s, r.playing), (7, 2.5, false));
-        t.set_playing(&clock, true);
-        std::thread::sleep(std::time::Duration::from_millis(20));
-        let r = clock.read();
-        assert!(r.position_s >= 2.52 && r.position_s < 2.7, "{r:?}");
-        t.set_playing(&clock, false);
-        let a = clock.read().position_s;
-        std::thread::sleep(std::time::Duration::from_millis(5));
-        assert_eq!(clock.read().position_s, a);
-    }
-
-    #[test]
-    fn wall_transport_wraps_a_loop_when_armed_and_holds_when_not() {
-        let clock = PlaybackClock::new(48_000);
-        let mut t = WallTransport::new(&clock);
-        t.seek(&clock, 1.0, 1);
-        t.set_loop_end(&clock, Some(1.05));
-        t.arm_wrap(Some((1.0, 2)));
-        t.set_playing(&clock, true);
-        std::thread::sleep(std::time::Duration::from_millis(70));
-        // Before the poll the reading stops at the loop end.
-        assert!(clock.read().position_s <= 1.05 + 1e-9);
-        t.poll(&clock);
-        let r = clock.read();
-        assert_eq!(r.epoch, 2);
-        // 70 ms from 1.0 s is 20 ms past the end: 1.02 s, carried into the start (plus the
-        // scheduler's slack).
-        assert!((1.015..1.045).contains(&r.position_s), "{r:?}");
-        // Not armed again: holds at the end, however long it is left.
-        std::thread::sleep(std::time::Duration::from_millis(60));
-        t.poll(&clock);
-        std::thread::sleep(std::time::Duration::from_millis(20));
-        t.poll(&clock);
-        let r = clock.read();
-        assert_eq!((r.epoch, r.position_s), (2, 1.05), "held");
-        // Armed while holding: wraps to exactly the start.
-        t.arm_wrap(Some((1.0, 3)));
-        t.poll(&clock);
-        let r = clock.read();
-        assert_eq!(r.epoch, 3);
-        assert!((1.0..1.005).contains(&r.position_s), "{r:?}");
-    }
-}
+mod tests;
