@@ -15,9 +15,9 @@ use std::time::{Duration, Instant};
 use pirouette::audio::sequence::{Sequence, TimedMessage};
 use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::timeline::{Keyframe, Timeline};
-use pirouette::engine::virtual_audio::device_or_virtual_audio;
 use pirouette::engine::{
-    ClockSource, Engine, EngineCore, EngineSetup, LATE_AFTER_PERIODS, raise_priority,
+    ClockSource, Engine, EngineCore, EngineSetup, LATE_AFTER_PERIODS, device_or_virtual_audio,
+    raise_priority,
 };
 use pirouette::midi::keymap::KeyMap;
 use pirouette::model::builtin;

@@ -11,8 +11,8 @@ use pirouette::audio::sequence::{Sequence, TimedMessage};
 use pirouette::audio::synth::Synth;
 use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::timeline::{Keyframe, Timeline};
-use pirouette::engine::virtual_audio::{CapturedBuffer, engine_audio};
-use pirouette::engine::{Engine, EngineCore, EngineSetup};
+use pirouette::engine::virtual_audio::CapturedBuffer;
+use pirouette::engine::{Engine, EngineCore, EngineSetup, engine_audio};
 use pirouette::midi::keymap::KeyMap;
 use pirouette::model::builtin;
 use pirouette::model::file::Model;
@@ -147,10 +147,9 @@ fn wait_until(what: &str, timeout: Duration, mut f: impl FnMut() -> bool) {
 }
 
 fn in_step(rig: &Rig) {
-    // One step of lead (1 ms) plus reading the two a moment apart. A vCPU stall on this kind of
-    // VM can hold the engine thread for a few ms at the moment of one reading (the soak bench
-    // counts several a minute), so up to five readings 3 ms apart are taken: a real loss of step
-    // shows in every one of them.
+    // One step of lead (1 ms) plus reading the two a moment apart. A stall of the machine can
+    // hold the engine thread for a few ms at the moment of one reading, so up to five readings
+    // 3 ms apart are taken: a real loss of step shows in every one of them.
     let mut offsets_ms = Vec::new();
     for _ in 0..5 {
         let off = offset_s(rig);
@@ -173,6 +172,7 @@ fn seeking_looping_and_pausing_keep_pose_and_sound_in_step() {
 
     // Seek to just before the first note.
     let epoch_before = rig.engine.stats().epoch;
+    let asked = Instant::now();
     rig.engine.seek(2.9);
     wait_until("the seek", Duration::from_secs(5), || {
         let s = rig.engine.stats();
@@ -181,8 +181,14 @@ fn seeking_looping_and_pausing_keep_pose_and_sound_in_step() {
     let epoch = rig.engine.stats().epoch;
     std::thread::sleep(Duration::from_millis(450));
     in_step(&rig);
+    // At least the 450 ms waited past 2.9 s, at most the time since the seek was asked for (a
+    // stall of the machine moves both ends, not the check).
     let pos = rig.clock.read().position_s;
-    assert!((3.2..3.5).contains(&pos), "position after seek {pos}");
+    let since_asked_s = asked.elapsed().as_secs_f64();
+    assert!(
+        pos >= 3.2 && pos <= 2.9 + since_asked_s + 0.01,
+        "position after seek {pos}, {since_asked_s:.3} s after it was asked for"
+    );
     // The sound: silent from 2.9 s until the note at 3.0 s, sounding from it (as heard at the
     // song frames the buffers carry).
     let buffers: Vec<CapturedBuffer> = rig

@@ -373,7 +373,7 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
             .unwrap_or(0.0)
     };
     eprintln!(
-        "{} messages; MIDI-in → integrator p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms; {} steps, {} late, {} dropped; engine {:.3} s, clock {:.3} s{}",
+        "{} messages; MIDI-in → integrator p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms; {} steps, {} late, {} dropped, {} requests dropped; engine {:.3} s, clock {:.3} s{}",
         records.len(),
         pct(0.5),
         pct(0.99),
@@ -381,6 +381,7 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
         stats.steps,
         stats.late_steps,
         stats.dropped,
+        stats.dropped_requests,
         stats.time_s,
         clock_s,
         if stats.realtime {

@@ -1,7 +1,8 @@
 //! A paced virtual audio device: a thread that calls the audio [`Callback`] one buffer at a time
-//! at the pace a sound card would (buffer after buffer on the monotonic clock), discarding or
-//! capturing the samples. Tests use it to check that pose and sound stay in step without a sound
-//! card; touch it when the real device's behaviour (buffer size, latency) changes.
+//! at the pace a sound card would (buffer after buffer on the monotonic clock), discarding the
+//! samples or summing each buffer up for a test. Tests use it to check that pose and sound stay in
+//! step without a sound card (`super::engine_audio` opens an engine's audio on it); touch it when
+//! the real device's behaviour (buffer size, latency) changes.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -10,11 +11,7 @@ use std::time::{Duration, Instant};
 
 use crossbeam_channel::Sender;
 
-use crate::audio::clock::PlaybackClock;
-use crate::audio::output::{AUDIO_COMMAND_CAPACITY, AudioCommand, Callback};
-use crate::audio::player::Player;
-use crate::audio::sequence::Sequence;
-use crate::audio::synth::Synth;
+use crate::audio::output::Callback;
 
 /// One rendered buffer, as captured.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -81,51 +78,6 @@ impl VirtualAudio {
             thread: Some(thread),
         })
     }
-}
-
-/// An engine's audio on the virtual device: `sequence` played by `synth` at `rate_hz`, buffers of
-/// `buffer_frames`, `latency_ns` of output latency. Returns the clock, the source to give
-/// [`super::Engine::start`] and the sender of its commands.
-pub fn engine_audio(
-    sequence: Arc<Sequence>,
-    synth: Synth,
-    rate_hz: u32,
-    buffer_frames: usize,
-    latency_ns: u64,
-    capture: Option<Sender<CapturedBuffer>>,
-) -> std::io::Result<(Arc<PlaybackClock>, super::ClockSource, Sender<AudioCommand>)> {
-    let clock = Arc::new(PlaybackClock::new(rate_hz));
-    let (tx, rx) = crossbeam_channel::bounded(AUDIO_COMMAND_CAPACITY);
-    let player = Player::new(synth, sequence, rate_hz);
-    let device = VirtualAudio::start(
-        Callback::new(player, Arc::clone(&clock), rx),
-        buffer_frames,
-        latency_ns,
-        capture,
-    )?;
-    Ok((clock, super::ClockSource::Virtual(device), tx))
-}
-
-/// An engine's audio on the build's output device (ALSA, or JACK with the `jack` feature) when
-/// there is one that opens, else on the virtual device (256 frames, 5 ms latency); the synth is
-/// the best found ([`Synth::best`]).
-pub fn device_or_virtual_audio(
-    sequence: Arc<Sequence>,
-) -> std::io::Result<(Arc<PlaybackClock>, super::ClockSource, Sender<AudioCommand>)> {
-    let clock = Arc::new(PlaybackClock::new(48_000));
-    if let Ok((out, tx, _)) =
-        crate::audio::output::open_default(Arc::clone(&sequence), None, &clock)
-    {
-        return Ok((clock, super::ClockSource::Audio(out), tx));
-    }
-    engine_audio(
-        sequence,
-        Synth::best(None, 48_000).0,
-        48_000,
-        256,
-        5_000_000,
-        None,
-    )
 }
 
 impl Drop for VirtualAudio {
