@@ -1,12 +1,14 @@
-//! The real-time contract: nothing allocates in the engine's step, in live message handling, in
-//! the audio callback, or in the running engine threads. A counting global allocator (this test
-//! binary only) counts every allocation of every thread, so the binary runs without libtest's
-//! harness (`harness = false` in Cargo.toml), its `main` the only thread besides the engine's:
-//! libtest's main thread, waiting on the test's thread, allocates now and then (4 allocations in a
-//! quarter of the runs, 26 000 beside a busy process), which read as the engine's.
+//! The real-time contract: nothing allocates or frees in the engine's step, in live message
+//! handling, in the audio callback, or in the running engine threads, even when the service thread
+//! has fallen behind. A counting global allocator (this test binary only) counts every allocation
+//! and free of every thread, and apart those of a thread that marks itself watched, so the binary
+//! runs without libtest's harness (`harness = false` in Cargo.toml), its `main` the only thread
+//! besides the engine's: libtest's main thread, waiting on the test's thread, allocates now and
+//! then, which would read as the engine's.
 #![allow(unsafe_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
@@ -19,7 +21,10 @@ use pirouette::audio::synth::Synth;
 use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::timeline::{Keyframe, Timeline};
 use pirouette::engine::virtual_audio::VirtualAudio;
-use pirouette::engine::{ClockSource, Engine, EngineCore, EngineSetup};
+use pirouette::engine::{
+    ClockSource, Command, Engine, EngineCore, EngineSetup, GRAVE_SLOTS, ManualEngine,
+    REQUEST_CAPACITY,
+};
 use pirouette::midi::keymap::KeyMap;
 use pirouette::midi::live::message;
 use pirouette::model::builtin;
@@ -27,20 +32,44 @@ use pirouette::pose::{Layer, Pose};
 
 struct Counting;
 
+/// Allocations and frees of every thread.
 static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+/// Allocations (and reallocations) of watched threads.
+static WATCHED_ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+/// Frees of watched threads.
+static WATCHED_FREES: AtomicU64 = AtomicU64::new(0);
+
+thread_local! {
+    /// Whether this thread is watched: it stands for the real-time thread (a `const` cell with
+    /// nothing to drop, so reading it neither allocates nor fails while the thread ends).
+    static WATCHED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn watched() -> bool {
+    WATCHED.with(Cell::get)
+}
 
 // SAFETY: forwards to the system allocator, only counting.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        if watched() {
+            WATCHED_ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        if watched() {
+            WATCHED_FREES.fetch_add(1, Ordering::Relaxed);
+        }
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        if watched() {
+            WATCHED_ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -50,6 +79,22 @@ static GLOBAL: Counting = Counting;
 
 fn count() -> u64 {
     ALLOCATIONS.load(Ordering::SeqCst)
+}
+
+/// Runs `f` as the real-time thread would: watched, its allocations and frees counted apart.
+fn as_real_time<T>(f: impl FnOnce() -> T) -> T {
+    WATCHED.with(|w| w.set(true));
+    let out = f();
+    WATCHED.with(|w| w.set(false));
+    out
+}
+
+/// Allocations and frees of watched threads so far.
+fn watched_counts() -> (u64, u64) {
+    (
+        WATCHED_ALLOCATIONS.load(Ordering::SeqCst),
+        WATCHED_FREES.load(Ordering::SeqCst),
+    )
 }
 
 fn timeline(model: &pirouette::model::file::Model, seconds: usize) -> Timeline {
@@ -106,8 +151,12 @@ fn song(seconds: usize) -> Arc<Sequence> {
 fn main() {
     nothing_allocates_in_the_real_time_paths();
     println!("test nothing_allocates_in_the_real_time_paths ... ok");
+    the_real_time_loop_frees_nothing_when_the_service_falls_behind();
+    println!("test the_real_time_loop_frees_nothing_when_the_service_falls_behind ... ok");
 }
 
+/// Nothing allocates in 4000 core steps with live messages of every kind, in 2000 audio
+/// callbacks with seeks and pauses, or while the running engine's threads take 60 live keys.
 fn nothing_allocates_in_the_real_time_paths() {
     // The counter sees allocations (so a zero below means something).
     let probe = count();
@@ -269,4 +318,130 @@ fn nothing_allocates_in_the_real_time_paths() {
         engine_allocations, 0,
         "allocations while the engine ran {steps} steps"
     );
+}
+
+/// With the service thread stopped, its queue full and its graveyard filled, the real-time loop
+/// takes every kind of box-carrying command and request-making command without allocating or
+/// freeing: the boxes it lets go of wait in the graveyard (one slot each, taken by their
+/// senders), the commands beyond the slots and the requests beyond the queue are refused on
+/// the senders' side and counted, and once the service runs again every slot comes back.
+fn the_real_time_loop_frees_nothing_when_the_service_falls_behind() {
+    let model = Arc::new(builtin::load("human").unwrap());
+    let tl = timeline(&model, 4);
+    let new_dance = || Box::new(Performer::new(&model, &tl, PerformerSettings::default()).unwrap());
+    let core = EngineCore::new(
+        Arc::clone(&model),
+        new_dance(),
+        KeyMap::default_for(&model.pool),
+    );
+    let clock = Arc::new(PlaybackClock::new(48_000));
+    let mut manual = ManualEngine::new(
+        EngineSetup {
+            core,
+            sequence: song(4),
+            rate_hz: 1000.0,
+        },
+        Arc::clone(&clock),
+    );
+    let keymap = KeyMap::default_for(&model.pool);
+    let pose = Pose::rest(model.skeleton.len());
+    // Warm up (first-use paths), then loop a bar: the loop start is asked of the service.
+    manual.engine().play();
+    for _ in 0..5 {
+        std::thread::sleep(Duration::from_millis(2));
+        as_real_time(|| manual.tick());
+    }
+    manual.engine().set_loop(Some((1.0, 3.0)));
+    as_real_time(|| manual.tick());
+
+    // The service's queue fills: one request is waiting (the loop start), the rest of the
+    // capacity goes to seeks, and ten more seeks and a new dance find it full.
+    let before = manual.engine().stats();
+    for _ in 0..REQUEST_CAPACITY + 10 {
+        manual.engine().seek(0.5);
+    }
+    manual.engine().load_performer(*new_dance());
+    let refused_requests = 10 + 1 + 1;
+
+    // Box-carrying commands: more than there are grave slots. Four new dances among them each
+    // make the real-time loop ask for the loop start again, into the full queue.
+    let extra = 40;
+    let dances: Vec<Box<Performer>> = (0..4).map(|_| new_dance()).collect();
+    let mut dances = dances.into_iter();
+    let (allocs_before, frees_before) = watched_counts();
+    let steps_before = manual.engine().stats().steps;
+    for i in 0..GRAVE_SLOTS + extra {
+        let command = match i {
+            10 | 50 | 90 | 130 => Command::Replace {
+                performer: dances.next().unwrap(),
+                time_s: 0.0,
+                epoch: None,
+            },
+            i if i % 2 == 0 => Command::KeyMap(Box::new(keymap.clone())),
+            _ => Command::HoldPose(Some(Box::new(pose.clone()))),
+        };
+        manual.engine().send(command);
+        if i % 16 == 0 {
+            std::thread::sleep(Duration::from_millis(1));
+            as_real_time(|| manual.tick());
+        }
+    }
+    manual.engine().send(Command::HoldPose(None));
+    for _ in 0..20 {
+        std::thread::sleep(Duration::from_millis(1));
+        as_real_time(|| manual.tick());
+    }
+    let (allocs, frees) = watched_counts();
+    let after = manual.engine().stats();
+    assert!(
+        after.steps > steps_before + 20,
+        "the loop stepped ({} steps)",
+        after.steps - steps_before
+    );
+    assert_eq!(
+        (allocs - allocs_before, frees - frees_before),
+        (0, 0),
+        "allocations and frees on the real-time loop with the service stopped"
+    );
+    assert_eq!(
+        after.dropped - before.dropped,
+        extra as u64,
+        "the commands beyond the grave slots were refused and counted"
+    );
+    assert_eq!(
+        after.dropped_requests - before.dropped_requests,
+        refused_requests + 4,
+        "every request the full queue refused was counted, the real-time loop's too"
+    );
+
+    // The service runs two rounds: the first frees what was buried (every slot comes back) and
+    // serves the loop start, the second a seek; each performer sent takes a slot again.
+    assert!(manual.serve());
+    assert!(manual.serve());
+    let (allocs_before, frees_before) = watched_counts();
+    as_real_time(|| manual.tick());
+    for _ in 0..GRAVE_SLOTS - 2 {
+        manual
+            .engine()
+            .send(Command::KeyMap(Box::new(keymap.clone())));
+    }
+    assert_eq!(
+        manual.engine().stats().dropped,
+        after.dropped,
+        "every slot but the two performers' came back"
+    );
+    manual
+        .engine()
+        .send(Command::KeyMap(Box::new(keymap.clone())));
+    assert_eq!(manual.engine().stats().dropped, after.dropped + 1);
+    for _ in 0..5 {
+        std::thread::sleep(Duration::from_millis(1));
+        as_real_time(|| manual.tick());
+    }
+    assert_eq!(
+        watched_counts(),
+        (allocs_before, frees_before),
+        "allocations or frees on the real-time loop taking the seek and the key maps"
+    );
+    assert_ne!(manual.engine().stats().epoch, 0, "the seek was taken");
 }
