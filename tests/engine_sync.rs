@@ -162,6 +162,7 @@ fn in_step(rig: &Rig) {
     panic!("engine − audio = {} ms", offsets_ms.join(", "));
 }
 
+/// Pose and sound stay in step through playing, a seek, a loop's wraps and a pause.
 #[test]
 fn seeking_looping_and_pausing_keep_pose_and_sound_in_step() {
     let mut rig = rig();

@@ -49,6 +49,7 @@ fn hiccups_keep_the_stall_guard() {
     assert!((clock.read_at(3_000_000_000).position_s - 1.05).abs() < 1e-9);
 }
 
+/// The stream errors that mean the device is gone are told from those a device recovers from.
 #[test]
 fn a_gone_device_is_told_from_a_hiccup() {
     use cpal::ErrorKind as K;
