@@ -138,6 +138,16 @@ fn assert_pose_matches_offline(rig: &mut Rig) {
     }
 }
 
+/// Whether the engine's newest pose is the offline performance's at its time (see
+/// [`assert_pose_matches_offline`]).
+fn pose_matches_offline(rig: &mut Rig) -> bool {
+    let frame = rig.engine.latest().clone();
+    let mut offline =
+        Performer::new(&rig.model, &rig.timeline, PerformerSettings::default()).unwrap();
+    offline.step_to(frame.time_s);
+    offline.time_s() == frame.time_s && offline.pose().rotations == frame.pose.rotations
+}
+
 fn wait_until(what: &str, timeout: Duration, mut f: impl FnMut() -> bool) {
     let start = Instant::now();
     while !f() {
@@ -234,9 +244,13 @@ fn seeking_looping_and_pausing_keep_pose_and_sound_in_step() {
     assert_pose_matches_offline(&mut rig);
 
     // Loop [5.8, 6.3) around the second note: play from the loop start.
+    let epoch_paused = rig.engine.stats().epoch;
     rig.engine.seek(5.8);
     rig.engine.set_loop(Some((5.8, 6.3)));
-    std::thread::sleep(Duration::from_millis(100));
+    wait_until("the seek to the loop start", Duration::from_secs(5), || {
+        let epoch = rig.engine.stats().epoch;
+        epoch != epoch_paused && rig.clock.read().epoch == epoch
+    });
     let _ = rig.capture.try_iter().count();
     let epoch_loop = rig.engine.stats().epoch;
     rig.engine.play();
@@ -327,7 +341,11 @@ fn a_new_dance_takes_over_without_a_jump() {
     assert_eq!(rig.clock.read().epoch, epoch, "the sound did not jump");
     in_step(&rig);
     rig.engine.pause();
-    std::thread::sleep(Duration::from_millis(60));
+    // The service prepares the new dance beside the engine: poll (a stall of the machine may
+    // delay it) until the pose is the new dance's.
+    wait_until("the new dance's pose", Duration::from_secs(5), || {
+        pose_matches_offline(&mut rig)
+    });
     assert_pose_matches_offline(&mut rig);
     rig.engine.stop();
 }
