@@ -4,8 +4,9 @@
 //! and goes during the run, so hot-plug is exercised too. A second test kills a private JACK
 //! server under `pirouette live --song` and starts it again: the dance plays on through the
 //! outage on the monotonic clock and the sound device is reopened where the song is; others
-//! start a server after `live` and after the studio, which find it (sound and MIDI). CI runs
-//! these one at a time (`--test-threads=1`): the latency test wants the machine to itself.
+//! start a server after `live` and after the studio, which find it (sound and MIDI); two send
+//! the song to an external synth (a virtual JACK MIDI input), one of them timing every note. CI
+//! runs these one at a time (`--test-threads=1`): the timing tests want the machine to itself.
 #![cfg(feature = "jack")]
 
 use std::process::{Child, Command, Stdio};
@@ -61,6 +62,8 @@ struct Line {
     posture: Option<String>,
 }
 
+/// Notes from JACK MIDI senders that come and go during a `live` run trigger postures, each
+/// integrated within a millisecond of its arrival, and are recorded.
 #[test]
 fn jack_midiseq_notes_trigger_postures_within_a_millisecond() {
     assert!(
@@ -233,8 +236,14 @@ fn jack_midiseq_notes_trigger_postures_within_a_millisecond() {
 /// clone) holds 8 servers, and reclaims a killed server's entry only for a server of the same
 /// name. Dropping it stops it (SIGTERM), which lets it leave the registry.
 fn private_jackd(name: &str) -> Jackd {
+    private_jackd_with_period(name, 256)
+}
+
+/// [`private_jackd`] with a period of `period_frames` (at 48 kHz).
+fn private_jackd_with_period(name: &str, period_frames: u32) -> Jackd {
     let log_path = std::env::temp_dir().join(format!("{name}.jackd.log"));
     let log = std::fs::File::create(&log_path).unwrap();
+    let period = period_frames.to_string();
     let mut child = Command::new("jackd")
         .args([
             "-n",
@@ -245,7 +254,7 @@ fn private_jackd(name: &str) -> Jackd {
             "-r",
             "48000",
             "-p",
-            "256",
+            &period,
         ])
         .stdout(log.try_clone().unwrap())
         .stderr(log)
@@ -413,6 +422,8 @@ fn device_events(log: &std::path::Path) -> Vec<serde_json::Value> {
     events
 }
 
+/// A private JACK server killed under `live --song` and started again: the dance plays on through
+/// the outage and the sound reopens where the song is.
 #[test]
 fn the_sound_server_dies_and_comes_back_while_the_dance_plays_on() {
     let server = "pirouette-test-loss";
@@ -517,14 +528,61 @@ fn studio_session(
     (dir, session)
 }
 
-/// `--midi-out`: the song goes out to an external synth's input (here a virtual JACK MIDI port
-/// this test opens) in order and in time with the song, and all notes off at the end.
+/// The JACK period the MIDI-out timing is measured at, frames at 48 kHz (1.3 ms). midir's JACK
+/// output puts every message at the start of the period after the one it was sent in, so the
+/// period alone spreads the arrivals over its length: at CI's 256 frames (5.3 ms) that is more
+/// than the 3 ms the README states for the song's own timing.
+const MIDI_OUT_PERIOD_FRAMES: u32 = 64;
+
+/// `--midi-out`: the song goes out to an external synth's input in order and in time with the
+/// song, and all notes off at the end. The synth is a virtual JACK MIDI port on a private server
+/// with a [`MIDI_OUT_PERIOD_FRAMES`] period; the half that opens it and runs `live` runs in a
+/// child process of this test binary, whose JACK clients go to that server.
 #[test]
 fn the_song_goes_out_to_an_external_synth_in_time() {
-    assert!(
-        jack_running(),
-        "no JACK server: start `jackd --no-realtime -d dummy -r 48000 -p 256 &` first (CI does)"
+    let server = "pirouette-test-midi-out";
+    let jackd = private_jackd_with_period(server, MIDI_OUT_PERIOD_FRAMES);
+    let out = Command::new(std::env::current_exe().unwrap())
+        .args([
+            "--exact",
+            "external_synth_half_of_the_midi_out_test",
+            "--include-ignored",
+            "--nocapture",
+        ])
+        .env("JACK_DEFAULT_SERVER", server)
+        .env("PIROUETTE_MIDI_OUT_SERVER", server)
+        .output()
+        .unwrap();
+    drop(jackd);
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
     );
+    assert!(out.status.success(), "{text}");
+    assert!(
+        text.contains("1 passed"),
+        "the synth half did not run:\n{text}"
+    );
+    for line in text.lines().filter(|l| l.contains("notes out")) {
+        eprintln!("{line}");
+    }
+}
+
+/// The synth half of [`the_song_goes_out_to_an_external_synth_in_time`] (ignored: it runs only
+/// as that test's child, on the server it names).
+///
+/// Timing: each note-on's arrival (midir stamps a message with the time its JACK callback runs)
+/// against the song's time for it, less the notes' median offset (the path's constant latency:
+/// the period the message waits for, the callback's place in the cycle), is within 3 ms for
+/// every note.
+#[test]
+#[ignore = "run by the_song_goes_out_to_an_external_synth_in_time"]
+fn external_synth_half_of_the_midi_out_test() {
+    let Ok(server) = std::env::var("PIROUETTE_MIDI_OUT_SERVER") else {
+        return;
+    };
+    assert!(server_up(Some(&server)), "no JACK server {server}");
     let (_port, received) = virtual_synth("synthtest", "synth-in");
     let song = concat!(env!("CARGO_MANIFEST_DIR"), "/songs/groove_44.mid");
     let out = Command::new(env!("CARGO_BIN_EXE_pirouette"))
@@ -570,9 +628,8 @@ fn the_song_goes_out_to_an_external_synth_in_time() {
     for (i, ((_, want), (_, seen))) in expected.iter().zip(&ons).enumerate() {
         assert_eq!(want, seen, "note {i}");
     }
-    // In time: each note where the song has it, against the notes' median offset from the song
-    // (not the first note's, which a stall at the start would move every other note away from),
-    // within a JACK period (5.3 ms) and the sender's 1 ms poll, give or take the scheduler.
+    // In time: each note against the song, less the notes' median offset from it (not the
+    // first note's, which a stall at the start would move every other note away from).
     let offsets_ms: Vec<f64> = expected
         .iter()
         .zip(&ons)
@@ -583,7 +640,7 @@ fn the_song_goes_out_to_an_external_synth_in_time() {
     let median_ms = sorted[sorted.len() / 2];
     let errors_ms: Vec<f64> = offsets_ms.iter().map(|o| o - median_ms).collect();
     let worst = errors_ms.iter().fold(0.0f64, |m, e| m.max(e.abs()));
-    assert!(worst <= 8.0, "timing errors (ms): {errors_ms:?}");
+    assert!(worst <= 3.0, "timing errors (ms): {errors_ms:?}");
     // The end: all notes off on every channel.
     for channel in 0..16u8 {
         assert!(
@@ -592,8 +649,11 @@ fn the_song_goes_out_to_an_external_synth_in_time() {
         );
     }
     eprintln!(
-        "{} notes out, timing error max {worst:.2} ms",
-        ons.len().min(expected.len())
+        "{} notes out at a {MIDI_OUT_PERIOD_FRAMES}-frame period, timing error max {worst:.2} ms \
+         ({:.2} ms early to {:.2} ms late of the median)",
+        ons.len().min(expected.len()),
+        -sorted[0] + median_ms,
+        sorted[sorted.len() - 1] - median_ms
     );
 }
 
