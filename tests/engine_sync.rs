@@ -11,8 +11,8 @@ use pirouette::audio::sequence::{Sequence, TimedMessage};
 use pirouette::audio::synth::Synth;
 use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::timeline::{Keyframe, Timeline};
-use pirouette::engine::virtual_audio::{CapturedBuffer, engine_audio};
-use pirouette::engine::{Engine, EngineCore, EngineSetup};
+use pirouette::engine::virtual_audio::CapturedBuffer;
+use pirouette::engine::{Engine, EngineCore, EngineSetup, engine_audio};
 use pirouette::midi::keymap::KeyMap;
 use pirouette::model::builtin;
 use pirouette::model::file::Model;
@@ -138,6 +138,16 @@ fn assert_pose_matches_offline(rig: &mut Rig) {
     }
 }
 
+/// Whether the engine's newest pose is the offline performance's at its time (see
+/// [`assert_pose_matches_offline`]).
+fn pose_matches_offline(rig: &mut Rig) -> bool {
+    let frame = rig.engine.latest().clone();
+    let mut offline =
+        Performer::new(&rig.model, &rig.timeline, PerformerSettings::default()).unwrap();
+    offline.step_to(frame.time_s);
+    offline.time_s() == frame.time_s && offline.pose().rotations == frame.pose.rotations
+}
+
 fn wait_until(what: &str, timeout: Duration, mut f: impl FnMut() -> bool) {
     let start = Instant::now();
     while !f() {
@@ -147,10 +157,9 @@ fn wait_until(what: &str, timeout: Duration, mut f: impl FnMut() -> bool) {
 }
 
 fn in_step(rig: &Rig) {
-    // One step of lead (1 ms) plus reading the two a moment apart. A vCPU stall on this kind of
-    // VM can hold the engine thread for a few ms at the moment of one reading (the soak bench
-    // counts several a minute), so up to five readings 3 ms apart are taken: a real loss of step
-    // shows in every one of them.
+    // One step of lead (1 ms) plus reading the two a moment apart. A stall of the machine can
+    // hold the engine thread for a few ms at the moment of one reading, so up to five readings
+    // 3 ms apart are taken: a real loss of step shows in every one of them.
     let mut offsets_ms = Vec::new();
     for _ in 0..5 {
         let off = offset_s(rig);
@@ -163,6 +172,7 @@ fn in_step(rig: &Rig) {
     panic!("engine − audio = {} ms", offsets_ms.join(", "));
 }
 
+/// Pose and sound stay in step through playing, a seek, a loop's wraps and a pause.
 #[test]
 fn seeking_looping_and_pausing_keep_pose_and_sound_in_step() {
     let mut rig = rig();
@@ -173,6 +183,7 @@ fn seeking_looping_and_pausing_keep_pose_and_sound_in_step() {
 
     // Seek to just before the first note.
     let epoch_before = rig.engine.stats().epoch;
+    let asked = Instant::now();
     rig.engine.seek(2.9);
     wait_until("the seek", Duration::from_secs(5), || {
         let s = rig.engine.stats();
@@ -181,8 +192,14 @@ fn seeking_looping_and_pausing_keep_pose_and_sound_in_step() {
     let epoch = rig.engine.stats().epoch;
     std::thread::sleep(Duration::from_millis(450));
     in_step(&rig);
+    // At least the 450 ms waited past 2.9 s, at most the time since the seek was asked for (a
+    // stall of the machine moves both ends, not the check).
     let pos = rig.clock.read().position_s;
-    assert!((3.2..3.5).contains(&pos), "position after seek {pos}");
+    let since_asked_s = asked.elapsed().as_secs_f64();
+    assert!(
+        pos >= 3.2 && pos <= 2.9 + since_asked_s + 0.01,
+        "position after seek {pos}, {since_asked_s:.3} s after it was asked for"
+    );
     // The sound: silent from 2.9 s until the note at 3.0 s, sounding from it (as heard at the
     // song frames the buffers carry).
     let buffers: Vec<CapturedBuffer> = rig
@@ -227,9 +244,13 @@ fn seeking_looping_and_pausing_keep_pose_and_sound_in_step() {
     assert_pose_matches_offline(&mut rig);
 
     // Loop [5.8, 6.3) around the second note: play from the loop start.
+    let epoch_paused = rig.engine.stats().epoch;
     rig.engine.seek(5.8);
     rig.engine.set_loop(Some((5.8, 6.3)));
-    std::thread::sleep(Duration::from_millis(100));
+    wait_until("the seek to the loop start", Duration::from_secs(5), || {
+        let epoch = rig.engine.stats().epoch;
+        epoch != epoch_paused && rig.clock.read().epoch == epoch
+    });
     let _ = rig.capture.try_iter().count();
     let epoch_loop = rig.engine.stats().epoch;
     rig.engine.play();
@@ -320,7 +341,11 @@ fn a_new_dance_takes_over_without_a_jump() {
     assert_eq!(rig.clock.read().epoch, epoch, "the sound did not jump");
     in_step(&rig);
     rig.engine.pause();
-    std::thread::sleep(Duration::from_millis(60));
+    // The service prepares the new dance beside the engine: poll (a stall of the machine may
+    // delay it) until the pose is the new dance's.
+    wait_until("the new dance's pose", Duration::from_secs(5), || {
+        pose_matches_offline(&mut rig)
+    });
     assert_pose_matches_offline(&mut rig);
     rig.engine.stop();
 }
