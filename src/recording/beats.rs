@@ -11,6 +11,7 @@
 //! tempo range is the caller's (see `tempo.rs`): kept within a factor of about two, it also fixes
 //! the metrical level. Memory: the back-pointers, two bytes per frame per interval.
 
+use super::peaks::refine;
 /// How strongly the interval resists changing from one beat to the next. Three times madmom's
 /// default: an onset envelope, unlike a trained network's activation, often peaks as strongly off
 /// the beat for a while (a syncopated riff), and a looser tempo lets the tracker slide there.
@@ -109,7 +110,7 @@ impl BeatTracker {
         }
         // Onset peaks are a frame or two wide, the beat region a few: widen the peaks so a beat
         // region on an onset is not charged for the silent frames beside it.
-        let path = self.viterbi(&super::tempo::moving_max(act, SPREAD_FRAMES));
+        let path = self.viterbi(&super::peaks::moving_max(act, SPREAD_FRAMES));
         let mut beats = Vec::new();
         let mut frame = 0;
         while frame < act.len() {
@@ -208,34 +209,4 @@ impl BeatTracker {
         }
         path
     }
-}
-
-/// The sub-frame offset of the peak at `i` by a parabola through its neighbours, in frames.
-pub(crate) fn refine(values: &[f32], i: usize) -> f64 {
-    if i == 0 || i + 1 >= values.len() {
-        return 0.0;
-    }
-    let (a, b, c) = (
-        f64::from(values[i - 1]),
-        f64::from(values[i]),
-        f64::from(values[i + 1]),
-    );
-    let denom = a - 2.0 * b + c;
-    if denom >= 0.0 || !denom.is_finite() {
-        return 0.0;
-    }
-    (0.5 * (a - c) / denom).clamp(-0.5, 0.5)
-}
-
-/// [`refine`] for `f64` values.
-pub(crate) fn refine_f64(values: &[f64], i: usize) -> f64 {
-    if i == 0 || i + 1 >= values.len() {
-        return 0.0;
-    }
-    let (a, b, c) = (values[i - 1], values[i], values[i + 1]);
-    let denom = a - 2.0 * b + c;
-    if denom >= 0.0 || !denom.is_finite() {
-        return 0.0;
-    }
-    (0.5 * (a - c) / denom).clamp(-0.5, 0.5)
 }

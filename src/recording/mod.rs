@@ -26,6 +26,7 @@ pub mod decode;
 mod error;
 pub mod meter;
 pub mod onsets;
+mod peaks;
 pub mod resample;
 mod score;
 mod song;

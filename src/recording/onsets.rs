@@ -10,7 +10,7 @@
 //! bands. The thresholds were set on madmom's two annotated recordings (`tests/recording.rs`).
 //! The strength is the peak's height over the 95th percentile of all peaks, at most 1.
 
-use super::beats::refine;
+use super::peaks::refine;
 
 /// Frames each side a peak must be the maximum of.
 const MAX_HALF_WIDTH: usize = 3;

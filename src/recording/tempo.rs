@@ -8,6 +8,7 @@
 //! best combines its own strength, the strength of the levels it groups into and a log-normal
 //! prior over tempo.
 
+use super::peaks::moving_max;
 use super::spectrum::FRAMES_PER_S;
 
 /// Half-width of the moving mean taken off the flux, in frames.
@@ -59,32 +60,6 @@ pub fn activation(flux: &[f32]) -> Vec<f32> {
         .zip(&local_max)
         .map(|(&a, &m)| (a / m.max(floor)).min(1.0))
         .collect()
-}
-
-/// The maximum of `values` over `i − half ..= i + half`, for every `i` (monotonic deque).
-pub(crate) fn moving_max(values: &[f32], half: usize) -> Vec<f32> {
-    let n = values.len();
-    let mut out = vec![0.0; n];
-    let mut deque = std::collections::VecDeque::with_capacity(2 * half + 2);
-    let mut next = 0;
-    for (i, slot) in out.iter_mut().enumerate() {
-        let hi = (i + half + 1).min(n);
-        while next < hi {
-            while deque
-                .back()
-                .is_some_and(|&j: &usize| values[j] <= values[next])
-            {
-                deque.pop_back();
-            }
-            deque.push_back(next);
-            next += 1;
-        }
-        while deque.front().is_some_and(|&j| j + half < i) {
-            deque.pop_front();
-        }
-        *slot = deque.front().map_or(0.0, |&j| values[j]);
-    }
-    out
 }
 
 /// The autocorrelation of `values` (mean removed) for lags `0..max_lag`, normalised so lag 0 is 1.
@@ -165,7 +140,7 @@ pub fn tracking_range(activation: &[f32], period_frames: f64) -> (f64, f64) {
                     score(a).total_cmp(&score(b))
                 });
             if let Some(lag) = best {
-                local.push(lag as f64 + super::beats::refine_f64(&acf, lag));
+                local.push(lag as f64 + super::peaks::refine_f64(&acf, lag));
             }
         }
         if start + LOCAL_WINDOW_FRAMES >= activation.len() {
@@ -219,7 +194,7 @@ pub fn period_candidates(acf: &[f64]) -> Vec<PeriodCandidate> {
     let mut out = Vec::new();
     for lag in min_lag.max(1)..=max_lag {
         if acf[lag] > acf[lag - 1] && acf[lag] >= acf[lag + 1] && acf[lag] > 0.0 {
-            let period = lag as f64 + super::beats::refine_f64(acf, lag);
+            let period = lag as f64 + super::peaks::refine_f64(acf, lag);
             let strength = acf_at(acf, period);
             // A beat that groups into bars: its double and triple are strong too.
             let grouping = acf_peak_near(acf, 2.0 * period).max(acf_peak_near(acf, 3.0 * period));

@@ -251,7 +251,7 @@ fn resampling_keeps_time() {
 fn moving_max_is_the_window_maximum() {
     let mut noise = Noise(11);
     let values: Vec<f32> = (0..500).map(|_| noise.next()).collect();
-    let fast = tempo::moving_max(&values, 7);
+    let fast = peaks::moving_max(&values, 7);
     for (i, &m) in fast.iter().enumerate() {
         let lo = i.saturating_sub(7);
         let hi = (i + 8).min(values.len());
