@@ -614,11 +614,8 @@ fn the_studio_sends_the_song_to_an_external_synth() {
             .count()
     };
     session.set_midi_out(Some("studio-synth-in")).unwrap();
-    assert_eq!(
-        session.midi_out.as_deref(),
-        Some("studiosynth:studio-synth-in")
-    );
-    assert_eq!(session.volume, 0.0, "the internal synth is muted");
+    assert_eq!(session.midi_out(), Some("studiosynth:studio-synth-in"));
+    assert_eq!(session.volume(), 0.0, "the internal synth is muted");
     session.set_playing(true);
     std::thread::sleep(Duration::from_millis(1200));
     let first = ons(&received);
@@ -630,7 +627,7 @@ fn the_studio_sends_the_song_to_an_external_synth() {
     assert!(second > first + 5, "{first} then {second} notes");
     // Back to the internal synth: nothing more goes out, the sound is back.
     session.set_midi_out(None).unwrap();
-    assert_eq!(session.volume, 1.0);
+    assert_eq!(session.volume(), 1.0);
     std::thread::sleep(Duration::from_millis(100));
     let stopped = ons(&received);
     std::thread::sleep(Duration::from_millis(800));
@@ -688,7 +685,7 @@ fn the_studio_finds_a_sound_server_started_after_it() {
 #[ignore = "run by the_studio_finds_a_sound_server_started_after_it"]
 fn studio_half_of_a_late_server() {
     use pirouette::studio::AudioMode;
-    use pirouette::studio::midi_ui::MidiPanel;
+    use pirouette::studio::panels::MidiPanel;
     use pirouette::studio::session::AudioState;
     let Ok(server) = std::env::var("PIROUETTE_LATE_SERVER") else {
         return;

@@ -13,8 +13,8 @@ use egui_kittest::kittest::Queryable;
 use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::timeline::Timeline;
 use pirouette::physics::wind::Wind;
-use pirouette::studio::app::{Mode, Settings};
 use pirouette::studio::{AudioMode, StudioApp, StudioOptions};
+use pirouette::studio::{Mode, Settings};
 
 fn songs_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("songs")
@@ -75,32 +75,39 @@ fn press(harness: &Harness<'static, StudioApp>, at: Pos2, pressed: bool) {
 fn engine_vs_offline(app: &mut StudioApp) -> (f64, f32) {
     let frame = app.session.engine().latest().clone();
     let mut offline = Performer::new(
-        &app.session.model,
-        &app.session.timeline,
-        app.session.settings,
+        app.session.model(),
+        app.session.timeline(),
+        app.session.performer_settings(),
     )
     .unwrap();
     offline.step_to(frame.time_s);
     (frame.time_s, frame.pose.max_angle_to(&offline.pose()))
 }
 
+/// Play plays the song (the clock runs, the engine steps, the dancer leaves the rest pose),
+/// Space pauses, and a bundled song opens from the File menu at its start.
 #[test]
 fn opens_a_song_and_plays_it() {
     let dir = tempfile::tempdir().unwrap();
     let mut harness = studio(dir.path());
-    assert_eq!(
-        harness.state().session.song.as_ref().unwrap().name(),
-        "groove_44"
-    );
+    assert_eq!(harness.state().session.song().unwrap().name(), "groove_44");
     let start = harness.state().session.position_s();
 
     harness.get_by_label("▶ Play").click();
-    run_for(&mut harness, 0.8);
+    assert!(step_until(&mut harness, 10.0, |app| app
+        .session
+        .is_playing()));
+    // Half a second of song and 300 engine steps, however slowly the machine gets there.
+    assert!(
+        step_until(&mut harness, 10.0, |app| app.session.position_s() - start
+            > 0.5
+            && app.session.stats().steps > 300),
+        "the song moved only {} s ({:?})",
+        harness.state().session.position_s() - start,
+        harness.state().session.stats()
+    );
     let app = harness.state_mut();
     assert!(app.session.is_playing());
-    let played = app.session.position_s() - start;
-    assert!(played > 0.4, "the song moved only {played} s in 0.8 s");
-    assert!(app.session.stats().steps > 300, "{:?}", app.session.stats());
     // The dancer is dancing: not at rest.
     let frame = app.session.engine().latest().clone();
     let rest = pirouette::pose::Pose::rest(frame.pose.rotations.len());
@@ -119,16 +126,18 @@ fn opens_a_song_and_plays_it() {
     harness.get_by_label("waltz_34.mid").click();
     harness.run_steps(3);
     let app = harness.state();
-    assert_eq!(app.session.song.as_ref().unwrap().name(), "waltz_34");
-    assert!(!app.session.timeline.keyframes.is_empty());
+    assert_eq!(app.session.song().unwrap().name(), "waltz_34");
+    assert!(!app.session.timeline().keyframes.is_empty());
     assert_eq!(app.session.position_s(), 0.0);
 }
 
+/// Dragging the left wrist in the view switches to posing, brings the hand under the cursor
+/// with the elbow following and the fixed hips still, and Ctrl+Z undoes it.
 #[test]
 fn dragging_a_joint_poses_the_body() {
     let dir = tempfile::tempdir().unwrap();
     let mut harness = studio(dir.path());
-    let skeleton = harness.state().session.model.skeleton.clone();
+    let skeleton = harness.state().session.model().skeleton.clone();
     harness.run_steps(2);
     let app = harness.state();
     let rest_positions = skeleton.rest_positions().to_vec();
@@ -169,9 +178,9 @@ fn dragging_a_joint_poses_the_body() {
         harness.step();
     }
     let app = harness.state();
-    assert_eq!(app.mode, Mode::Pose);
+    assert_eq!(app.mode(), Mode::Pose);
     assert_eq!(app.editor.dragging(), Some(hand));
-    let (posed, _) = app.editor.world(&skeleton);
+    let posed = app.editor.world(&skeleton).positions;
     let moved = posed[hand.index()].distance(before[hand.index()]);
     assert!(moved > 0.1, "the hand moved only {moved} m");
     let on_screen = app.viewport.screen_pos(posed[hand.index()]).unwrap();
@@ -191,22 +200,21 @@ fn dragging_a_joint_poses_the_body() {
     // Undo (Ctrl+Z) puts the hand back.
     harness.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
     harness.run_steps(2);
-    let (undone, _) = harness.state().editor.world(&skeleton);
+    let undone = harness.state().editor.world(&skeleton).positions;
     assert!(undone[hand.index()].distance(before[hand.index()]) < 0.02);
 }
 
+/// A posture picked and clicked onto a beat of the keyframe lane becomes an override keyframe
+/// there, Ctrl+S saves it, and the saved dance is the one the studio holds.
 #[test]
 fn a_posture_put_on_a_beat_is_in_the_saved_dance() {
     let dir = tempfile::tempdir().unwrap();
     let mut harness = studio(dir.path());
     harness.get_by_label("nod_head").click();
     harness.run_steps(2);
-    assert_eq!(
-        harness.state().postures.selected.as_deref(),
-        Some("nod_head")
-    );
+    assert_eq!(harness.state().postures.selected(), Some("nod_head"));
     let app = harness.state();
-    let beat = app.session.song.as_ref().unwrap().score.beats_s()[9];
+    let beat = app.session.song().unwrap().score.beats_s()[9];
     let at = Pos2::new(
         app.timeline.x_of(beat) + 3.0,
         app.timeline.keys_rect.center().y,
@@ -221,14 +229,14 @@ fn a_posture_put_on_a_beat_is_in_the_saved_dance() {
     let app = harness.state();
     let k = app
         .session
-        .timeline
+        .timeline()
         .keyframes
         .iter()
         .find(|k| (k.time_s - beat).abs() < 1e-9)
         .expect("a keyframe on the beat");
     assert_eq!(k.layers[0].posture, "nod_head");
     assert_eq!(k.source, "override");
-    assert!(app.session.timeline_dirty);
+    assert!(app.session.dance_unsaved());
 
     harness.key_press_modifiers(Modifiers::COMMAND, egui::Key::S);
     harness.run_steps(2);
@@ -239,17 +247,27 @@ fn a_posture_put_on_a_beat_is_in_the_saved_dance() {
         .find(|k| (k.time_s - beat).abs() < 1e-6)
         .expect("the keyframe is in the saved file");
     assert_eq!(k.layers[0].posture, "nod_head");
-    assert!(!harness.state().session.timeline_dirty);
+    assert!(!harness.state().session.dance_unsaved());
     // The saved dance is what the studio opens next time.
-    assert_eq!(saved.keyframes, harness.state().session.timeline.keyframes);
+    assert_eq!(
+        saved.keyframes,
+        harness.state().session.timeline().keyframes
+    );
 }
 
+/// Without edits the engine dances exactly the offline performance; the wind slider moves the
+/// dancer off it.
 #[test]
 fn a_wind_slider_reaches_the_engine() {
     let dir = tempfile::tempdir().unwrap();
     let mut harness = studio(dir.path());
     harness.get_by_label("▶ Play").click();
-    run_for(&mut harness, 0.4);
+    assert!(step_until(&mut harness, 10.0, |app| app
+        .session
+        .engine()
+        .latest()
+        .time_s
+        > 0.1));
     let (t, before) = engine_vs_offline(harness.state_mut());
     assert!(t > 0.1);
     assert!(
@@ -263,7 +281,7 @@ fn a_wind_slider_reaches_the_engine() {
         .get_by_role_and_label(egui::accesskit::Role::Slider, "strength")
         .set_value_accesskit(18.0);
     harness.run_steps(2);
-    assert_eq!(harness.state().session.wind.strength_m_s, 18.0);
+    assert_eq!(harness.state().session.wind().strength_m_s, 18.0);
     // The push builds up as the elastic joints give: the largest swing off the calm dance over
     // the next second (sampled every 0.1 s).
     // (The session's settings now carry the wind: the calm reference is made without it.)
@@ -274,9 +292,10 @@ fn a_wind_slider_reaches_the_engine() {
         let frame = app.session.engine().latest().clone();
         let calm = PerformerSettings {
             wind: Wind::default(),
-            ..app.session.settings
+            ..app.session.performer_settings()
         };
-        let mut offline = Performer::new(&app.session.model, &app.session.timeline, calm).unwrap();
+        let mut offline =
+            Performer::new(app.session.model(), app.session.timeline(), calm).unwrap();
         offline.step_to(frame.time_s);
         after = after.max(frame.pose.max_angle_to(&offline.pose()));
     }
@@ -286,28 +305,77 @@ fn a_wind_slider_reaches_the_engine() {
     );
 }
 
-/// Presses the computer keyboard's A (middle C) and returns the posture the engine says it
-/// triggered, as the MIDI panel's activity shows it.
-fn play_middle_c(harness: &mut Harness<'static, StudioApp>) -> Option<String> {
+/// Presses (or releases) `key` on the computer keyboard.
+fn key(harness: &Harness<'static, StudioApp>, key: egui::Key, pressed: bool) {
     harness.event(Event::Key {
-        key: egui::Key::A,
+        key,
         physical_key: None,
-        pressed: true,
+        pressed,
         repeat: false,
         modifiers: Modifiers::NONE,
     });
-    run_for(harness, 0.3);
+}
+
+/// Steps the UI until `done` holds, for at most `timeout_s` of real time (generous: a stalled
+/// machine only makes it wait longer); returns whether it held.
+fn step_until(
+    harness: &mut Harness<'static, StudioApp>,
+    timeout_s: f64,
+    mut done: impl FnMut(&mut StudioApp) -> bool,
+) -> bool {
+    let until = Instant::now() + Duration::from_secs_f64(timeout_s);
+    loop {
+        harness.step();
+        if done(harness.state_mut()) {
+            return true;
+        }
+        if Instant::now() >= until {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// Plays `note` on the computer keyboard (`key` down, then up, once the engine has it) and
+/// returns the posture the engine says the press triggered, as the MIDI panel's activity shows it.
+fn play(harness: &mut Harness<'static, StudioApp>, k: egui::Key, note: u8) -> Option<String> {
+    let on = [0x90, note, 100];
+    let seen = |app: &StudioApp| app.midi.activity.iter().filter(|a| a.bytes == on).count();
+    let before = seen(harness.state());
+    key(harness, k, true);
+    assert!(
+        step_until(harness, 10.0, |app| seen(app) > before),
+        "the engine never received note {note}"
+    );
+    key(harness, k, false);
+    assert!(
+        step_until(harness, 10.0, |app| app
+            .midi
+            .activity
+            .iter()
+            .rev()
+            .take_while(|a| a.bytes != on)
+            .any(|a| a.bytes[0] & 0xF0 == 0x80 && a.bytes[1] == note)),
+        "the engine never received the release of note {note}"
+    );
     harness
         .state()
         .midi
         .activity
         .iter()
-        .find(|a| a.bytes == [0x90, 60, 100])
-        .expect("the engine received middle C")
-        .posture
-        .clone()
+        .rev()
+        .find(|a| a.bytes == on)
+        .and_then(|a| a.posture.clone())
 }
 
+/// Presses the computer keyboard's A (middle C) and returns the posture the engine says it
+/// triggered, as the MIDI panel's activity shows it.
+fn play_middle_c(harness: &mut Harness<'static, StudioApp>) -> Option<String> {
+    play(harness, egui::Key::A, 60)
+}
+
+/// The computer keyboard's A plays middle C, which the default key map binds to the pool's
+/// first posture.
 #[test]
 fn the_computer_keyboard_plays_postures_while_dancing() {
     let dir = tempfile::tempdir().unwrap();
@@ -316,7 +384,7 @@ fn the_computer_keyboard_plays_postures_while_dancing() {
     run_for(&mut harness, 0.2);
     // A = middle C, bound to the pool's first posture by the default key map.
     let seen = play_middle_c(&mut harness);
-    let first = harness.state().session.model.pool.postures()[0]
+    let first = harness.state().session.model().pool.postures()[0]
         .name
         .clone();
     assert_eq!(seen.as_deref(), Some(first.as_str()));
@@ -349,18 +417,20 @@ fn live_mode_plays_the_given_key_map_without_a_song() {
     });
     harness.run_steps(2);
     assert!(
-        harness.state().session.song.is_none(),
+        harness.state().session.song().is_none(),
         "no song: the keys alone"
     );
     assert_eq!(
         harness.state().settings.right_tab,
-        pirouette::studio::app::RightTab::Midi
+        pirouette::studio::settings::RightTab::Midi
     );
     // Middle C (the computer keyboard's A) plays the star the key map gives it, not the pool's
     // first posture.
     assert_eq!(play_middle_c(&mut harness).as_deref(), Some("star"));
 }
 
+/// At half tempo the song plays at half speed and the engine dances the timeline stretched to
+/// match.
 #[test]
 fn half_tempo_plays_the_song_at_half_speed() {
     let dir = tempfile::tempdir().unwrap();
@@ -368,34 +438,46 @@ fn half_tempo_plays_the_song_at_half_speed() {
     let app = harness.state_mut();
     app.session.set_tempo_scale(0.5).unwrap();
     app.session.set_playing(true);
-    let started = Instant::now();
+    // Timed from the moment the song is under way (its start can wait on a busy machine).
+    assert!(step_until(&mut harness, 10.0, |app| app
+        .session
+        .position_s()
+        > 0.0));
+    let (started, song_from_s) = (Instant::now(), harness.state().session.position_s());
     run_for(&mut harness, 1.0);
     let app = harness.state_mut();
+    let song_s = app.session.position_s() - song_from_s;
     let wall_s = started.elapsed().as_secs_f64();
-    let song_s = app.session.position_s();
     assert!(
         (song_s / wall_s - 0.5).abs() < 0.12,
         "{song_s} s of song in {wall_s} s"
     );
     // The engine dances the scaled timeline: a keyframe landing at song time t lands at 2t.
     let frame = app.session.engine().latest().clone();
-    let scaled = pirouette::studio::session::scaled_timeline(&app.session.timeline, 0.5);
-    let mut offline = Performer::new(&app.session.model, &scaled, app.session.settings).unwrap();
+    let scaled = pirouette::studio::session::scaled_timeline(app.session.timeline(), 0.5);
+    let mut offline = Performer::new(
+        app.session.model(),
+        &scaled,
+        app.session.performer_settings(),
+    )
+    .unwrap();
     offline.step_to(frame.time_s);
     assert!(frame.pose.max_angle_to(&offline.pose()) < 1e-5);
 }
 
+/// A posture saved from a pose lands in the user's pool file and the pool; renaming it renames
+/// it in the file and the dance; presets cannot be renamed; deleting it drops its keyframes.
 #[test]
 fn postures_are_saved_renamed_and_deleted_in_the_users_pool() {
     let dir = tempfile::tempdir().unwrap();
     let mut harness = studio(dir.path());
     let app = harness.state_mut();
-    let mut pose = pirouette::pose::Pose::rest(app.session.model.skeleton.len());
-    let elbow = app.session.model.skeleton.find("left_elbow").unwrap();
+    let mut pose = pirouette::pose::Pose::rest(app.session.model().skeleton.len());
+    let elbow = app.session.model().skeleton.find("left_elbow").unwrap();
     pose.rotations[elbow.index()] = glam::Vec3::new(0.0, 0.0, 1.2);
     let file = app.session.save_posture("my_bend", &pose).unwrap();
-    assert!(app.session.model.pool.get("my_bend").is_some());
-    let beat = app.session.song.as_ref().unwrap().score.beats_s()[4];
+    assert!(app.session.model().pool.get("my_bend").is_some());
+    let beat = app.session.song().unwrap().score.beats_s()[4];
     app.session
         .assign(
             beat,
@@ -406,15 +488,15 @@ fn postures_are_saved_renamed_and_deleted_in_the_users_pool() {
             None,
         )
         .unwrap();
-    let on_disk = pirouette::model::user_pool::load(&file, &app.session.model.skeleton).unwrap();
+    let on_disk = pirouette::model::user_pool::load(&file, &app.session.model().skeleton).unwrap();
     assert!(on_disk.get("my_bend").is_some());
 
     app.session.rename_posture("my_bend", "elbow_up").unwrap();
-    let on_disk = pirouette::model::user_pool::load(&file, &app.session.model.skeleton).unwrap();
+    let on_disk = pirouette::model::user_pool::load(&file, &app.session.model().skeleton).unwrap();
     assert!(on_disk.get("my_bend").is_none() && on_disk.get("elbow_up").is_some());
     assert!(
         app.session
-            .timeline
+            .timeline()
             .keyframes
             .iter()
             .any(|k| k.layers[0].posture == "elbow_up")
@@ -423,24 +505,26 @@ fn postures_are_saved_renamed_and_deleted_in_the_users_pool() {
     assert!(app.session.rename_posture("raise_arms", "x").is_err());
 
     app.session.delete_posture("elbow_up").unwrap();
-    assert!(app.session.model.pool.get("elbow_up").is_none());
-    let on_disk = pirouette::model::user_pool::load(&file, &app.session.model.skeleton).unwrap();
+    assert!(app.session.model().pool.get("elbow_up").is_none());
+    let on_disk = pirouette::model::user_pool::load(&file, &app.session.model().skeleton).unwrap();
     assert!(on_disk.get("elbow_up").is_none());
     assert!(
         app.session
-            .timeline
+            .timeline()
             .keyframes
             .iter()
             .all(|k| k.layers.iter().all(|l| l.posture != "elbow_up"))
     );
 }
 
+/// Regenerating keeps a manual keyframe; with it unsaved, opening another song asks first, and
+/// "Discard edits" opens it and removes the recovery copy.
 #[test]
 fn regenerating_keeps_your_keyframes_and_unsaved_edits_are_guarded() {
     let dir = tempfile::tempdir().unwrap();
     let mut harness = studio(dir.path());
     let app = harness.state_mut();
-    let beat = app.session.song.as_ref().unwrap().score.beats_s()[6];
+    let beat = app.session.song().unwrap().score.beats_s()[6];
     let layers = vec![pirouette::pose::Layer {
         posture: "nod_head".into(),
         extent: 1.5,
@@ -450,7 +534,7 @@ fn regenerating_keeps_your_keyframes_and_unsaved_edits_are_guarded() {
     app.session.regenerate(0.0..end).unwrap();
     let k = app
         .session
-        .timeline
+        .timeline()
         .keyframes
         .iter()
         .find(|k| (k.time_s - beat).abs() < 1e-9)
@@ -466,33 +550,39 @@ fn regenerating_keeps_your_keyframes_and_unsaved_edits_are_guarded() {
             .any(|k| (k.time_s - beat).abs() < 1e-6)
     );
     let waltz = songs_dir().join("waltz_34.mid");
-    app.request(pirouette::studio::app::Pending::OpenSong(waltz));
+    app.request(pirouette::studio::Pending::OpenSong(waltz));
     assert!(app.confirm.is_some());
-    assert_eq!(app.session.song.as_ref().unwrap().name(), "groove_44");
+    assert_eq!(app.session.song().unwrap().name(), "groove_44");
     harness.run_steps(2);
     harness.get_by_label("Discard edits").click();
     harness.run_steps(3);
     let app = harness.state();
-    assert_eq!(app.session.song.as_ref().unwrap().name(), "waltz_34");
+    assert_eq!(app.session.song().unwrap().name(), "waltz_34");
     assert!(!recovery.exists(), "discarding removes the recovery copy");
+}
+
+/// The text of every `.rs` file under `dir`, its folders included.
+fn studio_sources(dir: &Path) -> Vec<String> {
+    let mut sources = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            sources.extend(studio_sources(&path));
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            sources.push(std::fs::read_to_string(&path).unwrap());
+        }
+    }
+    sources
 }
 
 /// Every character beyond ASCII in the studio's strings has a glyph in its fonts (egui shows a
 /// missing one as a box, and panics on it in debug builds).
 #[test]
 fn every_character_the_studio_writes_has_a_glyph() {
-    let sources = [
-        include_str!("../src/studio/app.rs"),
-        include_str!("../src/studio/panels.rs"),
-        include_str!("../src/studio/timeline_ui.rs"),
-        include_str!("../src/studio/mapping_ui.rs"),
-        include_str!("../src/studio/midi_ui.rs"),
-        include_str!("../src/studio/viewport.rs"),
-        include_str!("../src/studio/posing.rs"),
-        include_str!("../src/studio/session.rs"),
-    ];
+    let sources = studio_sources(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src/studio"));
+    assert!(sources.len() > 10, "{} studio files", sources.len());
     let mut chars: Vec<char> = Vec::new();
-    for source in sources {
+    for source in &sources {
         for line in source.lines() {
             let code = line.trim_start();
             if code.starts_with("//") {

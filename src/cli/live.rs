@@ -159,6 +159,7 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
             measure_s: None,
             started: None,
             window_depth: None,
+            clock: Default::default(),
         });
     }
     let sequence = Arc::new(sequence);

@@ -83,5 +83,6 @@ pub fn run(args: &StudioArgs) -> anyhow::Result<()> {
         measure_s: args.measure,
         started: None,
         window_depth: None,
+        clock: Default::default(),
     })
 }

@@ -2,24 +2,37 @@
 //! timeline and mapping rules, live MIDI and playback, with the 3-D view drawn by
 //! [`crate::render`] on eframe's own wgpu device.
 //!
-//! Touch this folder for anything the user sees in the window. The pieces: [`session`] is the
-//! document and the running engine (no UI: tests drive it directly); [`posing`] the pose editor
-//! and its spring-model drag; [`viewport`] the 3-D view, picking and thumbnails; [`app`] the
-//! window layout, shortcuts and settings; [`panels`], [`timeline_ui`], [`mapping_ui`] and
-//! [`midi_ui`] the panels. `anyhow` carries errors here, as in the CLI: every one ends in the
-//! status bar as one line.
+//! Touch this folder for anything the user sees in the window. The layers, each using only
+//! those below it: [`session`] is the document and the running engine (no UI: tests drive it
+//! directly); [`posing`] the pose editor and its spring-model drag; [`viewport`] the 3-D view,
+//! picking and thumbnails; [`panels`] the panels, each a struct with its own state that draws
+//! with a narrow [`panels::PanelContext`] and answers with [`action::Action`]s; [`menu`],
+//! [`keys`] and [`status`] the menu bar and toolbar, the keyboard, the status bar; [`app`] the
+//! window layout, and the one place actions are carried out. Beside them: [`settings`] (what is
+//! remembered, how a run starts), [`recovery`] (the copy of unsaved edits), [`clock`] (the timers'
+//! clock), [`measure`] (`--measure`), [`look`] (colours and spacing). `anyhow` carries errors here, as in the CLI: every one ends
+//! in the status bar as one line.
 
+pub mod action;
 pub mod app;
-pub mod mapping_ui;
-pub mod midi_ui;
+pub mod clock;
+pub mod keys;
+pub mod look;
+pub mod measure;
+pub mod menu;
 pub mod panels;
 pub mod posing;
+pub mod recovery;
 pub mod session;
-pub mod timeline_ui;
+pub mod settings;
+pub mod status;
 pub mod viewport;
 
-pub use app::{Settings, StudioApp, StudioOptions};
+pub use action::{Action, Mode, Pending};
+pub use app::StudioApp;
+pub use clock::Clock;
 pub use session::{AudioMode, Session};
+pub use settings::{Settings, StudioOptions};
 
 /// Opens the studio window and runs it until it is closed.
 pub fn run(mut options: StudioOptions) -> anyhow::Result<()> {
@@ -50,8 +63,8 @@ pub fn run(mut options: StudioOptions) -> anyhow::Result<()> {
         renderer: eframe::Renderer::Wgpu,
         depth_buffer: viewport::WINDOW_DEPTH_BITS,
         // egui dithers to hide banding in smooth gradients; the studio paints flat colours and
-        // shows its 8-bit 3-D view 1:1, so there is nothing to smooth, and on a software
-        // rasteriser the noise costs about 2 ms a frame.
+        // shows its 8-bit 3-D view 1:1, so there is nothing to smooth, and the noise costs a
+        // software rasteriser time every frame.
         dithering: false,
         ..Default::default()
     };
@@ -59,34 +72,15 @@ pub fn run(mut options: StudioOptions) -> anyhow::Result<()> {
         "pirouette",
         native,
         Box::new(|cc| {
-            let settings: Settings = cc
+            let remembered: Settings = cc
                 .storage
-                .and_then(|s| eframe::get_value(s, app::SETTINGS_KEY))
+                .and_then(|s| eframe::get_value(s, settings::SETTINGS_KEY))
                 .unwrap_or_default();
-            style(&cc.egui_ctx);
-            let app = StudioApp::new(options, settings, cc.wgpu_render_state.clone())
+            look::style(&cc.egui_ctx);
+            let app = StudioApp::new(options, remembered, cc.wgpu_render_state.clone())
                 .map_err(|e| -> Box<dyn std::error::Error + Send + Sync> { e.into() })?;
             Ok(Box::new(app))
         }),
     );
     result.map_err(|e| anyhow::anyhow!("cannot open the studio window: {e}"))
-}
-
-/// The panels' colour. The window is cleared to it (the app's `clear_color`) and the panels are
-/// drawn with no fill of their own: egui would otherwise paint every panel over the cleared
-/// window, which on a software rasteriser (lavapipe) is the largest single cost of a frame.
-pub fn panel_colour() -> egui::Color32 {
-    egui::Visuals::dark().panel_fill
-}
-
-/// The studio's look: dark, a little roomier than egui's default; panels unfilled over a window
-/// cleared to [`panel_colour`].
-pub fn style(ctx: &egui::Context) {
-    let mut visuals = egui::Visuals::dark();
-    visuals.panel_fill = egui::Color32::TRANSPARENT;
-    ctx.set_visuals(visuals);
-    ctx.global_style_mut(|s| {
-        s.spacing.item_spacing = egui::vec2(6.0, 5.0);
-        s.spacing.button_padding = egui::vec2(6.0, 3.0);
-    });
 }

@@ -16,6 +16,15 @@ use crate::skeleton::{JointId, Skeleton};
 /// Most poses kept for undo.
 pub const UNDO_DEPTH: usize = 100;
 
+/// A pose in the world: each joint's position (metres) and rotation, by joint index.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorldPose {
+    /// World joint positions, metres.
+    pub positions: Vec<Vec3>,
+    /// World joint rotations.
+    pub rotations: Vec<Quat>,
+}
+
 /// The pose being edited and how.
 #[derive(Clone, Debug)]
 pub struct PoseEditor {
@@ -147,11 +156,15 @@ impl PoseEditor {
     }
 
     /// World positions and rotations of the pose.
-    pub fn world(&self, skeleton: &Skeleton) -> (Vec<Vec3>, Vec<Quat>) {
+    pub fn world(&self, skeleton: &Skeleton) -> WorldPose {
         let n = skeleton.len();
-        let (mut p, mut q) = (vec![Vec3::ZERO; n], vec![Quat::IDENTITY; n]);
-        self.pose.forward_kinematics(skeleton, &mut p, &mut q);
-        (p, q)
+        let mut world = WorldPose {
+            positions: vec![Vec3::ZERO; n],
+            rotations: vec![Quat::IDENTITY; n],
+        };
+        self.pose
+            .forward_kinematics(skeleton, &mut world.positions, &mut world.rotations);
+        world
     }
 
     /// The pose becomes the mix of `layers` (mirrored if [`PoseEditor::mirrored`]), the root where

@@ -62,6 +62,19 @@ pub struct ViewScene<'a> {
     pub fix_key: bool,
 }
 
+/// A texture rendered into and the id egui shows it by.
+struct ShownTexture {
+    target: TextureTarget,
+    id: TextureId,
+}
+
+/// The plane a dragged joint moves on: through where it was grabbed, facing the camera.
+#[derive(Clone, Copy, Debug)]
+struct DragPlane {
+    point: Vec3,
+    normal: Vec3,
+}
+
 struct GpuView {
     skeleton_name: String,
     joint_count: usize,
@@ -70,8 +83,8 @@ struct GpuView {
     mesh_px_per_m: f32,
     /// Shared with the frame's paint callback when the view is drawn in the window's pass.
     renderer: Arc<Mutex<Renderer>>,
-    /// The view's own texture and its egui id; `None` when drawn in the window's pass.
-    texture: Option<(TextureTarget, TextureId)>,
+    /// The view's own texture; `None` when drawn in the window's pass.
+    texture: Option<ShownTexture>,
 }
 
 /// Paints the 3-D view inside egui's own render pass (the window's), with the renderer as
@@ -119,7 +132,7 @@ pub struct Viewport {
     /// Where the view was last drawn, points.
     pub rect: Rect,
     framed: Option<String>,
-    drag_plane: Option<(Vec3, Vec3)>,
+    drag_plane: Option<DragPlane>,
     gpu: Option<GpuView>,
 }
 
@@ -229,11 +242,14 @@ impl Viewport {
                 && let Some(j) = pick_near(&self.camera, o, scene.positions, &radii)
             {
                 let forward = (self.camera.target - self.camera.eye()).normalize_or(-Vec3::Z);
-                self.drag_plane = Some((scene.positions[j.index()], forward));
+                self.drag_plane = Some(DragPlane {
+                    point: scene.positions[j.index()],
+                    normal: forward,
+                });
                 events.push(ViewEvent::BeginDrag(j));
             }
         }
-        if let Some((point, normal)) = self.drag_plane {
+        if let Some(DragPlane { point, normal }) = self.drag_plane {
             if primary {
                 if let Some(p) = response.interact_pointer_pos().or(response.hover_pos()) {
                     let (origin, dir) = self.camera.ray(local(p));
@@ -351,8 +367,8 @@ impl Viewport {
                 || g.texture.is_none() != in_window.is_some()
         });
         if stale {
-            if let Some((_, texture)) = self.gpu.take().and_then(|old| old.texture) {
-                rs.renderer.write().free_texture(&texture);
+            if let Some(shown) = self.gpu.take().and_then(|old| old.texture) {
+                rs.renderer.write().free_texture(&shown.id);
             }
             let settings = match in_window {
                 Some(depth_format) => RendererSettings {
@@ -372,7 +388,7 @@ impl Viewport {
                     target.view(),
                     wgpu::FilterMode::Linear,
                 );
-                (target, id)
+                ShownTexture { target, id }
             });
             self.gpu = Some(GpuView {
                 skeleton_name: scene.skeleton.name().to_owned(),
@@ -384,7 +400,7 @@ impl Viewport {
             });
         }
         let gpu = self.gpu.as_mut().expect("made above");
-        if let Some((target, id)) = &mut gpu.texture
+        if let Some(ShownTexture { target, id }) = &mut gpu.texture
             && target.size_px() != px
         {
             *target = TextureTarget::new(&rs.device, px, self.samples);
@@ -421,7 +437,7 @@ impl Viewport {
             floor_y_m: scene.floor_y_m,
         };
         match &gpu.texture {
-            Some((target, id)) => {
+            Some(ShownTexture { target, id }) => {
                 target.render(&rs.device, &rs.queue, &mut renderer, &s, &self.camera);
                 Drawn::Texture(*id)
             }
@@ -455,7 +471,6 @@ pub fn window_depth_format() -> wgpu::TextureFormat {
         .expect("egui-wgpu has a depth format for WINDOW_DEPTH_BITS")
 }
 
-/// The ball picked around a joint (what the renderer draws, at least a couple of centimetres).
 /// Cursor distance, points, within which a joint is picked even off its ball.
 pub const PICK_SLOP_PT: f32 = 16.0;
 
@@ -496,6 +511,7 @@ pub fn pick_radii_m(skeleton: &Skeleton) -> Vec<f32> {
         .collect()
 }
 
+/// The ball picked around a joint (what the renderer draws, at least a couple of centimetres).
 fn pick_ball_radius_m(skeleton: &Skeleton, id: JointId) -> f32 {
     (0.45 * skeleton.joint(id).radius_m * 1.6).clamp(0.012, 0.035)
 }
@@ -563,8 +579,10 @@ pub fn draw_stick_figure(
 /// Thumbnails of poses (postures, models), rendered once each on the GPU and kept.
 #[derive(Default)]
 pub struct Thumbnails {
+    /// The GPU they are rendered on; none: stick figures.
+    render_state: Option<eframe::egui_wgpu::RenderState>,
     renderers: HashMap<String, Renderer>,
-    images: HashMap<String, (TextureTarget, TextureId)>,
+    images: HashMap<String, ShownTexture>,
     /// Thumbnails still to render this frame (a few per frame keep the first frame quick).
     budget: usize,
 }
@@ -573,13 +591,22 @@ pub struct Thumbnails {
 pub const THUMBNAIL_PX: u32 = 96;
 
 impl Thumbnails {
+    /// Thumbnails rendered with `render_state`'s device (none: drawn as stick figures).
+    pub fn new(render_state: Option<eframe::egui_wgpu::RenderState>) -> Self {
+        Self {
+            render_state,
+            ..Self::default()
+        }
+    }
+
     /// Allows `n` more renders this frame.
     pub fn new_frame(&mut self, n: usize) {
         self.budget = n;
     }
 
     /// Forgets every thumbnail whose key starts with `prefix` (a posture changed).
-    pub fn forget(&mut self, rs: Option<&eframe::egui_wgpu::RenderState>, prefix: &str) {
+    pub fn forget(&mut self, prefix: &str) {
+        let rs = self.render_state.as_ref();
         let keys: Vec<String> = self
             .images
             .keys()
@@ -587,7 +614,7 @@ impl Thumbnails {
             .cloned()
             .collect();
         for k in keys {
-            if let Some((_, id)) = self.images.remove(&k)
+            if let Some(ShownTexture { id, .. }) = self.images.remove(&k)
                 && let Some(rs) = rs
             {
                 rs.renderer.write().free_texture(&id);
@@ -600,7 +627,6 @@ impl Thumbnails {
     pub fn show(
         &mut self,
         ui: &mut egui::Ui,
-        rs: Option<&eframe::egui_wgpu::RenderState>,
         key: &str,
         skeleton: &Skeleton,
         pose: &Pose,
@@ -610,8 +636,9 @@ impl Thumbnails {
         if !ui.is_rect_visible(rect) {
             return response;
         }
+        let rs = self.render_state.as_ref();
         let n = skeleton.len();
-        if let (Some(_), Some((_, id))) = (rs, self.images.get(key)) {
+        if let (Some(_), Some(ShownTexture { id, .. })) = (rs, self.images.get(key)) {
             // Rendered before: nothing to pose.
             ui.painter_at(rect).image(
                 *id,
@@ -662,9 +689,10 @@ impl Thumbnails {
                         target.view(),
                         wgpu::FilterMode::Linear,
                     );
-                    self.images.insert(key.to_owned(), (target, id));
+                    self.images
+                        .insert(key.to_owned(), ShownTexture { target, id });
                 }
-                let (_, id) = &self.images[key];
+                let id = &self.images[key].id;
                 painter.image(
                     *id,
                     rect,

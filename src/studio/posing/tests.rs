@@ -11,14 +11,14 @@ fn a_dragged_hand_follows_and_undo_restores_the_pose() {
     let hand = sk.find("left_hand").unwrap();
     let mut editor = PoseEditor::new(sk);
     let before = editor.pose.clone();
-    let start = editor.world(sk).0[hand.index()];
+    let start = editor.world(sk).positions[hand.index()];
     let target = start + Vec3::new(0.0, 0.1, 0.15);
     editor.begin_drag(sk, hand);
     for _ in 0..200 {
         editor.drag_to(sk, target);
     }
     editor.end_drag();
-    let (positions, _) = editor.world(sk);
+    let positions = editor.world(sk).positions;
     assert!(
         positions[hand.index()].distance(target) < 0.02,
         "hand {} m from the target",
@@ -29,7 +29,7 @@ fn a_dragged_hand_follows_and_undo_restores_the_pose() {
     assert!(editor.undo());
     assert_eq!(editor.pose, before);
     assert!(editor.redo());
-    assert!(editor.world(sk).0[hand.index()].distance(target) < 0.02);
+    assert!(editor.world(sk).positions[hand.index()].distance(target) < 0.02);
 }
 
 /// A fixed elbow stays within 1 cm while the hand below it is dragged.
@@ -44,13 +44,13 @@ fn a_fixed_joint_stays_put_while_another_is_dragged() {
     let mut editor = PoseEditor::new(sk);
     editor.toggle_fixed(elbow);
     assert!(editor.is_fixed(elbow));
-    let elbow_at = editor.world(sk).0[elbow.index()];
-    let target = editor.world(sk).0[hand.index()] + Vec3::new(0.0, 0.12, 0.1);
+    let elbow_at = editor.world(sk).positions[elbow.index()];
+    let target = editor.world(sk).positions[hand.index()] + Vec3::new(0.0, 0.12, 0.1);
     editor.begin_drag(sk, hand);
     for _ in 0..100 {
         editor.drag_to(sk, target);
     }
-    let moved = editor.world(sk).0[elbow.index()].distance(elbow_at);
+    let moved = editor.world(sk).positions[elbow.index()].distance(elbow_at);
     assert!(moved < 0.01, "the fixed elbow moved {moved} m");
 }
 
@@ -61,12 +61,12 @@ fn a_hanging_arm_is_raised_sideways() {
     let sk = &model.skeleton;
     let wrist = sk.find("left_wrist").unwrap();
     let mut editor = PoseEditor::new(sk);
-    let target = editor.world(sk).0[wrist.index()] + Vec3::new(0.3, 0.4, 0.0);
+    let target = editor.world(sk).positions[wrist.index()] + Vec3::new(0.3, 0.4, 0.0);
     editor.begin_drag(sk, wrist);
     for _ in 0..200 {
         editor.drag_to(sk, target);
     }
-    let at = editor.world(sk).0[wrist.index()];
+    let at = editor.world(sk).positions[wrist.index()];
     assert!(
         at.distance(target) < 0.05,
         "wrist {} m from the target",

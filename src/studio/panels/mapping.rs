@@ -1,0 +1,411 @@
+//! The mapping-rules panel: the rules of the song's mapping file as an editable list — event kind
+//! and its filter, the posture mixes used in turn, the extent source, style, priority — applied
+//! live (the dance is planned again, manual keyframes kept) and saved with the dance.
+//!
+//! Touch this when rules gain a field ([`crate::choreo::mapping::Rule`]).
+
+use egui::RichText;
+
+use super::PanelContext;
+use crate::choreo::mapping::{
+    EVENT_KINDS, EnergyRange, Event, Extent, Rule, StyleChoice, drum_kind_name, format_mix,
+    parse_mix,
+};
+use crate::midi::{Channel, DrumKind};
+use crate::physics::elastic::Style;
+use crate::pose::PosturePool;
+
+/// The panel's state: the mix texts being typed (applied when they parse).
+#[derive(Clone, Debug, Default)]
+pub struct MappingPanel {
+    /// Per rule, the moves as typed (`star + bend_knees:0.5 | nod`).
+    moves_text: Vec<String>,
+    /// The rules the texts were made from (to notice outside changes).
+    texts_for: Vec<Rule>,
+}
+
+/// A default event of `kind` (one of [`EVENT_KINDS`]).
+pub fn default_event(kind: &str) -> Event {
+    match kind {
+        "downbeat" => Event::Downbeat {
+            every: 1,
+            offset: 0,
+        },
+        "bar" => Event::Bar {
+            every: 1,
+            offset: 0,
+            beat: 3,
+        },
+        "note" => Event::Note {
+            channel: None,
+            pitch: [0, 127],
+            min_velocity: 1,
+        },
+        "drum" => Event::Drum {
+            kind: DrumKind::Kick,
+            min_velocity: 1,
+        },
+        "phrase" => Event::Phrase { repeated: None },
+        "section" => Event::Section {
+            energy: EnergyRange::default(),
+        },
+        _ => Event::Beat {
+            every: 1,
+            offset: 0,
+        },
+    }
+}
+
+/// Text of a rule's moves: mixes separated by ` | `.
+pub fn moves_text(rule: &Rule) -> String {
+    rule.moves
+        .iter()
+        .map(|m| format_mix(m))
+        .collect::<Vec<_>>()
+        .join(" | ")
+}
+
+/// Parses ` | `-separated mixes, checking names against the pool.
+pub fn parse_moves(text: &str, pool: &PosturePool) -> Result<Vec<Vec<crate::pose::Layer>>, String> {
+    let mut moves = Vec::new();
+    for part in text.split('|') {
+        let mix = parse_mix(part.trim())?;
+        for l in &mix {
+            pool.require(&l.posture).map_err(|e| e.to_string())?;
+        }
+        moves.push(mix);
+    }
+    if moves.is_empty() {
+        return Err("a rule needs at least one posture mix".into());
+    }
+    Ok(moves)
+}
+
+fn event_editor(ui: &mut egui::Ui, event: &mut Event) -> bool {
+    let mut changed = false;
+    let mut kind = event.kind_name();
+    egui::ComboBox::from_id_salt("event kind")
+        .selected_text(kind)
+        .show_ui(ui, |ui| {
+            for k in EVENT_KINDS {
+                ui.selectable_value(&mut kind, k, k);
+            }
+        });
+    if kind != event.kind_name() {
+        *event = default_event(kind);
+        changed = true;
+    }
+    let drag = |ui: &mut egui::Ui, label: &str, v: &mut u32, lo: u32| -> bool {
+        ui.label(label);
+        ui.add(egui::DragValue::new(v).range(lo..=1024)).changed()
+    };
+    ui.horizontal_wrapped(|ui| match event {
+        Event::Beat { every, offset } | Event::Downbeat { every, offset } => {
+            changed |= drag(ui, "every", every, 1);
+            changed |= drag(ui, "from", offset, 0);
+        }
+        Event::Bar {
+            every,
+            offset,
+            beat,
+        } => {
+            changed |= drag(ui, "beat", beat, 1);
+            changed |= drag(ui, "every", every, 1);
+            changed |= drag(ui, "bars from", offset, 0);
+        }
+        Event::Note {
+            channel,
+            pitch,
+            min_velocity,
+        } => {
+            ui.label("keys");
+            changed |= ui
+                .add(egui::DragValue::new(&mut pitch[0]).range(0..=127))
+                .changed();
+            ui.label("–");
+            changed |= ui
+                .add(egui::DragValue::new(&mut pitch[1]).range(0..=127))
+                .changed();
+            ui.label("min vel");
+            changed |= ui
+                .add(egui::DragValue::new(min_velocity).range(0..=127))
+                .changed();
+            let mut ch = channel.map_or(0, |c| c.number());
+            ui.label("channel");
+            if ui
+                .add(
+                    egui::DragValue::new(&mut ch)
+                        .range(0..=16)
+                        .custom_formatter(|v, _| {
+                            if v == 0.0 {
+                                "any".into()
+                            } else {
+                                format!("{v:.0}")
+                            }
+                        }),
+                )
+                .changed()
+            {
+                *channel = if ch == 0 { None } else { Channel::new(ch - 1) };
+                changed = true;
+            }
+        }
+        Event::Drum { kind, min_velocity } => {
+            egui::ComboBox::from_id_salt("drum kind")
+                .selected_text(drum_kind_name(*kind))
+                .show_ui(ui, |ui| {
+                    for k in DrumKind::ALL {
+                        changed |= ui.selectable_value(kind, k, drum_kind_name(k)).changed();
+                    }
+                });
+            ui.label("min vel");
+            changed |= ui
+                .add(egui::DragValue::new(min_velocity).range(0..=127))
+                .changed();
+        }
+        Event::Phrase { repeated } => {
+            let mut which = match repeated {
+                None => 0,
+                Some(true) => 1,
+                Some(false) => 2,
+            };
+            changed |= ui.radio_value(&mut which, 0, "all").changed();
+            changed |= ui.radio_value(&mut which, 1, "repeats").changed();
+            changed |= ui.radio_value(&mut which, 2, "new").changed();
+            *repeated = match which {
+                1 => Some(true),
+                2 => Some(false),
+                _ => None,
+            };
+        }
+        Event::Section { energy } => {
+            let mut lo = energy.min.unwrap_or(0.0);
+            let mut hi = energy.max.unwrap_or(1.0);
+            ui.label("energy");
+            let a = ui
+                .add(egui::DragValue::new(&mut lo).range(0.0..=1.0).speed(0.01))
+                .changed();
+            ui.label("–");
+            let b = ui
+                .add(egui::DragValue::new(&mut hi).range(0.0..=1.0).speed(0.01))
+                .changed();
+            if a || b {
+                energy.min = Some(lo);
+                energy.max = Some(hi);
+                changed = true;
+            }
+        }
+    });
+    changed
+}
+
+/// What the user did to the rules this frame.
+#[derive(Debug, Default)]
+struct RuleEdits {
+    /// A rule changed in place.
+    changed: bool,
+    /// Delete this rule.
+    remove: Option<usize>,
+    /// Swap the rule at this index with the next one.
+    swap_with_next: Option<usize>,
+    /// A mix that does not parse, for the status bar.
+    error: Option<String>,
+}
+
+impl MappingPanel {
+    /// The panel: the rules of the song open, edited in place and applied when they change.
+    pub fn ui(&mut self, ui: &mut egui::Ui, ctx: &mut PanelContext<'_>) {
+        let source = ctx.session.rules_path().map_or_else(
+            || "auto-choreography".to_owned(),
+            |p| p.display().to_string(),
+        );
+        ui.label(RichText::new(format!("Rules from {source}")).small().weak());
+        if ctx.session.song().is_none() {
+            ui.label("Open a song to edit its rules.");
+            return;
+        }
+        let mut rules = ctx.session.rules().rules.clone();
+        if self.texts_for != rules {
+            self.moves_text = rules.iter().map(moves_text).collect();
+            self.texts_for = rules.clone();
+        }
+        let pool = ctx.session.model().pool.clone();
+        let mut edits = RuleEdits::default();
+        egui::ScrollArea::vertical()
+            .id_salt("rules")
+            .show(ui, |ui| {
+                for (i, rule) in rules.iter_mut().enumerate() {
+                    ui.push_id(i, |ui| {
+                        egui::Frame::group(ui.style()).show(ui, |ui| {
+                            rule_card(ui, i, rule, &mut self.moves_text[i], &pool, &mut edits);
+                        });
+                    });
+                }
+                if ui.button("➕ Add a rule").clicked() {
+                    let first = pool.postures().first().map(|p| p.name.clone());
+                    if let Some(name) = first {
+                        rules.push(Rule::new(
+                            default_event("beat"),
+                            vec![vec![crate::pose::Layer {
+                                posture: name,
+                                extent: 1.0,
+                            }]],
+                        ));
+                        edits.changed = true;
+                    }
+                }
+            });
+        let mut changed = edits.changed;
+        if let Some(i) = edits.remove {
+            rules.remove(i);
+            changed = true;
+        }
+        if let Some(i) = edits.swap_with_next
+            && i + 1 < rules.len()
+        {
+            rules.swap(i, i + 1);
+            changed = true;
+        }
+        if let Some(e) = edits.error {
+            ctx.report(&anyhow::anyhow!(e));
+        }
+        if changed {
+            match ctx.session.set_rules(rules) {
+                Ok(()) => ctx
+                    .notify("rules applied: the dance is planned again (your own keyframes kept)"),
+                Err(e) => ctx.report(&e),
+            }
+        }
+    }
+}
+
+/// One rule, `i`, as an editable card: name and order, event, moves (as typed in `text`),
+/// extent, style and the rest.
+fn rule_card(
+    ui: &mut egui::Ui,
+    i: usize,
+    rule: &mut Rule,
+    text: &mut String,
+    pool: &PosturePool,
+    edits: &mut RuleEdits,
+) {
+    ui.horizontal(|ui| {
+        ui.label(RichText::new(format!("{}.", i + 1)).strong());
+        let mut name = rule.name.clone().unwrap_or_default();
+        if ui
+            .add(
+                egui::TextEdit::singleline(&mut name)
+                    .hint_text(rule.label(i))
+                    .desired_width(110.0),
+            )
+            .lost_focus()
+        {
+            let new = (!name.trim().is_empty()).then(|| name.trim().to_owned());
+            if new != rule.name {
+                rule.name = new;
+                edits.changed = true;
+            }
+        }
+        if ui
+            .small_button("⬆")
+            .on_hover_text("earlier wins ties")
+            .clicked()
+            && i > 0
+        {
+            edits.swap_with_next = Some(i - 1);
+        }
+        if ui.small_button("⬇").clicked() {
+            edits.swap_with_next = Some(i);
+        }
+        if ui
+            .small_button("✖")
+            .on_hover_text("delete this rule")
+            .clicked()
+        {
+            edits.remove = Some(i);
+        }
+    });
+    ui.horizontal(|ui| {
+        ui.label("on");
+        edits.changed |= event_editor(ui, &mut rule.event);
+    });
+    ui.horizontal(|ui| {
+        ui.label("moves");
+        let r = ui.add(
+            egui::TextEdit::singleline(text)
+                .hint_text("raise_arms + bend_knees:0.5 | nod")
+                .desired_width(f32::INFINITY),
+        );
+        if r.lost_focus() {
+            match parse_moves(text, pool) {
+                Ok(m) if m != rule.moves => {
+                    rule.moves = m;
+                    edits.changed = true;
+                }
+                Ok(_) => {}
+                Err(e) => edits.error = Some(format!("rule {}: {e}", i + 1)),
+            }
+        }
+    });
+    ui.horizontal_wrapped(|ui| {
+        ui.label("extent");
+        edits.changed |= extent_editor(ui, &mut rule.extent);
+    });
+    ui.horizontal_wrapped(|ui| {
+        ui.label("style");
+        let current = rule.style.map_or("section's", |s| s.name());
+        egui::ComboBox::from_id_salt("rule style")
+            .selected_text(current)
+            .show_ui(ui, |ui| {
+                let mut s = rule.style;
+                ui.selectable_value(&mut s, None, "section's");
+                ui.selectable_value(&mut s, Some(StyleChoice::Normal), "normal");
+                for st in Style::ALL {
+                    ui.selectable_value(
+                        &mut s,
+                        Some(StyleChoice::Styled(st)),
+                        crate::choreo::timeline::style_name(st),
+                    );
+                }
+                if s != rule.style {
+                    rule.style = s;
+                    edits.changed = true;
+                }
+            });
+        ui.label("priority");
+        edits.changed |= ui.add(egui::DragValue::new(&mut rule.priority)).changed();
+        edits.changed |= ui
+            .checkbox(&mut rule.mirror_alternate, "mirror every other")
+            .changed();
+        edits.changed |= ui.checkbox(&mut rule.snap, "snap to beat").changed();
+    });
+}
+
+/// A rule's extent: constant, or from the velocity over a range; returns whether it changed.
+fn extent_editor(ui: &mut egui::Ui, extent: &mut Extent) -> bool {
+    let mut changed = false;
+    let mut by_velocity = matches!(extent, Extent::Velocity { .. });
+    if ui.checkbox(&mut by_velocity, "from velocity").changed() {
+        *extent = if by_velocity {
+            Extent::Velocity {
+                range: crate::choreo::mapping::DEFAULT_VELOCITY_RANGE,
+            }
+        } else {
+            Extent::Constant(1.0)
+        };
+        changed = true;
+    }
+    let drag = |ui: &mut egui::Ui, v: &mut f64| {
+        ui.add(egui::DragValue::new(v).range(0.0..=2.0).speed(0.01))
+            .changed()
+    };
+    match extent {
+        Extent::Constant(c) => changed |= drag(ui, c),
+        Extent::Velocity { range } => {
+            changed |= drag(ui, &mut range[0]);
+            ui.label("–");
+            changed |= drag(ui, &mut range[1]);
+        }
+    }
+    changed
+}

@@ -1,0 +1,234 @@
+//! The physics panel: the paper's §5.2 style presets, every joint's inertia, damping and
+//! stiffness (and fitting them to the tempo), the live scales, one joint's own parameters, and
+//! the wind. Every slider edits the session at once.
+//!
+//! Touch this to change what the physics panel offers.
+
+use egui::RichText;
+use glam::Vec3;
+
+use super::PanelContext;
+use crate::physics::elastic::{
+    DAMPING_RANGE, INERTIA_RANGE, JointDynamics, STIFFNESS_RANGE, Style,
+};
+use crate::physics::wind::Wind;
+use crate::skeleton::JointId;
+
+/// The physics panel's state.
+#[derive(Clone, Debug, Default)]
+pub struct PhysicsPanel {
+    /// The joint whose own dynamics are shown.
+    pub joint: Option<JointId>,
+    /// The style preset last applied (`None`: the model's own).
+    pub style: Option<Style>,
+}
+
+/// Sliders for one set of dynamics; returns the edited set if a slider moved.
+fn dynamics_sliders(ui: &mut egui::Ui, id: &str, d: JointDynamics) -> Option<JointDynamics> {
+    let mut e = d;
+    let mut changed = false;
+    egui::Grid::new(id).num_columns(2).show(ui, |ui| {
+        ui.label("Inertia m");
+        changed |= ui
+            .add(
+                egui::Slider::new(&mut e.inertia, INERTIA_RANGE.0..=INERTIA_RANGE.1)
+                    .logarithmic(true)
+                    .suffix(" kg·m²"),
+            )
+            .on_hover_text("larger: clumsy; smaller: brisk")
+            .changed();
+        ui.end_row();
+        ui.label("Damping c");
+        changed |= ui
+            .add(
+                egui::Slider::new(&mut e.damping, DAMPING_RANGE.0..=DAMPING_RANGE.1)
+                    .logarithmic(true)
+                    .smallest_positive(0.01)
+                    .suffix(" N·m·s/rad"),
+            )
+            .on_hover_text("smaller: crazier, overshooting")
+            .changed();
+        ui.end_row();
+        ui.label("Stiffness k");
+        changed |= ui
+            .add(
+                egui::Slider::new(&mut e.stiffness, STIFFNESS_RANGE.0..=STIFFNESS_RANGE.1)
+                    .logarithmic(true)
+                    .suffix(" N·m/rad"),
+            )
+            .on_hover_text("larger: rigid")
+            .changed();
+        ui.end_row();
+    });
+    ui.label(
+        RichText::new(format!(
+            "natural frequency √(k/m) = {:.2} Hz · damping ratio c/(2√(km)) = {:.2}{}",
+            e.natural_frequency_hz(),
+            e.damping_ratio(),
+            match e.damping_ratio() {
+                z if z < 0.95 => " (overshoots)",
+                z if z <= 1.05 => " (critical)",
+                _ => " (sluggish)",
+            }
+        ))
+        .small(),
+    );
+    changed.then_some(e)
+}
+
+impl PhysicsPanel {
+    /// The panel; `hovered` is the joint under the mouse in the 3-D view (it becomes the joint
+    /// shown).
+    pub fn ui(&mut self, ui: &mut egui::Ui, ctx: &mut PanelContext<'_>, hovered: Option<JointId>) {
+        egui::ScrollArea::vertical()
+            .id_salt("physics")
+            .show(ui, |ui| {
+                self.styles(ui, ctx);
+                ui.separator();
+                every_joint(ui, ctx);
+                ui.separator();
+                self.one_joint(ui, ctx, hovered);
+                ui.separator();
+                wind(ui, ctx);
+            });
+    }
+
+    fn styles(&mut self, ui: &mut egui::Ui, ctx: &mut PanelContext<'_>) {
+        ui.label(RichText::new("Style presets (paper §5.2)").strong());
+        ui.horizontal_wrapped(|ui| {
+            let mut pick = None;
+            if ui
+                .selectable_label(self.style.is_none(), "normal")
+                .clicked()
+            {
+                pick = Some(None);
+            }
+            for style in Style::ALL {
+                let name = crate::choreo::timeline::style_name(style);
+                if ui
+                    .selectable_label(self.style == Some(style), name)
+                    .clicked()
+                {
+                    pick = Some(Some(style));
+                }
+            }
+            if let Some(style) = pick {
+                self.style = style;
+                ctx.attempt(|ctx| ctx.session.apply_style(style));
+            }
+        });
+    }
+
+    fn one_joint(
+        &mut self,
+        ui: &mut egui::Ui,
+        ctx: &mut PanelContext<'_>,
+        hovered: Option<JointId>,
+    ) {
+        ui.label(RichText::new("One joint").strong());
+        let skeleton = ctx.session.model().skeleton.clone();
+        if let Some(h) = hovered {
+            self.joint = Some(h);
+        }
+        let mut joint = self.joint.unwrap_or(skeleton.root());
+        egui::ComboBox::from_id_salt("joint")
+            .selected_text(skeleton.joint(joint).name.clone())
+            .show_ui(ui, |ui| {
+                for id in skeleton.ids() {
+                    ui.selectable_value(&mut joint, id, skeleton.joint(id).name.clone());
+                }
+            });
+        self.joint = Some(joint);
+        ui.label(
+            RichText::new("(or hover a joint in the view)")
+                .small()
+                .weak(),
+        );
+        let own = skeleton.joint(joint).dynamics != Default::default();
+        let mut overridden = own;
+        if ui.checkbox(&mut overridden, "its own parameters").changed() {
+            let d = overridden.then(|| ctx.session.joint_dynamics(joint));
+            ctx.attempt(|ctx| ctx.session.set_joint_dynamics(joint, d));
+        }
+        if overridden
+            && let Some(d) =
+                dynamics_sliders(ui, "joint dynamics", ctx.session.joint_dynamics(joint))
+        {
+            ctx.attempt(|ctx| ctx.session.set_joint_dynamics(joint, Some(d)));
+        }
+    }
+}
+
+/// Every joint's dynamics, the tempo fit and the live scales.
+fn every_joint(ui: &mut egui::Ui, ctx: &mut PanelContext<'_>) {
+    ui.label(RichText::new("Every joint").strong());
+    if let Some(d) = dynamics_sliders(ui, "global dynamics", ctx.session.dynamics()) {
+        ctx.attempt(|ctx| ctx.session.set_dynamics(d));
+    }
+    let mut fit = ctx.session.performer_settings().tempo_fit.is_some();
+    if ui
+        .checkbox(&mut fit, "Fit the stiffness to the tempo")
+        .on_hover_text(
+            "scales each joint's frequency per keyframe so moves arrive on the beat \
+             (ratios between joints are kept)",
+        )
+        .changed()
+    {
+        ctx.attempt(|ctx| ctx.session.set_tempo_fit(fit));
+    }
+    ui.label(RichText::new("Live scales (instant, like the mod wheel)").small());
+    let mut scales = ctx.session.live_scales();
+    let mut live = false;
+    ui.horizontal(|ui| {
+        ui.label("stiffness ×");
+        live |= ui
+            .add(egui::Slider::new(&mut scales.stiffness, 0.25..=4.0).logarithmic(true))
+            .changed();
+    });
+    ui.horizontal(|ui| {
+        ui.label("damping ×");
+        live |= ui
+            .add(egui::Slider::new(&mut scales.damping, 0.25..=4.0).logarithmic(true))
+            .changed();
+    });
+    if live {
+        ctx.session.set_live_scales(scales);
+    }
+}
+
+/// The wind's strength, direction and gusts.
+fn wind(ui: &mut egui::Ui, ctx: &mut PanelContext<'_>) {
+    ui.label(RichText::new("Wind").strong());
+    let mut wind = ctx.session.wind();
+    let mut angle_deg = wind.direction.z.atan2(wind.direction.x).to_degrees();
+    let mut changed = false;
+    changed |= ui
+        .add(
+            egui::Slider::new(&mut wind.strength_m_s, 0.0..=20.0)
+                .suffix(" m/s")
+                .text("strength"),
+        )
+        .changed();
+    changed |= ui
+        .add(
+            egui::Slider::new(&mut angle_deg, -180.0..=180.0)
+                .text("towards")
+                .custom_formatter(|v, _| {
+                    let names = ["+X", "+Z (front)", "−X", "−Z (back)"];
+                    let i = (((v + 360.0 + 45.0) % 360.0) / 90.0) as usize % 4;
+                    format!("{v:.0}° {}", names[i])
+                }),
+        )
+        .changed();
+    changed |= ui
+        .add(egui::Slider::new(&mut wind.gustiness, 0.0..=1.0).text("gusts"))
+        .changed();
+    if changed {
+        let a = angle_deg.to_radians();
+        wind = Wind {
+            direction: Vec3::new(a.cos(), 0.0, a.sin()),
+            ..wind
+        };
+        ctx.session.set_wind(wind);
+    }
+}
