@@ -611,3 +611,223 @@ fn every_character_the_studio_writes_has_a_glyph() {
     });
     assert!(missing.is_empty(), "no glyph for {missing:?}");
 }
+
+/// The pool index of posture `name` on the session's model.
+fn posture_index(app: &StudioApp, name: &str) -> usize {
+    app.session
+        .model()
+        .pool
+        .postures()
+        .iter()
+        .position(|p| p.name == name)
+        .unwrap_or_else(|| panic!("no posture {name}"))
+}
+
+/// Learn, as a user binds a key: pick a posture, back to dancing, press Learn in the MIDI panel
+/// and play a key; the key then plays that posture, and the key map file holds the binding.
+#[test]
+fn learn_binds_the_key_played_to_the_picked_posture() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = studio(dir.path());
+    let nod = posture_index(harness.state(), "nod_head");
+    let before = harness
+        .state()
+        .session
+        .keymap()
+        .binding(64)
+        .map(|b| b.posture);
+    assert_ne!(before, Some(nod), "E4 nods already");
+
+    harness.get_by_label("▶ Play").click();
+    harness.run_steps(2);
+    // Picking a posture poses it: back to dancing, where the keys play.
+    harness.get_by_label("nod_head").click();
+    harness.run_steps(2);
+    harness.get_by_label("💃 Dance").click();
+    harness.run_steps(2);
+    assert_eq!(harness.state().mode(), Mode::Dance);
+    harness.get_by_label("MIDI").click();
+    harness.run_steps(2);
+    harness
+        .get_by_label("🎹 Learn: bind a key to `nod_head`")
+        .click();
+    harness.run_steps(2);
+    assert!(harness.state().midi.is_learning());
+
+    // The computer keyboard's D is E4 (64).
+    key(&harness, egui::Key::D, true);
+    assert!(
+        step_until(&mut harness, 10.0, |app| app
+            .session
+            .keymap()
+            .binding(64)
+            .map(|b| b.posture)
+            == Some(nod)),
+        "E4 was never bound to nod_head"
+    );
+    key(&harness, egui::Key::D, false);
+    harness.run_steps(2);
+    assert!(!harness.state().midi.is_learning(), "Learn binds one key");
+    assert!(
+        harness.get_all_by_label("E4").next().is_some(),
+        "the key map lists E4"
+    );
+
+    // The engine plays it: E4 now nods.
+    assert_eq!(
+        play(&mut harness, egui::Key::D, 64).as_deref(),
+        Some("nod_head")
+    );
+    // And it is saved, for the next run.
+    let app = harness.state();
+    let path = app.session.keymap_path();
+    assert!(path.starts_with(dir.path()), "{}", path.display());
+    let saved = pirouette::midi::keymap::KeyMap::load(&path, &app.session.model().pool).unwrap();
+    assert_eq!(saved.binding(64).map(|b| b.posture), Some(nod));
+}
+
+/// Recording a take, as a user records one: Record in the MIDI panel, play two keys, Stop and
+/// save; the take's `.mid` holds the notes played and its `.dance.toml` the postures they
+/// triggered, where the panel said it would put them.
+#[test]
+fn a_take_recorded_in_the_midi_panel_holds_the_notes_and_postures_played() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = studio(dir.path());
+    harness.get_by_label("▶ Play").click();
+    harness.run_steps(2);
+    harness.get_by_label("MIDI").click();
+    harness.run_steps(2);
+    let prefix = std::path::PathBuf::from(&harness.state().midi.take_prefix);
+    assert!(prefix.starts_with(dir.path()), "{}", prefix.display());
+    harness.get_by_label("⏺ Record").click();
+    harness.run_steps(2);
+    assert_eq!(harness.state().midi.recording_len(), Some(0));
+
+    // A is middle C (60), D is E4 (64).
+    let first = play(&mut harness, egui::Key::A, 60).expect("middle C plays a posture");
+    let second = play(&mut harness, egui::Key::D, 64).expect("E4 plays a posture");
+    assert!(
+        step_until(&mut harness, 10.0, |app| app
+            .midi
+            .recording_len()
+            .is_some_and(|n| n >= 4)),
+        "the take has {:?} messages",
+        harness.state().midi.recording_len()
+    );
+    harness.get_by_label("⏹ Stop and save").click();
+    harness.run_steps(2);
+    assert_eq!(harness.state().midi.recording_len(), None);
+
+    // The MIDI file, read by midly: the two notes, in the order played.
+    let mid = std::path::PathBuf::from(format!("{}.mid", prefix.display()));
+    let bytes = std::fs::read(&mid).unwrap_or_else(|e| panic!("{}: {e}", mid.display()));
+    let smf = midly::Smf::parse(&bytes).unwrap();
+    let ons: Vec<u8> = smf
+        .tracks
+        .iter()
+        .flatten()
+        .filter_map(|e| match e.kind {
+            midly::TrackEventKind::Midi {
+                message: midly::MidiMessage::NoteOn { key, vel },
+                ..
+            } if vel > 0 => Some(key.as_int()),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(ons, vec![60, 64], "the take's notes");
+    // The dance: both postures, the first one first.
+    let dance = Timeline::load(&prefix.with_extension("dance.toml")).unwrap();
+    let played: Vec<&str> = dance
+        .keyframes
+        .iter()
+        .flat_map(|k| k.layers.iter().map(|l| l.posture.as_str()))
+        .collect();
+    let at = |name: &str| played.iter().position(|p| *p == name);
+    assert!(
+        at(&first).is_some(),
+        "{first} not in the take's dance {played:?}"
+    );
+    assert!(
+        at(&second).is_some(),
+        "{second} not in the take's dance {played:?}"
+    );
+    if first != second {
+        assert!(at(&first) < at(&second), "{played:?}");
+    }
+}
+
+/// Puts the picked posture `name` on beat `beat` by clicking the keyframe lane, as a user does;
+/// returns the beat's time.
+fn put_on_beat(harness: &mut Harness<'static, StudioApp>, name: &str, beat: usize) -> f64 {
+    harness.get_by_label(name).click();
+    harness.run_steps(2);
+    let app = harness.state();
+    let t = app.session.song().unwrap().score.beats_s()[beat];
+    let at = Pos2::new(
+        app.timeline.x_of(t) + 3.0,
+        app.timeline.keys_rect.center().y,
+    );
+    harness.event(Event::PointerMoved(at));
+    harness.step();
+    press(harness, at, true);
+    harness.step();
+    press(harness, at, false);
+    harness.run_steps(2);
+    t
+}
+
+/// A studio on a copy of the groove whose timers run on `clock`.
+fn studio_on_clock(dir: &Path, clock: &pirouette::studio::Clock) -> Harness<'static, StudioApp> {
+    for f in ["groove_44.mid", "groove_44.map.toml"] {
+        std::fs::copy(songs_dir().join(f), dir.join(f)).unwrap();
+    }
+    let mut harness = harness(StudioOptions {
+        song: Some(dir.join("groove_44.mid")),
+        clock: clock.clone(),
+        ..options(dir)
+    });
+    harness.run_steps(3);
+    harness
+}
+
+/// The 30 s recovery timer: after an edit, nothing is written 29 s on; 31 s on the recovery copy
+/// holds the edit.
+#[test]
+fn an_edit_is_copied_for_recovery_30_s_later() {
+    let dir = tempfile::tempdir().unwrap();
+    let clock = pirouette::studio::Clock::manual();
+    let mut harness = studio_on_clock(dir.path(), &clock);
+    let recovery = pirouette::studio::recovery::recovery_path(&harness.state().session).unwrap();
+    assert!(recovery.starts_with(dir.path()), "{}", recovery.display());
+    let beat = put_on_beat(&mut harness, "nod_head", 9);
+    assert!(harness.state().has_unsaved_edits());
+
+    clock.advance(Duration::from_secs(29));
+    harness.run_steps(3);
+    assert!(!recovery.exists(), "a recovery copy before 30 s");
+
+    clock.advance(Duration::from_secs(2));
+    harness.run_steps(3);
+    let copy = Timeline::load(&recovery).expect("the recovery copy after 30 s");
+    let k = copy
+        .keyframes
+        .iter()
+        .find(|k| (k.time_s - beat).abs() < 1e-6)
+        .expect("the edit is in the recovery copy");
+    assert_eq!(k.layers[0].posture, "nod_head");
+}
+
+/// The recovery timer writes nothing for a dance nobody edited, however long it runs.
+#[test]
+fn no_edit_no_recovery_copy() {
+    let dir = tempfile::tempdir().unwrap();
+    let clock = pirouette::studio::Clock::manual();
+    let mut harness = studio_on_clock(dir.path(), &clock);
+    let recovery = pirouette::studio::recovery::recovery_path(&harness.state().session).unwrap();
+    for _ in 0..4 {
+        clock.advance(Duration::from_secs(31));
+        harness.run_steps(3);
+    }
+    assert!(!harness.state().has_unsaved_edits());
+    assert!(!recovery.exists(), "a recovery copy with no edit");
+}
