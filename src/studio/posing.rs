@@ -16,6 +16,15 @@ use crate::skeleton::{JointId, Skeleton};
 /// Most poses kept for undo.
 pub const UNDO_DEPTH: usize = 100;
 
+/// A pose in the world: each joint's position (metres) and rotation, by joint index.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorldPose {
+    /// World joint positions, metres.
+    pub positions: Vec<Vec3>,
+    /// World joint rotations.
+    pub rotations: Vec<Quat>,
+}
+
 /// The pose being edited and how.
 #[derive(Clone, Debug)]
 pub struct PoseEditor {
@@ -147,11 +156,15 @@ impl PoseEditor {
     }
 
     /// World positions and rotations of the pose.
-    pub fn world(&self, skeleton: &Skeleton) -> (Vec<Vec3>, Vec<Quat>) {
+    pub fn world(&self, skeleton: &Skeleton) -> WorldPose {
         let n = skeleton.len();
-        let (mut p, mut q) = (vec![Vec3::ZERO; n], vec![Quat::IDENTITY; n]);
-        self.pose.forward_kinematics(skeleton, &mut p, &mut q);
-        (p, q)
+        let mut world = WorldPose {
+            positions: vec![Vec3::ZERO; n],
+            rotations: vec![Quat::IDENTITY; n],
+        };
+        self.pose
+            .forward_kinematics(skeleton, &mut world.positions, &mut world.rotations);
+        world
     }
 
     /// The pose becomes the mix of `layers` (mirrored if [`PoseEditor::mirrored`]), the root where
@@ -249,82 +262,4 @@ pub fn ray_plane(origin: Vec3, dir: Vec3, point: Vec3, normal: Vec3) -> Option<V
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::model::builtin;
-
-    #[test]
-    fn a_dragged_hand_follows_and_undo_restores_the_pose() {
-        let model = builtin::load("human").unwrap();
-        let sk = &model.skeleton;
-        let hand = sk.find("left_hand").unwrap();
-        let mut editor = PoseEditor::new(sk);
-        let before = editor.pose.clone();
-        let start = editor.world(sk).0[hand.index()];
-        let target = start + Vec3::new(0.0, 0.1, 0.15);
-        editor.begin_drag(sk, hand);
-        for _ in 0..200 {
-            editor.drag_to(sk, target);
-        }
-        editor.end_drag();
-        let (positions, _) = editor.world(sk);
-        assert!(
-            positions[hand.index()].distance(target) < 0.02,
-            "hand {} m from the target",
-            positions[hand.index()].distance(target)
-        );
-        // The fixed root stayed.
-        assert!(positions[0].distance(sk.rest_positions()[0]) < 1e-3);
-        assert!(editor.undo());
-        assert_eq!(editor.pose, before);
-        assert!(editor.redo());
-        assert!(editor.world(sk).0[hand.index()].distance(target) < 0.02);
-    }
-
-    #[test]
-    fn a_fixed_joint_stays_put_while_another_is_dragged() {
-        let model = builtin::load("human").unwrap();
-        let sk = &model.skeleton;
-        let (hand, elbow) = (
-            sk.find("left_hand").unwrap(),
-            sk.find("left_elbow").unwrap(),
-        );
-        let mut editor = PoseEditor::new(sk);
-        editor.toggle_fixed(elbow);
-        assert!(editor.is_fixed(elbow));
-        let elbow_at = editor.world(sk).0[elbow.index()];
-        let target = editor.world(sk).0[hand.index()] + Vec3::new(0.0, 0.12, 0.1);
-        editor.begin_drag(sk, hand);
-        for _ in 0..100 {
-            editor.drag_to(sk, target);
-        }
-        let moved = editor.world(sk).0[elbow.index()].distance(elbow_at);
-        assert!(moved < 0.01, "the fixed elbow moved {moved} m");
-    }
-
-    #[test]
-    fn a_hanging_arm_is_raised_sideways() {
-        let model = builtin::load("human").unwrap();
-        let sk = &model.skeleton;
-        let wrist = sk.find("left_wrist").unwrap();
-        let mut editor = PoseEditor::new(sk);
-        let target = editor.world(sk).0[wrist.index()] + Vec3::new(0.3, 0.4, 0.0);
-        editor.begin_drag(sk, wrist);
-        for _ in 0..200 {
-            editor.drag_to(sk, target);
-        }
-        let at = editor.world(sk).0[wrist.index()];
-        assert!(
-            at.distance(target) < 0.05,
-            "wrist {} m from the target",
-            at.distance(target)
-        );
-    }
-
-    #[test]
-    fn ray_meets_plane() {
-        let hit = ray_plane(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z, Vec3::ZERO, Vec3::Z).unwrap();
-        assert!(hit.distance(Vec3::ZERO) < 1e-6);
-        assert!(ray_plane(Vec3::ZERO, Vec3::X, Vec3::Z, Vec3::Z).is_none());
-    }
-}
+mod tests;
