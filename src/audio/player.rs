@@ -1,6 +1,7 @@
 //! The song player: a [`Sequence`] fed to a [`Synth`] at exact sample positions, with play,
 //! pause, seek, a sample-exact loop and live notes. The audio callback and the offline WAV
-//! renderer drive the same struct, so what plays live is what renders offline. Touch this to
+//! renderer drive the same struct, so what plays live is what renders offline. A recording's
+//! frames ([`super::backing`]) are mixed in where the sequence carries one. Touch this to
 //! change transport behaviour on the audio side. Nothing here allocates after construction.
 
 use std::sync::Arc;
@@ -121,6 +122,9 @@ impl Player {
     /// their release) and the channel state the song set before `time_s` is restored.
     fn jump(&mut self, time_s: f64, epoch: u64, immediate: bool) {
         self.frame = seconds_to_frames(time_s, self.rate_hz);
+        if let Some(backing) = self.sequence.backing() {
+            backing.ask_jump(self.frame, self.rate_hz);
+        }
         self.cursor = self.sequence.index_at(self.position_s());
         self.epoch = epoch;
         self.synth.all_off(immediate);
@@ -198,6 +202,7 @@ impl Player {
     /// Renders `n ≤ RENDER_BLOCK_FRAMES` frames into the player's own left/right buffers, moving
     /// the song on if `advance`.
     fn render_block(&mut self, n: usize, advance: bool) {
+        let first_frame = self.frame;
         if advance {
             // Messages due before the block's end start with it.
             let end_s = (self.frame + n as u64) as f64 / f64::from(self.rate_hz);
@@ -211,6 +216,9 @@ impl Player {
         }
         let (l, r) = (&mut self.left[..n], &mut self.right[..n]);
         self.synth.render(l, r);
+        if advance && let Some(backing) = self.sequence.backing() {
+            backing.mix(first_frame, self.rate_hz, l, r);
+        }
         if self.volume != 1.0 {
             for s in l.iter_mut().chain(r.iter_mut()) {
                 *s *= self.volume;

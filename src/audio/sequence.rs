@@ -2,6 +2,9 @@
 //! controllers, pitch bend) on one time line in seconds, with a cursor that seeks. Touch this to
 //! change what reaches the synth or how seeking restores channel state.
 
+use std::sync::Arc;
+
+use super::backing::Backing;
 use crate::midi::Score;
 use crate::midi::tempo::TempoMap;
 
@@ -30,17 +33,44 @@ impl TimedMessage {
     }
 }
 
-/// A song's channel messages in time order.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// A song's channel messages in time order, or a recording played in their place.
+#[derive(Clone, Debug, Default)]
 pub struct Sequence {
     messages: Vec<TimedMessage>,
     end_s: f64,
+    backing: Option<Arc<Backing>>,
+}
+
+impl PartialEq for Sequence {
+    fn eq(&self, other: &Self) -> bool {
+        let same_backing = match (&self.backing, &other.backing) {
+            (None, None) => true,
+            (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+            _ => false,
+        };
+        self.messages == other.messages && self.end_s == other.end_s && same_backing
+    }
 }
 
 impl Sequence {
     /// No messages: live playing only (the engine's "no song").
     pub fn empty() -> Self {
         Self::default()
+    }
+
+    /// A recording as the song: no messages for the synth, the recording's frames from
+    /// `backing` (which a feeder fills) instead.
+    pub fn recording(backing: Arc<Backing>) -> Self {
+        Self {
+            messages: Vec::new(),
+            end_s: backing.duration_s(),
+            backing: Some(backing),
+        }
+    }
+
+    /// The recording played in place of messages, if any.
+    pub fn backing(&self) -> Option<&Arc<Backing>> {
+        self.backing.as_ref()
     }
 
     /// The messages of the MIDI file `bytes` (already read into `score`, which supplies the tempo
@@ -129,6 +159,7 @@ impl Sequence {
         Self {
             messages,
             end_s: end_s.max(last),
+            backing: None,
         }
     }
 

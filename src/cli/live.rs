@@ -58,7 +58,7 @@ pub struct LiveArgs {
     #[arg(long, value_name = "FILE")]
     pub keymap: Option<PathBuf>,
     /// A song to dance and play while the keys layer postures over it.
-    #[arg(long, value_name = "SONG.mid")]
+    #[arg(long, value_name = "SONG")]
     pub song: Option<PathBuf>,
     /// Run without a window (else the studio opens in live mode; `--seconds`, `--log` and
     /// `--record` run headless too).
@@ -118,6 +118,12 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
         synth::load_soundfont(sf)?;
     }
     let (timeline, sequence) = match &args.song {
+        Some(song) if pirouette::recording::is_recording_path(song) => {
+            let (score, analysis) = pirouette::recording::load_score(song)?;
+            let timeline = plan(&score, &model, Some(song), None)?.timeline;
+            let backing = pirouette::engine::backing::spawn(song, analysis.duration_s)?;
+            (timeline, Sequence::recording(backing))
+        }
         Some(song) => {
             let bytes =
                 std::fs::read(song).with_context(|| format!("{}: cannot read", song.display()))?;

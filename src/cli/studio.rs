@@ -13,8 +13,8 @@ use pirouette::studio::{self, AudioMode, StudioOptions};
 /// Arguments of `pirouette studio`.
 #[derive(Args, Debug, Default)]
 pub struct StudioArgs {
-    /// The song to open (default: the last one, else songs/groove_44.mid).
-    #[arg(value_name = "SONG.mid")]
+    /// The song to open, MIDI or a recording (default: the last one, else songs/groove_44.mid).
+    #[arg(value_name = "SONG")]
     pub song: Option<PathBuf>,
     /// A built-in model, a model file, or a skinned character (.glb/.gltf).
     #[arg(long)]

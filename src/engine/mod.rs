@@ -20,10 +20,12 @@
 //! service thread (seek checkpoints, performers prepared for seeks, loads and loop starts);
 //! `command.rs` the commands and their sender; `graveyard.rs` how memory gets back;
 //! `stats.rs` the counters; `source.rs` where the time comes from; `midi_out.rs` the thread
-//! feeding an external synth; `manual.rs` the engine without threads, for tests; [`core`] what
+//! feeding an external synth; [`backing`] the thread feeding a recording to the player;
+//! `manual.rs` the engine without threads, for tests; [`core`] what
 //! a live message does to the dancer, as a plain struct; [`virtual_audio`] a paced sound card
 //! with no sound.
 
+pub mod backing;
 pub mod core;
 pub mod virtual_audio;
 

@@ -728,7 +728,14 @@ impl StudioApp {
             .and_then(|s| s.path.parent().map(Path::to_path_buf))
             .unwrap_or_else(|| PathBuf::from("."));
         let picked = rfd::FileDialog::new()
+            .add_filter(
+                "Songs (MIDI, recordings)",
+                &[
+                    "mid", "midi", "rmi", "kar", "wav", "flac", "ogg", "oga", "mp3",
+                ],
+            )
             .add_filter("MIDI files", &["mid", "midi", "rmi", "kar"])
+            .add_filter("Recordings", &crate::recording::EXTENSIONS)
             .set_directory(start)
             .pick_file();
         if let Some(path) = picked {
@@ -752,9 +759,12 @@ impl StudioApp {
                 .unwrap_or_default();
             match ext.as_str() {
                 "mid" | "midi" | "rmi" | "kar" => self.request(Pending::OpenSong(path)),
+                _ if crate::recording::is_recording_path(&path) => {
+                    self.request(Pending::OpenSong(path))
+                }
                 "glb" | "gltf" => self.request(Pending::SetModel(path.display().to_string())),
                 _ => self.report(&anyhow::anyhow!(
-                    "{}: not a MIDI file (.mid) or a glTF character (.glb, .gltf)",
+                    "{}: not a song (.mid, .wav, .flac, .ogg, .mp3) or a glTF character (.glb, .gltf)",
                     path.display()
                 )),
             }

@@ -1,4 +1,5 @@
-//! The song a session dances to: the MIDI file, its analysis, and the messages the synth plays.
+//! The song a session dances to: the MIDI file or recording, its analysis, and what plays it
+//! (the synth's messages, or the recording's own frames).
 //!
 //! Touch this when the studio needs more from a song than its score and sequence (the analysis
 //! itself is [`crate::midi`]'s).
@@ -23,8 +24,18 @@ pub struct Song {
 }
 
 impl Song {
-    /// Reads and analyses the MIDI file at `path`.
+    /// Reads and analyses the song at `path`: a MIDI file, or a recording (`.wav`, `.flac`,
+    /// `.ogg`, `.mp3`), which plays itself through a feeder instead of the synth.
     pub fn load(path: &Path) -> anyhow::Result<Song> {
+        if crate::recording::is_recording_path(path) {
+            let (score, analysis) = crate::recording::load_score(path)?;
+            let backing = crate::engine::backing::spawn(path, analysis.duration_s)?;
+            return Ok(Song {
+                path: path.to_owned(),
+                score: Arc::new(score),
+                sequence: Arc::new(Sequence::recording(backing)),
+            });
+        }
         let bytes =
             std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
         let score = midi::parse_score(&bytes, path)?;
