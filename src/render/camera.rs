@@ -6,7 +6,7 @@
 //! +Z, so `front` looks from +Z towards −Z and `side` from the character's left (+X). Angles in
 //! radians, distances in metres, cursor positions in pixels from the top-left corner.
 
-use glam::{Mat4, UVec2, Vec2, Vec3};
+use glam::{IVec2, Mat4, UVec2, Vec2, Vec3};
 
 use crate::skeleton::{JointId, Skeleton};
 
@@ -147,6 +147,31 @@ impl Camera {
             (1.0 - ndc.y) * 0.5 * size.y,
         ))
     }
+}
+
+/// The pixels of a `camera` picture that balls at `centres` of `radii_m` may cover: top-left
+/// corner and bottom-right corner (exclusive), each ball grown by a quarter and two pixels;
+/// `None` if they all lie behind the camera, the whole picture if one reaches round the eye.
+/// A solid within the convex hull of two of the balls (a bone between its joints) lies within it
+/// too, so the bones need no balls of their own.
+pub fn balls_rect_px(camera: &Camera, centres: &[Vec3], radii_m: &[f32]) -> Option<(IVec2, IVec2)> {
+    let eye = camera.eye();
+    let forward = (camera.target - eye).normalize_or(-Vec3::Z);
+    let mut lo = Vec2::splat(f32::INFINITY);
+    let mut hi = Vec2::splat(f32::NEG_INFINITY);
+    for (&p, &r) in centres.iter().zip(radii_m) {
+        let depth = (p - eye).dot(forward);
+        if depth <= r {
+            // Reaching round the eye: the whole picture, or nothing if it is all behind.
+            return (depth > -r).then_some((IVec2::ZERO, camera.viewport_px.as_ivec2()));
+        }
+        let c = camera.project(p)?;
+        // The ball's nearest point is the largest on screen.
+        let reach = 1.25 * r * camera.px_per_m_at(depth - r) + 2.0;
+        lo = lo.min(c - reach);
+        hi = hi.max(c + reach);
+    }
+    Some((lo.floor().as_ivec2(), hi.ceil().as_ivec2()))
 }
 
 /// Bounds of what a dance may reach: the rest pose's box, with each joint's body radius, grown by

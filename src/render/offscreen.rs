@@ -10,98 +10,23 @@
 use glam::{IVec2, UVec2};
 
 use super::camera::Camera;
+use super::gpu::{
+    COLOR_FORMAT, DEPTH_FORMAT, Gpu, RenderInitError, SAMPLE_COUNT, background_clear, begin_pass,
+    extent, texture_2d,
+};
 use super::mesh::BodyMesh;
-use super::renderer::{Renderer, RendererSettings, Scene};
-use super::target::{background_clear, begin_pass, extent, paint_scene, texture_2d};
+use super::renderer::{Renderer, RendererSettings};
+use super::scene::Scene;
 use crate::skeleton::Skeleton;
 
-/// Frames [`Offscreen::render_pipelined`] keeps in flight (on lavapipe the 60 s video benchmark
-/// ran 2.02× real time with one, 1.80× with two: the frames then compete for the same two cores).
+/// Frames [`Offscreen::render_pipelined`] keeps in flight. More than one lets the GPU run further
+/// ahead, but on a software rasteriser the frames then compete for the same cores.
 pub const FRAMES_IN_FLIGHT: usize = 1;
-
-/// Samples per pixel of the offscreen target with MSAA.
-pub const SAMPLE_COUNT: u32 = 4;
-/// Colour format of the offscreen target: plain bytes, which the shaders fill with sRGB-encoded
-/// colour (see `shader.wgsl`: cheaper on a software rasteriser than an sRGB format).
-pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
-/// Depth format of the offscreen target.
-pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-
-/// Why rendering could not start.
-#[derive(Debug, thiserror::Error)]
-pub enum RenderInitError {
-    /// wgpu found no adapter at all.
-    #[error(
-        "no GPU adapter found (wgpu: {0}); on a machine without a GPU install Mesa's software \
-         renderer: apt-get install libvulkan1 mesa-vulkan-drivers (or try WGPU_BACKEND=gl)"
-    )]
-    NoAdapter(String),
-    /// The adapter refused to make a device.
-    #[error("the GPU adapter `{adapter}` cannot make a device: {reason}")]
-    Device {
-        /// The adapter's name.
-        adapter: String,
-        /// wgpu's words.
-        reason: String,
-    },
-    /// A sample count other than 1 or 4.
-    #[error("{0} samples per pixel: choose 1 (no MSAA) or 4")]
-    BadSamples(u32),
-    /// A size of zero or beyond the adapter's largest texture.
-    #[error("image size {width}x{height} is not possible (each side 1 to {max} pixels)")]
-    BadSize {
-        /// Asked width, pixels.
-        width: u32,
-        /// Asked height, pixels.
-        height: u32,
-        /// The adapter's largest texture side.
-        max: u32,
-    },
-}
 
 /// Why a frame could not be read back.
 #[derive(Debug, thiserror::Error)]
 #[error("reading a frame back from the GPU failed: {0}")]
 pub struct ReadbackError(String);
-
-/// A GPU device with its queue and the adapter's name.
-pub struct Gpu {
-    /// The device.
-    pub device: wgpu::Device,
-    /// Its queue.
-    pub queue: wgpu::Queue,
-    /// Adapter name and backend, for the user (`llvmpipe (LLVM 15.0.6, 256 bits) on Vulkan`).
-    pub adapter: String,
-}
-
-impl Gpu {
-    /// Any adapter wgpu offers (honouring `WGPU_BACKEND` and `WGPU_POWER_PREF`) and a device on it.
-    pub fn new() -> Result<Self, RenderInitError> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::from_env().unwrap_or_default(),
-            ..Default::default()
-        }))
-        .map_err(|e| RenderInitError::NoAdapter(e.to_string()))?;
-        let info = adapter.get_info();
-        let name = format!("{} on {:?}", info.name, info.backend);
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("pirouette"),
-            required_limits: super::required_limits(&adapter),
-            ..Default::default()
-        }))
-        .map_err(|e| RenderInitError::Device {
-            adapter: name.clone(),
-            reason: e.to_string(),
-        })?;
-        Ok(Self {
-            device,
-            queue,
-            adapter: name,
-        })
-    }
-}
 
 /// Renders frames of one skeleton into memory.
 pub struct Offscreen {
@@ -140,8 +65,8 @@ struct BodyTargets {
 const BODY_TARGET_STEP_PX: u32 = 32;
 
 impl Offscreen {
-    /// A target of `size_px` for `skeleton` with `samples` per pixel (1, or 4 for MSAA; on
-    /// lavapipe 4 costs about twice as much), joints drawn as balls if `show_joints`. The body is
+    /// A target of `size_px` for `skeleton` with `samples` per pixel (1, or [`SAMPLE_COUNT`] for
+    /// MSAA, which costs more on a software rasteriser), joints drawn as balls if `show_joints`. The body is
     /// tessellated for the most a framed view of this size shows of it
     /// ([`BodyMesh::for_view`]).
     pub fn new(
@@ -300,13 +225,10 @@ impl Offscreen {
             });
         match &self.depth_view {
             // Without MSAA one pass draws straight into the read-back texture.
-            Some(depth) => paint_scene(
-                &mut encoder,
-                &self.renderer,
-                &self.resolve_view,
-                None,
-                depth,
-            ),
+            Some(depth) => {
+                self.renderer
+                    .paint_cleared(&mut encoder, &self.resolve_view, None, depth)
+            }
             None => self.paint_apart(&mut encoder, &camera),
         }
         let slot = self.next_slot;

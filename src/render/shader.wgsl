@@ -1,10 +1,12 @@
-// The renderer's shaders: skinned bodies (capsules and double-sided blades), joint balls, and the
-// ground with its grid and soft contact shadow (a map `shadow.rs` computes). Touch this with
-// `renderer.rs` (the `Frame` layout there must match). Colours are linear until `encode_srgb`: the
-// colour target is a plain `Rgba8Unorm` texture holding sRGB-encoded bytes, which the shaders
-// write. On a software rasteriser (lavapipe) a hardware sRGB target converts every sample of every
-// pixel (4 with MSAA); here each pixel is encoded once. The MSAA resolve then averages encoded
-// values, as older renderers did: an edge's blend leans a little towards the darker side.
+// The renderer's shaders: skinned bodies (capsules and double-sided blades), joint balls, the
+// ground with its grid and soft contact shadow (a map `shadow.rs` computes), the body's image laid
+// over a floor drawn apart, and the background. Each entry point belongs to one piece in
+// `passes/`; touch this with it (the `Frame` layout must match `passes/frame.rs`'s
+// `FrameUniform`). Colours are linear until `encode_srgb`: the colour target is a plain
+// `Rgba8Unorm` texture holding sRGB-encoded bytes, which the shaders write. On a software
+// rasteriser (lavapipe) a hardware sRGB target converts every sample of every pixel (4 with
+// MSAA); here each pixel is encoded once. The MSAA resolve then averages encoded values, as older
+// renderers did: an edge's blend leans a little towards the darker side.
 
 struct Frame {
     view_proj: mat4x4<f32>,

@@ -1,13 +1,19 @@
-//! The floor's soft contact shadow: which bones cast it, and the small map of the floor's light
-//! factor they make, computed on the CPU each frame and sampled by the floor's shader.
+//! The floor's soft contact shadow: which bones cast it ([`nearest_casters`]), and the small map
+//! of the floor's light factor they make ([`shade_map`]), computed on the CPU each frame and
+//! sampled by the floor's shader.
 //!
 //! Touch this to change how the shadow looks (its blob, its strength) or which bones cast it. It
 //! is computed here rather than in a shader pass because a software rasteriser (lavapipe) has to
-//! finish a pass that writes a texture before a later pass may sample it: the extra pass left
-//! the CPU's cores idle a fifth of every frame, while the blobs of a dozen bones over a 64×64 map
-//! take a few tens of microseconds here (each bone touches only the texels its blob reaches).
+//! finish a pass that writes a texture before a later pass may sample it, which leaves its cores
+//! idle; here each bone touches only the texels its blob reaches, a small cost a frame.
 
 use glam::{Vec2, Vec3};
+
+use super::mesh::{self, BodyMesh, PartKind};
+use crate::skeleton::Skeleton;
+
+/// Most shadow casters drawn (the bones nearest the floor).
+pub const MAX_CASTERS: usize = 16;
 
 /// A bone casting a shadow: a capsule from `a` (radius `r_a`) to `b` (radius `r_b`), metres.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -143,130 +149,56 @@ pub fn shade_map(
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The map by the definition: every caster's blob at every texel, nothing culled.
-    fn brute_force(
-        casters: &[Caster],
-        centre: Vec2,
-        floor_y: f32,
-        inner_m: f32,
-        side: usize,
-    ) -> Vec<u8> {
-        let texel_m = 2.0 * inner_m / side as f32;
-        (0..side * side)
-            .map(|k| {
-                let (i, j) = (k % side, k / side);
-                let p = Vec3::new(
-                    centre.x - inner_m + (i as f32 + 0.5) * texel_m,
-                    floor_y,
-                    centre.y - inner_m + (j as f32 + 0.5) * texel_m,
-                );
-                let o: f32 = casters
-                    .iter()
-                    .map(|c| c.shadow_at(p, c.inverse_length_sq()))
-                    .sum();
-                light_byte(o)
-            })
-            .collect()
-    }
-
-    #[test]
-    fn culled_blobs_match_every_blob_everywhere() {
-        let casters = [
-            // A foot on the floor, a shin above it, a hand out near the map's edge, a ball
-            // lying off the map whose blob reaches in.
-            Caster {
-                a: Vec3::new(0.1, 0.05, 0.0),
-                r_a: 0.04,
-                b: Vec3::new(0.1, 0.04, 0.2),
-                r_b: 0.03,
-            },
-            Caster {
-                a: Vec3::new(0.1, 0.5, 0.0),
-                r_a: 0.05,
-                b: Vec3::new(0.1, 0.06, 0.0),
-                r_b: 0.045,
-            },
-            Caster {
-                a: Vec3::new(1.9, 0.3, -1.8),
-                r_a: 0.03,
-                b: Vec3::new(2.1, 0.25, -1.9),
-                r_b: 0.03,
-            },
-            Caster {
-                a: Vec3::new(-2.5, 0.1, 0.5),
-                r_a: 0.1,
-                b: Vec3::new(-2.5, 0.1, 0.5),
-                r_b: 0.1,
-            },
-        ];
-        let (centre, floor_y, inner_m, side) = (Vec2::new(0.2, -0.1), 0.0, 2.2, 64);
-        let mut occlusion = vec![0.0; side * side];
-        let mut texels = vec![0; side * side];
-        shade_map(
-            &casters,
-            centre,
-            floor_y,
-            inner_m,
-            side,
-            &mut occlusion,
-            &mut texels,
-        );
-        let expected = brute_force(&casters, centre, floor_y, inner_m, side);
-        let worst = texels
-            .iter()
-            .zip(&expected)
-            .map(|(&a, &b)| (i32::from(a) - i32::from(b)).abs())
-            .max()
-            .unwrap();
-        assert!(worst <= 1, "{worst} levels apart");
-        // The foot darkens the floor under it; the floor far from every bone stays lit.
-        let at = |x: f32, z: f32| {
-            let i = ((x - centre.x + inner_m) / (2.0 * inner_m) * side as f32) as usize;
-            let j = ((z - centre.y + inner_m) / (2.0 * inner_m) * side as f32) as usize;
-            texels[j * side + i]
+/// The bones of `skeleton` nearest the floor at `floor_y` in the pose `positions`, as capsules of
+/// the radii `mesh` draws them with (a blade as one of half its joint's radius), the root as a
+/// ball: at most [`MAX_CASTERS`] of them, lowest first, into `casters`. Bones far above the floor
+/// for their thickness are left out: they cast next to nothing. `candidates` is scratch.
+pub fn nearest_casters(
+    skeleton: &Skeleton,
+    mesh: &BodyMesh,
+    positions: &[Vec3],
+    floor_y: f32,
+    candidates: &mut Vec<(f32, Caster)>,
+    casters: &mut Vec<Caster>,
+) {
+    casters.clear();
+    candidates.clear();
+    let root = skeleton.root();
+    let r_root = mesh.joint_radii_m[root.index()];
+    let p = positions[root.index()];
+    candidates.push((
+        p.y - r_root,
+        Caster {
+            a: p,
+            r_a: r_root,
+            b: p,
+            r_b: r_root,
+        },
+    ));
+    for id in skeleton.ids().skip(1) {
+        let parent = skeleton.parent(id).expect("not the root");
+        let [r0, r1] = match mesh::part_kind(skeleton, id) {
+            PartKind::Capsule => mesh.bone_radii_m[id.index()],
+            PartKind::Blade => {
+                let r = 0.5 * skeleton.joint(id).radius_m;
+                [r, r]
+            }
         };
-        assert!(at(0.1, 0.1) < 200, "{}", at(0.1, 0.1));
-        assert_eq!(at(-1.0, -1.8), 255);
-    }
-
-    #[test]
-    fn the_fast_exponential_matches_the_library_one() {
-        for i in 0..=20_000 {
-            let x = -(i as f32) * 0.001;
-            let (fast, exact) = (exp_neg(x), x.exp());
-            assert!(
-                (fast - exact).abs() <= 4e-6 * exact + 1e-30,
-                "{x}: {fast} vs {exact}"
-            );
+        let (a, b) = (positions[parent.index()], positions[id.index()]);
+        let low = (a.y - r0).min(b.y - r1);
+        if low - floor_y < 8.0 * r0.max(r1) + 0.05 {
+            let caster = Caster {
+                a,
+                r_a: r0,
+                b,
+                r_b: r1,
+            };
+            candidates.push((low, caster));
         }
-        assert_eq!(exp_neg(0.0), 1.0);
-        assert!(exp_neg(-200.0) < 1e-37);
     }
-
-    #[test]
-    fn a_bone_off_the_map_leaves_it_lit() {
-        let casters = [Caster {
-            a: Vec3::new(9.0, 0.0, 9.0),
-            r_a: 0.05,
-            b: Vec3::new(9.5, 0.0, 9.0),
-            r_b: 0.05,
-        }];
-        let side = 32;
-        let mut occlusion = vec![1.0; side * side];
-        let mut texels = vec![0; side * side];
-        shade_map(
-            &casters,
-            Vec2::ZERO,
-            0.0,
-            1.0,
-            side,
-            &mut occlusion,
-            &mut texels,
-        );
-        assert!(texels.iter().all(|&t| t == 255));
-    }
+    candidates.sort_by(|x, y| x.0.total_cmp(&y.0));
+    casters.extend(candidates.iter().take(MAX_CASTERS).map(|&(_, c)| c));
 }
+
+#[cfg(test)]
+mod tests;

@@ -8,106 +8,9 @@
 use glam::UVec2;
 
 use super::camera::Camera;
-use super::offscreen::{COLOR_FORMAT, DEPTH_FORMAT};
-use super::renderer::{BACKGROUND, Renderer, RendererSettings, Scene, encode_srgb};
-
-/// A 2-D texture of `extent` with `samples` per pixel, one mip level.
-pub(crate) fn texture_2d(
-    device: &wgpu::Device,
-    label: &str,
-    extent: wgpu::Extent3d,
-    format: wgpu::TextureFormat,
-    samples: u32,
-    usage: wgpu::TextureUsages,
-) -> wgpu::Texture {
-    device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: extent,
-        mip_level_count: 1,
-        sample_count: samples,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage,
-        view_formats: &[],
-    })
-}
-
-/// The extent of a 2-D texture of `size_px`.
-pub(crate) fn extent(size_px: UVec2) -> wgpu::Extent3d {
-    wgpu::Extent3d {
-        width: size_px.x,
-        height: size_px.y,
-        depth_or_array_layers: 1,
-    }
-}
-
-/// Begins a pass drawing into `color` (loaded as `load`; with `resolve`, `color` is multisampled,
-/// resolved into it and its own samples discarded, else it is kept) and, if given, `depth`
-/// (cleared to far, discarded after).
-pub(crate) fn begin_pass<'e>(
-    encoder: &'e mut wgpu::CommandEncoder,
-    label: &str,
-    color: &wgpu::TextureView,
-    resolve: Option<&wgpu::TextureView>,
-    load: wgpu::LoadOp<wgpu::Color>,
-    depth: Option<&wgpu::TextureView>,
-) -> wgpu::RenderPass<'e> {
-    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-        label: Some(label),
-        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-            view: color,
-            depth_slice: None,
-            resolve_target: resolve,
-            ops: wgpu::Operations {
-                load,
-                store: if resolve.is_some() {
-                    wgpu::StoreOp::Discard
-                } else {
-                    wgpu::StoreOp::Store
-                },
-            },
-        })],
-        depth_stencil_attachment: depth.map(|view| wgpu::RenderPassDepthStencilAttachment {
-            view,
-            depth_ops: Some(wgpu::Operations {
-                load: wgpu::LoadOp::Clear(1.0),
-                store: wgpu::StoreOp::Discard,
-            }),
-            stencil_ops: None,
-        }),
-        timestamp_writes: None,
-        occlusion_query_set: None,
-        multiview_mask: None,
-    })
-}
-
-/// The background as the clear colour of a target holding encoded bytes (encoded as the shaders
-/// encode, so that the floor fades into exactly it).
-pub(crate) fn background_clear() -> wgpu::LoadOp<wgpu::Color> {
-    let [r, g, b] = BACKGROUND.map(|c| f64::from(encode_srgb(c)));
-    wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a: 1.0 })
-}
-
-/// Records `renderer`'s draws (as last prepared) into a pass that clears `color` to the
-/// background and `depth` to far. With `resolve`, `color` is the multisampled target resolved
-/// into it and its own samples are discarded; without, `color` keeps what was drawn.
-pub(crate) fn paint_scene(
-    encoder: &mut wgpu::CommandEncoder,
-    renderer: &Renderer,
-    color: &wgpu::TextureView,
-    resolve: Option<&wgpu::TextureView>,
-    depth: &wgpu::TextureView,
-) {
-    let mut pass = begin_pass(
-        encoder,
-        "scene",
-        color,
-        resolve,
-        background_clear(),
-        Some(depth),
-    );
-    renderer.paint(&mut pass);
-}
+use super::gpu::{COLOR_FORMAT, DEPTH_FORMAT, extent, texture_2d};
+use super::renderer::{Renderer, RendererSettings};
+use super::scene::Scene;
 
 /// A colour texture (sampled by whoever shows it), with MSAA and depth targets of the same size.
 pub struct TextureTarget {
@@ -131,8 +34,8 @@ impl TextureTarget {
         }
     }
 
-    /// Targets of `size_px` (each side at least 1) with `samples` per pixel (1 or 4), on
-    /// `device`.
+    /// Targets of `size_px` (each side at least 1) with `samples` per pixel (1 or
+    /// [`super::gpu::SAMPLE_COUNT`]), on `device`.
     pub fn new(device: &wgpu::Device, size_px: UVec2, samples: u32) -> Self {
         let size_px = size_px.max(UVec2::ONE);
         let texture = |label, format, samples, usage| {
@@ -213,7 +116,7 @@ impl TextureTarget {
             Some(msaa) => (msaa, Some(&self.color_view)),
             None => (&self.color_view, None),
         };
-        paint_scene(&mut encoder, renderer, color, resolve, &self.depth_view);
+        renderer.paint_cleared(&mut encoder, color, resolve, &self.depth_view);
         queue.submit([encoder.finish()]);
     }
 }

@@ -1,4 +1,5 @@
-//! CPU-side tests of rendering: body meshes, camera framing and joint picking (no GPU needed).
+//! CPU-side tests of rendering (no GPU needed): body meshes, camera framing, joint picking, the
+//! shadow map's resolution, the sRGB fit and the floor's mesh.
 
 use glam::{UVec2, Vec2, Vec3};
 
@@ -196,12 +197,14 @@ fn pick_finds_the_joint_under_the_cursor() {
     );
 }
 
+/// The contact-shadow map is fine enough for the sharpest blob the lowest joint casts: 64 texels
+/// for the human, 128 for the lily, a power of two from 32 to 128 for every model.
 #[test]
 fn the_shadow_map_is_as_fine_as_the_sharpest_contact_blob() {
     let px = |name: &str| {
         let model = builtin::load(name).unwrap();
         let size = model.skeleton.size_m().max(0.1);
-        super::renderer::shadow_map_px(&model.skeleton, 0.9 * size + 0.6)
+        super::passes::ground::shadow_map_px(&model.skeleton, 0.9 * size + 0.6)
     };
     // The human stands on toes of a few centimetres; the lily on a stem of millimetres.
     assert_eq!(px("human"), 64);
@@ -211,6 +214,8 @@ fn the_shadow_map_is_as_fine_as_the_sharpest_contact_blob() {
     }
 }
 
+/// The square-root fit of the sRGB curve the shaders use is within a quarter of an 8-bit step
+/// of the standard curve, and clamps outside 0…1.
 #[test]
 fn the_srgb_fit_is_within_a_quarter_step_of_the_standard_curve() {
     let exact = |c: f32| {
@@ -223,17 +228,19 @@ fn the_srgb_fit_is_within_a_quarter_step_of_the_standard_curve() {
     let mut worst = 0f32;
     for i in 0..=10_000 {
         let c = i as f32 / 10_000.0;
-        worst = worst.max((super::renderer::encode_srgb(c) - exact(c)).abs());
+        worst = worst.max((super::gpu::encode_srgb(c) - exact(c)).abs());
     }
     assert!(worst * 255.0 < 0.25, "{} of an 8-bit step", worst * 255.0);
-    assert_eq!(super::renderer::encode_srgb(-1.0), 0.0);
-    assert!((super::renderer::encode_srgb(2.0) - 1.0).abs() < 1e-4);
+    assert_eq!(super::gpu::encode_srgb(-1.0), 0.0);
+    assert!((super::gpu::encode_srgb(2.0) - 1.0).abs() < 1e-4);
 }
 
+/// The floor's mesh covers every point short of its fade radius, flagged as shadowed exactly in
+/// the inner square, and reaches little beyond the fade.
 #[test]
 fn the_floor_covers_everything_short_of_its_fade() {
     let (inner_m, fade_m) = (2.2, 5.5);
-    let (vertices, indices) = super::renderer::ground_mesh(inner_m, fade_m);
+    let (vertices, indices) = super::passes::ground::ground_mesh(inner_m, fade_m);
     let inside = |p: glam::Vec2, [a, b, c]: [glam::Vec2; 3]| {
         let side = |u: glam::Vec2, v: glam::Vec2| (v - u).perp_dot(p - u);
         let (x, y, z) = (side(a, b), side(b, c), side(c, a));
