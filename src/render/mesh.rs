@@ -308,6 +308,55 @@ impl BodyMesh {
             .fold(0.0, f32::max)
     }
 
+    /// Radius of a ball around each joint, metres, such that the balls and the bones between
+    /// them (the convex hull of a bone's two balls) hold the whole skin, whichever way the joints
+    /// turn: the joint's drawn ball or the skeleton's joint radius, whichever is larger, grown to
+    /// reach every vertex that lies outside each bone it could move with (a tube a quarter
+    /// thicker than the balls it joins, of a bone into or out of one of the vertex's joints),
+    /// such as a character's own hand or head reaching past its last joint. What bounds the
+    /// body's pixels ([`super::camera::balls_rect_px`]) takes these.
+    pub fn reach_radii_m(&self, skeleton: &Skeleton) -> Vec<f32> {
+        let rest = skeleton.rest_positions();
+        let base: Vec<f32> = skeleton
+            .ids()
+            .map(|id| self.joint_radii_m[id.index()].max(skeleton.joint(id).radius_m))
+            .collect();
+        // Whether `p` lies in the tube from joint `a` to joint `b`, its radius growing linearly
+        // from a quarter more than `a`'s ball to a quarter more than `b`'s.
+        let in_bone = |p: Vec3, a: usize, b: usize| {
+            let (pa, pb) = (rest[a], rest[b]);
+            let ab = pb - pa;
+            let t = ((p - pa).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
+            let r = 1.25 * (base[a] + (base[b] - base[a]) * t);
+            (p - (pa + ab * t)).length() <= r
+        };
+        let mut reach = base.clone();
+        for v in &self.vertices {
+            let p = Vec3::from(v.position);
+            // The joints that move the vertex.
+            let weights = [1.0 - v.weight, v.weight];
+            let joints = [0, 1].map(|k| (weights[k] > 0.0).then_some(v.joints[k] as usize));
+            let joints = joints.iter().flatten();
+            let inside = joints.clone().any(|&j| {
+                let id = JointId(j as u16);
+                in_bone(p, j, j)
+                    || skeleton
+                        .parent(id)
+                        .is_some_and(|g| in_bone(p, g.index(), j))
+                    || skeleton
+                        .children(id)
+                        .iter()
+                        .any(|c| in_bone(p, j, c.index()))
+            });
+            if !inside {
+                for &j in joints {
+                    reach[j] = reach[j].max((p - rest[j]).length());
+                }
+            }
+        }
+        reach
+    }
+
     /// Whether the skin built so far holds a whole ball of radius `r_m` around `joint`, so that a
     /// bone starting there needs no cap of that radius (it would be drawn and hidden every frame):
     /// the root's ball, or the bone into `joint` when its end cap is at least that wide and the

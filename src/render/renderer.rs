@@ -200,9 +200,9 @@ impl Renderer {
     }
 
     /// The pixels of a `camera` picture the body (as last prepared) may cover: top-left corner
-    /// and bottom-right corner (exclusive), each joint's ball of its drawn radius (and the
-    /// skeleton's, for blades) grown by a quarter and two pixels; `None` if it lies behind the
-    /// camera.
+    /// and bottom-right corner (exclusive) of a ball around each joint that, with the bones
+    /// between them, holds the skin ([`BodyMesh::reach_radii_m`]), grown by a quarter and two
+    /// pixels; `None` if it lies behind the camera.
     pub fn body_rect_px(&self, camera: &Camera) -> Option<(IVec2, IVec2)> {
         super::camera::balls_rect_px(camera, &self.positions, self.body.reach_m())
     }

@@ -285,3 +285,107 @@ fn the_floor_covers_everything_short_of_its_fade() {
         .fold(0.0, f32::max);
     assert!(far < fade_m * 1.01, "{far}");
 }
+
+/// Every built-in body lies within its joints' balls and the bones between them, as drawn: no
+/// vertex makes [`BodyMesh::reach_radii_m`] grow a ball, close up or tessellated for a video.
+#[test]
+fn built_in_bodies_lie_within_their_joint_balls_and_bones() {
+    for name in builtin::names() {
+        let skeleton = builtin::load(name).unwrap().skeleton;
+        for mesh in [
+            BodyMesh::new(&skeleton),
+            BodyMesh::for_view(&skeleton, 300.0),
+        ] {
+            let reach = mesh.reach_radii_m(&skeleton);
+            for id in skeleton.ids() {
+                let drawn = mesh.joint_radii_m[id.index()].max(skeleton.joint(id).radius_m);
+                assert_eq!(
+                    reach[id.index()],
+                    drawn,
+                    "{name}: {}",
+                    skeleton.joint(id).name
+                );
+            }
+        }
+    }
+}
+
+/// Every vertex of `mesh` on `skeleton` posed at `positions`, `rotations`, moved as the vertex
+/// shader moves it (the blend of its two joints' bone matrices).
+fn skinned_positions(
+    skeleton: &crate::skeleton::Skeleton,
+    mesh: &BodyMesh,
+    positions: &[Vec3],
+    rotations: &[glam::Quat],
+) -> Vec<Vec3> {
+    let mut bones = vec![[0.0; 16]; skeleton.len()];
+    super::mesh::bone_matrices(skeleton.rest_positions(), positions, rotations, &mut bones);
+    mesh.vertices
+        .iter()
+        .map(|v| {
+            let [a, b] = v
+                .joints
+                .map(|j| glam::Mat4::from_cols_array(&bones[j as usize]));
+            (a * (1.0 - v.weight) + b * v.weight).transform_point3(Vec3::from(v.position))
+        })
+        .collect()
+}
+
+/// The pixels the body's bound gives hold every vertex of the skin seen from any side: the
+/// built-in bodies, and an imported rig's own mesh, whose hands reach past its last joints, in
+/// postures that raise and spread them.
+#[test]
+fn the_body_bound_holds_every_vertex_of_the_skin() {
+    let human = builtin::load("human").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let rig = dir.path().join("mixamo_humanoid.glb");
+    std::fs::copy(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data/rigs/mixamo_humanoid.glb"),
+        &rig,
+    )
+    .unwrap();
+    let imported = crate::model::gltf_import::load(&rig, &human).unwrap();
+    let rig_mesh = BodyMesh::from_skinned(&imported.model.skeleton, &imported.mesh);
+    let mut bodies: Vec<(String, crate::model::file::Model, BodyMesh)> = builtin::names()
+        .map(|name| {
+            let model = builtin::load(name).unwrap();
+            let mesh = BodyMesh::new(&model.skeleton);
+            (name.to_owned(), model, mesh)
+        })
+        .collect();
+    bodies.push(("mixamo rig".to_owned(), imported.model, rig_mesh));
+    let size = UVec2::new(400, 300);
+    for (name, model, mesh) in &bodies {
+        let skeleton = &model.skeleton;
+        let reach = mesh.reach_radii_m(skeleton);
+        let mut postures: Vec<Vec<crate::pose::Layer>> = vec![Vec::new()];
+        postures.extend(model.pool.postures().iter().map(|posture| {
+            vec![crate::pose::Layer {
+                posture: posture.name.clone(),
+                extent: 1.0,
+            }]
+        }));
+        for layers in &postures {
+            let pose = model.pool.mix(skeleton, layers).unwrap();
+            let posed = super::PosedJoints::new(skeleton, &pose);
+            let skin = skinned_positions(skeleton, mesh, &posed.positions, &posed.rotations);
+            for yaw_deg in [0.0f32, 20.0, 90.0, 200.0] {
+                let camera = Camera::framing(skeleton, size, yaw_deg.to_radians());
+                let (lo, hi) = super::camera::balls_rect_px(&camera, &posed.positions, &reach)
+                    .expect("in front of the camera");
+                for p in &skin {
+                    let px = camera.project(*p).expect("in front of the camera");
+                    assert!(
+                        px.x >= lo.x as f32
+                            && px.y >= lo.y as f32
+                            && px.x <= hi.x as f32
+                            && px.y <= hi.y as f32,
+                        "{name} in {:?} from {yaw_deg}°: a vertex at {px} is outside {lo}..{hi}",
+                        layers.first().map(|l| &l.posture)
+                    );
+                }
+            }
+        }
+    }
+}

@@ -19,8 +19,8 @@ pub struct BodyPass {
     vertex_buffer: wgpu::Buffer,
     capsule_index_buffer: wgpu::Buffer,
     blade_index_buffer: wgpu::Buffer,
-    /// Per joint, the radius of the ball that bounds the body's pixels: the joint's drawn ball
-    /// or the skeleton's joint radius (for blades), whichever is larger.
+    /// Per joint, the radius of the balls that with the bones between them hold the skin
+    /// ([`BodyMesh::reach_radii_m`]).
     reach_m: Vec<f32>,
     /// Scratch for the bone matrices, one per joint.
     bones: Vec<[f32; 16]>,
@@ -64,7 +64,7 @@ impl BodyPass {
             vertex_buffer,
             capsule_index_buffer,
             blade_index_buffer,
-            reach_m: reach_radii_m(&mesh, skeleton),
+            reach_m: mesh.reach_radii_m(skeleton),
             bones: vec![[0.0; 16]; skeleton.len()],
             mesh,
         }
@@ -75,7 +75,8 @@ impl BodyPass {
         &self.mesh
     }
 
-    /// Per joint, the radius of the ball that bounds the body's pixels, metres.
+    /// Per joint, the radius of the balls that with the bones between them hold the skin,
+    /// metres.
     pub fn reach_m(&self) -> &[f32] {
         &self.reach_m
     }
@@ -83,7 +84,7 @@ impl BodyPass {
     /// Draws `mesh`, another skin of `skeleton` (the one drawn so far), from now on; the
     /// pipelines stay.
     pub fn set_mesh(&mut self, device: &wgpu::Device, skeleton: &Skeleton, mesh: BodyMesh) {
-        self.reach_m = reach_radii_m(&mesh, skeleton);
+        self.reach_m = mesh.reach_radii_m(skeleton);
         [
             self.vertex_buffer,
             self.capsule_index_buffer,
@@ -133,12 +134,4 @@ fn mesh_buffers(device: &wgpu::Device, mesh: &BodyMesh) -> [wgpu::Buffer; 3] {
         index_buffer(device, "capsule indices", &mesh.capsule_indices),
         index_buffer(device, "blade indices", &mesh.blade_indices),
     ]
-}
-
-/// Per joint of `skeleton`, the radius of the ball that bounds `mesh`'s pixels, metres.
-fn reach_radii_m(mesh: &BodyMesh, skeleton: &Skeleton) -> Vec<f32> {
-    skeleton
-        .ids()
-        .map(|id| mesh.joint_radii_m[id.index()].max(skeleton.joint(id).radius_m))
-        .collect()
 }
