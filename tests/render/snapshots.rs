@@ -4,11 +4,14 @@
 //! and a test that the comparison rejects the human with one hand moved 5 cm.
 //!
 //! Tolerance ([`compare`]): a pixel differs when one of its channels is more than
-//! [`CHANNEL_TOLERANCE`] (of 255) off. Another rasteriser's rounding and edge coverage differ in
-//! thin lines along edges, spread over the picture; a moved limb or a changed colour differs in
-//! a patch. So at most [`DIFFERING_SHARE`] of all pixels may differ, the mean absolute channel
-//! difference must stay under [`MEAN_TOLERANCE`], and no [`BLOCK_PX`]-square of the picture may
-//! hold more than [`BLOCK_LIMIT`] differing pixels. Made on Mesa lavapipe (what CI installs).
+//! [`CHANNEL_TOLERANCE`] (of 255) off, and it is displaced when, besides, no pixel of the other
+//! picture within one pixel of it has its colour. Another rasteriser's rounding and edge coverage
+//! differ in thin lines along edges, spread over the picture, and move an edge by a pixel at
+//! most; a moved limb or a changed colour differs in a patch. So at most [`DIFFERING_SHARE`] of
+//! all pixels may differ, the mean absolute channel difference must stay under
+//! [`MEAN_TOLERANCE`], and no [`BLOCK_PX`]-square of the picture may hold more than
+//! [`BLOCK_LIMIT`] displaced pixels (a hand moved 5 cm displaces 28 to 140 in one). Made on Mesa
+//! lavapipe (what CI installs), where a picture comes out the same as its snapshot.
 //! After a deliberate change of the look, rewrite the images with
 //! `PIROUETTE_UPDATE_SNAPSHOTS=1 cargo test --test render` and look at every one. A failing test
 //! writes what it saw to `target/snapshots/NAME.png`.
@@ -16,9 +19,7 @@
 use std::path::PathBuf;
 
 use glam::{UVec2, Vec3};
-use pirouette::render::{
-    Camera, Offscreen, PosedJoints, Renderer, Scene, TextureTarget, required_limits,
-};
+use pirouette::render::{Camera, Offscreen, Renderer, Scene, TextureTarget, required_limits};
 
 use super::{HUMAN_POSE, SIZE, load, posed, read_texture, standing_floor_y_m};
 
@@ -28,10 +29,10 @@ const CHANNEL_TOLERANCE: u8 = 24;
 const DIFFERING_SHARE: f64 = 0.005;
 /// Largest mean absolute channel difference.
 const MEAN_TOLERANCE: f64 = 1.0;
-/// Side of the squares in which differing pixels are counted, pixels.
+/// Side of the squares in which displaced pixels are counted, pixels.
 const BLOCK_PX: usize = 16;
-/// Most differing pixels allowed in any square of [`BLOCK_PX`].
-const BLOCK_LIMIT: usize = 40;
+/// Most displaced pixels allowed in any square of [`BLOCK_PX`].
+const BLOCK_LIMIT: usize = 12;
 
 /// How a picture differs from the stored one.
 #[derive(Clone, Copy, Debug)]
@@ -40,8 +41,8 @@ struct Difference {
     share: f64,
     /// Mean absolute channel difference, levels.
     mean: f64,
-    /// The most differing pixels in one square of [`BLOCK_PX`], and that square's top-left
-    /// corner.
+    /// The most displaced pixels (differing from every pixel around them in the other picture)
+    /// in one square of [`BLOCK_PX`], and that square's top-left corner.
     densest: (usize, UVec2),
 }
 
@@ -60,7 +61,7 @@ impl std::fmt::Display for Difference {
         write!(
             f,
             "{:.2} % of pixels differ (allowed {:.2} %), mean difference {:.2} (allowed \
-             {MEAN_TOLERANCE}), {count} differing pixels in the {BLOCK_PX}-pixel square at \
+             {MEAN_TOLERANCE}), {count} displaced pixels in the {BLOCK_PX}-pixel square at \
              {at} (allowed {BLOCK_LIMIT})",
             100.0 * self.share,
             100.0 * DIFFERING_SHARE,
@@ -74,19 +75,40 @@ fn compare(seen: &[u8], stored: &[u8], size: UVec2) -> Difference {
     let (w, h) = (size.x as usize, size.y as usize);
     assert_eq!(seen.len(), w * h * 4, "seen: not a picture of {size}");
     assert_eq!(stored.len(), w * h * 4, "stored: not a picture of {size}");
-    let mut differs = vec![0usize; w * h];
+    let pixel = |picture: &[u8], x: usize, y: usize| {
+        let i = 4 * (y * w + x);
+        [picture[i], picture[i + 1], picture[i + 2]]
+    };
+    let distance = |a: [u8; 3], b: [u8; 3]| (0..3).map(|c| a[c].abs_diff(b[c])).max().unwrap();
+    // Whether `picture`'s pixels around (x, y) are all further than the tolerance from `colour`.
+    let unlike_around = |picture: &[u8], x: usize, y: usize, colour: [u8; 3]| {
+        let (xs, ys) = (
+            x.saturating_sub(1)..=(x + 1).min(w - 1),
+            y.saturating_sub(1)..(y + 2).min(h),
+        );
+        ys.flat_map(|v| xs.clone().map(move |u| (u, v)))
+            .all(|(u, v)| distance(pixel(picture, u, v), colour) > CHANNEL_TOLERANCE)
+    };
+    let mut differing = 0;
+    let mut displaced = vec![0usize; w * h];
     let mut total_diff = 0u64;
-    for (i, (a, b)) in seen.chunks_exact(4).zip(stored.chunks_exact(4)).enumerate() {
-        let d = (0..3).map(|c| a[c].abs_diff(b[c]));
-        total_diff += d.clone().map(u64::from).sum::<u64>();
-        differs[i] = usize::from(d.max().unwrap() > CHANNEL_TOLERANCE);
+    for y in 0..h {
+        for x in 0..w {
+            let (a, b) = (pixel(seen, x, y), pixel(stored, x, y));
+            total_diff += (0..3).map(|c| u64::from(a[c].abs_diff(b[c]))).sum::<u64>();
+            if distance(a, b) > CHANNEL_TOLERANCE {
+                differing += 1;
+                displaced[y * w + x] =
+                    usize::from(unlike_around(stored, x, y, a) || unlike_around(seen, x, y, b));
+            }
+        }
     }
-    // Summed-area table: `sums[(y·(w+1)) + x]` counts differing pixels above and left of (x, y).
+    // Summed-area table: `sums[(y·(w+1)) + x]` counts displaced pixels above and left of (x, y).
     let mut sums = vec![0usize; (w + 1) * (h + 1)];
     for y in 0..h {
         let mut row = 0;
         for x in 0..w {
-            row += differs[y * w + x];
+            row += displaced[y * w + x];
             sums[(y + 1) * (w + 1) + x + 1] = sums[y * (w + 1) + x + 1] + row;
         }
     }
@@ -103,7 +125,7 @@ fn compare(seen: &[u8], stored: &[u8], size: UVec2) -> Difference {
     }
     let pixels = w * h;
     Difference {
-        share: at(w, h) as f64 / pixels as f64,
+        share: differing as f64 / pixels as f64,
         mean: total_diff as f64 / (pixels * 3) as f64,
         densest,
     }
@@ -155,13 +177,11 @@ struct Shot<'a> {
     joints: bool,
 }
 
-/// Renders `shot` through `via`, after `change` has had its say on the posed joints; returns the
-/// picture and the adapter that drew it.
-fn render(via: Via, shot: Shot<'_>, change: impl FnOnce(&mut PosedJoints)) -> (Vec<u8>, String) {
+/// Renders `shot` through `via`; returns the picture and the adapter that drew it.
+fn render(via: Via, shot: Shot<'_>) -> (Vec<u8>, String) {
     let (model, body) = load(shot.model);
     let skeleton = &model.skeleton;
-    let mut posed = posed(&model, shot.postures);
-    change(&mut posed);
+    let posed = posed(&model, shot.postures);
     let floor_y_m = standing_floor_y_m(skeleton, &posed);
     let camera = Camera::framing(skeleton, SIZE, shot.yaw_deg.to_radians());
     match via {
@@ -196,7 +216,7 @@ fn snapshot(name: &str, model: &str, postures: &[(&str, f32)], yaw_deg: f32, joi
 /// Renders `shot` through `via` and compares it with the stored snapshot `name` (or, with
 /// `PIROUETTE_UPDATE_SNAPSHOTS` set, stores it as that snapshot).
 fn snapshot_via(via: Via, name: &str, shot: Shot<'_>) {
-    let (rgba, adapter) = render(via, shot, |_| {});
+    let (rgba, adapter) = render(via, shot);
     if std::env::var_os("PIROUETTE_UPDATE_SNAPSHOTS").is_some() {
         let stored = snapshot_path(name);
         std::fs::create_dir_all(stored.parent().unwrap()).unwrap();
@@ -385,4 +405,27 @@ fn a_hand_moved_5_cm_fails_the_human_snapshot() {
             );
         }
     }
+}
+
+/// The comparison forgives an edge moved by one pixel, as another rasteriser's coverage moves
+/// it, and rejects the same square moved by six pixels, as a hand moved 5 cm moves: a bright
+/// 12-pixel square on the background, drawn three times.
+#[test]
+fn the_comparison_forgives_an_edge_moved_a_pixel_but_not_six() {
+    let square_at = |x0: usize| {
+        let mut rgba = [20u8, 22, 28, 255].repeat((SIZE.x * SIZE.y) as usize);
+        for y in 140..152 {
+            for x in x0..x0 + 12 {
+                let i = 4 * (y * SIZE.x as usize + x);
+                rgba[i..i + 3].copy_from_slice(&[230, 180, 150]);
+            }
+        }
+        rgba
+    };
+    let stored = square_at(200);
+    let by_one = compare(&square_at(201), &stored, SIZE);
+    assert!(by_one.accepted(), "moved a pixel: {by_one}");
+    assert_eq!(by_one.densest.0, 0, "moved a pixel: {by_one}");
+    let by_six = compare(&square_at(206), &stored, SIZE);
+    assert!(!by_six.accepted(), "moved six pixels: {by_six}");
 }
