@@ -286,8 +286,10 @@ fn the_floor_covers_everything_short_of_its_fade() {
     assert!(far < fade_m * 1.01, "{far}");
 }
 
-/// Every built-in body lies within its joints' balls and the bones between them, as drawn: no
-/// vertex makes [`BodyMesh::reach_radii_m`] grow a ball, close up or tessellated for a video.
+/// The human's, the lily's and the dog's bodies lie within their joints' balls and the bones
+/// between them, as drawn, close up or tessellated for a video: [`BodyMesh::reach_radii_m`]
+/// grows no ball, so their crop (and picture) is what it was. The rose's petals and leaves are
+/// blades wider than their bones' tubes, so theirs grow; no ball ever shrinks.
 #[test]
 fn built_in_bodies_lie_within_their_joint_balls_and_bones() {
     for name in builtin::names() {
@@ -299,12 +301,13 @@ fn built_in_bodies_lie_within_their_joint_balls_and_bones() {
             let reach = mesh.reach_radii_m(&skeleton);
             for id in skeleton.ids() {
                 let drawn = mesh.joint_radii_m[id.index()].max(skeleton.joint(id).radius_m);
-                assert_eq!(
-                    reach[id.index()],
-                    drawn,
-                    "{name}: {}",
-                    skeleton.joint(id).name
-                );
+                let joint = &skeleton.joint(id).name;
+                let blade = name == "rose" && (joint.contains("petal") || joint.contains("leaf"));
+                if blade {
+                    assert!(reach[id.index()] >= drawn, "{name}: {joint}");
+                } else {
+                    assert_eq!(reach[id.index()], drawn, "{name}: {joint}");
+                }
             }
         }
     }
