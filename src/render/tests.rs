@@ -1,4 +1,5 @@
-//! CPU-side tests of rendering: body meshes, camera framing and joint picking (no GPU needed).
+//! CPU-side tests of rendering (no GPU needed): body meshes, camera framing, joint picking, the
+//! shadow map's resolution, the sRGB fit and the floor's mesh.
 
 use glam::{UVec2, Vec2, Vec3};
 
@@ -196,12 +197,14 @@ fn pick_finds_the_joint_under_the_cursor() {
     );
 }
 
+/// The contact-shadow map is fine enough for the sharpest blob the lowest joint casts: 64 texels
+/// for the human, 128 for the lily, a power of two from 32 to 128 for every model.
 #[test]
 fn the_shadow_map_is_as_fine_as_the_sharpest_contact_blob() {
     let px = |name: &str| {
         let model = builtin::load(name).unwrap();
         let size = model.skeleton.size_m().max(0.1);
-        super::renderer::shadow_map_px(&model.skeleton, 0.9 * size + 0.6)
+        super::passes::ground::shadow_map_px(&model.skeleton, 0.9 * size + 0.6)
     };
     // The human stands on toes of a few centimetres; the lily on a stem of millimetres.
     assert_eq!(px("human"), 64);
@@ -211,6 +214,8 @@ fn the_shadow_map_is_as_fine_as_the_sharpest_contact_blob() {
     }
 }
 
+/// The square-root fit of the sRGB curve the shaders use is within a quarter of an 8-bit step
+/// of the standard curve, and clamps outside 0…1.
 #[test]
 fn the_srgb_fit_is_within_a_quarter_step_of_the_standard_curve() {
     let exact = |c: f32| {
@@ -223,17 +228,19 @@ fn the_srgb_fit_is_within_a_quarter_step_of_the_standard_curve() {
     let mut worst = 0f32;
     for i in 0..=10_000 {
         let c = i as f32 / 10_000.0;
-        worst = worst.max((super::renderer::encode_srgb(c) - exact(c)).abs());
+        worst = worst.max((super::gpu::encode_srgb(c) - exact(c)).abs());
     }
     assert!(worst * 255.0 < 0.25, "{} of an 8-bit step", worst * 255.0);
-    assert_eq!(super::renderer::encode_srgb(-1.0), 0.0);
-    assert!((super::renderer::encode_srgb(2.0) - 1.0).abs() < 1e-4);
+    assert_eq!(super::gpu::encode_srgb(-1.0), 0.0);
+    assert!((super::gpu::encode_srgb(2.0) - 1.0).abs() < 1e-4);
 }
 
+/// The floor's mesh covers every point short of its fade radius, flagged as shadowed exactly in
+/// the inner square, and reaches little beyond the fade.
 #[test]
 fn the_floor_covers_everything_short_of_its_fade() {
     let (inner_m, fade_m) = (2.2, 5.5);
-    let (vertices, indices) = super::renderer::ground_mesh(inner_m, fade_m);
+    let (vertices, indices) = super::passes::ground::ground_mesh(inner_m, fade_m);
     let inside = |p: glam::Vec2, [a, b, c]: [glam::Vec2; 3]| {
         let side = |u: glam::Vec2, v: glam::Vec2| (v - u).perp_dot(p - u);
         let (x, y, z) = (side(a, b), side(b, c), side(c, a));
@@ -277,4 +284,111 @@ fn the_floor_covers_everything_short_of_its_fade() {
         .map(|v| glam::Vec2::new(v[0], v[1]).length())
         .fold(0.0, f32::max);
     assert!(far < fade_m * 1.01, "{far}");
+}
+
+/// The human's, the lily's and the dog's bodies lie within their joints' balls and the bones
+/// between them, as drawn, close up or tessellated for a video: [`BodyMesh::reach_radii_m`]
+/// grows no ball, so their crop (and picture) is what it was. The rose's petals and leaves are
+/// blades wider than their bones' tubes, so theirs grow; no ball ever shrinks.
+#[test]
+fn built_in_bodies_lie_within_their_joint_balls_and_bones() {
+    for name in builtin::names() {
+        let skeleton = builtin::load(name).unwrap().skeleton;
+        for mesh in [
+            BodyMesh::new(&skeleton),
+            BodyMesh::for_view(&skeleton, 300.0),
+        ] {
+            let reach = mesh.reach_radii_m(&skeleton);
+            for id in skeleton.ids() {
+                let drawn = mesh.joint_radii_m[id.index()].max(skeleton.joint(id).radius_m);
+                let joint = &skeleton.joint(id).name;
+                let blade = name == "rose" && (joint.contains("petal") || joint.contains("leaf"));
+                if blade {
+                    assert!(reach[id.index()] >= drawn, "{name}: {joint}");
+                } else {
+                    assert_eq!(reach[id.index()], drawn, "{name}: {joint}");
+                }
+            }
+        }
+    }
+}
+
+/// Every vertex of `mesh` on `skeleton` posed at `positions`, `rotations`, moved as the vertex
+/// shader moves it (the blend of its two joints' bone matrices).
+fn skinned_positions(
+    skeleton: &crate::skeleton::Skeleton,
+    mesh: &BodyMesh,
+    positions: &[Vec3],
+    rotations: &[glam::Quat],
+) -> Vec<Vec3> {
+    let mut bones = vec![[0.0; 16]; skeleton.len()];
+    super::mesh::bone_matrices(skeleton.rest_positions(), positions, rotations, &mut bones);
+    mesh.vertices
+        .iter()
+        .map(|v| {
+            let [a, b] = v
+                .joints
+                .map(|j| glam::Mat4::from_cols_array(&bones[j as usize]));
+            (a * (1.0 - v.weight) + b * v.weight).transform_point3(Vec3::from(v.position))
+        })
+        .collect()
+}
+
+/// The pixels the body's bound gives hold every vertex of the skin seen from any side: the
+/// built-in bodies, and an imported rig's own mesh, whose hands reach past its last joints, in
+/// postures that raise and spread them.
+#[test]
+fn the_body_bound_holds_every_vertex_of_the_skin() {
+    let human = builtin::load("human").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let rig = dir.path().join("mixamo_humanoid.glb");
+    std::fs::copy(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data/rigs/mixamo_humanoid.glb"),
+        &rig,
+    )
+    .unwrap();
+    let imported = crate::model::gltf_import::load(&rig, &human).unwrap();
+    let rig_mesh = BodyMesh::from_skinned(&imported.model.skeleton, &imported.mesh);
+    let mut bodies: Vec<(String, crate::model::file::Model, BodyMesh)> = builtin::names()
+        .map(|name| {
+            let model = builtin::load(name).unwrap();
+            let mesh = BodyMesh::new(&model.skeleton);
+            (name.to_owned(), model, mesh)
+        })
+        .collect();
+    bodies.push(("mixamo rig".to_owned(), imported.model, rig_mesh));
+    let size = UVec2::new(400, 300);
+    for (name, model, mesh) in &bodies {
+        let skeleton = &model.skeleton;
+        let reach = mesh.reach_radii_m(skeleton);
+        let mut postures: Vec<Vec<crate::pose::Layer>> = vec![Vec::new()];
+        postures.extend(model.pool.postures().iter().map(|posture| {
+            vec![crate::pose::Layer {
+                posture: posture.name.clone(),
+                extent: 1.0,
+            }]
+        }));
+        for layers in &postures {
+            let pose = model.pool.mix(skeleton, layers).unwrap();
+            let posed = super::PosedJoints::new(skeleton, &pose);
+            let skin = skinned_positions(skeleton, mesh, &posed.positions, &posed.rotations);
+            for yaw_deg in [0.0f32, 20.0, 90.0, 200.0] {
+                let camera = Camera::framing(skeleton, size, yaw_deg.to_radians());
+                let (lo, hi) = super::camera::balls_rect_px(&camera, &posed.positions, &reach)
+                    .expect("in front of the camera");
+                for p in &skin {
+                    let px = camera.project(*p).expect("in front of the camera");
+                    assert!(
+                        px.x >= lo.x as f32
+                            && px.y >= lo.y as f32
+                            && px.x <= hi.x as f32
+                            && px.y <= hi.y as f32,
+                        "{name} in {:?} from {yaw_deg}°: a vertex at {px} is outside {lo}..{hi}",
+                        layers.first().map(|l| &l.posture)
+                    );
+                }
+            }
+        }
+    }
 }
