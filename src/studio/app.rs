@@ -68,6 +68,8 @@ pub struct StudioApp {
     pub show_help: bool,
     /// A question before discarding unsaved edits: what to do on "discard".
     pub confirm: Option<Pending>,
+    /// A recovery copy found for the song opened: offered back (restore or discard).
+    pub offer_recovery: Option<PathBuf>,
     mode: Mode,
     render_state: Option<eframe::egui_wgpu::RenderState>,
     notices: Notices,
@@ -121,10 +123,17 @@ impl StudioApp {
             .user_dir
             .clone()
             .unwrap_or_else(crate::model::user_pool::default_dir);
-        let mut session = match Session::new(
+        // A `--user-dir` given by hand holds everything the studio writes; the default posture
+        // folder's parent does otherwise.
+        let data_dir = options
+            .user_dir
+            .clone()
+            .unwrap_or_else(|| user_dir.parent().unwrap_or(&user_dir).to_path_buf());
+        let mut session = match Session::with_data_dir(
             &model,
             song.as_deref(),
             user_dir.clone(),
+            data_dir.clone(),
             options.audio,
             options.soundfont.clone(),
         ) {
@@ -132,10 +141,11 @@ impl StudioApp {
             // A remembered model or song that no longer loads: start on the defaults.
             Err(_) if options.model.is_none() && options.song.is_none() => {
                 settings = Settings::default();
-                Session::new(
+                Session::with_data_dir(
                     "human",
                     Some(&bundled_song()),
                     user_dir,
+                    data_dir,
                     options.audio,
                     options.soundfont.clone(),
                 )?
@@ -181,6 +191,7 @@ impl StudioApp {
             frame_ms: 0.0,
             show_help: false,
             confirm: None,
+            offer_recovery: None,
             render_state,
             notices: Notices::default(),
             recovery: Recovery::new(options.clock.clone()),
@@ -196,6 +207,7 @@ impl StudioApp {
             settings,
             session,
         };
+        app.offer_recovery = recovery::pending(&app.session);
         // Live: the clock runs from the start, with a song or without (the keys' dancer moves
         // only while it does).
         if options.play || options.measure_s.is_some() || options.live {
@@ -349,6 +361,7 @@ impl StudioApp {
                 app.session.open_song(&path)?;
                 app.settings.song = Some(path.clone());
                 app.timeline = TimelinePanel::default();
+                app.offer_recovery = recovery::pending(&app.session);
                 app.notify(format!("opened {}", path.display()));
                 Ok(())
             }),
@@ -813,11 +826,60 @@ impl StudioApp {
                 None => {}
             }
         }
+        if self.confirm.is_none() {
+            self.recovery_dialog(ctx);
+        }
         let mut pctx = PanelContext {
             session: &mut self.session,
             notices: &mut self.notices,
         };
         self.postures.dialogs(ctx, &mut pctx);
+    }
+
+    /// Offers back the recovery copy found when the song opened: restore its edits, or discard
+    /// it.
+    fn recovery_dialog(&mut self, ctx: &egui::Context) {
+        let Some(path) = self.offer_recovery.clone() else {
+            return;
+        };
+        let song = self.session.song().map(|s| s.name()).unwrap_or_default();
+        let when = std::fs::metadata(&path)
+            .and_then(|m| m.modified())
+            .ok()
+            .and_then(|t| t.elapsed().ok())
+            .map_or_else(String::new, |age| {
+                format!(" ({} ago)", status::age_text(age))
+            });
+        let mut restore = None;
+        egui::Modal::new(egui::Id::unique("recovery?")).show(ctx, |ui| {
+            ui.heading("Unsaved edits found");
+            ui.label(format!(
+                "An earlier session left unsaved edits to the dance of {song}{when}."
+            ));
+            ui.horizontal(|ui| {
+                if ui.button("Restore the edits").clicked() {
+                    restore = Some(true);
+                }
+                if ui.button("Discard them").clicked() {
+                    restore = Some(false);
+                }
+            });
+        });
+        match restore {
+            Some(true) => {
+                self.offer_recovery = None;
+                match self.session.restore_dance(&path) {
+                    Ok(()) => self.notify("restored the unsaved edits (not saved yet)"),
+                    Err(e) => self.report(&e),
+                }
+            }
+            Some(false) => {
+                self.offer_recovery = None;
+                let _ = std::fs::remove_file(&path);
+                self.notify("discarded the unsaved edits of an earlier session");
+            }
+            None => {}
+        }
     }
 }
 

@@ -146,12 +146,7 @@ impl Default for StudioOptions {
 
 /// The bundled song the studio opens first.
 pub fn bundled_song() -> PathBuf {
-    let here = Path::new(env!("CARGO_MANIFEST_DIR")).join("songs/groove_44.mid");
-    if here.is_file() {
-        here
-    } else {
-        PathBuf::from("songs/groove_44.mid")
-    }
+    super::session::plan::bundled_dir().join("groove_44.mid")
 }
 
 /// The songs shipped in `songs/`.

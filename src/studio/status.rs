@@ -89,3 +89,14 @@ pub fn status_bar(ui: &mut egui::Ui, session: &Session, frame_ms: f32, notices: 
         }
     });
 }
+
+/// A duration for people: "40 s", "12 min", "3 h", "2 days".
+pub fn age_text(age: Duration) -> String {
+    let s = age.as_secs();
+    match s {
+        0..120 => format!("{s} s"),
+        120..7_200 => format!("{} min", s / 60),
+        7_200..172_800 => format!("{} h", s / 3_600),
+        _ => format!("{} days", s / 86_400),
+    }
+}

@@ -97,7 +97,12 @@ fn event_editor(ui: &mut egui::Ui, event: &mut Event) -> bool {
     }
     let drag = |ui: &mut egui::Ui, label: &str, v: &mut u32, lo: u32| -> bool {
         ui.label(label);
-        ui.add(egui::DragValue::new(v).range(lo..=1024)).changed()
+        ui.add(
+            egui::DragValue::new(v)
+                .range(lo..=1024)
+                .clamp_existing_to_range(false),
+        )
+        .changed()
     };
     ui.horizontal_wrapped(|ui| match event {
         Event::Beat { every, offset } | Event::Downbeat { every, offset } => {
@@ -120,15 +125,27 @@ fn event_editor(ui: &mut egui::Ui, event: &mut Event) -> bool {
         } => {
             ui.label("keys");
             changed |= ui
-                .add(egui::DragValue::new(&mut pitch[0]).range(0..=127))
+                .add(
+                    egui::DragValue::new(&mut pitch[0])
+                        .range(0..=127)
+                        .clamp_existing_to_range(false),
+                )
                 .changed();
             ui.label("–");
             changed |= ui
-                .add(egui::DragValue::new(&mut pitch[1]).range(0..=127))
+                .add(
+                    egui::DragValue::new(&mut pitch[1])
+                        .range(0..=127)
+                        .clamp_existing_to_range(false),
+                )
                 .changed();
             ui.label("min vel");
             changed |= ui
-                .add(egui::DragValue::new(min_velocity).range(0..=127))
+                .add(
+                    egui::DragValue::new(min_velocity)
+                        .range(0..=127)
+                        .clamp_existing_to_range(false),
+                )
                 .changed();
             let mut ch = channel.map_or(0, |c| c.number());
             ui.label("channel");
@@ -160,7 +177,11 @@ fn event_editor(ui: &mut egui::Ui, event: &mut Event) -> bool {
                 });
             ui.label("min vel");
             changed |= ui
-                .add(egui::DragValue::new(min_velocity).range(0..=127))
+                .add(
+                    egui::DragValue::new(min_velocity)
+                        .range(0..=127)
+                        .clamp_existing_to_range(false),
+                )
                 .changed();
         }
         Event::Phrase { repeated } => {
@@ -179,24 +200,43 @@ fn event_editor(ui: &mut egui::Ui, event: &mut Event) -> bool {
             };
         }
         Event::Section { energy } => {
-            let mut lo = energy.min.unwrap_or(0.0);
-            let mut hi = energy.max.unwrap_or(1.0);
             ui.label("energy");
-            let a = ui
-                .add(egui::DragValue::new(&mut lo).range(0.0..=1.0).speed(0.01))
-                .changed();
+            changed |= energy_bound(ui, &mut energy.min, "from any");
             ui.label("–");
-            let b = ui
-                .add(egui::DragValue::new(&mut hi).range(0.0..=1.0).speed(0.01))
-                .changed();
-            if a || b {
-                energy.min = Some(lo);
-                energy.max = Some(hi);
-                changed = true;
-            }
+            changed |= energy_bound(ui, &mut energy.max, "to any");
         }
     });
     changed
+}
+
+/// One bound of a section's energy range (bar energy, unbounded above): a number, or a button
+/// saying there is none; returns whether it changed. The number is never clamped on display:
+/// drawing the rule must not change it.
+fn energy_bound(ui: &mut egui::Ui, bound: &mut Option<f64>, none_text: &str) -> bool {
+    match bound {
+        Some(v) => {
+            let mut changed = ui
+                .add(
+                    egui::DragValue::new(v)
+                        .range(0.0..=f64::MAX)
+                        .clamp_existing_to_range(false)
+                        .speed(0.01),
+                )
+                .changed();
+            if ui.small_button("✖").on_hover_text("no bound").clicked() {
+                *bound = None;
+                changed = true;
+            }
+            changed
+        }
+        None => {
+            let clicked = ui.small_button(none_text).clicked();
+            if clicked {
+                *bound = Some(0.0);
+            }
+            clicked
+        }
+    }
 }
 
 /// What the user did to the rules this frame.
@@ -396,8 +436,13 @@ fn extent_editor(ui: &mut egui::Ui, extent: &mut Extent) -> bool {
         changed = true;
     }
     let drag = |ui: &mut egui::Ui, v: &mut f64| {
-        ui.add(egui::DragValue::new(v).range(0.0..=2.0).speed(0.01))
-            .changed()
+        ui.add(
+            egui::DragValue::new(v)
+                .range(0.0..=2.0)
+                .clamp_existing_to_range(false)
+                .speed(0.01),
+        )
+        .changed()
     };
     match extent {
         Extent::Constant(c) => changed |= drag(ui, c),

@@ -88,10 +88,7 @@ impl MidiPanel {
         } else {
             (None, Some("MIDI input off".into()))
         };
-        let take_dir = session
-            .user_dir()
-            .parent()
-            .map_or_else(|| PathBuf::from("takes"), |d| d.join("takes"));
+        let take_dir = session.data_dir().join("takes");
         let output_ports = if enabled {
             OutputPorts::new().ok()
         } else {

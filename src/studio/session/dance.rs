@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use anyhow::Context as _;
 
 use super::Session;
-use super::plan::timeline_path_for;
+use super::plan::{in_dir, timeline_path_for};
 use crate::choreo::mapping::{OVERRIDE_SOURCE, Rule, mapping_path_for};
 use crate::choreo::schedule;
 use crate::choreo::send::assign_send_times;
@@ -101,12 +101,22 @@ impl Session {
         self.regenerate(0.0..end)
     }
 
-    /// Saves the dance (atomically) beside the song.
+    /// Saves the dance (atomically) beside the song (a bundled song's in the data folder).
     pub fn save_timeline(&mut self) -> anyhow::Result<PathBuf> {
+        if let Some(dir) = &self.edits_dir {
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("{}: cannot create", dir.display()))?;
+        }
         let path = self
             .dance_path
             .clone()
-            .or_else(|| self.song.as_ref().map(|s| timeline_path_for(&s.path)))
+            .or_else(|| {
+                let song = self.song.as_ref()?;
+                Some(in_dir(
+                    timeline_path_for(&song.path),
+                    self.edits_dir.as_deref(),
+                ))
+            })
             .context("no song open: nowhere to save the dance")?;
         self.timeline
             .save(&path)
@@ -116,13 +126,24 @@ impl Session {
         Ok(path)
     }
 
-    /// Saves the rules (atomically) beside the song.
+    /// Saves the rules (atomically) beside the song (a bundled song's in the data folder,
+    /// whatever file they came from).
     pub fn save_rules(&mut self) -> anyhow::Result<PathBuf> {
-        let path = self
-            .rules_path
-            .clone()
-            .or_else(|| self.song.as_ref().map(|s| mapping_path_for(&s.path)))
-            .context("no song open: nowhere to save the rules")?;
+        let path = match &self.edits_dir {
+            Some(dir) => self
+                .song
+                .as_ref()
+                .map(|s| in_dir(mapping_path_for(&s.path), Some(dir))),
+            None => self
+                .rules_path
+                .clone()
+                .or_else(|| self.song.as_ref().map(|s| mapping_path_for(&s.path))),
+        }
+        .context("no song open: nowhere to save the rules")?;
+        if let Some(dir) = &self.edits_dir {
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("{}: cannot create", dir.display()))?;
+        }
         let mut rules = self.rules.clone();
         rules.model = Some(self.model.skeleton.name().to_owned());
         rules
@@ -146,6 +167,17 @@ impl Session {
         self.timeline = timeline;
         self.dance_unsaved = false;
         self.reload_performer()
+    }
+
+    /// Takes the recovery copy at `path` as the dance (restoring edits an earlier run did not
+    /// save): they are unsaved edits again, and the engine performs them.
+    pub fn restore_dance(&mut self, path: &std::path::Path) -> anyhow::Result<()> {
+        let timeline = Timeline::load(path)?;
+        timeline
+            .check_postures(&self.model.pool)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        self.timeline = timeline;
+        self.edited()
     }
 
     /// Keyframes sorted by landing time, the send time of the one landing at `time_s`

@@ -80,8 +80,10 @@ pub struct Session {
     rules: MappingRules,
     /// Where the dance is saved (`SONG.dance.toml`).
     dance_path: Option<PathBuf>,
-    /// Where the rules are saved (`SONG.map.toml`).
+    /// The mapping file the rules came from (`SONG.map.toml`).
     rules_path: Option<PathBuf>,
+    /// Where edits are saved instead of beside the song (a bundled song's: the data folder).
+    edits_dir: Option<PathBuf>,
     /// Unsaved edits to the dance.
     dance_unsaved: bool,
     /// Unsaved edits to the rules.
@@ -92,6 +94,8 @@ pub struct Session {
     keymap: KeyMap,
     /// Folder of the user's posture pools.
     user_dir: PathBuf,
+    /// The user's data folder (see [`Session::data_dir`]).
+    data_dir: PathBuf,
     /// Sound on or off.
     audio_mode: AudioMode,
     /// The SoundFont asked for (`--soundfont`), if any.
@@ -129,7 +133,8 @@ impl std::fmt::Debug for Session {
 
 impl Session {
     /// Opens `model_source` dancing `song` (none: posing only), the song's sound from
-    /// `soundfont` (none: the first found, see [`crate::audio::synth::find_soundfont`]).
+    /// `soundfont` (none: the first found, see [`crate::audio::synth::find_soundfont`]), the
+    /// user's data folder beside `user_dir`.
     pub fn new(
         model_source: &str,
         song: Option<&Path>,
@@ -137,11 +142,32 @@ impl Session {
         audio_mode: AudioMode,
         soundfont: Option<PathBuf>,
     ) -> anyhow::Result<Session> {
+        let data_dir = user_dir.parent().unwrap_or(&user_dir).to_path_buf();
+        Self::with_data_dir(
+            model_source,
+            song,
+            user_dir,
+            data_dir,
+            audio_mode,
+            soundfont,
+        )
+    }
+
+    /// [`Session::new`] with the user's data folder (takes, recovery copies, bundled songs'
+    /// edits) in `data_dir`.
+    pub fn with_data_dir(
+        model_source: &str,
+        song: Option<&Path>,
+        user_dir: PathBuf,
+        data_dir: PathBuf,
+        audio_mode: AudioMode,
+        soundfont: Option<PathBuf>,
+    ) -> anyhow::Result<Session> {
         let model = Arc::new(load_model(model_source, &user_dir)?);
         let model_defaults = Arc::clone(&model);
         let song = song.map(Song::load).transpose()?;
         let keymap = load_keymap(&model);
-        let plan = plan_for(&model, song.as_ref())?;
+        let plan = plan_for(&model, song.as_ref(), &data_dir)?;
         let settings = PerformerSettings::default();
         let StartedEngine {
             engine,
@@ -169,10 +195,12 @@ impl Session {
             rules: plan.rules,
             dance_path: plan.dance_path,
             rules_path: plan.rules_path,
+            edits_dir: plan.edits_dir,
             dance_unsaved: false,
             rules_unsaved: false,
             settings,
             keymap,
+            data_dir,
             user_dir,
             audio_mode,
             soundfont,
@@ -260,6 +288,12 @@ impl Session {
     /// The folder of the user's posture pools (its parent holds key maps and takes).
     pub fn user_dir(&self) -> &Path {
         &self.user_dir
+    }
+
+    /// The user's data folder, which holds takes, recovery copies and the edits of bundled
+    /// songs (see [`Session::with_data_dir`]).
+    pub fn data_dir(&self) -> &Path {
+        &self.data_dir
     }
 
     /// The MIDI output port the song and the keys go to, if any.
@@ -511,7 +545,7 @@ impl Session {
     /// Opens another song: its saved dance and rules if it has them, else a new plan.
     pub fn open_song(&mut self, path: &Path) -> anyhow::Result<()> {
         let song = Song::load(path)?;
-        let plan = plan_for(&self.model, Some(&song))?;
+        let plan = plan_for(&self.model, Some(&song), &self.data_dir)?;
         self.song = Some(song);
         self.take_plan(plan);
         self.loop_range = None;
@@ -523,7 +557,7 @@ impl Session {
     /// old pool), same position.
     pub fn set_model(&mut self, source: &str) -> anyhow::Result<()> {
         let model = Arc::new(load_model(source, &self.user_dir)?);
-        let plan = plan_for(&model, self.song.as_ref())?;
+        let plan = plan_for(&model, self.song.as_ref(), &self.data_dir)?;
         self.model_source = source.to_owned();
         self.model_defaults = Arc::clone(&model);
         self.model = model;
@@ -539,6 +573,7 @@ impl Session {
         self.rules = plan.rules;
         self.dance_path = plan.dance_path;
         self.rules_path = plan.rules_path;
+        self.edits_dir = plan.edits_dir;
         self.dance_unsaved = false;
         self.rules_unsaved = false;
     }

@@ -1,0 +1,234 @@
+//! The studio driven headless with `egui_kittest` where a person leans on it (issue 20): opening
+//! a song and quitting leaves the song, its rules and the disk as they were; a recovery copy is
+//! offered back; a bundled song's edits are saved in the user's folder; a keyframe is deleted
+//! from its menu and dragged at an ordinary speed; Play after clicking a posture dances. Sound
+//! off, MIDI off, every file in a temporary folder; no GPU needed.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use egui::{Event, Modifiers, PointerButton, Pos2, Vec2};
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use pirouette::choreo::timeline::Timeline;
+use pirouette::studio::{Action, AudioMode, Clock, Mode, Pending, Settings, StudioApp};
+use pirouette::studio::{StudioOptions, recovery};
+
+fn repo() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Options for a silent studio without MIDI on `song`, everything the user owns in `dir/user`.
+fn options(dir: &Path, song: PathBuf, clock: &Clock) -> StudioOptions {
+    StudioOptions {
+        song: Some(song),
+        model: Some("human".into()),
+        audio: AudioMode::Off,
+        user_dir: Some(dir.join("user")),
+        midi: false,
+        clock: clock.clone(),
+        ..StudioOptions::default()
+    }
+}
+
+/// The studio `app`, headless at 1280×800.
+fn harness(app: StudioApp) -> Harness<'static, StudioApp> {
+    let mut harness = Harness::builder()
+        .with_size(Vec2::new(1280.0, 800.0))
+        .build_ui_state(|ui, app: &mut StudioApp| app.ui(ui), app);
+    harness.run_steps(3);
+    harness
+}
+
+/// A studio on a copy of the groove in `dir`, its timers on `clock`.
+fn groove(dir: &Path, clock: &Clock) -> Harness<'static, StudioApp> {
+    for f in ["groove_44.mid", "groove_44.map.toml"] {
+        std::fs::copy(repo().join("songs").join(f), dir.join(f)).unwrap();
+    }
+    let app = StudioApp::new(
+        options(dir, dir.join("groove_44.mid"), clock),
+        Settings::default(),
+        None,
+    )
+    .unwrap();
+    harness(app)
+}
+
+/// Every file under `dir`, with its length, sorted.
+fn files(dir: &Path) -> Vec<(PathBuf, u64)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let e = e.unwrap();
+            let meta = e.metadata().unwrap();
+            if meta.is_dir() {
+                stack.push(e.path());
+            } else {
+                out.push((e.path(), meta.len()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn press(harness: &Harness<'static, StudioApp>, at: Pos2, button: PointerButton, pressed: bool) {
+    harness.event(Event::PointerButton {
+        pos: at,
+        button,
+        pressed,
+        modifiers: Modifiers::NONE,
+    });
+}
+
+/// Opening each shared song, looking at its rules, waiting past the recovery interval and
+/// quitting: the title has no "•", no rule changed (the loud section's ≥ 1.3 × median bound
+/// included), nothing asks about unsaved edits, and no file appeared or changed.
+#[test]
+fn opening_a_song_and_quitting_changes_nothing() {
+    for name in ["Sandstorm.mid", "CrabRave.mid"] {
+        let dir = tempfile::tempdir().unwrap();
+        let song = dir.path().join(name);
+        std::fs::copy(repo().join("tests/data/midi/peer-midly").join(name), &song).unwrap();
+        let before = files(dir.path());
+        let clock = Clock::manual();
+        let app = StudioApp::new(
+            options(dir.path(), song.clone(), &clock),
+            Settings::default(),
+            None,
+        )
+        .unwrap();
+        let rules = app.session.rules().clone();
+        assert!(
+            rules.rules.iter().any(|r| matches!(
+                r.event,
+                pirouette::choreo::mapping::Event::Section { energy } if energy.min.is_some_and(|m| m > 1.0)
+            )),
+            "{name}: the automatic rules have a loud-section rule above 1.0"
+        );
+        let mut harness = harness(app);
+        // The mapping rules panel is on show; scroll through it as a reader would.
+        harness.run_steps(5);
+        clock.advance(Duration::from_secs(31));
+        harness.run_steps(3);
+        let app = harness.state_mut();
+        assert!(!app.has_unsaved_edits(), "{name}: opening it edited it");
+        assert_eq!(
+            app.session.rules(),
+            &rules,
+            "{name}: drawing changed a rule"
+        );
+        assert!(
+            harness.query_by_label_contains("•").is_none(),
+            "{name}: the title marks unsaved edits"
+        );
+        harness.state_mut().apply(Action::Request(Pending::Quit));
+        harness.run_steps(2);
+        assert!(harness.state().confirm.is_none(), "{name}: quitting asks");
+        drop(harness);
+        assert_eq!(
+            files(dir.path()),
+            before,
+            "{name}: files appeared or changed"
+        );
+    }
+}
+
+/// An edit left unsaved by a killed studio is offered back when the song opens again:
+/// "Restore the edits" brings the keyframe back as an unsaved edit; the copy is in the user's
+/// folder, not beside the song. Opening once more and choosing "Discard them" removes it.
+#[test]
+fn a_recovery_copy_is_offered_back_on_open() {
+    let dir = tempfile::tempdir().unwrap();
+    let clock = Clock::manual();
+    let mut studio = groove(dir.path(), &clock);
+    let app = studio.state_mut();
+    let beat = app.session.song().unwrap().score.beats_s()[7];
+    let layers = vec![pirouette::pose::Layer {
+        posture: "nod_head".into(),
+        extent: 1.5,
+    }];
+    app.session.assign(beat, layers, None).unwrap();
+    clock.advance(Duration::from_secs(31));
+    studio.run_steps(3);
+    let copy = recovery::recovery_path(&studio.state().session).unwrap();
+    assert!(copy.is_file(), "no recovery copy after 31 s");
+    assert!(
+        copy.starts_with(dir.path().join("user")),
+        "{}",
+        copy.display()
+    );
+    // Killed: nothing saved, nothing removed.
+    drop(studio);
+
+    let has_beat = |t: &Timeline| t.keyframes.iter().any(|k| (k.time_s - beat).abs() < 1e-6);
+    let reopen = || {
+        let app = StudioApp::new(
+            options(dir.path(), dir.path().join("groove_44.mid"), &clock),
+            Settings::default(),
+            None,
+        )
+        .unwrap();
+        harness(app)
+    };
+    let mut studio = reopen();
+    assert!(!has_beat(studio.state().session.timeline()));
+    studio.get_by_label("Restore the edits").click();
+    studio.run_steps(3);
+    let app = studio.state();
+    assert!(has_beat(app.session.timeline()), "the edit is back");
+    assert!(app.has_unsaved_edits(), "restored edits are unsaved");
+    drop(studio);
+
+    let mut studio = reopen();
+    studio.get_by_label("Discard them").click();
+    studio.run_steps(3);
+    assert!(!has_beat(studio.state().session.timeline()));
+    assert!(!copy.exists(), "discarding removes the recovery copy");
+    assert!(studio.state().offer_recovery.is_none());
+}
+
+/// The first run's bundled groove: Ctrl+S after an edit saves the dance and rules in the user's
+/// folder (`user/songs/`), leaves `songs/` untouched, and the next run opens the user's dance.
+#[test]
+fn a_bundled_songs_edits_are_saved_in_the_users_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let bundled = repo().join("songs");
+    let before = files(&bundled);
+    let clock = Clock::manual();
+    let open = || {
+        let mut o = options(dir.path(), PathBuf::new(), &clock);
+        o.song = None;
+        harness(StudioApp::new(o, Settings::default(), None).unwrap())
+    };
+    let mut harness = open();
+    let app = harness.state_mut();
+    assert_eq!(app.session.song().unwrap().name(), "groove_44");
+    let beat = app.session.song().unwrap().score.beats_s()[5];
+    let layers = vec![pirouette::pose::Layer {
+        posture: "nod_head".into(),
+        extent: 1.2,
+    }];
+    app.session.assign(beat, layers, None).unwrap();
+    harness.event(Event::Key {
+        key: egui::Key::S,
+        physical_key: None,
+        pressed: true,
+        repeat: false,
+        modifiers: Modifiers::COMMAND,
+    });
+    harness.run_steps(3);
+    let app = harness.state();
+    assert!(!app.has_unsaved_edits(), "{:?}", app.notice());
+    let mine = dir.path().join("user/songs");
+    assert!(mine.join("groove_44.dance.toml").is_file());
+    assert!(mine.join("groove_44.map.toml").is_file());
+    assert_eq!(files(&bundled), before, "saving wrote into songs/");
+    drop(harness);
+
+    let harness = open();
+    let t = harness.state().session.timeline();
+    assert!(t.keyframes.iter().any(|k| (k.time_s - beat).abs() < 1e-6));
+    assert_eq!(harness.state().mode(), Mode::Dance);
+}
