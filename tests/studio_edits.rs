@@ -232,3 +232,94 @@ fn a_bundled_songs_edits_are_saved_in_the_users_folder() {
     assert!(t.keyframes.iter().any(|k| (k.time_s - beat).abs() < 1e-6));
     assert_eq!(harness.state().mode(), Mode::Dance);
 }
+
+/// A keyframe of the groove drawn well inside the lane, with no other within 12 points:
+/// its index, time and where its diamond is.
+fn lone_keyframe(app: &StudioApp, after_s: f64) -> (usize, f64, Pos2) {
+    let keys = &app.session.timeline().keyframes;
+    let lane = app.timeline.keys_rect;
+    let x = |t: f64| app.timeline.x_of(t);
+    (0..keys.len())
+        .find(|&i| {
+            let t = keys[i].time_s;
+            t > after_s
+                && x(t) > lane.min.x + 40.0
+                && x(t) < lane.max.x - 200.0
+                && keys
+                    .iter()
+                    .enumerate()
+                    .all(|(j, k)| j == i || (x(k.time_s) - x(t)).abs() > 12.0)
+        })
+        .map(|i| {
+            (
+                i,
+                keys[i].time_s,
+                Pos2::new(x(keys[i].time_s), lane.center().y),
+            )
+        })
+        .expect("a lone keyframe in view")
+}
+
+/// How many keyframes land within 1 ms of `t`.
+fn landing_at(app: &StudioApp, t: f64) -> usize {
+    let keys = &app.session.timeline().keyframes;
+    keys.iter().filter(|k| (k.time_s - t).abs() < 1e-3).count()
+}
+
+/// Right-clicking a keyframe opens its menu; moving to "Delete keyframe" and clicking it (the
+/// pointer long off the diamond) deletes that keyframe, and only it.
+#[test]
+fn a_keyframe_is_deleted_from_its_menu() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = groove(dir.path(), &Clock::manual());
+    let (_, t, at) = lone_keyframe(harness.state(), 1.0);
+    let count = harness.state().session.timeline().keyframes.len();
+    let here = landing_at(harness.state(), t);
+    harness.event(Event::PointerMoved(at));
+    harness.step();
+    press(&harness, at, PointerButton::Secondary, true);
+    harness.step();
+    press(&harness, at, PointerButton::Secondary, false);
+    harness.run_steps(2);
+    // Away from the diamond, onto the item, as a hand goes.
+    let item = harness.get_by_label("Delete keyframe").rect().center();
+    for k in 1..=4 {
+        let p = at + (Pos2::new(item.x, item.y) - at) * (k as f32 / 4.0);
+        harness.event(Event::PointerMoved(p));
+        harness.step();
+    }
+    harness.get_by_label("Delete keyframe").click();
+    harness.run_steps(3);
+    let app = harness.state();
+    assert_eq!(app.session.timeline().keyframes.len(), count - 1);
+    assert_eq!(landing_at(app, t), here - 1, "another keyframe went");
+    assert!(app.has_unsaved_edits());
+}
+
+/// An ordinary fast drag (press, three quick moves, release — no pause) moves the keyframe
+/// pressed to the beat it is dropped on; no other keyframe moves.
+#[test]
+fn a_keyframe_moves_with_an_ordinary_fast_drag() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = groove(dir.path(), &Clock::manual());
+    let (_, t, at) = lone_keyframe(harness.state(), 1.0);
+    let app = harness.state();
+    let beats = app.session.song().unwrap().score.beats_s().to_vec();
+    let b = beats.partition_point(|&b| b < t - 1e-6);
+    let target = beats[b + 3];
+    let to = Pos2::new(app.timeline.x_of(target), at.y);
+    let (here, there) = (landing_at(app, t), landing_at(app, target));
+    harness.event(Event::PointerMoved(at));
+    harness.step();
+    press(&harness, at, PointerButton::Primary, true);
+    harness.step();
+    for k in 1..=3 {
+        harness.event(Event::PointerMoved(at + (to - at) * (k as f32 / 3.0)));
+        harness.step();
+    }
+    press(&harness, to, PointerButton::Primary, false);
+    harness.run_steps(3);
+    let app = harness.state();
+    assert_eq!(landing_at(app, t), here - 1, "the keyframe stayed put");
+    assert_eq!(landing_at(app, target), there + 1, "{:?}", app.notice());
+}

@@ -58,6 +58,9 @@ pub struct TimelinePanel {
     density: Vec<f32>,
     density_for: Option<std::path::PathBuf>,
     select_from: Option<f64>,
+    /// The keyframe the open context menu is for (index, landing time): the one under the
+    /// pointer when it opened, not wherever the pointer went since.
+    menu_key: Option<(usize, f64)>,
 }
 
 impl Default for TimelinePanel {
@@ -75,9 +78,13 @@ impl Default for TimelinePanel {
             density: Vec::new(),
             density_for: None,
             select_from: None,
+            menu_key: None,
         }
     }
 }
+
+/// How near a keyframe's diamond the pointer must be to take it, points.
+const HIT_PT: f32 = 6.0;
 
 /// Width of a note-density bin, seconds.
 const DENSITY_BIN_S: f64 = 0.05;
@@ -91,6 +98,17 @@ impl TimelinePanel {
     /// The time at `x`.
     pub fn t_of(&self, x: f32) -> f64 {
         self.scroll_s + f64::from((x - self.keys_rect.min.x) / self.px_per_s)
+    }
+
+    /// The keyframe whose diamond is nearest `x` in the keyframe lane, within [`HIT_PT`].
+    fn key_at(&self, keyframes: &[crate::choreo::timeline::Keyframe], x: f32) -> Option<usize> {
+        keyframes
+            .iter()
+            .enumerate()
+            .map(|(i, k)| (i, (self.x_of(k.time_s) - x).abs()))
+            .filter(|&(_, d)| d < HIT_PT)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i)
     }
 }
 
@@ -503,9 +521,15 @@ impl TimelinePanel {
         shown: TimeSpan,
     ) -> Option<usize> {
         let keys_y = self.keys_rect.center().y;
-        let mut hovered_key = None;
-        let mut last_label_x = f32::NEG_INFINITY;
         let keyframes = &ctx.session.timeline().keyframes;
+        // While a keyframe is dragged it is the one lit, not whichever it passes.
+        let hovered_key = match self.dragging {
+            Some(drag) => Some(drag.index),
+            None => pointer
+                .filter(|p| self.keys_rect.contains(*p))
+                .and_then(|p| self.key_at(keyframes, p.x)),
+        };
+        let mut last_label_x = f32::NEG_INFINITY;
         let mut order: Vec<usize> = (0..keyframes.len()).collect();
         order.sort_by(|&a, &b| keyframes[a].time_s.total_cmp(&keyframes[b].time_s));
         for &i in &order {
@@ -524,10 +548,7 @@ impl TimelinePanel {
                 Stroke::new(1.0, Color32::from_rgb(80, 90, 120)),
             );
             let manual = k.source == OVERRIDE_SOURCE;
-            let hot = pointer.is_some_and(|p| self.keys_rect.contains(p) && (p.x - x).abs() < 6.0);
-            if hot {
-                hovered_key = Some(i);
-            }
+            let hot = hovered_key == Some(i);
             let color = if hot {
                 Color32::from_rgb(255, 255, 255)
             } else if manual {
@@ -546,7 +567,9 @@ impl TimelinePanel {
                 color,
                 Stroke::NONE,
             ));
-            if x > last_label_x + 4.0 || hot || manual {
+            // A label that would run into the one before is left out (the hovered one is
+            // drawn over it, on a background).
+            if x > last_label_x + 4.0 || hot {
                 let label = if k.layers.is_empty() {
                     "rest".to_owned()
                 } else {
@@ -559,12 +582,14 @@ impl TimelinePanel {
                 let at = Pos2::new(x + 2.0, self.keys_rect.min.y + 2.0);
                 let galley = painter.layout_no_wrap(label, FontId::proportional(10.5), color);
                 let r = Rect::from_min_size(at, galley.size());
-                if manual || hot {
+                if hot {
                     // Your own keyframes' names stay readable over the planned ones'.
                     painter.rect_filled(r.expand(1.0), 2.0, Color32::from_rgb(18, 20, 26));
                 }
                 painter.galley(at, galley, color);
-                last_label_x = r.max.x;
+                if !hot {
+                    last_label_x = r.max.x;
+                }
             }
         }
         hovered_key
@@ -600,7 +625,9 @@ impl TimelinePanel {
             && let Some(o) = press
         {
             if self.keys_rect.contains(o) {
-                if let Some(i) = hovered_key {
+                // The keyframe where the press began: an ordinary drag is already a few points
+                // away from it when egui calls it a drag.
+                if let Some(i) = self.key_at(&ctx.session.timeline().keyframes, o.x) {
                     self.dragging = Some(KeyframeDrag {
                         index: i,
                         time_s: ctx.session.timeline().keyframes[i].time_s,
@@ -678,10 +705,25 @@ impl TimelinePanel {
             );
             response.clone().on_hover_text_at_pointer(text);
         }
+        if response.secondary_clicked() {
+            let keyframes = &ctx.session.timeline().keyframes;
+            self.menu_key = hovered_key.map(|i| (i, keyframes[i].time_s));
+        }
         let mut delete = None;
+        let menu_key = self.menu_key.filter(|&(i, t)| {
+            ctx.session
+                .timeline()
+                .keyframes
+                .get(i)
+                .is_some_and(|k| k.time_s == t)
+        });
         response.context_menu(|ui| {
-            if let Some(i) = hovered_key.or(self.dragging.map(|d| d.index)) {
-                if ui.button("Delete keyframe").clicked() {
+            if let Some((i, t)) = menu_key {
+                if ui
+                    .button("Delete keyframe")
+                    .on_hover_text(format!("the keyframe at {}", fmt_time(t)))
+                    .clicked()
+                {
                     delete = Some(i);
                     ui.close();
                 }
@@ -690,7 +732,12 @@ impl TimelinePanel {
             }
         });
         if let Some(i) = delete {
-            ctx.attempt(|ctx| ctx.session.delete_keyframe(i));
+            self.menu_key = None;
+            ctx.attempt(|ctx| {
+                ctx.session.delete_keyframe(i)?;
+                ctx.notify("keyframe deleted");
+                Ok(())
+            });
         }
     }
 }
