@@ -323,3 +323,88 @@ fn a_keyframe_moves_with_an_ordinary_fast_drag() {
     assert_eq!(landing_at(app, t), here - 1, "the keyframe stayed put");
     assert_eq!(landing_at(app, target), there + 1, "{:?}", app.notice());
 }
+
+/// Clicks the first posture of the Postures tab's grid (in view without scrolling); returns
+/// its name.
+fn click_first_posture(harness: &mut Harness<'static, StudioApp>) -> String {
+    let name = harness.state().session.model().pool.postures()[0]
+        .name
+        .clone();
+    harness.get_by_label(&name).click();
+    harness.run_steps(3);
+    assert_eq!(
+        harness.state().postures.pick().name.as_deref(),
+        Some(name.as_str())
+    );
+    name
+}
+
+/// Clicking a posture poses it and says so in the status bar; Play then dances: the mode is
+/// back to Dance, no pose is held, and the dancer's pose changes as the song plays.
+#[test]
+fn play_after_clicking_a_posture_dances() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = groove(dir.path(), &Clock::manual());
+    click_first_posture(&mut harness);
+    let app = harness.state();
+    assert_eq!(app.mode(), Mode::Pose);
+    assert!(
+        app.notice().is_some_and(|n| n.contains("Pose mode")),
+        "{:?}",
+        app.notice()
+    );
+
+    harness.get_by_label("▶ Play").click();
+    harness.run_steps(2);
+    assert_eq!(harness.state().mode(), Mode::Dance);
+    assert!(!harness.state().session.is_holding());
+    let start = std::time::Instant::now();
+    let first = harness.state_mut().session.engine().latest().clone();
+    let mut moved = 0.0f32;
+    while start.elapsed() < Duration::from_secs(20) && moved < 0.05 {
+        harness.step();
+        std::thread::sleep(Duration::from_millis(20));
+        let now = harness.state_mut().session.engine().latest().clone();
+        if now.time_s > first.time_s + 0.5 {
+            moved = now.pose.max_angle_to(&first.pose);
+        }
+    }
+    assert!(moved >= 0.05, "the dancer stayed frozen ({moved} rad)");
+}
+
+/// The top Extent slider changes the pose being edited when its top layer is the posture
+/// picked.
+#[test]
+fn the_extent_slider_changes_the_current_pose() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = groove(dir.path(), &Clock::manual());
+    click_first_posture(&mut harness);
+    let before = harness.state().editor.pose.clone();
+    // The left panel's first slider: Extent, over the grid.
+    let slider = harness
+        .query_all_by_role(egui::accesskit::Role::Slider)
+        .map(|n| n.rect())
+        .filter(|r| r.max.x < 400.0)
+        .min_by(|a, b| a.min.y.total_cmp(&b.min.y))
+        .unwrap();
+    let (from, to) = (
+        slider.center(),
+        Pos2::new(slider.min.x + 2.0, slider.center().y),
+    );
+    harness.event(Event::PointerMoved(from));
+    harness.step();
+    press(&harness, from, PointerButton::Primary, true);
+    harness.step();
+    harness.event(Event::PointerMoved(to));
+    harness.step();
+    press(&harness, to, PointerButton::Primary, false);
+    harness.run_steps(3);
+    let app = harness.state();
+    assert!(
+        app.editor.layers.last().is_some_and(|l| l.extent < 0.5),
+        "{slider:?} {:?} {:?}",
+        app.editor.layers,
+        app.postures.pick()
+    );
+    assert!(app.editor.pose.max_angle_to(&before) > 0.05);
+}

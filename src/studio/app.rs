@@ -275,6 +275,12 @@ impl StudioApp {
             Action::Save => self.save(),
             Action::TogglePlaying => {
                 let playing = !self.session.is_playing();
+                // Play dances: a pose held from posing would leave the dancer frozen while
+                // the music and the playhead run.
+                if playing && self.mode == Mode::Pose {
+                    self.start_dancing();
+                    self.notify("Dance mode: playing the dance (the pose you edited is let go)");
+                }
                 self.session.set_playing(playing);
             }
             Action::SeekBy(by_s) => {
@@ -428,6 +434,7 @@ impl StudioApp {
         self.editor.set_pose(self.dance_pose.clone());
         self.mode = Mode::Pose;
         self.session.hold_pose(Some(&self.editor.pose));
+        self.notify("Pose mode: the dancer holds the pose you edit (Tab or Play: dance again)");
     }
 
     /// Back to dancing: the dancer springs from the held pose into the dance.

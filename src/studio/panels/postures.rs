@@ -98,8 +98,21 @@ impl PosturePanel {
         let mut actions = Vec::new();
         ui.horizontal(|ui| {
             ui.label("Extent");
-            ui.add(egui::Slider::new(&mut self.extent, 0.0..=MAX_EXTENT).step_by(0.05))
-                .on_hover_text("how far the posture goes: 1 as made, above 1 exaggerates");
+            let moved = ui
+                .add(egui::Slider::new(&mut self.extent, 0.0..=MAX_EXTENT).step_by(0.05))
+                .on_hover_text("how far the posture goes: 1 as made, above 1 exaggerates")
+                .changed();
+            // The pose being edited follows when its top layer is the posture picked here.
+            if moved
+                && let Some(top) = editor.layers.last()
+                && self.selected.as_deref() == Some(top.posture.as_str())
+            {
+                let mut layers = editor.layers.clone();
+                if let Some(top) = layers.last_mut() {
+                    top.extent = self.extent;
+                }
+                actions.push(Action::ApplyLayers(layers));
+            }
         });
         ui.horizontal(|ui| {
             ui.label("Filter");

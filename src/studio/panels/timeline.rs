@@ -83,6 +83,9 @@ impl Default for TimelinePanel {
     }
 }
 
+/// Width of the Play/Pause button, points (the wider caption's).
+const PLAY_BUTTON_PT: f32 = 72.0;
+
 /// How near a keyframe's diamond the pointer must be to take it, points.
 const HIT_PT: f32 = 6.0;
 
@@ -144,12 +147,11 @@ impl TimelinePanel {
                 ctx.session.seek(0.0);
             }
             let playing = ctx.session.is_playing();
-            if ui
-                .button(if playing { "⏸ Pause" } else { "▶ Play" })
-                .on_hover_text("Space")
-                .clicked()
-            {
-                ctx.session.set_playing(!playing);
+            // Both captions at one width, so the buttons after it stay put as it toggles.
+            let caption = if playing { "⏸ Pause" } else { "▶ Play" };
+            let button = egui::Button::new(caption).min_size(Vec2::new(PLAY_BUTTON_PT, 0.0));
+            if ui.add(button).on_hover_text("Space").clicked() {
+                actions.push(Action::TogglePlaying);
             }
             if ctx.session.song().is_some() {
                 ui.label(
