@@ -408,3 +408,48 @@ fn the_extent_slider_changes_the_current_pose() {
     );
     assert!(app.editor.pose.max_angle_to(&before) > 0.05);
 }
+
+/// A long status-bar message is shown whole (wrapped, inside the window), not cut off.
+#[test]
+fn a_long_message_is_not_cut_off() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = groove(dir.path(), &Clock::manual());
+    let text = format!(
+        "saved {} and {}",
+        "/a/long/folder/".repeat(8),
+        "x".repeat(60)
+    );
+    harness.state_mut().notify(text.clone());
+    harness.run_steps(3);
+    let r = harness.get_by_label(&text).rect();
+    assert!(r.max.x <= 1280.0 && r.min.x >= 0.0, "{r:?}");
+}
+
+/// Typing an unknown posture into a rule's moves marks that field with why, and changes no
+/// rule.
+#[test]
+fn an_unknown_posture_is_marked_at_its_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = groove(dir.path(), &Clock::manual());
+    let rules = harness.state().session.rules().clone();
+    let first = pirouette::studio::panels::mapping::moves_text(&rules.rules[0]);
+    harness
+        .query_all_by_role(egui::accesskit::Role::TextInput)
+        .find(|n| n.value().as_deref() == Some(first.as_str()))
+        .expect("the first rule's moves field")
+        .click();
+    harness.run_steps(2);
+    harness.key_press(egui::Key::End);
+    harness.event(Event::Text(" + no_such_posture".into()));
+    harness.run_steps(2);
+    harness.key_press(egui::Key::Enter);
+    harness.run_steps(3);
+    // The status bar says it, and so does a mark under the field, in the right panel.
+    assert!(
+        harness
+            .query_all_by_label_contains("no_such_posture")
+            .any(|n| n.rect().min.x > 900.0 && n.rect().max.y < 700.0),
+        "no mark at the field"
+    );
+    assert_eq!(harness.state().session.rules(), &rules);
+}

@@ -10,6 +10,9 @@ use egui::{Color32, RichText};
 
 use super::session::{AudioState, Session};
 
+#[cfg(test)]
+mod tests;
+
 /// How long a notice stays in the status bar.
 pub const NOTICE_SHOWN_S: f64 = 12.0;
 
@@ -55,14 +58,21 @@ impl Notices {
     }
 }
 
-/// The status bar: engine counters, where the time comes from, the frame time, the notice.
+/// The status bar: the notice on a row of its own (wrapped, never cut off), then the engine
+/// counters, where the time comes from and the frame time.
 pub fn status_bar(ui: &mut egui::Ui, session: &Session, frame_ms: f32, notices: &Notices) {
+    if let Some(n) = notices.latest()
+        && n.at.elapsed() < Duration::from_secs_f64(NOTICE_SHOWN_S)
+    {
+        let color = if n.error {
+            Color32::from_rgb(255, 120, 100)
+        } else {
+            Color32::from_rgb(150, 220, 150)
+        };
+        ui.add(egui::Label::new(RichText::new(&n.text).color(color)).wrap());
+    }
     ui.horizontal(|ui| {
         let stats = session.stats();
-        let audio = match session.audio_state() {
-            AudioState::Device(d) => format!("audio: {d}"),
-            AudioState::Wall(why) => format!("audio: {why}; wall clock"),
-        };
         ui.label(format!(
             "engine: step {:.1} µs (max {:.0}), {} late of {}, {} dropped{}",
             stats.last_step_us,
@@ -73,21 +83,24 @@ pub fn status_bar(ui: &mut egui::Ui, session: &Session, frame_ms: f32, notices: 
             if stats.realtime { ", real-time" } else { "" }
         ));
         ui.separator();
-        ui.label(audio);
+        match session.audio_state() {
+            AudioState::Device(d) => {
+                ui.label(format!("sound: {d}"));
+            }
+            AudioState::Wall(why) => {
+                ui.label(format!("{}; wall clock", audio_brief(why)))
+                    .on_hover_text(format!("{why}\nthe song runs on the wall clock, silently"));
+            }
+        }
         ui.separator();
         ui.label(format!("frame {frame_ms:.1} ms"));
-        if let Some(n) = notices.latest()
-            && n.at.elapsed() < Duration::from_secs_f64(NOTICE_SHOWN_S)
-        {
-            ui.separator();
-            let color = if n.error {
-                Color32::from_rgb(255, 120, 100)
-            } else {
-                Color32::from_rgb(150, 220, 150)
-            };
-            ui.label(RichText::new(&n.text).color(color));
-        }
     });
+}
+
+/// The brief part of why there is no sound: `no sound device (ALSA)`, the error left for the
+/// tooltip.
+pub fn audio_brief(why: &str) -> &str {
+    why.split_once(": ").map_or(why, |(brief, _)| brief)
 }
 
 /// A duration for people: "40 s", "12 min", "3 h", "2 days".

@@ -15,6 +15,9 @@ use crate::midi::{Channel, DrumKind};
 use crate::physics::elastic::Style;
 use crate::pose::PosturePool;
 
+/// The colour of a field that does not parse.
+const ERROR_COLOUR: egui::Color32 = egui::Color32::from_rgb(255, 120, 100);
+
 /// The panel's state: the mix texts being typed (applied when they parse).
 #[derive(Clone, Debug, Default)]
 pub struct MappingPanel {
@@ -22,6 +25,8 @@ pub struct MappingPanel {
     moves_text: Vec<String>,
     /// The rules the texts were made from (to notice outside changes).
     texts_for: Vec<Rule>,
+    /// Per rule, why its moves as typed do not parse (an unknown posture): marked at the field.
+    moves_error: Vec<Option<String>>,
 }
 
 /// A default event of `kind` (one of [`EVENT_KINDS`]).
@@ -267,6 +272,7 @@ impl MappingPanel {
         let mut rules = ctx.session.rules().rules.clone();
         if self.texts_for != rules {
             self.moves_text = rules.iter().map(moves_text).collect();
+            self.moves_error = vec![None; rules.len()];
             self.texts_for = rules.clone();
         }
         let pool = ctx.session.model().pool.clone();
@@ -277,7 +283,11 @@ impl MappingPanel {
                 for (i, rule) in rules.iter_mut().enumerate() {
                     ui.push_id(i, |ui| {
                         egui::Frame::group(ui.style()).show(ui, |ui| {
-                            rule_card(ui, i, rule, &mut self.moves_text[i], &pool, &mut edits);
+                            let moves = Moves {
+                                text: &mut self.moves_text[i],
+                                error: &mut self.moves_error[i],
+                            };
+                            rule_card(ui, i, rule, moves, &pool, &mut edits);
                         });
                     });
                 }
@@ -319,16 +329,23 @@ impl MappingPanel {
     }
 }
 
-/// One rule, `i`, as an editable card: name and order, event, moves (as typed in `text`),
-/// extent, style and the rest.
+/// A rule's moves as typed, and why they do not parse if they do not.
+struct Moves<'a> {
+    text: &'a mut String,
+    error: &'a mut Option<String>,
+}
+
+/// One rule, `i`, as an editable card: name and order, event, moves (as typed), extent, style
+/// and the rest.
 fn rule_card(
     ui: &mut egui::Ui,
     i: usize,
     rule: &mut Rule,
-    text: &mut String,
+    moves: Moves<'_>,
     pool: &PosturePool,
     edits: &mut RuleEdits,
 ) {
+    let Moves { text, error } = moves;
     ui.horizontal(|ui| {
         ui.label(RichText::new(format!("{}.", i + 1)).strong());
         let mut name = rule.name.clone().unwrap_or_default();
@@ -371,22 +388,41 @@ fn rule_card(
     });
     ui.horizontal(|ui| {
         ui.label("moves");
-        let r = ui.add(
-            egui::TextEdit::singleline(text)
-                .hint_text("raise_arms + bend_knees:0.5 | nod")
-                .desired_width(f32::INFINITY),
-        );
+        let mut field = egui::TextEdit::singleline(text)
+            .hint_text("raise_arms + bend_knees:0.5 | nod")
+            .desired_width(f32::INFINITY);
+        if error.is_some() {
+            field = field.text_color(ERROR_COLOUR);
+        }
+        let mut r = ui.add(field);
+        if let Some(e) = error.as_deref() {
+            ui.painter().rect_stroke(
+                r.rect,
+                2.0,
+                egui::Stroke::new(1.5, ERROR_COLOUR),
+                egui::StrokeKind::Outside,
+            );
+            r = r.on_hover_text(e);
+        }
         if r.lost_focus() {
             match parse_moves(text, pool) {
-                Ok(m) if m != rule.moves => {
-                    rule.moves = m;
-                    edits.changed = true;
+                Ok(m) => {
+                    *error = None;
+                    if m != rule.moves {
+                        rule.moves = m;
+                        edits.changed = true;
+                    }
                 }
-                Ok(_) => {}
-                Err(e) => edits.error = Some(format!("rule {}: {e}", i + 1)),
+                Err(e) => {
+                    edits.error = Some(format!("rule {}: {e}", i + 1));
+                    *error = Some(e);
+                }
             }
         }
     });
+    if let Some(e) = error.as_deref() {
+        ui.label(RichText::new(e).small().color(ERROR_COLOUR));
+    }
     ui.horizontal_wrapped(|ui| {
         ui.label("extent");
         edits.changed |= extent_editor(ui, &mut rule.extent);

@@ -36,7 +36,8 @@ pub enum AudioMode {
 pub enum AudioState {
     /// A device plays the song.
     Device(String),
-    /// No device (or sound off): the monotonic clock.
+    /// No device (or sound off): the monotonic clock. Why, briefly (`no sound device (ALSA)`),
+    /// then after `: ` the error in full.
     Wall(String),
 }
 
@@ -83,7 +84,10 @@ pub fn start_engine(
                 ));
                 (Some((ClockSource::Audio(out), tx)), state)
             }
-            Err(e) => (None, AudioState::Wall(format!("no audio device ({e})"))),
+            Err(e) => (
+                None,
+                AudioState::Wall(format!("no sound device ({}): {e}", host_label())),
+            ),
         },
     };
     let engine = Engine::start(
@@ -100,6 +104,14 @@ pub fn start_engine(
         engine,
         audio_state,
     })
+}
+
+/// The sound host's name for people: `ALSA`, `JACK`.
+fn host_label() -> String {
+    output::host().map_or_else(
+        |_| "no host".to_owned(),
+        |h| format!("{:?}", h.id()).to_uppercase(),
+    )
 }
 
 /// The song's messages at `scale` times its tempo (none without a song).
