@@ -27,6 +27,15 @@ use super::status::{self, Notices};
 use super::viewport::{Thumbnails, ViewEvent, ViewScene, Viewport};
 use crate::pose::{Layer, Pose};
 
+/// A dancer that turned less than this since the last frame is still, radians.
+const STILL_RAD: f32 = 1e-4;
+
+/// A drag step that got less than this fraction of the way is blocked.
+const BLOCKED_FRACTION: f32 = 0.05;
+
+/// How often a paused, still studio draws, for live input and the sound-device check.
+const IDLE_REPAINT: Duration = Duration::from_millis(200);
+
 /// What the user chose in "discard unsaved edits?".
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum UnsavedChoice {
@@ -80,6 +89,10 @@ pub struct StudioApp {
     first_frame_s: Option<f64>,
     dance_pose: Pose,
     dance: WorldPose,
+    /// Whether the dancer moved since the frame before (springing back while paused).
+    dance_moving: bool,
+    /// Whether this drag's "cannot go further" was said.
+    drag_blocked_said: bool,
     quit_requested: bool,
     measure: Option<Measure>,
     next_audio_check: Instant,
@@ -201,6 +214,8 @@ impl StudioApp {
             first_frame_s: None,
             dance_pose: Pose::rest(n),
             dance: rest_world(n),
+            dance_moving: true,
+            drag_blocked_said: false,
             quit_requested: false,
             next_audio_check: Instant::now(),
             measure: options.measure_s.map(Measure::new),
@@ -493,6 +508,7 @@ impl StudioApp {
         let skeleton = &model.skeleton;
         let frame = self.session.engine().latest();
         if frame.pose.rotations.len() == skeleton.len() {
+            self.dance_moving = frame.pose.max_angle_to(&self.dance_pose) > STILL_RAD;
             self.dance_pose.clone_from(&frame.pose);
             self.dance_pose.forward_kinematics(
                 skeleton,
@@ -574,9 +590,12 @@ impl StudioApp {
         if let Some(Err(e)) = self.recovery.tick(&self.session) {
             self.report(&e);
         }
-        if self.session.is_playing() || self.mode == Mode::Dance {
+        if self.session.is_playing() || (self.mode == Mode::Dance && self.dance_moving) {
             // The dancer moves (and springs back) even while paused after an edit.
             ctx.request_repaint();
+        } else {
+            // Paused and still: a few frames a second, for live input and the device check.
+            ctx.request_repaint_after(IDLE_REPAINT);
         }
         self.frame_ms = self.frame_started.elapsed().as_secs_f32() * 1000.0;
         if self.first_frame_s.is_none() {
@@ -706,10 +725,12 @@ impl StudioApp {
                 ViewEvent::BeginDrag(j) => {
                     self.start_posing();
                     self.editor.begin_drag(&skeleton, j);
+                    self.drag_blocked_said = false;
                 }
                 ViewEvent::DragTo(target) => {
-                    self.editor.drag_to(&skeleton, target);
+                    let report = self.editor.drag_to(&skeleton, target);
                     self.pose_edited();
+                    self.say_if_blocked(&skeleton, report, target);
                 }
                 ViewEvent::EndDrag => self.editor.end_drag(),
                 ViewEvent::ToggleFix(j) => {
@@ -724,6 +745,32 @@ impl StudioApp {
                 }
             }
         }
+    }
+
+    /// Says once per drag when the grabbed joint cannot follow the pointer: a limit or a fixed
+    /// joint holds it.
+    fn say_if_blocked(
+        &mut self,
+        skeleton: &crate::skeleton::Skeleton,
+        report: Option<crate::physics::spring::DragReport>,
+        target: glam::Vec3,
+    ) {
+        let (Some(report), Some(j)) = (report, self.editor.dragging()) else {
+            return;
+        };
+        let world = self.editor.world(skeleton);
+        let short_m = world.positions[j.index()].distance(target);
+        if self.drag_blocked_said || report.reached_fraction > BLOCKED_FRACTION || short_m < 0.03 {
+            return;
+        }
+        self.drag_blocked_said = true;
+        let name = &skeleton.joint(j).name;
+        let why = if self.editor.fixed().next().is_some() {
+            "a joint limit or a fixed joint (red) holds it: free one, or turn Limits off"
+        } else {
+            "a joint limit holds it: turn Limits off to go further"
+        };
+        self.report(&anyhow::anyhow!("{name} cannot go further: {why}"));
     }
 
     fn measure_frame(&mut self, ctx: &egui::Context) {

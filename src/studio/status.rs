@@ -70,6 +70,9 @@ pub fn status_bar(ui: &mut egui::Ui, session: &Session, frame_ms: f32, notices: 
             Color32::from_rgb(150, 220, 150)
         };
         ui.add(egui::Label::new(RichText::new(&n.text).color(color)).wrap());
+    } else {
+        // The row stays when there is no notice, so the panels above do not jump as one comes.
+        ui.label(" ");
     }
     ui.horizontal(|ui| {
         let stats = session.stats();

@@ -174,7 +174,8 @@ impl TimelinePanel {
             }
             if let Some(song) = ctx.session.song() {
                 let score = &song.score;
-                let bpm = score.tempo_map().tempo_at_s(position).bpm();
+                // The tempo heard: the song's at the playback tempo scale.
+                let bpm = score.tempo_map().tempo_at_s(position).bpm() * ctx.session.tempo_scale();
                 let sig = score
                     .time_signatures()
                     .iter()
