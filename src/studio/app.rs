@@ -27,6 +27,15 @@ use super::status::{self, Notices};
 use super::viewport::{Thumbnails, ViewEvent, ViewScene, Viewport};
 use crate::pose::{Layer, Pose};
 
+/// A dancer that turned less than this since the last frame is still, radians.
+const STILL_RAD: f32 = 1e-4;
+
+/// A drag step that got less than this fraction of the way is blocked.
+const BLOCKED_FRACTION: f32 = 0.05;
+
+/// How often a paused, still studio draws, for live input and the sound-device check.
+const IDLE_REPAINT: Duration = Duration::from_millis(200);
+
 /// What the user chose in "discard unsaved edits?".
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum UnsavedChoice {
@@ -68,6 +77,8 @@ pub struct StudioApp {
     pub show_help: bool,
     /// A question before discarding unsaved edits: what to do on "discard".
     pub confirm: Option<Pending>,
+    /// A recovery copy found for the song opened: offered back (restore or discard).
+    pub offer_recovery: Option<PathBuf>,
     mode: Mode,
     render_state: Option<eframe::egui_wgpu::RenderState>,
     notices: Notices,
@@ -78,6 +89,10 @@ pub struct StudioApp {
     first_frame_s: Option<f64>,
     dance_pose: Pose,
     dance: WorldPose,
+    /// Whether the dancer moved since the frame before (springing back while paused).
+    dance_moving: bool,
+    /// Whether this drag's "cannot go further" was said.
+    drag_blocked_said: bool,
     quit_requested: bool,
     measure: Option<Measure>,
     next_audio_check: Instant,
@@ -121,10 +136,17 @@ impl StudioApp {
             .user_dir
             .clone()
             .unwrap_or_else(crate::model::user_pool::default_dir);
-        let mut session = match Session::new(
+        // A `--user-dir` given by hand holds everything the studio writes; the default posture
+        // folder's parent does otherwise.
+        let data_dir = options
+            .user_dir
+            .clone()
+            .unwrap_or_else(|| user_dir.parent().unwrap_or(&user_dir).to_path_buf());
+        let mut session = match Session::with_data_dir(
             &model,
             song.as_deref(),
             user_dir.clone(),
+            data_dir.clone(),
             options.audio,
             options.soundfont.clone(),
         ) {
@@ -132,10 +154,11 @@ impl StudioApp {
             // A remembered model or song that no longer loads: start on the defaults.
             Err(_) if options.model.is_none() && options.song.is_none() => {
                 settings = Settings::default();
-                Session::new(
+                Session::with_data_dir(
                     "human",
                     Some(&bundled_song()),
                     user_dir,
+                    data_dir,
                     options.audio,
                     options.soundfont.clone(),
                 )?
@@ -181,6 +204,7 @@ impl StudioApp {
             frame_ms: 0.0,
             show_help: false,
             confirm: None,
+            offer_recovery: None,
             render_state,
             notices: Notices::default(),
             recovery: Recovery::new(options.clock.clone()),
@@ -190,12 +214,15 @@ impl StudioApp {
             first_frame_s: None,
             dance_pose: Pose::rest(n),
             dance: rest_world(n),
+            dance_moving: true,
+            drag_blocked_said: false,
             quit_requested: false,
             next_audio_check: Instant::now(),
             measure: options.measure_s.map(Measure::new),
             settings,
             session,
         };
+        app.offer_recovery = recovery::pending(&app.session);
         // Live: the clock runs from the start, with a song or without (the keys' dancer moves
         // only while it does).
         if options.play || options.measure_s.is_some() || options.live {
@@ -263,6 +290,12 @@ impl StudioApp {
             Action::Save => self.save(),
             Action::TogglePlaying => {
                 let playing = !self.session.is_playing();
+                // Play dances: a pose held from posing would leave the dancer frozen while
+                // the music and the playhead run.
+                if playing && self.mode == Mode::Pose {
+                    self.start_dancing();
+                    self.notify("Dance mode: playing the dance (the pose you edited is let go)");
+                }
                 self.session.set_playing(playing);
             }
             Action::SeekBy(by_s) => {
@@ -349,6 +382,7 @@ impl StudioApp {
                 app.session.open_song(&path)?;
                 app.settings.song = Some(path.clone());
                 app.timeline = TimelinePanel::default();
+                app.offer_recovery = recovery::pending(&app.session);
                 app.notify(format!("opened {}", path.display()));
                 Ok(())
             }),
@@ -415,6 +449,7 @@ impl StudioApp {
         self.editor.set_pose(self.dance_pose.clone());
         self.mode = Mode::Pose;
         self.session.hold_pose(Some(&self.editor.pose));
+        self.notify("Pose mode: the dancer holds the pose you edit (Tab or Play: dance again)");
     }
 
     /// Back to dancing: the dancer springs from the held pose into the dance.
@@ -473,6 +508,7 @@ impl StudioApp {
         let skeleton = &model.skeleton;
         let frame = self.session.engine().latest();
         if frame.pose.rotations.len() == skeleton.len() {
+            self.dance_moving = frame.pose.max_angle_to(&self.dance_pose) > STILL_RAD;
             self.dance_pose.clone_from(&frame.pose);
             self.dance_pose.forward_kinematics(
                 skeleton,
@@ -554,9 +590,12 @@ impl StudioApp {
         if let Some(Err(e)) = self.recovery.tick(&self.session) {
             self.report(&e);
         }
-        if self.session.is_playing() || self.mode == Mode::Dance {
+        if self.session.is_playing() || (self.mode == Mode::Dance && self.dance_moving) {
             // The dancer moves (and springs back) even while paused after an edit.
             ctx.request_repaint();
+        } else {
+            // Paused and still: a few frames a second, for live input and the device check.
+            ctx.request_repaint_after(IDLE_REPAINT);
         }
         self.frame_ms = self.frame_started.elapsed().as_secs_f32() * 1000.0;
         if self.first_frame_s.is_none() {
@@ -686,10 +725,12 @@ impl StudioApp {
                 ViewEvent::BeginDrag(j) => {
                     self.start_posing();
                     self.editor.begin_drag(&skeleton, j);
+                    self.drag_blocked_said = false;
                 }
                 ViewEvent::DragTo(target) => {
-                    self.editor.drag_to(&skeleton, target);
+                    let report = self.editor.drag_to(&skeleton, target);
                     self.pose_edited();
+                    self.say_if_blocked(&skeleton, report, target);
                 }
                 ViewEvent::EndDrag => self.editor.end_drag(),
                 ViewEvent::ToggleFix(j) => {
@@ -704,6 +745,32 @@ impl StudioApp {
                 }
             }
         }
+    }
+
+    /// Says once per drag when the grabbed joint cannot follow the pointer: a limit or a fixed
+    /// joint holds it.
+    fn say_if_blocked(
+        &mut self,
+        skeleton: &crate::skeleton::Skeleton,
+        report: Option<crate::physics::spring::DragReport>,
+        target: glam::Vec3,
+    ) {
+        let (Some(report), Some(j)) = (report, self.editor.dragging()) else {
+            return;
+        };
+        let world = self.editor.world(skeleton);
+        let short_m = world.positions[j.index()].distance(target);
+        if self.drag_blocked_said || report.reached_fraction > BLOCKED_FRACTION || short_m < 0.03 {
+            return;
+        }
+        self.drag_blocked_said = true;
+        let name = &skeleton.joint(j).name;
+        let why = if self.editor.fixed().next().is_some() {
+            "a joint limit or a fixed joint (red) holds it: free one, or turn Limits off"
+        } else {
+            "a joint limit holds it: turn Limits off to go further"
+        };
+        self.report(&anyhow::anyhow!("{name} cannot go further: {why}"));
     }
 
     fn measure_frame(&mut self, ctx: &egui::Context) {
@@ -823,11 +890,60 @@ impl StudioApp {
                 None => {}
             }
         }
+        if self.confirm.is_none() {
+            self.recovery_dialog(ctx);
+        }
         let mut pctx = PanelContext {
             session: &mut self.session,
             notices: &mut self.notices,
         };
         self.postures.dialogs(ctx, &mut pctx);
+    }
+
+    /// Offers back the recovery copy found when the song opened: restore its edits, or discard
+    /// it.
+    fn recovery_dialog(&mut self, ctx: &egui::Context) {
+        let Some(path) = self.offer_recovery.clone() else {
+            return;
+        };
+        let song = self.session.song().map(|s| s.name()).unwrap_or_default();
+        let when = std::fs::metadata(&path)
+            .and_then(|m| m.modified())
+            .ok()
+            .and_then(|t| t.elapsed().ok())
+            .map_or_else(String::new, |age| {
+                format!(" ({} ago)", status::age_text(age))
+            });
+        let mut restore = None;
+        egui::Modal::new(egui::Id::unique("recovery?")).show(ctx, |ui| {
+            ui.heading("Unsaved edits found");
+            ui.label(format!(
+                "An earlier session left unsaved edits to the dance of {song}{when}."
+            ));
+            ui.horizontal(|ui| {
+                if ui.button("Restore the edits").clicked() {
+                    restore = Some(true);
+                }
+                if ui.button("Discard them").clicked() {
+                    restore = Some(false);
+                }
+            });
+        });
+        match restore {
+            Some(true) => {
+                self.offer_recovery = None;
+                match self.session.restore_dance(&path) {
+                    Ok(()) => self.notify("restored the unsaved edits (not saved yet)"),
+                    Err(e) => self.report(&e),
+                }
+            }
+            Some(false) => {
+                self.offer_recovery = None;
+                let _ = std::fs::remove_file(&path);
+                self.notify("discarded the unsaved edits of an earlier session");
+            }
+            None => {}
+        }
     }
 }
 

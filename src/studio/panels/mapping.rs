@@ -15,6 +15,9 @@ use crate::midi::{Channel, DrumKind};
 use crate::physics::elastic::Style;
 use crate::pose::PosturePool;
 
+/// The colour of a field that does not parse.
+const ERROR_COLOUR: egui::Color32 = egui::Color32::from_rgb(255, 120, 100);
+
 /// The panel's state: the mix texts being typed (applied when they parse).
 #[derive(Clone, Debug, Default)]
 pub struct MappingPanel {
@@ -22,6 +25,8 @@ pub struct MappingPanel {
     moves_text: Vec<String>,
     /// The rules the texts were made from (to notice outside changes).
     texts_for: Vec<Rule>,
+    /// Per rule, why its moves as typed do not parse (an unknown posture): marked at the field.
+    moves_error: Vec<Option<String>>,
 }
 
 /// A default event of `kind` (one of [`EVENT_KINDS`]).
@@ -97,7 +102,12 @@ fn event_editor(ui: &mut egui::Ui, event: &mut Event) -> bool {
     }
     let drag = |ui: &mut egui::Ui, label: &str, v: &mut u32, lo: u32| -> bool {
         ui.label(label);
-        ui.add(egui::DragValue::new(v).range(lo..=1024)).changed()
+        ui.add(
+            egui::DragValue::new(v)
+                .range(lo..=1024)
+                .clamp_existing_to_range(false),
+        )
+        .changed()
     };
     ui.horizontal_wrapped(|ui| match event {
         Event::Beat { every, offset } | Event::Downbeat { every, offset } => {
@@ -120,15 +130,27 @@ fn event_editor(ui: &mut egui::Ui, event: &mut Event) -> bool {
         } => {
             ui.label("keys");
             changed |= ui
-                .add(egui::DragValue::new(&mut pitch[0]).range(0..=127))
+                .add(
+                    egui::DragValue::new(&mut pitch[0])
+                        .range(0..=127)
+                        .clamp_existing_to_range(false),
+                )
                 .changed();
             ui.label("–");
             changed |= ui
-                .add(egui::DragValue::new(&mut pitch[1]).range(0..=127))
+                .add(
+                    egui::DragValue::new(&mut pitch[1])
+                        .range(0..=127)
+                        .clamp_existing_to_range(false),
+                )
                 .changed();
             ui.label("min vel");
             changed |= ui
-                .add(egui::DragValue::new(min_velocity).range(0..=127))
+                .add(
+                    egui::DragValue::new(min_velocity)
+                        .range(0..=127)
+                        .clamp_existing_to_range(false),
+                )
                 .changed();
             let mut ch = channel.map_or(0, |c| c.number());
             ui.label("channel");
@@ -160,7 +182,11 @@ fn event_editor(ui: &mut egui::Ui, event: &mut Event) -> bool {
                 });
             ui.label("min vel");
             changed |= ui
-                .add(egui::DragValue::new(min_velocity).range(0..=127))
+                .add(
+                    egui::DragValue::new(min_velocity)
+                        .range(0..=127)
+                        .clamp_existing_to_range(false),
+                )
                 .changed();
         }
         Event::Phrase { repeated } => {
@@ -179,24 +205,43 @@ fn event_editor(ui: &mut egui::Ui, event: &mut Event) -> bool {
             };
         }
         Event::Section { energy } => {
-            let mut lo = energy.min.unwrap_or(0.0);
-            let mut hi = energy.max.unwrap_or(1.0);
             ui.label("energy");
-            let a = ui
-                .add(egui::DragValue::new(&mut lo).range(0.0..=1.0).speed(0.01))
-                .changed();
+            changed |= energy_bound(ui, &mut energy.min, "from any");
             ui.label("–");
-            let b = ui
-                .add(egui::DragValue::new(&mut hi).range(0.0..=1.0).speed(0.01))
-                .changed();
-            if a || b {
-                energy.min = Some(lo);
-                energy.max = Some(hi);
-                changed = true;
-            }
+            changed |= energy_bound(ui, &mut energy.max, "to any");
         }
     });
     changed
+}
+
+/// One bound of a section's energy range (bar energy, unbounded above): a number, or a button
+/// saying there is none; returns whether it changed. The number is never clamped on display:
+/// drawing the rule must not change it.
+fn energy_bound(ui: &mut egui::Ui, bound: &mut Option<f64>, none_text: &str) -> bool {
+    match bound {
+        Some(v) => {
+            let mut changed = ui
+                .add(
+                    egui::DragValue::new(v)
+                        .range(0.0..=f64::MAX)
+                        .clamp_existing_to_range(false)
+                        .speed(0.01),
+                )
+                .changed();
+            if ui.small_button("✖").on_hover_text("no bound").clicked() {
+                *bound = None;
+                changed = true;
+            }
+            changed
+        }
+        None => {
+            let clicked = ui.small_button(none_text).clicked();
+            if clicked {
+                *bound = Some(0.0);
+            }
+            clicked
+        }
+    }
 }
 
 /// What the user did to the rules this frame.
@@ -227,6 +272,7 @@ impl MappingPanel {
         let mut rules = ctx.session.rules().rules.clone();
         if self.texts_for != rules {
             self.moves_text = rules.iter().map(moves_text).collect();
+            self.moves_error = vec![None; rules.len()];
             self.texts_for = rules.clone();
         }
         let pool = ctx.session.model().pool.clone();
@@ -237,7 +283,11 @@ impl MappingPanel {
                 for (i, rule) in rules.iter_mut().enumerate() {
                     ui.push_id(i, |ui| {
                         egui::Frame::group(ui.style()).show(ui, |ui| {
-                            rule_card(ui, i, rule, &mut self.moves_text[i], &pool, &mut edits);
+                            let moves = Moves {
+                                text: &mut self.moves_text[i],
+                                error: &mut self.moves_error[i],
+                            };
+                            rule_card(ui, i, rule, moves, &pool, &mut edits);
                         });
                     });
                 }
@@ -279,16 +329,23 @@ impl MappingPanel {
     }
 }
 
-/// One rule, `i`, as an editable card: name and order, event, moves (as typed in `text`),
-/// extent, style and the rest.
+/// A rule's moves as typed, and why they do not parse if they do not.
+struct Moves<'a> {
+    text: &'a mut String,
+    error: &'a mut Option<String>,
+}
+
+/// One rule, `i`, as an editable card: name and order, event, moves (as typed), extent, style
+/// and the rest.
 fn rule_card(
     ui: &mut egui::Ui,
     i: usize,
     rule: &mut Rule,
-    text: &mut String,
+    moves: Moves<'_>,
     pool: &PosturePool,
     edits: &mut RuleEdits,
 ) {
+    let Moves { text, error } = moves;
     ui.horizontal(|ui| {
         ui.label(RichText::new(format!("{}.", i + 1)).strong());
         let mut name = rule.name.clone().unwrap_or_default();
@@ -331,22 +388,41 @@ fn rule_card(
     });
     ui.horizontal(|ui| {
         ui.label("moves");
-        let r = ui.add(
-            egui::TextEdit::singleline(text)
-                .hint_text("raise_arms + bend_knees:0.5 | nod")
-                .desired_width(f32::INFINITY),
-        );
+        let mut field = egui::TextEdit::singleline(text)
+            .hint_text("raise_arms + bend_knees:0.5 | nod")
+            .desired_width(f32::INFINITY);
+        if error.is_some() {
+            field = field.text_color(ERROR_COLOUR);
+        }
+        let mut r = ui.add(field);
+        if let Some(e) = error.as_deref() {
+            ui.painter().rect_stroke(
+                r.rect,
+                2.0,
+                egui::Stroke::new(1.5, ERROR_COLOUR),
+                egui::StrokeKind::Outside,
+            );
+            r = r.on_hover_text(e);
+        }
         if r.lost_focus() {
             match parse_moves(text, pool) {
-                Ok(m) if m != rule.moves => {
-                    rule.moves = m;
-                    edits.changed = true;
+                Ok(m) => {
+                    *error = None;
+                    if m != rule.moves {
+                        rule.moves = m;
+                        edits.changed = true;
+                    }
                 }
-                Ok(_) => {}
-                Err(e) => edits.error = Some(format!("rule {}: {e}", i + 1)),
+                Err(e) => {
+                    edits.error = Some(format!("rule {}: {e}", i + 1));
+                    *error = Some(e);
+                }
             }
         }
     });
+    if let Some(e) = error.as_deref() {
+        ui.label(RichText::new(e).small().color(ERROR_COLOUR));
+    }
     ui.horizontal_wrapped(|ui| {
         ui.label("extent");
         edits.changed |= extent_editor(ui, &mut rule.extent);
@@ -396,8 +472,13 @@ fn extent_editor(ui: &mut egui::Ui, extent: &mut Extent) -> bool {
         changed = true;
     }
     let drag = |ui: &mut egui::Ui, v: &mut f64| {
-        ui.add(egui::DragValue::new(v).range(0.0..=2.0).speed(0.01))
-            .changed()
+        ui.add(
+            egui::DragValue::new(v)
+                .range(0.0..=2.0)
+                .clamp_existing_to_range(false)
+                .speed(0.01),
+        )
+        .changed()
     };
     match extent {
         Extent::Constant(c) => changed |= drag(ui, c),

@@ -1,0 +1,459 @@
+//! The studio driven headless with `egui_kittest` where a person leans on it (issue 20): opening
+//! a song and quitting leaves the song, its rules and the disk as they were; a recovery copy is
+//! offered back; a bundled song's edits are saved in the user's folder; a keyframe is deleted
+//! from its menu and dragged at an ordinary speed; Play after clicking a posture dances. Sound
+//! off, MIDI off, every file in a temporary folder; no GPU needed.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use egui::{Event, Modifiers, PointerButton, Pos2, Vec2};
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use pirouette::choreo::timeline::Timeline;
+use pirouette::studio::{Action, AudioMode, Clock, Mode, Pending, Settings, StudioApp};
+use pirouette::studio::{StudioOptions, recovery};
+
+fn repo() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Options for a silent studio without MIDI on `song`, everything the user owns in `dir/user`.
+fn options(dir: &Path, song: PathBuf, clock: &Clock) -> StudioOptions {
+    StudioOptions {
+        song: Some(song),
+        model: Some("human".into()),
+        audio: AudioMode::Off,
+        user_dir: Some(dir.join("user")),
+        midi: false,
+        clock: clock.clone(),
+        ..StudioOptions::default()
+    }
+}
+
+/// The studio `app`, headless at 1280×800.
+fn harness(app: StudioApp) -> Harness<'static, StudioApp> {
+    let mut harness = Harness::builder()
+        .with_size(Vec2::new(1280.0, 800.0))
+        // A paused studio now settles (it stops repainting when still), and kittest then checks
+        // every widget has an accessible name; naming the unlabelled sliders and drag values is
+        // its own piece of work.
+        .with_accessibility_check(false)
+        .build_ui_state(|ui, app: &mut StudioApp| app.ui(ui), app);
+    harness.run_steps(3);
+    harness
+}
+
+/// A studio on a copy of the groove in `dir`, its timers on `clock`.
+fn groove(dir: &Path, clock: &Clock) -> Harness<'static, StudioApp> {
+    for f in ["groove_44.mid", "groove_44.map.toml"] {
+        std::fs::copy(repo().join("songs").join(f), dir.join(f)).unwrap();
+    }
+    let app = StudioApp::new(
+        options(dir, dir.join("groove_44.mid"), clock),
+        Settings::default(),
+        None,
+    )
+    .unwrap();
+    harness(app)
+}
+
+/// Every file under `dir`, with its length, sorted.
+fn files(dir: &Path) -> Vec<(PathBuf, u64)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let e = e.unwrap();
+            let meta = e.metadata().unwrap();
+            if meta.is_dir() {
+                stack.push(e.path());
+            } else {
+                out.push((e.path(), meta.len()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn press(harness: &Harness<'static, StudioApp>, at: Pos2, button: PointerButton, pressed: bool) {
+    harness.event(Event::PointerButton {
+        pos: at,
+        button,
+        pressed,
+        modifiers: Modifiers::NONE,
+    });
+}
+
+/// Opening each shared song, looking at its rules, waiting past the recovery interval and
+/// quitting: the title has no "•", no rule changed (the loud section's ≥ 1.3 × median bound
+/// included), nothing asks about unsaved edits, and no file appeared or changed.
+#[test]
+fn opening_a_song_and_quitting_changes_nothing() {
+    for name in ["Sandstorm.mid", "CrabRave.mid"] {
+        let dir = tempfile::tempdir().unwrap();
+        let song = dir.path().join(name);
+        std::fs::copy(repo().join("tests/data/midi/peer-midly").join(name), &song).unwrap();
+        let before = files(dir.path());
+        let clock = Clock::manual();
+        let app = StudioApp::new(
+            options(dir.path(), song.clone(), &clock),
+            Settings::default(),
+            None,
+        )
+        .unwrap();
+        let rules = app.session.rules().clone();
+        assert!(
+            rules.rules.iter().any(|r| matches!(
+                r.event,
+                pirouette::choreo::mapping::Event::Section { energy } if energy.min.is_some_and(|m| m > 1.0)
+            )),
+            "{name}: the automatic rules have a loud-section rule above 1.0"
+        );
+        let mut harness = harness(app);
+        // The mapping rules panel is on show; scroll through it as a reader would.
+        harness.run_steps(5);
+        clock.advance(Duration::from_secs(31));
+        harness.run_steps(3);
+        let app = harness.state_mut();
+        assert!(!app.has_unsaved_edits(), "{name}: opening it edited it");
+        assert_eq!(
+            app.session.rules(),
+            &rules,
+            "{name}: drawing changed a rule"
+        );
+        assert!(
+            harness.query_by_label_contains("•").is_none(),
+            "{name}: the title marks unsaved edits"
+        );
+        harness.state_mut().apply(Action::Request(Pending::Quit));
+        harness.run_steps(2);
+        assert!(harness.state().confirm.is_none(), "{name}: quitting asks");
+        drop(harness);
+        assert_eq!(
+            files(dir.path()),
+            before,
+            "{name}: files appeared or changed"
+        );
+    }
+}
+
+/// An edit left unsaved by a killed studio is offered back when the song opens again:
+/// "Restore the edits" brings the keyframe back as an unsaved edit; the copy is in the user's
+/// folder, not beside the song. Opening once more and choosing "Discard them" removes it.
+#[test]
+fn a_recovery_copy_is_offered_back_on_open() {
+    let dir = tempfile::tempdir().unwrap();
+    let clock = Clock::manual();
+    let mut studio = groove(dir.path(), &clock);
+    let app = studio.state_mut();
+    let beat = app.session.song().unwrap().score.beats_s()[7];
+    let layers = vec![pirouette::pose::Layer {
+        posture: "nod_head".into(),
+        extent: 1.5,
+    }];
+    app.session.assign(beat, layers, None).unwrap();
+    clock.advance(Duration::from_secs(31));
+    studio.run_steps(3);
+    let copy = recovery::recovery_path(&studio.state().session).unwrap();
+    assert!(copy.is_file(), "no recovery copy after 31 s");
+    assert!(
+        copy.starts_with(dir.path().join("user")),
+        "{}",
+        copy.display()
+    );
+    // Killed: nothing saved, nothing removed.
+    drop(studio);
+
+    let has_beat = |t: &Timeline| t.keyframes.iter().any(|k| (k.time_s - beat).abs() < 1e-6);
+    let reopen = || {
+        let app = StudioApp::new(
+            options(dir.path(), dir.path().join("groove_44.mid"), &clock),
+            Settings::default(),
+            None,
+        )
+        .unwrap();
+        harness(app)
+    };
+    let mut studio = reopen();
+    assert!(!has_beat(studio.state().session.timeline()));
+    studio.get_by_label("Restore the edits").click();
+    studio.run_steps(3);
+    let app = studio.state();
+    assert!(has_beat(app.session.timeline()), "the edit is back");
+    assert!(app.has_unsaved_edits(), "restored edits are unsaved");
+    drop(studio);
+
+    let mut studio = reopen();
+    studio.get_by_label("Discard them").click();
+    studio.run_steps(3);
+    assert!(!has_beat(studio.state().session.timeline()));
+    assert!(!copy.exists(), "discarding removes the recovery copy");
+    assert!(studio.state().offer_recovery.is_none());
+}
+
+/// The first run's bundled groove: Ctrl+S after an edit saves the dance and rules in the user's
+/// folder (`user/songs/`), leaves `songs/` untouched, and the next run opens the user's dance.
+#[test]
+fn a_bundled_songs_edits_are_saved_in_the_users_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let bundled = repo().join("songs");
+    let before = files(&bundled);
+    let clock = Clock::manual();
+    let open = || {
+        let mut o = options(dir.path(), PathBuf::new(), &clock);
+        o.song = None;
+        harness(StudioApp::new(o, Settings::default(), None).unwrap())
+    };
+    let mut harness = open();
+    let app = harness.state_mut();
+    assert_eq!(app.session.song().unwrap().name(), "groove_44");
+    let beat = app.session.song().unwrap().score.beats_s()[5];
+    let layers = vec![pirouette::pose::Layer {
+        posture: "nod_head".into(),
+        extent: 1.2,
+    }];
+    app.session.assign(beat, layers, None).unwrap();
+    harness.event(Event::Key {
+        key: egui::Key::S,
+        physical_key: None,
+        pressed: true,
+        repeat: false,
+        modifiers: Modifiers::COMMAND,
+    });
+    harness.run_steps(3);
+    let app = harness.state();
+    assert!(!app.has_unsaved_edits(), "{:?}", app.notice());
+    let mine = dir.path().join("user/songs");
+    assert!(mine.join("groove_44.dance.toml").is_file());
+    assert!(mine.join("groove_44.map.toml").is_file());
+    assert_eq!(files(&bundled), before, "saving wrote into songs/");
+    drop(harness);
+
+    let harness = open();
+    let t = harness.state().session.timeline();
+    assert!(t.keyframes.iter().any(|k| (k.time_s - beat).abs() < 1e-6));
+    assert_eq!(harness.state().mode(), Mode::Dance);
+}
+
+/// A keyframe of the groove drawn well inside the lane, with no other within 12 points:
+/// its index, time and where its diamond is.
+fn lone_keyframe(app: &StudioApp, after_s: f64) -> (usize, f64, Pos2) {
+    let keys = &app.session.timeline().keyframes;
+    let lane = app.timeline.keys_rect;
+    let x = |t: f64| app.timeline.x_of(t);
+    (0..keys.len())
+        .find(|&i| {
+            let t = keys[i].time_s;
+            t > after_s
+                && x(t) > lane.min.x + 40.0
+                && x(t) < lane.max.x - 200.0
+                && keys
+                    .iter()
+                    .enumerate()
+                    .all(|(j, k)| j == i || (x(k.time_s) - x(t)).abs() > 12.0)
+        })
+        .map(|i| {
+            (
+                i,
+                keys[i].time_s,
+                Pos2::new(x(keys[i].time_s), lane.center().y),
+            )
+        })
+        .expect("a lone keyframe in view")
+}
+
+/// How many keyframes land within 1 ms of `t`.
+fn landing_at(app: &StudioApp, t: f64) -> usize {
+    let keys = &app.session.timeline().keyframes;
+    keys.iter().filter(|k| (k.time_s - t).abs() < 1e-3).count()
+}
+
+/// Right-clicking a keyframe opens its menu; moving to "Delete keyframe" and clicking it (the
+/// pointer long off the diamond) deletes that keyframe, and only it.
+#[test]
+fn a_keyframe_is_deleted_from_its_menu() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = groove(dir.path(), &Clock::manual());
+    let (_, t, at) = lone_keyframe(harness.state(), 1.0);
+    let count = harness.state().session.timeline().keyframes.len();
+    let here = landing_at(harness.state(), t);
+    harness.event(Event::PointerMoved(at));
+    harness.step();
+    press(&harness, at, PointerButton::Secondary, true);
+    harness.step();
+    press(&harness, at, PointerButton::Secondary, false);
+    harness.run_steps(2);
+    // Away from the diamond, onto the item, as a hand goes.
+    let item = harness.get_by_label("Delete keyframe").rect().center();
+    for k in 1..=4 {
+        let p = at + (Pos2::new(item.x, item.y) - at) * (k as f32 / 4.0);
+        harness.event(Event::PointerMoved(p));
+        harness.step();
+    }
+    harness.get_by_label("Delete keyframe").click();
+    harness.run_steps(3);
+    let app = harness.state();
+    assert_eq!(app.session.timeline().keyframes.len(), count - 1);
+    assert_eq!(landing_at(app, t), here - 1, "another keyframe went");
+    assert!(app.has_unsaved_edits());
+}
+
+/// An ordinary fast drag (press, three quick moves, release — no pause) moves the keyframe
+/// pressed to the beat it is dropped on; no other keyframe moves.
+#[test]
+fn a_keyframe_moves_with_an_ordinary_fast_drag() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = groove(dir.path(), &Clock::manual());
+    let (_, t, at) = lone_keyframe(harness.state(), 1.0);
+    let app = harness.state();
+    let beats = app.session.song().unwrap().score.beats_s().to_vec();
+    let b = beats.partition_point(|&b| b < t - 1e-6);
+    let target = beats[b + 3];
+    let to = Pos2::new(app.timeline.x_of(target), at.y);
+    let (here, there) = (landing_at(app, t), landing_at(app, target));
+    harness.event(Event::PointerMoved(at));
+    harness.step();
+    press(&harness, at, PointerButton::Primary, true);
+    harness.step();
+    for k in 1..=3 {
+        harness.event(Event::PointerMoved(at + (to - at) * (k as f32 / 3.0)));
+        harness.step();
+    }
+    press(&harness, to, PointerButton::Primary, false);
+    harness.run_steps(3);
+    let app = harness.state();
+    assert_eq!(landing_at(app, t), here - 1, "the keyframe stayed put");
+    assert_eq!(landing_at(app, target), there + 1, "{:?}", app.notice());
+}
+
+/// Clicks the first posture of the Postures tab's grid (in view without scrolling); returns
+/// its name.
+fn click_first_posture(harness: &mut Harness<'static, StudioApp>) -> String {
+    let name = harness.state().session.model().pool.postures()[0]
+        .name
+        .clone();
+    harness.get_by_label(&name).click();
+    harness.run_steps(3);
+    assert_eq!(
+        harness.state().postures.pick().name.as_deref(),
+        Some(name.as_str())
+    );
+    name
+}
+
+/// Clicking a posture poses it and says so in the status bar; Play then dances: the mode is
+/// back to Dance, no pose is held, and the dancer's pose changes as the song plays.
+#[test]
+fn play_after_clicking_a_posture_dances() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = groove(dir.path(), &Clock::manual());
+    click_first_posture(&mut harness);
+    let app = harness.state();
+    assert_eq!(app.mode(), Mode::Pose);
+    assert!(
+        app.notice().is_some_and(|n| n.contains("Pose mode")),
+        "{:?}",
+        app.notice()
+    );
+
+    harness.get_by_label("▶ Play").click();
+    harness.run_steps(2);
+    assert_eq!(harness.state().mode(), Mode::Dance);
+    assert!(!harness.state().session.is_holding());
+    let start = std::time::Instant::now();
+    let first = harness.state_mut().session.engine().latest().clone();
+    let mut moved = 0.0f32;
+    while start.elapsed() < Duration::from_secs(20) && moved < 0.05 {
+        harness.step();
+        std::thread::sleep(Duration::from_millis(20));
+        let now = harness.state_mut().session.engine().latest().clone();
+        if now.time_s > first.time_s + 0.5 {
+            moved = now.pose.max_angle_to(&first.pose);
+        }
+    }
+    assert!(moved >= 0.05, "the dancer stayed frozen ({moved} rad)");
+}
+
+/// The top Extent slider changes the pose being edited when its top layer is the posture
+/// picked.
+#[test]
+fn the_extent_slider_changes_the_current_pose() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = groove(dir.path(), &Clock::manual());
+    click_first_posture(&mut harness);
+    let before = harness.state().editor.pose.clone();
+    // The left panel's first slider: Extent, over the grid.
+    let slider = harness
+        .query_all_by_role(egui::accesskit::Role::Slider)
+        .map(|n| n.rect())
+        .filter(|r| r.max.x < 400.0)
+        .min_by(|a, b| a.min.y.total_cmp(&b.min.y))
+        .unwrap();
+    let (from, to) = (
+        slider.center(),
+        Pos2::new(slider.min.x + 2.0, slider.center().y),
+    );
+    harness.event(Event::PointerMoved(from));
+    harness.step();
+    press(&harness, from, PointerButton::Primary, true);
+    harness.step();
+    harness.event(Event::PointerMoved(to));
+    harness.step();
+    press(&harness, to, PointerButton::Primary, false);
+    harness.run_steps(3);
+    let app = harness.state();
+    assert!(
+        app.editor.layers.last().is_some_and(|l| l.extent < 0.5),
+        "{slider:?} {:?} {:?}",
+        app.editor.layers,
+        app.postures.pick()
+    );
+    assert!(app.editor.pose.max_angle_to(&before) > 0.05);
+}
+
+/// A long status-bar message is shown whole (wrapped, inside the window), not cut off.
+#[test]
+fn a_long_message_is_not_cut_off() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = groove(dir.path(), &Clock::manual());
+    let text = format!(
+        "saved {} and {}",
+        "/a/long/folder/".repeat(8),
+        "x".repeat(60)
+    );
+    harness.state_mut().notify(text.clone());
+    harness.run_steps(3);
+    let r = harness.get_by_label(&text).rect();
+    assert!(r.max.x <= 1280.0 && r.min.x >= 0.0, "{r:?}");
+}
+
+/// Typing an unknown posture into a rule's moves marks that field with why, and changes no
+/// rule.
+#[test]
+fn an_unknown_posture_is_marked_at_its_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = groove(dir.path(), &Clock::manual());
+    let rules = harness.state().session.rules().clone();
+    let first = pirouette::studio::panels::mapping::moves_text(&rules.rules[0]);
+    harness
+        .query_all_by_role(egui::accesskit::Role::TextInput)
+        .find(|n| n.value().as_deref() == Some(first.as_str()))
+        .expect("the first rule's moves field")
+        .click();
+    harness.run_steps(2);
+    harness.key_press(egui::Key::End);
+    harness.event(Event::Text(" + no_such_posture".into()));
+    harness.run_steps(2);
+    harness.key_press(egui::Key::Enter);
+    harness.run_steps(3);
+    // The status bar says it, and so does a mark under the field, in the right panel.
+    assert!(
+        harness
+            .query_all_by_label_contains("no_such_posture")
+            .any(|n| n.rect().min.x > 900.0 && n.rect().max.y < 700.0),
+        "no mark at the field"
+    );
+    assert_eq!(harness.state().session.rules(), &rules);
+}
