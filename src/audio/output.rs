@@ -129,8 +129,45 @@ impl std::fmt::Debug for AudioOutput {
     }
 }
 
+/// Keeps alsa-lib's own error lines (`ALSA lib confmisc.c:… cannot find card '0'`, eight or nine
+/// of them on a machine without a sound card) off stderr: they go into a buffer of the calling
+/// thread instead, and the caller says what failed in one line of its own. alsa-lib's handler is
+/// per thread, so everything here that asks ALSA for devices, and the MIDI ports, calls this
+/// first; a thread's buffer is emptied once it grows past [`ALSA_NOISE_BYTES`].
+pub fn quiet_alsa() {
+    #[cfg(target_os = "linux")]
+    alsa_noise::capture();
+}
+
+/// How much of alsa-lib's error text one thread keeps before its buffer is emptied.
+pub const ALSA_NOISE_BYTES: usize = 16 * 1024;
+
+#[cfg(target_os = "linux")]
+mod alsa_noise {
+    use std::cell::RefCell;
+    use std::rc::Rc;
+
+    thread_local! {
+        static BUFFER: RefCell<Option<Rc<RefCell<alsa::Output>>>> = const { RefCell::new(None) };
+    }
+
+    /// Installs this thread's handler (again, dropping the old buffer, once it is full).
+    pub(super) fn capture() {
+        BUFFER.with_borrow_mut(|buffer| {
+            let full = buffer.as_ref().is_none_or(|b| {
+                b.try_borrow()
+                    .map_or(false, |o| o.buffer_string(<[u8]>::len) > super::ALSA_NOISE_BYTES)
+            });
+            if full {
+                *buffer = alsa::Output::local_error_handler().ok();
+            }
+        });
+    }
+}
+
 /// The host this build uses: JACK with the `jack` feature, else the platform default (ALSA).
 pub fn host() -> Result<cpal::Host, OutputError> {
+    quiet_alsa();
     #[cfg(all(feature = "jack", target_os = "linux"))]
     {
         cpal::host_from_id(cpal::HostId::Jack)

@@ -67,7 +67,7 @@ pub const BACKEND: &str = if cfg!(feature = "jack") {
 
 /// Whether MIDI input that could not start is worth trying again: on JACK it failed because no
 /// server runs yet, and one may start later; ALSA's sequencer is there or not (and every failed
-/// open prints ALSA's own errors).
+/// open takes its time).
 pub const RETRY_UNAVAILABLE: bool = cfg!(feature = "jack");
 
 /// Client name our connections take; ports of clients with this prefix are never connected.
@@ -110,6 +110,7 @@ impl LiveInputs {
     /// Opens the MIDI system (connecting nothing yet: call [`LiveInputs::poll`]). `filter`: only
     /// ports whose name contains it (case-insensitive); `origin`: the clock messages are stamped with.
     pub fn new(filter: Option<&str>, origin: Instant, sink: LiveSink) -> Result<Self, LiveError> {
+        crate::audio::output::quiet_alsa();
         let scanner =
             MidiInput::new(&format!("{CLIENT_NAME}-scan")).map_err(|e| LiveError::Unavailable {
                 backend: BACKEND,
@@ -126,6 +127,7 @@ impl LiveInputs {
 
     /// Names of the input ports there are now (whether connected or not).
     pub fn available(&self) -> Vec<String> {
+        crate::audio::output::quiet_alsa();
         let Some(scanner) = &self.scanner else {
             return Vec::new();
         };
@@ -144,6 +146,7 @@ impl LiveInputs {
 
     /// Connects ports that appeared (and match), lets go of ports that vanished.
     pub fn poll(&mut self) -> PortChanges {
+        crate::audio::output::quiet_alsa();
         let mut changes = PortChanges::default();
         let Some(scanner) = &self.scanner else {
             return changes;

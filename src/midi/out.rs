@@ -95,6 +95,7 @@ impl Drop for OutputPorts {
 }
 
 fn open_client() -> Result<MidiOutput, MidiOutError> {
+    crate::audio::output::quiet_alsa();
     MidiOutput::new(&format!("{CLIENT_NAME}-out")).map_err(|e| MidiOutError::Unavailable {
         backend: BACKEND,
         reason: e.to_string(),
@@ -103,6 +104,7 @@ fn open_client() -> Result<MidiOutput, MidiOutError> {
 
 /// The output ports there are now with their names, ours left out.
 fn ports(output: &MidiOutput) -> Vec<(MidiOutputPort, String)> {
+    crate::audio::output::quiet_alsa();
     output
         .ports()
         .into_iter()
