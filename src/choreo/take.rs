@@ -1,15 +1,20 @@
 //! Recording a live take: the messages a performer played (the engine's [`LogRecord`]s) written
-//! as a MIDI file and as an editable dance (a keyframe at every press and release).
+//! as a MIDI file and as an editable dance (a keyframe at every change of the live layers, over
+//! the song's own dance when there is one).
 //!
-//! Touch this to change what a take keeps. Used by `pirouette live --record` and the studio's
-//! MIDI panel.
+//! Touch this to change what a take keeps. Everything is placed at the song time the engine
+//! integrated it at ([`LogRecord::song_s`]), so a take over a song sits where it was played, and
+//! the live layers are replayed through the engine's own [`EngineCore`], so what the take holds
+//! (sustain pedal included) is what the audience saw. Used by `pirouette live --record` and the
+//! studio's MIDI panel.
 
-use std::collections::BTreeMap;
 use std::io;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
+use super::perform::{Performer, PerformerSettings};
 use super::timeline::{Keyframe, Timeline};
-use crate::engine::LogRecord;
+use crate::engine::{EngineCore, LogRecord};
 use crate::midi::keymap::KeyMap;
 use crate::model::file::Model;
 use crate::pose::Layer;
@@ -25,21 +30,76 @@ pub struct TakeFiles {
     pub keyframes: usize,
 }
 
-/// Writes `PREFIX.mid` (the messages, 120 BPM, 480 ticks a beat) and `PREFIX.dance.toml` (a
-/// keyframe at every press and release: the postures held then, sent when integrated and landing
-/// one rise time later), both atomically.
+/// Writes a take played without a song's dance under it: [`write_take_over`] with none.
 pub fn write_take(
     prefix: &Path,
     records: &[LogRecord],
     model: &Model,
     keymap: &KeyMap,
 ) -> io::Result<TakeFiles> {
-    let t0 = records.first().map_or(0.0, |r| r.t_recv_s);
+    write_take_over(prefix, records, model, keymap, None)
+}
+
+/// Writes `PREFIX.mid` (the messages at their song times, 120 BPM, 480 ticks a beat) and
+/// `PREFIX.dance.toml`, both atomically. The dance is `dance` (the song's, as the engine played
+/// it) with the live layers on top: each of its keyframes gains the layers held when it is sent,
+/// and each change of the live layers (a press, a release, the pedal coming up) adds a keyframe
+/// holding the song's layers then and the live ones, sent at the song time the engine integrated
+/// it and landing one rise time later.
+pub fn write_take_over(
+    prefix: &Path,
+    records: &[LogRecord],
+    model: &Model,
+    keymap: &KeyMap,
+    dance: Option<&Timeline>,
+) -> io::Result<TakeFiles> {
+    let song_times = song_times(records);
     let mid = PathBuf::from(format!("{}.mid", prefix.display()));
+    crate::fsutil::write_atomic(&mid, &midi_bytes(records, &song_times)?)?;
+
+    let changes = live_changes(records, &song_times, model, keymap)?;
+    let rise_s = model.dynamics.rise_time_s();
+    let mut timeline = Timeline {
+        model: model.skeleton.name().to_owned(),
+        song: dance.and_then(|d| d.song.clone()),
+        keyframes: layered(dance.map_or(&[][..], |d| &d.keyframes), &changes, rise_s),
+    };
+    timeline.sort();
+    let dance_path = PathBuf::from(format!("{}.dance.toml", prefix.display()));
+    timeline.save(&dance_path)?;
+    Ok(TakeFiles {
+        midi: mid,
+        dance: dance_path,
+        keyframes: timeline.keyframes.len(),
+    })
+}
+
+/// Each record's song time: where the engine was when it integrated it (a record never
+/// integrated, as when the engine was paused, takes the one before it).
+fn song_times(records: &[LogRecord]) -> Vec<f64> {
+    let mut last_s = records
+        .iter()
+        .map(|r| r.song_s)
+        .find(|s| s.is_finite())
+        .unwrap_or(0.0);
+    records
+        .iter()
+        .map(|r| {
+            if r.song_s.is_finite() {
+                last_s = r.song_s.max(0.0);
+            }
+            last_s
+        })
+        .collect()
+}
+
+/// The messages as a one-track MIDI file, each at its song time (960 ticks a second). A jump
+/// back in the song (a seek, a loop) puts what follows at the time it left off.
+fn midi_bytes(records: &[LogRecord], song_times: &[f64]) -> io::Result<Vec<u8>> {
     let mut events = Vec::new();
     let mut last_tick = 0u64;
-    for r in records {
-        let tick = ((r.t_recv_s - t0).max(0.0) * 960.0).round() as u64;
+    for (r, &song_s) in records.iter().zip(song_times) {
+        let tick = (song_s * 960.0).round() as u64;
         let delta = (tick - last_tick.min(tick)) as u32;
         last_tick = tick.max(last_tick);
         if let Ok(midly::live::LiveEvent::Midi { channel, message }) =
@@ -65,60 +125,78 @@ pub fn write_take(
     let mut bytes = Vec::new();
     smf.write_std(&mut bytes)
         .map_err(|e| io::Error::other(format!("cannot encode the take: {e}")))?;
-    crate::fsutil::write_atomic(&mid, &bytes)?;
+    Ok(bytes)
+}
 
-    let rise_s = model.dynamics.rise_time_s();
-    let mut held: BTreeMap<u8, (usize, f32, u64)> = BTreeMap::new();
-    let mut keyframes = Vec::new();
-    for (i, r) in records.iter().enumerate() {
-        let [status, key, vel] = r.bytes;
-        let changed = match status & 0xF0 {
-            0x90 if vel > 0 => match keymap.binding(key) {
-                Some(b) => {
-                    held.insert(key, (b.posture, keymap.extent(b, vel), i as u64));
-                    true
-                }
-                None => false,
-            },
-            0x80 | 0x90 => held.remove(&key).is_some(),
-            _ => false,
-        };
-        if changed {
-            let mut layers: Vec<(u64, Layer)> = held
-                .values()
-                .map(|&(p, e, order)| {
-                    (
-                        order,
-                        Layer {
-                            posture: model.pool.postures()[p].name.clone(),
-                            extent: e,
-                        },
-                    )
+/// The live layers after every message that changed them, with its song time: the records
+/// replayed through an [`EngineCore`] of their own, so the key map, the sustain pedal and all
+/// notes off hold and release exactly as they did in the engine.
+fn live_changes(
+    records: &[LogRecord],
+    song_times: &[f64],
+    model: &Model,
+    keymap: &KeyMap,
+) -> io::Result<Vec<(f64, Vec<Layer>)>> {
+    let still = Timeline {
+        model: model.skeleton.name().to_owned(),
+        song: None,
+        keyframes: Vec::new(),
+    };
+    let performer = Performer::new(model, &still, PerformerSettings::default())
+        .map_err(|e| io::Error::other(format!("cannot replay the take: {e}")))?;
+    let mut core = EngineCore::new(Arc::new(model.clone()), Box::new(performer), keymap.clone());
+    let mut held: Vec<(usize, f32)> = Vec::new();
+    let mut changes = Vec::new();
+    for (r, &song_s) in records.iter().zip(song_times) {
+        core.midi(r.bytes);
+        let now: Vec<(usize, f32)> = core.live_postures().collect();
+        if now != held {
+            let layers = now
+                .iter()
+                .map(|&(p, extent)| Layer {
+                    posture: model.pool.postures()[p].name.clone(),
+                    extent,
                 })
                 .collect();
-            layers.sort_by_key(|l| l.0);
-            let send_s = (r.t_applied_s - t0).max(0.0);
-            keyframes.push(Keyframe {
+            changes.push((song_s, layers));
+            held = now;
+        }
+    }
+    Ok(changes)
+}
+
+/// The song's keyframes (sorted by send time) with the live layers held at each added on top,
+/// and a keyframe at each live change holding the song's layers and style then.
+fn layered(song: &[Keyframe], changes: &[(f64, Vec<Layer>)], rise_s: f64) -> Vec<Keyframe> {
+    let mut out = Vec::with_capacity(song.len() + changes.len());
+    let (mut i, mut j) = (0, 0);
+    let mut song_now: Option<&Keyframe> = None;
+    let mut live_now: &[Layer] = &[];
+    while i < song.len() || j < changes.len() {
+        let song_first = j == changes.len() || (i < song.len() && song[i].send_s <= changes[j].0);
+        if song_first {
+            let k = &song[i];
+            i += 1;
+            song_now = Some(k);
+            let mut k = k.clone();
+            k.layers.extend(live_now.iter().cloned());
+            out.push(k);
+        } else {
+            let (send_s, layers) = &changes[j];
+            j += 1;
+            live_now = layers;
+            let mut mix: Vec<Layer> = song_now.map_or_else(Vec::new, |k| k.layers.clone());
+            mix.extend(layers.iter().cloned());
+            out.push(Keyframe {
                 time_s: send_s + rise_s,
-                send_s,
-                layers: layers.into_iter().map(|l| l.1).collect(),
-                style: None,
+                send_s: *send_s,
+                layers: mix,
+                style: song_now.and_then(|k| k.style),
                 source: "live".into(),
             });
         }
     }
-    let timeline = Timeline {
-        model: model.skeleton.name().to_owned(),
-        song: None,
-        keyframes,
-    };
-    let dance = PathBuf::from(format!("{}.dance.toml", prefix.display()));
-    timeline.save(&dance)?;
-    Ok(TakeFiles {
-        midi: mid,
-        dance,
-        keyframes: timeline.keyframes.len(),
-    })
+    out
 }
 
 fn message_len(status: u8) -> usize {
@@ -128,3 +206,6 @@ fn message_len(status: u8) -> usize {
         3
     }
 }
+
+#[cfg(test)]
+mod tests;

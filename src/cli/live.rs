@@ -8,12 +8,13 @@
 //! connects to every MIDI input (or those matching `--port`), keeps connecting as ports come and
 //! go, reopens a sound device that went away, and prints what it does on stderr. `--log` writes
 //! one JSON line per message
-//! received: `{"t_recv_s", "t_applied_s", "status", "data1", "data2", "posture"}` (seconds on the
-//! engine's clock: when midir delivered it, and when the integrator first used it), and one line
+//! received: `{"t_recv_s", "t_applied_s", "song_s", "status", "data1", "data2", "posture"}`
+//! (seconds on the engine's clock: when midir delivered it, and when the integrator first used
+//! it; and where in the song the integrator was then), and one line
 //! per sound-device event, `{"event": "audio_lost" | "audio_back", "t_s", "song_s"}` (when, on
 //! the same clock, and where in the song). `--record P`
-//! writes the take as `P.mid` (the messages) and `P.dance.toml` (the postures triggered, as an
-//! editable timeline).
+//! writes the take as `P.mid` (the messages) and `P.dance.toml` (the postures triggered, layered
+//! over the song's dance, as an editable timeline), both at the song times they were played.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -259,6 +260,8 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
     };
     let mut next_audio_check = started;
     let mut next_input_retry = started;
+    // `--port` that matches nothing at the first look is said once, with the ports there are.
+    let mut told_no_match = false;
     loop {
         // A sound device that went away: play on silently, and reopen it (here, or when it is
         // back) at the same song position.
@@ -334,6 +337,13 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
                 for p in &changes.failed {
                     eprintln!("MIDI input failed: {p}");
                 }
+                if let Some(wanted) = &args.port
+                    && !told_no_match
+                    && inputs.connected().is_empty()
+                {
+                    told_no_match = true;
+                    eprintln!("{}", no_match_line(wanted, &inputs.available()));
+                }
             }
             next_poll += Duration::from_millis(250);
         }
@@ -392,7 +402,8 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
         }
     );
     if let Some(prefix) = &args.record {
-        let files = take::write_take(prefix, &records, &model, &keymap)
+        let dance = args.song.as_ref().map(|_| &timeline);
+        let files = take::write_take_over(prefix, &records, &model, &keymap, dance)
             .with_context(|| format!("{}: cannot write the take", prefix.display()))?;
         eprintln!(
             "recorded {} messages to {} and {} keyframes to {}",
@@ -414,6 +425,16 @@ enum AudioWait {
     NotYet,
 }
 
+/// The line for a `--port` filter that matches no input: the ports there are.
+fn no_match_line(wanted: &str, available: &[String]) -> String {
+    let there = if available.is_empty() {
+        "none".to_owned()
+    } else {
+        available.join(", ")
+    };
+    format!("no MIDI input matches `{wanted}` (there are: {there}): connecting when one appears")
+}
+
 /// A sound-device event for the log: what, when on the engine's clock, where in the song.
 fn event_line(event: &str, t_s: f64, song_s: f64) -> String {
     serde_json::json!({
@@ -428,6 +449,7 @@ fn log_line(r: &LogRecord, pool: &pirouette::pose::PosturePool) -> String {
     serde_json::json!({
         "t_recv_s": r.t_recv_s,
         "t_applied_s": r.t_applied_s,
+        "song_s": r.song_s,
         "status": r.bytes[0],
         "data1": r.bytes[1],
         "data2": r.bytes[2],

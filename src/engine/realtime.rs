@@ -53,6 +53,8 @@ pub struct LogRecord {
     pub t_recv_s: f64,
     /// When the step that first integrated it started (same clock).
     pub t_applied_s: f64,
+    /// Where in the song that step was, seconds (the dance's time: a take is placed by it).
+    pub song_s: f64,
     /// Status, data1, data2.
     pub bytes: [u8; 3],
     /// The posture it triggered (pool index), if any.
@@ -258,6 +260,7 @@ impl RealtimeLoop {
                 let record = LogRecord {
                     t_recv_s: m.t_recv_s,
                     t_applied_s: f64::NAN,
+                    song_s: f64::NAN,
                     bytes: m.bytes,
                     posture,
                 };
@@ -265,6 +268,7 @@ impl RealtimeLoop {
                     Some(slot) => *slot = Some(record),
                     None => self.emit(LogRecord {
                         t_applied_s: self.clock.now_s(),
+                        song_s: self.core.time_s(),
                         ..record
                     }),
                 }
@@ -403,6 +407,7 @@ impl RealtimeLoop {
             for slot in &mut self.follow.pending {
                 if let Some(mut r) = slot.take() {
                     r.t_applied_s = t_step_s;
+                    r.song_s = self.core.time_s();
                     if self.log.try_send(r).is_err() {
                         self.stats.count_dropped();
                     }
