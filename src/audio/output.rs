@@ -156,7 +156,7 @@ mod alsa_noise {
         BUFFER.with_borrow_mut(|buffer| {
             let full = buffer.as_ref().is_none_or(|b| {
                 b.try_borrow()
-                    .map_or(false, |o| o.buffer_string(<[u8]>::len) > super::ALSA_NOISE_BYTES)
+                    .is_ok_and(|o| o.buffer_string(<[u8]>::len) > super::ALSA_NOISE_BYTES)
             });
             if full {
                 *buffer = alsa::Output::local_error_handler().ok();
