@@ -226,3 +226,105 @@ fn render_muxes_the_recordings_own_sound() {
         "the sound at 4 s is {frequency_hz:.0} Hz, not the recording's 880 Hz"
     );
 }
+
+/// A recording as the engine's song, on the paced virtual device at 48 kHz (the file is at
+/// 44.1 kHz): silent for its first second, then a tone. What the device plays is silence before
+/// 1 s and the tone after it; a seek back into the silence is silent again, and one forward into
+/// the tone plays it within 150 ms: the sound follows the song position the engine dances to.
+#[test]
+fn the_engine_plays_a_recording_where_it_dances() {
+    use std::sync::Arc;
+    use std::time::{Duration, Instant};
+
+    use pirouette::audio::sequence::Sequence;
+    use pirouette::audio::synth::Synth;
+    use pirouette::engine::{Engine, EngineCore, EngineSetup, engine_audio};
+    use pirouette::midi::keymap::KeyMap;
+
+    let dir = TempDir::new().unwrap();
+    let wav = dir.path().join("late_tone.wav");
+    let spec = hound::WavSpec {
+        channels: 1,
+        sample_rate: 44_100,
+        bits_per_sample: 16,
+        sample_format: hound::SampleFormat::Int,
+    };
+    let mut writer = hound::WavWriter::create(&wav, spec).unwrap();
+    for i in 0..4 * 44_100u32 {
+        let t = f64::from(i) / 44_100.0;
+        let s = if t < 1.0 { 0.0 } else { 0.5 * (2.0 * std::f64::consts::PI * 330.0 * t).sin() };
+        writer.write_sample((s * 32767.0) as i16).unwrap();
+    }
+    writer.finalize().unwrap();
+
+    let sequence = Arc::new(Sequence::recording(
+        pirouette::engine::backing::spawn(&wav, 4.0).unwrap(),
+    ));
+    let (tx_capture, capture) = crossbeam_channel::unbounded();
+    let (clock, device, tx) = engine_audio(
+        Arc::clone(&sequence),
+        Synth::builtin(48_000),
+        48_000,
+        256,
+        3_000_000,
+        Some(tx_capture),
+    )
+    .unwrap();
+    let model = Arc::new(builtin::load("human").unwrap());
+    let song = recording::load_song(&wav).unwrap();
+    let timeline = plan::plan(&song.score, &model, Some(&wav), None).unwrap().timeline;
+    let performer =
+        Box::new(Performer::new(&model, &timeline, PerformerSettings::default()).unwrap());
+    let core = EngineCore::new(Arc::clone(&model), performer, KeyMap::default_for(&model.pool));
+    let engine = Engine::start(
+        EngineSetup {
+            core,
+            sequence,
+            rate_hz: 1000.0,
+        },
+        Arc::clone(&clock),
+        Some((device, tx)),
+    )
+    .unwrap();
+    engine.play();
+    // (song second, RMS) of every buffer played, until the song has passed `until_s`.
+    let listen = |until_s: f64| {
+        let deadline = Instant::now() + Duration::from_secs(30);
+        let mut heard = Vec::new();
+        loop {
+            let buffer = capture
+                .recv_timeout(Duration::from_secs(5))
+                .expect("the virtual device keeps playing");
+            if buffer.playing {
+                let at_s = buffer.first_frame as f64 / 48_000.0;
+                heard.push((buffer.epoch, at_s, buffer.rms));
+                if at_s > until_s {
+                    return heard;
+                }
+            }
+            assert!(Instant::now() < deadline, "the song never reached {until_s} s");
+        }
+    };
+    let heard = listen(2.5);
+    let silent: Vec<f32> = heard.iter().filter(|h| h.1 < 0.9).map(|h| h.2).collect();
+    let tone: Vec<f32> = heard.iter().filter(|h| h.1 > 1.3).map(|h| h.2).collect();
+    assert!(!silent.is_empty() && silent.iter().all(|&r| r < 0.01), "{silent:?}");
+    // A 0.5 sine has an RMS of 0.354 over both (equal) channels.
+    assert!(tone.len() > 10 && tone.iter().all(|&r| (r - 0.354).abs() < 0.05), "{tone:?}");
+    engine.seek(0.2);
+    let epoch = heard.last().unwrap().0;
+    let after: Vec<(u64, f64, f32)> =
+        listen(0.8).into_iter().filter(|h| h.0 > epoch && h.1 > 0.3).collect();
+    assert!(!after.is_empty(), "no buffer after the seek");
+    assert!(after.iter().all(|h| h.2 < 0.01), "the seek back did not silence it: {after:?}");
+    // And forward into the tone again: heard within 150 ms of the seek (the feeder refilling).
+    let epoch = after.last().unwrap().0;
+    engine.seek(2.0);
+    let again: Vec<f32> = listen(2.7)
+        .into_iter()
+        .filter(|h| h.0 > epoch && h.1 > 2.15)
+        .map(|h| h.2)
+        .collect();
+    assert!(again.len() > 5 && again.iter().all(|&r| (r - 0.354).abs() < 0.05), "{again:?}");
+    engine.stop();
+}

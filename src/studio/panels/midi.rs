@@ -79,7 +79,8 @@ impl MidiPanel {
     /// name contains `port_filter`).
     pub fn new(session: &Session, enabled: bool, port_filter: Option<&str>) -> Self {
         let sender: EngineSlot = Arc::new(Mutex::new(None));
-        let origin = Instant::now();
+        // Stamped on the engine's clock, as the engine's own log is.
+        let origin = session.clock_origin();
         let (inputs, unavailable) = if enabled {
             match LiveInputs::new(port_filter, origin, live_sink(&sender)) {
                 Ok(i) => (Some(i), None),
@@ -416,11 +417,14 @@ impl MidiPanel {
     fn save_take(&self, ctx: &mut PanelContext<'_>, take: &[LogRecord]) {
         let prefix = PathBuf::from(self.take_prefix.trim());
         ctx.attempt(|ctx| {
-            let files = crate::choreo::take::write_take(
+            // Over a song, the take layers on its dance, at the song times it was played.
+            let dance = ctx.session.song().map(|_| ctx.session.timeline());
+            let files = crate::choreo::take::write_take_over(
                 &prefix,
                 take,
                 ctx.session.model(),
                 ctx.session.keymap(),
+                dance,
             )
             .map_err(|e| anyhow::anyhow!("{}: cannot write the take: {e}", prefix.display()))?;
             ctx.notify(format!(

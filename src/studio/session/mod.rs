@@ -321,6 +321,12 @@ impl Session {
         &mut self.engine
     }
 
+    /// The instant the engine's clock counts from: live messages stamped against it are on the
+    /// engine's time line.
+    pub fn clock_origin(&self) -> std::time::Instant {
+        self.engine.clock().origin()
+    }
+
     /// The engine's counters.
     pub fn stats(&self) -> StatsSnapshot {
         self.engine.stats()
