@@ -15,7 +15,9 @@ struct Frame {
     key_dir: vec4<f32>,
     fill_dir: vec4<f32>,
     rim_dir: vec4<f32>,
-    // x: floor height (m), y: grid step (m), z: fade radius (m), w unused.
+    // x: floor height (m), y: grid step (m), z: distance ahead of the centre, along `facing`,
+    // at which the floor has faded (m), w: distance from the centre at which it has faded at the
+    // sides (m).
     ground: vec4<f32>,
     // xyz: the point the ground fades around (and the shadow map's centre), w: half the side of
     // the floor's inner square, the shadow map's extent (m).
@@ -25,6 +27,8 @@ struct Frame {
     // With the floor apart, xy: the body's image's top-left corner in the picture, pixels (zw
     // unused).
     crop: vec4<f32>,
+    // xy: the camera's facing along the floor, (x, z), a unit vector (zw unused).
+    facing: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -177,7 +181,13 @@ fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
     let shadow = mix(1.0, lit, step(0.5, in.shadow));
     let key = max(frame.key_dir.y, 0.0);
     var c = albedo * (SKY * 0.9 + KEY_COLOUR * key * 0.75) * shadow;
-    let fade = smoothstep(frame.ground.z * 0.3, frame.ground.z, length(p.xz - frame.ground_centre.xz));
+    // Faded by the distance ahead along the view, the far edge is a level line in the picture;
+    // the sides fade radially, further out than the picture reaches.
+    let from_centre = p.xz - frame.ground_centre.xz;
+    let ahead = dot(from_centre, frame.facing.xy);
+    let far = smoothstep(frame.ground.z * 0.3, frame.ground.z, ahead);
+    let side = smoothstep(frame.ground.w * 0.7, frame.ground.w, length(from_centre));
+    let fade = max(far, side);
     return encode_srgb(mix(tone_map(c), frame.fog.rgb, fade));
 }
 

@@ -2,12 +2,14 @@
 //! fails here with a message saying what to install):
 //! - `snapshots`: fixed poses seen by fixed cameras, compared with stored images, and a test that
 //!   the comparison notices a hand moved 5 cm;
+//! - `horizon`: the floor's far edge is level across the picture;
 //! - `offscreen`: the contact shadow, and the pipelined read-back the video export uses;
 //! - `video`: filming a dance to frames and to MP4 (needs ffmpeg);
 //! - `window`: the studio's view drawn into egui's window pass against the same view as an image.
 //!
 //! This file holds what they share: the image size, loading a model with its body, posing it.
 
+mod horizon;
 mod offscreen;
 mod snapshots;
 mod video;

@@ -25,6 +25,7 @@ struct FrameUniform {
     ground_centre: [f32; 4],
     fog: [f32; 4],
     crop: [f32; 4],
+    facing: [f32; 4],
 }
 
 /// Where the floor is this frame, as the uniform hands it to the ground's shaders.
@@ -36,8 +37,11 @@ pub struct FloorPlacement {
     pub centre: Vec2,
     /// Spacing of the grid's thin lines, metres.
     pub grid_step_m: f32,
-    /// Distance from the centre at which the floor has faded into the background, metres.
+    /// Distance ahead of the centre, along the view, at which the floor has faded into the
+    /// background (its far edge), metres.
     pub fade_radius_m: f32,
+    /// Distance from the centre at which the floor has faded at the sides, metres.
+    pub side_fade_m: f32,
     /// Half the side of the floor's inner square (the shadow map's extent), metres.
     pub inner_m: f32,
 }
@@ -124,16 +128,25 @@ impl FrameBindings {
         let fill = (-forward * 0.7 + right * 0.8 + Vec3::Y * 0.2).normalize();
         let rim = (forward * 0.9 + right * 0.25 + Vec3::Y * 0.6).normalize();
         let (centre, floor_y) = (floor.centre, floor.floor_y_m);
+        // Along the floor, away from the eye: the floor's far edge lies square to it, level in
+        // the picture (the camera never rolls).
+        let (sin_yaw, cos_yaw) = camera.yaw_rad.sin_cos();
         self.uniform = FrameUniform {
             view_proj: camera.view_projection().to_cols_array(),
             eye: eye.extend(1.0).to_array(),
             key_dir: key.extend(0.0).to_array(),
             fill_dir: fill.extend(0.0).to_array(),
             rim_dir: rim.extend(0.0).to_array(),
-            ground: [floor_y, floor.grid_step_m, floor.fade_radius_m, 0.0],
+            ground: [
+                floor_y,
+                floor.grid_step_m,
+                floor.fade_radius_m,
+                floor.side_fade_m,
+            ],
             ground_centre: [centre.x, floor_y, centre.y, floor.inner_m],
             fog: [BACKGROUND[0], BACKGROUND[1], BACKGROUND[2], 1.0],
             crop: [0.0; 4],
+            facing: [-sin_yaw, -cos_yaw, 0.0, 0.0],
         };
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&self.uniform));
     }

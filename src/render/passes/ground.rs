@@ -1,6 +1,9 @@
 //! The ground: a floor around the body with a grid, fading into the background, darkened near
 //! the body by a soft contact shadow (a small map [`crate::render::shadow`] computes each frame
-//! and the floor's shader samples).
+//! and the floor's shader samples). The floor fades with the distance ahead of its centre along
+//! the view, so that its far edge is a level line across the picture (a fade by the distance
+//! from the centre would end in a circle, which perspective draws as an arch peaking behind the
+//! model); a second, radial fade far out ends it at the sides.
 //!
 //! Touch this to change the floor's extent, its grid or how finely its shadow is sampled; the
 //! shadow's look is `shadow.rs`, the floor's shading `shader.wgsl`'s `fs_ground`.
@@ -22,6 +25,12 @@ const SHADOW_MAP_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
 /// corners are among its spokes).
 const GROUND_SIDES: u32 = 32;
 
+/// How much further out than the far edge the floor fades at the sides: beyond the corners of
+/// what a framed view sees of the floor short of its far edge (about 1.4 times as far, from a
+/// camera the framing puts as far behind the centre as the edge lies ahead), so that the far
+/// edge stays level.
+const SIDE_FADE: f32 = 2.5;
+
 /// The floor's pipeline, mesh and contact-shadow map, and the floor's measures for one skeleton.
 pub struct GroundPass {
     pipeline: wgpu::RenderPipeline,
@@ -40,8 +49,10 @@ pub struct GroundPass {
     caster_candidates: Vec<(f32, Caster)>,
     /// Spacing of the grid's thin lines, metres.
     grid_step_m: f32,
-    /// Distance from the centre at which the floor has faded into the background, metres.
+    /// Distance ahead of the centre, along the view, at which the floor has faded, metres.
     fade_radius_m: f32,
+    /// Distance from the centre at which the floor has faded at the sides, metres.
+    side_fade_m: f32,
     /// Half the side of the floor's inner square (the shadow map's extent), metres.
     inner_m: f32,
     /// Where the floor lies this frame.
@@ -54,6 +65,7 @@ impl GroundPass {
     pub fn new(device: &wgpu::Device, shared: &Shared, skeleton: &Skeleton, apart: bool) -> Self {
         let size = skeleton.size_m().max(0.1);
         let fade_radius_m = 2.5 * size + 1.0;
+        let side_fade_m = SIDE_FADE * fade_radius_m;
         let inner_m = 0.9 * size + 0.6;
         let shadow_px = shadow_map_px(skeleton, inner_m);
         let shadow_texture = texture_2d(
@@ -121,7 +133,7 @@ impl GroundPass {
                 samples: if apart { 1 } else { shared.sample_count },
             },
         );
-        let (vertices, indices) = ground_mesh(inner_m, fade_radius_m);
+        let (vertices, indices) = ground_mesh(inner_m, side_fade_m);
         let grid_step_m = grid_step_m(size);
         let texels = (shadow_px * shadow_px) as usize;
         Self {
@@ -138,12 +150,14 @@ impl GroundPass {
             caster_candidates: Vec::with_capacity(skeleton.len()),
             grid_step_m,
             fade_radius_m,
+            side_fade_m,
             inner_m,
             placement: FloorPlacement {
                 floor_y_m: 0.0,
                 centre: Vec2::ZERO,
                 grid_step_m,
                 fade_radius_m,
+                side_fade_m,
                 inner_m,
             },
         }
@@ -193,6 +207,7 @@ impl GroundPass {
             centre,
             grid_step_m: self.grid_step_m,
             fade_radius_m: self.fade_radius_m,
+            side_fade_m: self.side_fade_m,
             inner_m: self.inner_m,
         };
     }
