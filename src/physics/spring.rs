@@ -28,6 +28,7 @@
 //! positions back as a pose.
 
 mod graph;
+pub mod handedness;
 mod projection;
 mod rotations;
 mod stretch;
@@ -158,6 +159,10 @@ pub struct SpringModel {
     projection: LimitProjection,
     /// Rotations read off the positions, for the limit projection and the pose.
     rotations: Rotations,
+    /// What a frame may not turn over ([`handedness`]).
+    handedness: Vec<handedness::Witness>,
+    /// Per joint, the spread whose facing a fixed joint keeps ([`handedness::fixed_spread_turned`]).
+    spreads: Vec<Option<[JointId; 3]>>,
 }
 
 impl SpringModel {
@@ -190,6 +195,16 @@ impl SpringModel {
             reach_m,
             projection: LimitProjection::new(skeleton),
             rotations: Rotations::new(skeleton, pose),
+            // The paper's Jacobi schemes are kept to show how they behave, turned over or not.
+            handedness: if settings.solver == SpringSolver::GaussSeidel {
+                handedness::witnesses(skeleton, &positions, settings.limits)
+            } else {
+                Vec::new()
+            },
+            spreads: skeleton
+                .ids()
+                .map(|id| handedness::spread(skeleton, &positions, id))
+                .collect(),
         }
     }
 
@@ -256,18 +271,26 @@ impl SpringModel {
         // Measured once for both the over-reach test and the report, where nothing moves between
         // (or known from the relaxation's last stop test).
         let mut elongation = known.unwrap_or_else(|| self.max_elongation());
-        if self.settings.reach_limit && !self.pin_targets.is_empty() && elongation > d_max {
+        let flipped = self.turned_over();
+        let over_reached = self.settings.reach_limit && elongation > d_max;
+        if !self.pin_targets.is_empty() && (over_reached || flipped) {
             // The body cannot follow this far this frame: try shorter steps along the same line,
             // then a step back, then holding the pins where they are. A frame never ends more
             // stretched than it began (above `d_max`): of the candidates, the first within
             // `max(d_max, stretch before)` is taken, else the least stretched one, so an
             // out-of-reach target stops the joint instead of tearing the body.
+            // A frame that would turn a joint's frame over is refused the same way, whatever
+            // the stretch: no candidate that does is taken.
             let before = self.stop.largest(&self.springs, &self.saved);
-            let bound = d_max.max(before);
-            let mut best_elongation = elongation;
+            let bound = if self.settings.reach_limit {
+                d_max.max(before)
+            } else {
+                f32::INFINITY
+            };
+            let mut best_elongation = if flipped { f32::INFINITY } else { elongation };
             let mut best_reached = 1.0f32;
             self.best.copy_from_slice(&self.positions);
-            let mut accepted = best_elongation <= bound;
+            let mut accepted = !flipped && best_elongation <= bound;
             let candidates = [0.5f32, 0.25, 0.125, -1.0, 0.0];
             for &fraction in &candidates {
                 if accepted {
@@ -288,10 +311,11 @@ impl SpringModel {
                 };
                 rounds += more_rounds;
                 let e = known.unwrap_or_else(|| self.max_elongation());
-                if e <= bound {
+                let turned_over = self.turned_over();
+                if !turned_over && e <= bound {
                     accepted = true;
                     best_reached = reached_here;
-                } else if e < best_elongation {
+                } else if !turned_over && e < best_elongation {
                     best_elongation = e;
                     best_reached = reached_here;
                     self.best.copy_from_slice(&self.positions);
@@ -299,8 +323,9 @@ impl SpringModel {
             }
             if !accepted {
                 self.positions.copy_from_slice(&self.best);
-                if best_elongation > before {
-                    // Every candidate stretched more than the frame began with: stay.
+                if best_elongation > before || best_elongation == f32::INFINITY {
+                    // Every candidate stretched more than the frame began with, or turned a
+                    // frame over: stay.
                     self.positions.copy_from_slice(&self.saved);
                     best_reached = 0.0;
                 }
@@ -354,6 +379,26 @@ impl SpringModel {
             smallest = smallest.min(allowed);
         }
         smallest
+    }
+
+    /// Whether the current positions turn some joint's frame over ([`handedness::any_broken`]),
+    /// or turn a fixed joint's spread round ([`handedness::fixed_spread_turned`]; Gauss–Seidel
+    /// with limits on only, as the witnesses).
+    pub fn turned_over(&self) -> bool {
+        let guarded = self.settings.solver == SpringSolver::GaussSeidel && self.settings.limits;
+        handedness::any_broken(&self.handedness, &self.positions)
+            || (guarded
+                && self.fixed.iter().zip(&self.spreads).any(|(fixed, s)| {
+                    *fixed
+                        && s.is_some_and(|s| {
+                            handedness::fixed_spread_turned(s, &self.positions, &self.start)
+                        })
+                }))
+    }
+
+    /// The witnesses of handedness this interaction keeps.
+    pub fn handedness(&self) -> &[handedness::Witness] {
+        &self.handedness
     }
 
     /// Every limited joint whose rotation (read off the current positions) lies outside its range,
