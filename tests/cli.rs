@@ -518,3 +518,50 @@ fn tour_commands_run_and_its_demo_is_sane() {
         "raising the arms took the hand from {rest_hand_m:.2} m to {raised_m:.2} m"
     );
 }
+
+/// The distance to its target, millimetres, that `pose --drag` reports ("… it is 0.0 mm from the
+/// target").
+fn drag_miss_mm(stdout: &str) -> Option<f64> {
+    let line = stdout.lines().find(|l| l.starts_with("dragged "))?;
+    let (before, _) = line.split_once(" mm from the target")?;
+    before.rsplit(' ').next()?.parse().ok()
+}
+
+/// Every drag the README and the tour print reaches its target, run as printed: within 1 mm (the
+/// drags are ones the body can follow from the joints they fix; the paper's 3-hop stiffness keeps
+/// a fixed shoulder's arm from bending towards a nearer target, so none asks for that).
+#[test]
+fn documented_drags_reach_their_targets() {
+    let dir = temp_dir("drags");
+    let readme = std::fs::read_to_string("README.md").unwrap();
+    let mut drags: Vec<Vec<String>> = readme
+        .split('`')
+        .filter(|s| s.starts_with("pirouette pose") && s.contains("--drag"))
+        .map(|s| s.split_whitespace().skip(1).map(str::to_owned).collect())
+        .collect();
+    let readme_count = drags.len();
+    let tour = pirouette(&["tour"], &dir);
+    let text = String::from_utf8_lossy(&tour.stdout).into_owned();
+    drags.extend(
+        tour_commands(&text)
+            .into_iter()
+            .filter(|c| c[0] == "pose" && c.iter().any(|a| a == "--drag")),
+    );
+    assert!(
+        readme_count >= 1 && drags.len() > readme_count,
+        "a drag example in both the README and the tour: {drags:?}"
+    );
+    for command in &drags {
+        let args: Vec<&str> = command.iter().map(String::as_str).collect();
+        let out = pirouette(&args, &dir);
+        assert!(out.status.success(), "{args:?}");
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let miss = drag_miss_mm(&stdout).unwrap_or_else(|| panic!("{args:?}: {stdout}"));
+        assert!(
+            miss <= 1.0,
+            "`pirouette {}` stops {miss} mm short",
+            args.join(" ")
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
