@@ -565,3 +565,62 @@ fn documented_drags_reach_their_targets() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A posture saved after a drag says what made it (the postures under it, the joint dragged and
+/// where, the joints fixed) and keeps every joint of the arm the drag turned, hand included.
+#[test]
+fn a_saved_drag_describes_itself_and_keeps_the_arm() {
+    let dir = temp_dir("saved-drag");
+    let out = pirouette(
+        &[
+            "pose",
+            "human",
+            "--posture",
+            "raise_arms:0.5",
+            "--drag",
+            "left_hand=0.21,0.79,0.1",
+            "--fix",
+            "left_shoulder",
+            "--save",
+            "reach",
+        ],
+        &dir,
+    );
+    assert!(out.status.success());
+    let pool = json(&["postures", "human", "--json"], &dir);
+    let saved = pool
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["name"] == "reach")
+        .expect("saved posture listed");
+    // `postures --json` lists names and joints; the description is in the saved file.
+    let file = std::fs::read_to_string(dir.join("postures/human.toml")).unwrap();
+    let description = file
+        .lines()
+        .find_map(|l| l.strip_prefix("description = "))
+        .expect("a description");
+    for part in [
+        "raise_arms:0.5",
+        "left_hand dragged to (0.210, 0.790, 0.100)",
+        "left_shoulder fixed",
+    ] {
+        assert!(description.contains(part), "{description:?} lacks {part:?}");
+    }
+    let moved: Vec<&str> = saved["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|j| j.as_str().unwrap())
+        .collect();
+    for joint in [
+        "left_shoulder",
+        "left_elbow",
+        "left_wrist",
+        "left_hand",
+        "right_shoulder",
+    ] {
+        assert!(moved.contains(&joint), "{joint} not saved: {moved:?}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

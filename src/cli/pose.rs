@@ -110,6 +110,45 @@ fn parse_drag(skeleton: &Skeleton, arg: &str) -> anyhow::Result<(JointId, Vec3)>
     Ok((joint(skeleton, name)?, target))
 }
 
+/// What a saved posture says of itself: the postures it was built on and the drag that moved it.
+fn describe(
+    skeleton: &Skeleton,
+    postures: &[String],
+    mirror: bool,
+    drag: Option<(JointId, Vec3)>,
+    fixed: &[JointId],
+) -> String {
+    let mut parts = Vec::new();
+    if !postures.is_empty() {
+        parts.push(format!(
+            "{}{}",
+            postures.join(" + "),
+            if mirror { ", mirrored" } else { "" }
+        ));
+    }
+    if let Some((joint, t)) = drag {
+        let mut text = format!(
+            "{} dragged to ({:.3}, {:.3}, {:.3})",
+            skeleton.joint(joint).name,
+            t.x,
+            t.y,
+            t.z
+        );
+        if !fixed.is_empty() {
+            let names: Vec<&str> = fixed
+                .iter()
+                .map(|&f| skeleton.joint(f).name.as_str())
+                .collect();
+            text.push_str(&format!(", {} fixed", names.join(" and ")));
+        }
+        parts.push(text);
+    }
+    if parts.is_empty() {
+        parts.push("the rest pose".to_owned());
+    }
+    format!("saved by `pirouette pose`: {}", parts.join("; "))
+}
+
 /// Runs `pirouette pose`.
 pub fn run(args: &PoseArgs) -> anyhow::Result<()> {
     let model = args.model.load()?;
@@ -157,12 +196,31 @@ pub fn run(args: &PoseArgs) -> anyhow::Result<()> {
     }
     let elongation = max_elongation(springs.springs(), &positions);
     if let Some(name) = &args.save {
-        let mut posture = Posture::from_pose(name.clone(), &pose, 1e-4);
-        posture.description = format!("saved by `pirouette pose` ({} layers)", layers.len());
+        // Every joint the drag or the postures turned at all: a posture holds rotations only,
+        // so one left out comes back at rest.
+        let mut posture = Posture::from_pose(name.clone(), &pose, 1e-6);
+        posture.description = describe(skeleton, &args.postures, args.mirror, drag, &fixed);
         let path = user_pool::path_for(&args.model.user_dir(), skeleton.name());
         user_pool::save_posture(&path, skeleton, posture)?;
         if !args.json {
             println!("saved posture `{name}` to {}", path.display());
+            if drag.is_some() {
+                // What the saved rotations give back, against the spring model's positions (its
+                // springs' residual stretch, and the joint limits applied when read back).
+                let back = pose.positions(skeleton);
+                let (worst, off) = skeleton
+                    .ids()
+                    .map(|id| (id, back[id.index()].distance(positions[id.index()])))
+                    .fold(
+                        (skeleton.root(), 0.0f32),
+                        |a, b| if b.1 > a.1 { b } else { a },
+                    );
+                println!(
+                    "  applied again it puts every joint within {:.1} mm of this pose ({})",
+                    off * 1000.0,
+                    skeleton.joint(worst).name
+                );
+            }
         }
     }
     if args.json {
