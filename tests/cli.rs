@@ -624,3 +624,20 @@ fn a_saved_drag_describes_itself_and_keeps_the_arm() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `pose --posture bend_knees` stands on the floor as the dance does: the feet keep their rest
+/// height (within 1 mm) and the hips come down instead.
+#[test]
+fn a_crouch_keeps_its_feet_on_the_floor() {
+    let dir = temp_dir("crouch");
+    let rest = json(&["pose", "human", "--json"], &dir);
+    let crouch = json(
+        &["pose", "human", "--posture", "bend_knees", "--json"],
+        &dir,
+    );
+    for foot in ["left_ankle", "right_heel", "left_toe"] {
+        let (a, b) = (position(&rest, foot)[1], position(&crouch, foot)[1]);
+        assert!((a - b).abs() < 1e-3, "{foot} at {b} m, {a} m at rest");
+    }
+    assert!(position(&crouch, "hips")[1] < position(&rest, "hips")[1] - 0.05);
+}

@@ -10,6 +10,7 @@ use serde::Serialize;
 
 use pirouette::fsutil::nearest;
 use pirouette::model::user_pool;
+use pirouette::physics::ground::{GroundSettings, ground_pose};
 use pirouette::physics::spring::{SpringModel, SpringSettings, max_elongation, settle};
 use pirouette::pose::pool::MAX_EXTENT;
 use pirouette::pose::{Layer, Posture};
@@ -166,6 +167,8 @@ pub fn run(args: &PoseArgs) -> anyhow::Result<()> {
     if args.mirror {
         pose = pose.mirrored(skeleton);
     }
+    // On the floor as the dance stands it (the same rule), so a preset looks alike in both.
+    ground_pose(skeleton, &GroundSettings::default(), &mut pose);
     let drag = args
         .drag
         .as_deref()

@@ -35,6 +35,7 @@
 use glam::{Vec2, Vec3};
 
 use super::Body;
+use crate::pose::Pose;
 use crate::skeleton::{JointId, Skeleton};
 
 /// How grounding behaves. Defaults suit every built-in model (metres, seconds).
@@ -155,16 +156,7 @@ impl Ground {
             self.relative_prev.copy_from_slice(&self.relative);
         }
 
-        // Height: a soft minimum of the contact heights (a mean weighted by exp(−h/softness)),
-        // which equals the minimum whenever one contact is clearly lowest.
-        let softness = s.softness_m.max(1e-6);
-        let (mut sum_w, mut sum_wy) = (0.0f32, 0.0f32);
-        for r in &self.relative {
-            let w = (-(r.y - lowest_y) / softness).exp();
-            sum_w += w;
-            sum_wy += w * (r.y - lowest_y);
-        }
-        root.y = s.floor_y_m - (lowest_y + sum_wy / sum_w);
+        root.y = root_height(&s, &self.relative, lowest_y);
 
         // Sliding: each contact's weight is its nearness to the floor times how still it stands
         // relative to the body; the root moves against the weighted mean of their motion, so the
@@ -200,6 +192,38 @@ impl Ground {
         self.started = true;
         body.set_root_translation(root);
     }
+}
+
+/// The root height that puts the contacts, at `relative` to the root (lowest `lowest_y`), on the
+/// floor: a soft minimum of their heights (a mean weighted by exp(−h/softness)), which equals the
+/// minimum whenever one contact is clearly lowest.
+fn root_height(s: &GroundSettings, relative: &[Vec3], lowest_y: f32) -> f32 {
+    let softness = s.softness_m.max(1e-6);
+    let (mut sum_w, mut sum_wy) = (0.0f32, 0.0f32);
+    for r in relative {
+        let w = (-(r.y - lowest_y) / softness).exp();
+        sum_w += w;
+        sum_wy += w * (r.y - lowest_y);
+    }
+    s.floor_y_m - (lowest_y + sum_wy / sum_w)
+}
+
+/// A still pose grounded as [`Ground::apply`] grounds a dancing body on its first step: the root
+/// height that puts its contacts on the floor (the horizontal root is kept; nothing slides in a
+/// still pose). `pirouette pose` uses it, so a preset stands as it does in the dance.
+pub fn ground_pose(skeleton: &Skeleton, settings: &GroundSettings, pose: &mut Pose) {
+    let contacts: Vec<JointId> = skeleton.contacts().collect();
+    if contacts.is_empty() {
+        return;
+    }
+    let positions = pose.positions(skeleton);
+    let root = pose.root_translation;
+    let relative: Vec<Vec3> = contacts
+        .iter()
+        .map(|c| positions[c.index()] - root)
+        .collect();
+    let lowest_y = relative.iter().map(|r| r.y).fold(f32::INFINITY, f32::min);
+    pose.root_translation.y = root_height(settings, &relative, lowest_y);
 }
 
 fn xz(v: Vec3) -> Vec2 {
