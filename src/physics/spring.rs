@@ -197,7 +197,7 @@ impl SpringModel {
             rotations: Rotations::new(skeleton, pose),
             // The paper's Jacobi schemes are kept to show how they behave, turned over or not.
             handedness: if settings.solver == SpringSolver::GaussSeidel {
-                handedness::witnesses(skeleton, &positions, settings.limits)
+                handedness::witnesses(skeleton, &positions)
             } else {
                 Vec::new()
             },
@@ -383,7 +383,7 @@ impl SpringModel {
 
     /// Whether the current positions turn some joint's frame over ([`handedness::any_broken`]),
     /// or turn a fixed joint's spread round ([`handedness::fixed_spread_turned`]; Gauss–Seidel
-    /// with limits on only, as the witnesses).
+    /// with limits on only).
     pub fn turned_over(&self) -> bool {
         let guarded = self.settings.solver == SpringSolver::GaussSeidel && self.settings.limits;
         handedness::any_broken(&self.handedness, &self.positions)

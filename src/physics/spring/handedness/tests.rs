@@ -6,29 +6,11 @@ use super::*;
 use crate::model::builtin;
 use crate::physics::spring::{SpringModel, SpringSettings, settle};
 
-/// The determinant of every joint with three children spanning space, and the sign of the dot
-/// product of every spread's normal with its nearest spread ancestor's (seen along the chain),
-/// where the chain's twist limits keep it under a quarter turn: the frames' orientations.
+/// The determinant's sign of every witness, times its start sign: the frames' orientations.
 fn orientations(witnesses: &[Witness], positions: &[Vec3]) -> Vec<f32> {
     witnesses
         .iter()
-        .map(|w| match *w {
-            Witness::Triple {
-                joint, children, ..
-            } => {
-                let p = positions[joint.index()];
-                let [a, b, c] = children.map(|c| positions[c.index()] - p);
-                a.dot(b.cross(c)).signum()
-            }
-            Witness::Twist {
-                upper,
-                lower,
-                start_rad,
-                ..
-            } => {
-                twist_angle(positions, upper, lower).map_or(0.0, |a| (a - start_rad).cos().signum())
-            }
-        })
+        .map(|w| w.orientation(positions).signum())
         .collect()
 }
 
@@ -40,26 +22,100 @@ fn next(state: &mut u64) -> f32 {
     (*state >> 40) as f32 / (1u64 << 24) as f32
 }
 
-/// The human's pelvis (a flat spread, no triple) and chest get a twist witness, and the head
-/// (three children spanning space) a triple.
+/// The human's head (three children spanning space) has a triple and the flat pelvis none; the
+/// rest pose breaks none.
 #[test]
-fn the_human_has_witnesses_for_pelvis_chest_and_head() {
+fn the_human_head_has_a_triple_and_the_flat_pelvis_none() {
     let model = builtin::load("human").unwrap();
     let s = &model.skeleton;
-    let w = witnesses(s, s.rest_positions(), true);
-    let hips = s.find("hips").unwrap();
-    let spine2 = s.find("spine2").unwrap();
+    let w = witnesses(s, s.rest_positions());
     let head = s.find("head").unwrap();
-    assert!(
-        w.iter()
-            .any(|w| matches!(w, Witness::Twist { upper, lower, .. }
-        if upper[0] == hips && lower[0] == spine2))
-    );
-    assert!(
-        w.iter()
-            .any(|w| matches!(w, Witness::Triple { joint, .. } if *joint == head))
-    );
+    let hips = s.find("hips").unwrap();
+    assert!(w.iter().any(|w| w.joint == head));
+    assert!(w.iter().all(|w| w.joint != hips));
     assert!(!any_broken(&w, s.rest_positions()));
+}
+
+/// Turning everything above the waist far round (a bend and a twist no limit allows) breaks no
+/// witness: a rotation is not a reflection, however the chain bends.
+#[test]
+fn a_turned_upper_body_breaks_none() {
+    let model = builtin::load("human").unwrap();
+    let s = &model.skeleton;
+    let w = witnesses(s, s.rest_positions());
+    let waist = s.find("spine1").unwrap();
+    let pivot = s.rest_positions()[waist.index()];
+    let turn = glam::Quat::from_euler(glam::EulerRot::XYZ, 1.9, -0.7, 2.6);
+    let below = |mut id: JointId| loop {
+        if id == waist {
+            return true;
+        }
+        match s.parent(id) {
+            Some(p) => id = p,
+            None => return false,
+        }
+    };
+    let turned: Vec<Vec3> = s
+        .ids()
+        .map(|id| {
+            let p = s.rest_positions()[id.index()];
+            if below(id) {
+                pivot + turn * (p - pivot)
+            } else {
+                p
+            }
+        })
+        .collect();
+    assert!(
+        w.iter().any(|w| below(w.joint)),
+        "the upper body has no witness"
+    );
+    assert!(!any_broken(&w, &turned));
+}
+
+/// The grounded human with `fixed` held, `joint` dragged to `target` by `hops`-hop springs for up
+/// to 500 frames: how far it ends from the target, metres, and whether a frame turned over.
+fn drag_grounded_human(hops: u8, fixed: &[&str], joint: &str, target: Vec3) -> (f32, bool) {
+    use crate::physics::ground::{GroundSettings, ground_pose};
+    let model = builtin::load("human").unwrap();
+    let s = &model.skeleton;
+    let mut pose = crate::pose::Pose::rest(s.len());
+    ground_pose(s, &GroundSettings::default(), &mut pose);
+    let settings = SpringSettings {
+        hops,
+        ..SpringSettings::default()
+    };
+    let mut m = SpringModel::new(s, &pose, settings);
+    for f in fixed {
+        m.set_fixed(s.find(f).unwrap(), true);
+    }
+    let joint = s.find(joint).unwrap();
+    settle(&mut m, s, &[(joint, target)], 500);
+    let off = m.positions()[joint.index()].distance(target);
+    (off, m.turned_over())
+}
+
+/// `pose human --drag left_hand=0.2,0.9,0.2 --fix left_shoulder --fix hips --hops 1` reaches
+/// its target, as it did before handedness was kept: bending the arm is no reflection.
+#[test]
+fn a_one_hop_hand_drag_reaches_its_target() {
+    let (off_m, turned) = drag_grounded_human(
+        1,
+        &["left_shoulder", "hips"],
+        "left_hand",
+        Vec3::new(0.2, 0.9, 0.2),
+    );
+    assert!(off_m < 1e-3, "{:.1} mm short", off_m * 1e3);
+    assert!(!turned);
+}
+
+/// `pose human --drag left_hand=0.3,0.9,0.15 --fix hips --hops 2`, a reach out and forward with
+/// the arm bent, reaches its target too.
+#[test]
+fn a_two_hop_hand_drag_reaches_its_target() {
+    let (off_m, turned) = drag_grounded_human(2, &["hips"], "left_hand", Vec3::new(0.3, 0.9, 0.15));
+    assert!(off_m < 1e-3, "{:.1} mm short", off_m * 1e3);
+    assert!(!turned);
 }
 
 /// A mirror image of the rest pose breaks the witnesses: they see what springs cannot.
@@ -67,7 +123,7 @@ fn the_human_has_witnesses_for_pelvis_chest_and_head() {
 fn a_mirror_image_breaks_them() {
     let model = builtin::load("human").unwrap();
     let s = &model.skeleton;
-    let w = witnesses(s, s.rest_positions(), true);
+    let w = witnesses(s, s.rest_positions());
     let mirrored: Vec<Vec3> = s
         .rest_positions()
         .iter()
