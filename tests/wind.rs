@@ -81,3 +81,85 @@ fn lily_tips_sway_more_than_the_stem_and_settle_after_the_wind() {
         "decay is steady: {per_second:?}"
     );
 }
+
+/// The stem's direction (base to flower head) at every 10 ms of `seconds` of the lily performing
+/// `timeline` in `wind`.
+fn stem_track(
+    model: &pirouette::model::file::Model,
+    timeline: &pirouette::choreo::timeline::Timeline,
+    wind: Wind,
+    seconds: f64,
+) -> Vec<Vec3> {
+    use pirouette::choreo::perform::{Performer, PerformerSettings};
+    let settings = PerformerSettings {
+        wind,
+        ..PerformerSettings::default()
+    };
+    let mut performer = Performer::new(model, timeline, settings).unwrap();
+    let s = &model.skeleton;
+    let (base, head) = (
+        s.find("stem_base").unwrap().index(),
+        s.find("head").unwrap().index(),
+    );
+    (1..=(seconds * 100.0) as usize)
+        .map(|k| {
+            performer.step_to(k as f64 * 0.01);
+            let p = performer.positions();
+            (p[head] - p[base]).normalize()
+        })
+        .collect()
+}
+
+/// Mean and largest angle between two direction tracks, degrees.
+fn angles_deg(a: &[Vec3], b: &[Vec3]) -> (f32, f32) {
+    let angles: Vec<f32> = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| x.dot(*y).clamp(-1.0, 1.0).acos().to_degrees())
+        .collect();
+    let mean = angles.iter().sum::<f32>() / angles.len() as f32;
+    (mean, angles.iter().copied().fold(0.0, f32::max))
+}
+
+/// The issue's case, `export songs/groove_44.mid --model lily --wind 8`: the lean the wind adds to
+/// the dancing stem (against the same dance in still air) stays within 1.5× the lean the same wind
+/// gives the lily at rest; the tempo fit, which softens the joints to land on slow beats, must not
+/// soften them against the wind.
+#[test]
+fn a_dancing_lily_leans_in_wind_as_one_at_rest() {
+    use pirouette::choreo::plan::plan;
+    use pirouette::choreo::timeline::Timeline;
+    let model = builtin::load("lily").unwrap();
+    let song = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("songs/groove_44.mid");
+    let score = pirouette::midi::load_score(&song).unwrap();
+    let dance = plan(&score, &model, Some(&song), None).unwrap().timeline;
+    let still = Timeline {
+        model: "lily".into(),
+        song: None,
+        keyframes: Vec::new(),
+    };
+    let seconds = score.end_time_s().min(30.0);
+    let wind = Wind::new(Vec3::X, 8.0, Wind::default().gustiness);
+    let up = vec![Vec3::Y; (seconds * 100.0) as usize];
+    let rest_in_wind = stem_track(&model, &still, wind, seconds);
+    let dance_calm = stem_track(&model, &dance, Wind::default(), seconds);
+    let dance_in_wind = stem_track(&model, &dance, wind, seconds);
+    let (rest_mean, rest_max) = angles_deg(&rest_in_wind, &up);
+    let (added_mean, added_max) = angles_deg(&dance_in_wind, &dance_calm);
+    let (dance_mean, dance_max) = angles_deg(&dance_in_wind, &up);
+    let (calm_mean, calm_max) = angles_deg(&dance_calm, &up);
+    println!(
+        "lean, mean/max degrees: at rest in wind {rest_mean:.1}/{rest_max:.1}; dancing in wind \
+         {dance_mean:.1}/{dance_max:.1}, in still air {calm_mean:.1}/{calm_max:.1}; \
+         the wind adds {added_mean:.1}/{added_max:.1} while dancing"
+    );
+    assert!(
+        rest_mean > 0.5,
+        "the wind bends the lily at rest: {rest_mean}°"
+    );
+    assert!(
+        added_mean <= 1.5 * rest_mean && added_max <= 1.5 * rest_max,
+        "wind adds {added_mean:.1}° (max {added_max:.1}°) dancing, {rest_mean:.1}° \
+         (max {rest_max:.1}°) at rest"
+    );
+}

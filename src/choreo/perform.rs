@@ -37,7 +37,7 @@ use glam::{DVec3, Quat, Vec3};
 
 use super::timeline::Timeline;
 use crate::model::file::Model;
-use crate::physics::elastic::{JointDynamics, Style};
+use crate::physics::elastic::{JointDynamics, STIFFNESS_RANGE, Style};
 use crate::physics::ground::{Ground, GroundSettings};
 use crate::physics::wind::Wind;
 use crate::physics::{Body, KinematicsScope};
@@ -553,6 +553,11 @@ impl Performer {
                 .clamped();
             }
             self.body.elastic.set_dynamics(j, d);
+            // The wind bends the plant as its own stiffness says (with the live scale, a stiffer
+            // body), whatever the style and the tempo fit make of its response.
+            let load = (base.stiffness * ks).clamp(STIFFNESS_RANGE.0, STIFFNESS_RANGE.1);
+            let load = (load != d.stiffness).then_some(load);
+            self.body.elastic.set_load_stiffness(j, load);
         }
     }
 

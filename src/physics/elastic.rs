@@ -319,6 +319,12 @@ pub struct ElasticModel {
     limit_transitions: Vec<Transition>,
     /// `1/k` of every joint (refreshed with the transitions), rad/(N·m).
     inverse_stiffness: Vec<f64>,
+    /// The stiffness external torques deflect each joint against (`None`: its own `k`), see
+    /// [`ElasticModel::set_load_stiffness`].
+    load_stiffness: Vec<Option<f64>>,
+    /// `k / k_load` of every joint (refreshed with the transitions): what the torque is scaled by
+    /// so that it moves the equilibrium by `τ / k_load`.
+    torque_gain: Vec<f64>,
     stats: ElasticStats,
 }
 
@@ -345,6 +351,8 @@ impl ElasticModel {
             transitions: vec![Transition::new(&JointDynamics::default(), 0.0); n],
             limit_transitions: vec![Transition::new(&JointDynamics::default(), 0.0); n],
             inverse_stiffness: vec![1.0; n],
+            load_stiffness: vec![None; n],
+            torque_gain: vec![1.0; n],
             stats: ElasticStats::default(),
         }
     }
@@ -407,6 +415,15 @@ impl ElasticModel {
         self.cached_dt_s = f64::NAN;
     }
 
+    /// Sets the stiffness external torques deflect `joint` against, N·m/rad (`None`: its own).
+    /// A response retimed for the music (a style, the tempo fit) changes `k` to change how fast
+    /// the joint reaches its targets, not how far the wind bends it: the performer keeps the
+    /// plant's own `k` here, so the lean in a wind is the same dancing as at rest.
+    pub fn set_load_stiffness(&mut self, joint: usize, stiffness: Option<f64>) {
+        self.load_stiffness[joint] = stiffness;
+        self.cached_dt_s = f64::NAN;
+    }
+
     /// Sets every joint's parameters.
     pub fn set_all_dynamics(&mut self, dynamics: JointDynamics) {
         self.dynamics.fill(dynamics);
@@ -461,6 +478,7 @@ impl ElasticModel {
         for (i, d) in self.dynamics.iter().enumerate() {
             self.transitions[i] = Transition::new(d, dt_s);
             self.inverse_stiffness[i] = 1.0 / d.stiffness;
+            self.torque_gain[i] = self.load_stiffness[i].map_or(1.0, |k| d.stiffness / k);
             let k_lim = LIMIT_STIFFNESS_FACTOR * d.stiffness;
             let stiff = JointDynamics {
                 inertia: d.inertia,
@@ -490,6 +508,7 @@ impl ElasticModel {
         let transitions = &self.transitions[..n];
         let limit_transitions = &self.limit_transitions[..n];
         let inverse_stiffness = &self.inverse_stiffness[..n];
+        let torque_gain = &self.torque_gain[..n];
         let dynamics = &self.dynamics[..n];
         for i in 0..n {
             let target = targets[i];
@@ -522,7 +541,7 @@ impl ElasticModel {
                 None => target.as_dvec3(),
             };
             // Equilibrium of the step: φ_eq = (k φ* + τ) / k = φ* + τ · (1/k).
-            let tau = torques.map_or(DVec3::ZERO, |t| t[i].as_dvec3());
+            let tau = torques.map_or(DVec3::ZERO, |t| t[i].as_dvec3() * torque_gain[i]);
             let mut equilibrium = target;
             if torques.is_some() {
                 equilibrium += tau * inverse_stiffness[i];
