@@ -518,3 +518,126 @@ fn tour_commands_run_and_its_demo_is_sane() {
         "raising the arms took the hand from {rest_hand_m:.2} m to {raised_m:.2} m"
     );
 }
+
+/// The distance to its target, millimetres, that `pose --drag` reports ("… it is 0.0 mm from the
+/// target").
+fn drag_miss_mm(stdout: &str) -> Option<f64> {
+    let line = stdout.lines().find(|l| l.starts_with("dragged "))?;
+    let (before, _) = line.split_once(" mm from the target")?;
+    before.rsplit(' ').next()?.parse().ok()
+}
+
+/// Every drag the README and the tour print reaches its target, run as printed: within 1 mm (the
+/// drags are ones the body can follow from the joints they fix; the paper's 3-hop stiffness keeps
+/// a fixed shoulder's arm from bending towards a nearer target, so none asks for that).
+#[test]
+fn documented_drags_reach_their_targets() {
+    let dir = temp_dir("drags");
+    let readme = std::fs::read_to_string("README.md").unwrap();
+    let mut drags: Vec<Vec<String>> = readme
+        .split('`')
+        .filter(|s| s.starts_with("pirouette pose") && s.contains("--drag"))
+        .map(|s| s.split_whitespace().skip(1).map(str::to_owned).collect())
+        .collect();
+    let readme_count = drags.len();
+    let tour = pirouette(&["tour"], &dir);
+    let text = String::from_utf8_lossy(&tour.stdout).into_owned();
+    drags.extend(
+        tour_commands(&text)
+            .into_iter()
+            .filter(|c| c[0] == "pose" && c.iter().any(|a| a == "--drag")),
+    );
+    assert!(
+        readme_count >= 1 && drags.len() > readme_count,
+        "a drag example in both the README and the tour: {drags:?}"
+    );
+    for command in &drags {
+        let args: Vec<&str> = command.iter().map(String::as_str).collect();
+        let out = pirouette(&args, &dir);
+        assert!(out.status.success(), "{args:?}");
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let miss = drag_miss_mm(&stdout).unwrap_or_else(|| panic!("{args:?}: {stdout}"));
+        assert!(
+            miss <= 1.0,
+            "`pirouette {}` stops {miss} mm short",
+            args.join(" ")
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A posture saved after a drag says what made it (the postures under it, the joint dragged and
+/// where, the joints fixed) and keeps every joint of the arm the drag turned, hand included.
+#[test]
+fn a_saved_drag_describes_itself_and_keeps_the_arm() {
+    let dir = temp_dir("saved-drag");
+    let out = pirouette(
+        &[
+            "pose",
+            "human",
+            "--posture",
+            "raise_arms:0.5",
+            "--drag",
+            "left_hand=0.21,0.79,0.1",
+            "--fix",
+            "left_shoulder",
+            "--save",
+            "reach",
+        ],
+        &dir,
+    );
+    assert!(out.status.success());
+    let pool = json(&["postures", "human", "--json"], &dir);
+    let saved = pool
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["name"] == "reach")
+        .expect("saved posture listed");
+    // `postures --json` lists names and joints; the description is in the saved file.
+    let file = std::fs::read_to_string(dir.join("postures/human.toml")).unwrap();
+    let description = file
+        .lines()
+        .find_map(|l| l.strip_prefix("description = "))
+        .expect("a description");
+    for part in [
+        "raise_arms:0.5",
+        "left_hand dragged to (0.210, 0.790, 0.100)",
+        "left_shoulder fixed",
+    ] {
+        assert!(description.contains(part), "{description:?} lacks {part:?}");
+    }
+    let moved: Vec<&str> = saved["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|j| j.as_str().unwrap())
+        .collect();
+    for joint in [
+        "left_shoulder",
+        "left_elbow",
+        "left_wrist",
+        "left_hand",
+        "right_shoulder",
+    ] {
+        assert!(moved.contains(&joint), "{joint} not saved: {moved:?}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `pose --posture bend_knees` stands on the floor as the dance does: the feet keep their rest
+/// height (within 1 mm) and the hips come down instead.
+#[test]
+fn a_crouch_keeps_its_feet_on_the_floor() {
+    let dir = temp_dir("crouch");
+    let rest = json(&["pose", "human", "--json"], &dir);
+    let crouch = json(
+        &["pose", "human", "--posture", "bend_knees", "--json"],
+        &dir,
+    );
+    for foot in ["left_ankle", "right_heel", "left_toe"] {
+        let (a, b) = (position(&rest, foot)[1], position(&crouch, foot)[1]);
+        assert!((a - b).abs() < 1e-3, "{foot} at {b} m, {a} m at rest");
+    }
+    assert!(position(&crouch, "hips")[1] < position(&rest, "hips")[1] - 0.05);
+}
