@@ -252,7 +252,11 @@ fn the_engine_plays_a_recording_where_it_dances() {
     let mut writer = hound::WavWriter::create(&wav, spec).unwrap();
     for i in 0..4 * 44_100u32 {
         let t = f64::from(i) / 44_100.0;
-        let s = if t < 1.0 { 0.0 } else { 0.5 * (2.0 * std::f64::consts::PI * 330.0 * t).sin() };
+        let s = if t < 1.0 {
+            0.0
+        } else {
+            0.5 * (2.0 * std::f64::consts::PI * 330.0 * t).sin()
+        };
         writer.write_sample((s * 32767.0) as i16).unwrap();
     }
     writer.finalize().unwrap();
@@ -272,10 +276,16 @@ fn the_engine_plays_a_recording_where_it_dances() {
     .unwrap();
     let model = Arc::new(builtin::load("human").unwrap());
     let song = recording::load_song(&wav).unwrap();
-    let timeline = plan::plan(&song.score, &model, Some(&wav), None).unwrap().timeline;
+    let timeline = plan::plan(&song.score, &model, Some(&wav), None)
+        .unwrap()
+        .timeline;
     let performer =
         Box::new(Performer::new(&model, &timeline, PerformerSettings::default()).unwrap());
-    let core = EngineCore::new(Arc::clone(&model), performer, KeyMap::default_for(&model.pool));
+    let core = EngineCore::new(
+        Arc::clone(&model),
+        performer,
+        KeyMap::default_for(&model.pool),
+    );
     let engine = Engine::start(
         EngineSetup {
             core,
@@ -302,21 +312,35 @@ fn the_engine_plays_a_recording_where_it_dances() {
                     return heard;
                 }
             }
-            assert!(Instant::now() < deadline, "the song never reached {until_s} s");
+            assert!(
+                Instant::now() < deadline,
+                "the song never reached {until_s} s"
+            );
         }
     };
     let heard = listen(2.5);
     let silent: Vec<f32> = heard.iter().filter(|h| h.1 < 0.9).map(|h| h.2).collect();
     let tone: Vec<f32> = heard.iter().filter(|h| h.1 > 1.3).map(|h| h.2).collect();
-    assert!(!silent.is_empty() && silent.iter().all(|&r| r < 0.01), "{silent:?}");
+    assert!(
+        !silent.is_empty() && silent.iter().all(|&r| r < 0.01),
+        "{silent:?}"
+    );
     // A 0.5 sine has an RMS of 0.354 over both (equal) channels.
-    assert!(tone.len() > 10 && tone.iter().all(|&r| (r - 0.354).abs() < 0.05), "{tone:?}");
+    assert!(
+        tone.len() > 10 && tone.iter().all(|&r| (r - 0.354).abs() < 0.05),
+        "{tone:?}"
+    );
     engine.seek(0.2);
     let epoch = heard.last().unwrap().0;
-    let after: Vec<(u64, f64, f32)> =
-        listen(0.8).into_iter().filter(|h| h.0 > epoch && h.1 > 0.3).collect();
+    let after: Vec<(u64, f64, f32)> = listen(0.8)
+        .into_iter()
+        .filter(|h| h.0 > epoch && h.1 > 0.3)
+        .collect();
     assert!(!after.is_empty(), "no buffer after the seek");
-    assert!(after.iter().all(|h| h.2 < 0.01), "the seek back did not silence it: {after:?}");
+    assert!(
+        after.iter().all(|h| h.2 < 0.01),
+        "the seek back did not silence it: {after:?}"
+    );
     // And forward into the tone again: heard within 150 ms of the seek (the feeder refilling).
     let epoch = after.last().unwrap().0;
     engine.seek(2.0);
@@ -325,6 +349,9 @@ fn the_engine_plays_a_recording_where_it_dances() {
         .filter(|h| h.0 > epoch && h.1 > 2.15)
         .map(|h| h.2)
         .collect();
-    assert!(again.len() > 5 && again.iter().all(|&r| (r - 0.354).abs() < 0.05), "{again:?}");
+    assert!(
+        again.len() > 5 && again.iter().all(|&r| (r - 0.354).abs() < 0.05),
+        "{again:?}"
+    );
     engine.stop();
 }
