@@ -471,7 +471,7 @@ fn command_line_export_and_import() {
     assert_eq!(code, 0, "{stderr}");
     assert!(stdout.contains("reference.pmx"), "{stdout}");
     let (code, _, stderr) = run(d, &["export", song_arg, "--pmx", "x.pmx", "-o", "w.bvh"]);
-    assert_eq!(code, 1);
+    assert_eq!(code, 2, "a misplaced --pmx is a usage error");
     assert!(stderr.contains("--pmx"), "{stderr}");
     let (code, stdout, stderr) = run(
         d,
