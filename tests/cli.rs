@@ -641,3 +641,42 @@ fn a_crouch_keeps_its_feet_on_the_floor() {
     }
     assert!(position(&crouch, "hips")[1] < position(&rest, "hips")[1] - 0.05);
 }
+
+/// `--wind STRENGTH@FROM-TO` is taken by `export`, and a span that ends before it starts is a
+/// usage error naming the option, status 2.
+#[test]
+fn wind_takes_a_time_span() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("gust.json");
+    let song = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("songs/groove_44.mid");
+    let run = |wind: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_pirouette"))
+            .args([
+                "export",
+                song.to_str().unwrap(),
+                "--model",
+                "lily",
+                "--fps",
+                "10",
+            ])
+            .args(["--wind", wind, "-o", out.to_str().unwrap()])
+            .output()
+            .unwrap()
+    };
+    let ok = run("8@2-5");
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    assert!(out.is_file());
+    for bad in ["8@5-2", "8@x-3", "fast@1-2"] {
+        let err = run(bad);
+        assert_eq!(err.status.code(), Some(2), "{bad}");
+        let text = String::from_utf8_lossy(&err.stderr);
+        assert!(
+            text.starts_with("error: --wind") && text.lines().count() == 1,
+            "{bad}: {text}"
+        );
+    }
+}

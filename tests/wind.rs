@@ -163,3 +163,41 @@ fn a_dancing_lily_leans_in_wind_as_one_at_rest() {
          (max {rest_max:.1}°) at rest"
     );
 }
+
+/// `--wind 8@4-8` on the dancing lily: the same dance as in still air until the wind starts, bent
+/// while it blows, and after it stops the difference dies away (under a fifth of its size at the
+/// stop within four seconds), as the joints' damping says, not at once and not never.
+#[test]
+fn a_wind_that_stops_lets_the_dance_settle_back() {
+    use pirouette::choreo::plan::plan;
+    let model = builtin::load("lily").unwrap();
+    let song = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("songs/groove_44.mid");
+    let score = pirouette::midi::load_score(&song).unwrap();
+    let dance = plan(&score, &model, Some(&song), None).unwrap().timeline;
+    let gust = Wind::new(Vec3::X, 8.0, Wind::default().gustiness).between(4.0, 8.0);
+    let calm = stem_track(&model, &dance, Wind::default(), 12.0);
+    let windy = stem_track(&model, &dance, gust, 12.0);
+    // Track index k is time (k + 1) × 10 ms.
+    let span = |from_s: f64, to_s: f64| {
+        let (a, b) = ((from_s * 100.0) as usize, (to_s * 100.0) as usize);
+        angles_deg(&windy[a..b], &calm[a..b])
+    };
+    let (before, _) = span(0.0, 3.99);
+    let (blowing, _) = span(6.0, 8.0);
+    let (just_after, _) = span(8.0, 8.5);
+    let (later, _) = span(11.5, 12.0);
+    println!(
+        "added lean: before {before:.3}°, blowing {blowing:.2}°, after {just_after:.2}°, later {later:.3}°"
+    );
+    // 0.02° is the floor of an f32 arc cosine of two equal unit vectors.
+    assert!(before < 0.05, "the wind blew before it started: {before}°");
+    assert!(blowing > 1.0, "the wind did not blow: {blowing}°");
+    assert!(
+        just_after > 0.1 * blowing,
+        "the sway stopped at once: {just_after}° after {blowing}°"
+    );
+    assert!(
+        later < 0.2 * just_after,
+        "the sway did not die away: {later}° after {just_after}°"
+    );
+}

@@ -1,5 +1,5 @@
 //! `pirouette export SONG [--model M] [--mapping F | --dance F] [--fps 60]
-//! [--interp elastic|linear] [--wind STRENGTH] [--start T] [--duration T] [--pmx MODEL.pmx]
+//! [--interp elastic|linear] [--wind STRENGTH[@FROM-TO]] [--start T] [--duration T] [--pmx MODEL.pmx]
 //! -o OUT.bvh|OUT.json|OUT.glb|OUT.vmd|OUT.wav`: performs a dance headlessly over the song and
 //! writes it (or the stretch `--start`/`--duration` name) as BVH (centimetres, rotation order
 //! ZXY), as joint positions in JSON (metres), as glTF (skeleton, skinned body, the dance as an
@@ -100,9 +100,10 @@ pub struct ExportArgs {
     /// resolution of target changes and grounding; the real-time engine runs at 1000.
     #[arg(long, default_value_t = 1000.0, value_name = "HZ")]
     pub rate: f64,
-    /// Wind speed towards +X, m/s (gusty; 0 is calm).
-    #[arg(long, default_value_t = 0.0, value_name = "STRENGTH")]
-    pub wind: f32,
+    /// Wind speed towards +X, m/s (gusty; 0 is calm); `8@10-20` blows only from 10 s to 20 s of
+    /// the song, so the sway can be seen dying away after it.
+    #[arg(long, default_value = "0", value_name = "STRENGTH[@FROM-TO]")]
+    pub wind: String,
     /// SoundFont for `.wav` output (default: `$PIROUETTE_SOUNDFONT`, else the usual places, else
     /// the built-in synth).
     #[arg(long, value_name = "SF2")]
@@ -145,12 +146,30 @@ fn format_of(path: &Path) -> anyhow::Result<Format> {
     }
 }
 
-/// Checks `--wind` (a speed ≥ 0).
-pub(super) fn check_wind(wind: f32) -> anyhow::Result<()> {
-    if !(wind.is_finite() && wind >= 0.0) {
-        usage!("--wind {wind} must be a speed ≥ 0 (m/s)");
+/// Reads `--wind`: a speed ≥ 0, m/s, towards +X, optionally `@FROM-TO` (seconds of the song,
+/// `FROM` < `TO`) for a wind that blows only then.
+pub(super) fn wind_of(text: &str) -> anyhow::Result<Wind> {
+    let (speed, span) = match text.split_once('@') {
+        Some((speed, span)) => (speed, Some(span)),
+        None => (text, None),
+    };
+    let strength: f32 = match speed.trim().parse() {
+        Ok(v) if f32::is_finite(v) && v >= 0.0 => v,
+        _ => usage!("--wind {text} must be a speed ≥ 0 (m/s), optionally with @FROM-TO seconds"),
+    };
+    let wind = Wind::new(Vec3::X, strength, Wind::default().gustiness);
+    let Some(span) = span else {
+        return Ok(wind);
+    };
+    let times = span
+        .split_once('-')
+        .and_then(|(a, b)| Some((a.trim().parse::<f32>().ok()?, b.trim().parse::<f32>().ok()?)));
+    match times {
+        Some((from, to)) if from.is_finite() && to.is_finite() && 0.0 <= from && from < to => {
+            Ok(wind.between(from, to))
+        }
+        _ => usage!("--wind {text}: give the span as @FROM-TO, seconds, FROM before TO"),
     }
-    Ok(())
 }
 
 /// Runs `pirouette export`.
@@ -168,7 +187,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
             args.rate
         );
     }
-    check_wind(args.wind)?;
+    let wind = wind_of(&args.wind)?;
     let song = pirouette::recording::load_song(&args.source.song)?;
     if song.is_recording() {
         for warning in song.score.warnings() {
@@ -188,7 +207,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
             InterpArg::Elastic => Interp::Elastic,
             InterpArg::Linear => Interp::Linear,
         },
-        wind: Wind::new(Vec3::X, args.wind, Wind::default().gustiness),
+        wind,
         rate_hz: args.rate,
         ..PerformerSettings::default()
     };

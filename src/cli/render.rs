@@ -1,4 +1,4 @@
-//! `pirouette render SONG [--model M] [--mapping F | --dance F] [--wind S] [--size WxH]
+//! `pirouette render SONG [--model M] [--mapping F | --dance F] [--wind S[@FROM-TO]] [--size WxH]
 //! [--fps N] [--camera orbit|front|side] [--msaa 4|1] [--preset P] [--crf N] [--joints]
 //! [--start T] [--duration T] -o OUT.mp4|OUT.gif|DIR/`: performs the dance exactly as `export`
 //! does, renders every frame of the song (or of the stretch `--start`/`--duration` name: the
@@ -14,17 +14,16 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
-use glam::{UVec2, Vec3};
+use glam::UVec2;
 
 use pirouette::audio::synth;
 use pirouette::choreo::perform::{Interp, PerformerSettings};
 use pirouette::export::Frames;
 use pirouette::export::sound;
 use pirouette::export::video::{self, H264Settings, VideoFormat, VideoWriter, X264Preset};
-use pirouette::physics::wind::Wind;
 use pirouette::render::{CameraPreset, Offscreen};
 
-use super::export::{DanceArgs, InterpArg, check_wind, performer_for, song_and_synth};
+use super::export::{DanceArgs, InterpArg, performer_for, song_and_synth, wind_of};
 use super::range::RangeArgs;
 use super::usage;
 
@@ -85,9 +84,10 @@ pub struct RenderArgs {
     /// Elastic dynamics or the linear baseline.
     #[arg(long, value_enum, default_value_t = InterpArg::Elastic)]
     pub interp: InterpArg,
-    /// Wind speed towards +X, m/s (gusty; 0 is calm).
-    #[arg(long, default_value_t = 0.0, value_name = "STRENGTH")]
-    pub wind: f32,
+    /// Wind speed towards +X, m/s (gusty; 0 is calm); `8@10-20` blows only from 10 s to 20 s of
+    /// the song, so the sway can be seen dying away after it.
+    #[arg(long, default_value = "0", value_name = "STRENGTH[@FROM-TO]")]
+    pub wind: String,
     /// SoundFont for the sound (default: `$PIROUETTE_SOUNDFONT`, else the usual places, else the
     /// built-in synth).
     #[arg(long, value_name = "SF2")]
@@ -126,7 +126,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             args.fps
         );
     }
-    check_wind(args.wind)?;
+    let wind = wind_of(&args.wind)?;
     if format != VideoFormat::Frames && !video::ffmpeg_available() {
         bail!(
             "{}: ffmpeg is needed for MP4 and GIF output and was not found ({}); install it \
@@ -153,7 +153,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             InterpArg::Elastic => Interp::Elastic,
             InterpArg::Linear => Interp::Linear,
         },
-        wind: Wind::new(Vec3::X, args.wind, Wind::default().gustiness),
+        wind,
         ..PerformerSettings::default()
     };
     let mut performer = performer_for(&score, &args.source, settings)?;

@@ -125,7 +125,7 @@ impl Body {
     /// the current pose, one exact elastic step, forward kinematics (see [`KinematicsScope`]).
     /// Allocates nothing.
     pub fn step(&mut self, dt_s: f64, targets: &[Vec3]) {
-        let external = if self.wind.is_calm() {
+        let external = if !self.wind.blows_at(self.time_s as f32) {
             None
         } else {
             self.wind.torques(

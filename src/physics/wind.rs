@@ -28,6 +28,11 @@ pub struct Wind {
     pub gustiness: f32,
     /// Phase seed for the gusts (same seed, same gusts).
     pub seed: u32,
+    /// When it starts and stops blowing, seconds of the body's time (`0` and `∞`: always). Out of
+    /// that span the air is still and the body sways back as its damping says.
+    pub from_s: f32,
+    /// See [`Wind::from_s`].
+    pub until_s: f32,
 }
 
 impl Default for Wind {
@@ -37,6 +42,8 @@ impl Default for Wind {
             strength_m_s: 0.0,
             gustiness: 0.5,
             seed: 0,
+            from_s: 0.0,
+            until_s: f32::INFINITY,
         }
     }
 }
@@ -49,12 +56,28 @@ impl Wind {
             strength_m_s,
             gustiness,
             seed: 0,
+            from_s: 0.0,
+            until_s: f32::INFINITY,
+        }
+    }
+
+    /// The same wind, blowing only from `from_s` until `until_s` (seconds).
+    pub fn between(self, from_s: f32, until_s: f32) -> Self {
+        Self {
+            from_s,
+            until_s,
+            ..self
         }
     }
 
     /// Whether the wind pushes at all.
     pub fn is_calm(&self) -> bool {
-        self.strength_m_s == 0.0
+        self.strength_m_s == 0.0 || self.until_s <= self.from_s
+    }
+
+    /// Whether it blows at time `t_s`.
+    pub fn blows_at(&self, t_s: f32) -> bool {
+        !self.is_calm() && t_s >= self.from_s && t_s < self.until_s
     }
 
     /// The gust factor `g ∈ [−1, 1]` at (retarded) time `t_s`.
