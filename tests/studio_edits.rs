@@ -457,3 +457,79 @@ fn an_unknown_posture_is_marked_at_its_field() {
     );
     assert_eq!(harness.state().session.rules(), &rules);
 }
+
+/// File → Import motion…: a BVH of the groove's dance opens the import window with the postures
+/// its key poses became (at the song's beats); Preview poses one on the dancer; Add puts the
+/// chosen ones in the user's pool file and the pool at once.
+#[test]
+fn a_motion_is_imported_as_postures_with_a_preview() {
+    use pirouette::choreo::perform::{Performer, PerformerSettings};
+    let dir = tempfile::tempdir().unwrap();
+    let clock = Clock::manual();
+    let mut harness = groove(dir.path(), &clock);
+    // The motion: eight seconds of the groove danced by the human, as BVH.
+    let bvh = dir.path().join("groove_moves.bvh");
+    {
+        let app = harness.state();
+        let model = app.session.model().clone();
+        let mut performer =
+            Performer::new(&model, app.session.timeline(), PerformerSettings::default()).unwrap();
+        let recording = pirouette::export::record(&mut performer, 30.0, 8.0);
+        pirouette::export::bvh::save_bvh(&bvh, &recording).unwrap();
+    }
+    harness.state_mut().apply(Action::ImportMotion(bvh.clone()));
+    harness.run_steps(3);
+    let found: Vec<String> = {
+        let window = harness
+            .state()
+            .motion_import
+            .as_ref()
+            .expect("the import window opens");
+        window.postures().iter().map(|p| p.name.clone()).collect()
+    };
+    assert!(found.len() >= 2, "{found:?}");
+    assert!(
+        found
+            .iter()
+            .all(|n| harness.state().session.model().pool.get(n).is_none())
+    );
+
+    harness.get_by_label(&found[0]).rect(); // listed by name
+    let preview = harness
+        .get_all_by_label("Preview")
+        .next()
+        .unwrap()
+        .rect()
+        .center();
+    press(&harness, preview, PointerButton::Primary, true);
+    press(&harness, preview, PointerButton::Primary, false);
+    harness.run_steps(3);
+    assert_eq!(
+        harness.state().mode(),
+        Mode::Pose,
+        "{:?}",
+        harness.state().notice()
+    );
+    assert!(
+        harness
+            .state()
+            .notice()
+            .is_some_and(|n| n.contains(&found[0]))
+    );
+
+    harness
+        .get_by_label(&format!("Add {} to my postures", found.len()))
+        .click();
+    harness.run_steps(3);
+    let app = harness.state();
+    assert!(app.motion_import.is_none(), "the window closes");
+    for name in &found {
+        assert!(
+            app.session.model().pool.get(name).is_some(),
+            "{name} in the pool"
+        );
+    }
+    let file = pirouette::model::user_pool::path_for(&dir.path().join("user"), "human");
+    let pool = std::fs::read_to_string(&file).unwrap();
+    assert!(found.iter().all(|n| pool.contains(n.as_str())), "{pool}");
+}

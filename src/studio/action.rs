@@ -39,6 +39,14 @@ pub enum Action {
     Request(Pending),
     /// Open the file dialog for a MIDI file.
     OpenDialog,
+    /// Open the file dialog for a motion (BVH, VMD) to import.
+    ImportMotionDialog,
+    /// Find the key poses of this motion and show them in the import window.
+    ImportMotion(std::path::PathBuf),
+    /// Show this posture (not yet in the pool) on the dancer, in Pose mode.
+    PreviewPosture(Box<crate::pose::Posture>),
+    /// Add these postures to the user's pool.
+    AddPostures(Vec<crate::pose::Posture>),
     /// Save the dance and the rules.
     Save,
     /// Play, or pause.

@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 use egui::Color32;
 
 use super::action::{Action, Mode, Pending};
+use super::import_motion::MotionImport;
 use super::keys::{Keyboard, SHORTCUTS};
 use super::measure::Measure;
 use super::menu;
@@ -82,6 +83,8 @@ pub struct StudioApp {
     pub confirm: Option<Pending>,
     /// A recovery copy found for the song opened: offered back (restore or discard).
     pub offer_recovery: Option<PathBuf>,
+    /// The import window (File → Import motion…), while open.
+    pub motion_import: Option<MotionImport>,
     mode: Mode,
     render_state: Option<eframe::egui_wgpu::RenderState>,
     notices: Notices,
@@ -208,6 +211,7 @@ impl StudioApp {
             show_help: false,
             confirm: None,
             offer_recovery: None,
+            motion_import: None,
             render_state,
             notices: Notices::default(),
             recovery: Recovery::new(options.clock.clone()),
@@ -290,6 +294,34 @@ impl StudioApp {
         match action {
             Action::Request(pending) => self.request(pending),
             Action::OpenDialog => self.open_dialog(),
+            Action::ImportMotionDialog => self.import_motion_dialog(),
+            Action::ImportMotion(path) => {
+                self.attempt(|app| {
+                    app.motion_import = Some(MotionImport::open(&path, &app.session)?);
+                    Ok(())
+                });
+            }
+            Action::PreviewPosture(posture) => {
+                self.start_posing();
+                let skeleton = self.session.model().skeleton.clone();
+                self.editor.set_pose(posture.to_pose(&skeleton, 1.0));
+                self.pose_edited();
+                self.notify(format!(
+                    "previewing `{}` (not yet in your postures)",
+                    posture.name
+                ));
+            }
+            Action::AddPostures(postures) => {
+                self.attempt(|app| {
+                    let path = app.session.add_postures(&postures)?;
+                    app.notify(format!(
+                        "added {} postures to {}",
+                        postures.len(),
+                        path.display()
+                    ));
+                    Ok(())
+                });
+            }
             Action::Save => self.save(),
             Action::TogglePlaying => {
                 let playing = !self.session.is_playing();

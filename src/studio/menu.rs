@@ -22,8 +22,12 @@ pub fn menu_bar(
     let mut actions = Vec::new();
     egui::MenuBar::new().ui(ui, |ui| {
         ui.menu_button("File", |ui| {
-            if ui.button("Open MIDI file…  (Ctrl+O)").clicked() {
+            if ui.button("Open song…  (Ctrl+O)").clicked() {
                 actions.push(Action::OpenDialog);
+                ui.close();
+            }
+            if ui.button("Import motion… (BVH, VMD)").clicked() {
+                actions.push(Action::ImportMotionDialog);
                 ui.close();
             }
             ui.menu_button("Bundled songs", |ui| {

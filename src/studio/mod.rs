@@ -6,7 +6,8 @@
 //! those below it: [`session`] is the document and the running engine (no UI: tests drive it
 //! directly); [`posing`] the pose editor and its spring-model drag; [`viewport`] the 3-D view,
 //! picking and thumbnails; [`panels`] the panels, each a struct with its own state that draws
-//! with a narrow [`panels::PanelContext`] and answers with [`action::Action`]s; [`menu`],
+//! with a narrow [`panels::PanelContext`] and answers with [`action::Action`]s, as the
+//! [`import_motion`] window does (File → Import motion…); [`menu`],
 //! [`keys`] and [`status`] the menu bar and toolbar, the keyboard, the status bar; [`app`] the
 //! window layout, and the one place actions are carried out. Beside them: [`settings`] (what is
 //! remembered, how a run starts), [`recovery`] (the copy of unsaved edits), [`clock`] (the timers'
@@ -16,6 +17,7 @@
 pub mod action;
 pub mod app;
 pub mod clock;
+pub mod import_motion;
 pub mod keys;
 pub mod look;
 pub mod measure;

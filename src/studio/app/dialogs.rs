@@ -1,4 +1,5 @@
-//! The studio's dialogs: opening a song or a character from a file dialog or a drop, the help
+//! The studio's dialogs: opening a song or a character from a file dialog or a drop, importing a
+//! motion, the help
 //! window, and the windows that ask before something is lost (unsaved edits, a recovery copy).
 //!
 //! Touch this to change what the studio asks or which files it takes. A child of `app.rs`, so
@@ -34,6 +35,34 @@ impl StudioApp {
         }
     }
 
+    /// Opens the file dialog for a motion to import.
+    pub fn import_motion_dialog(&mut self) {
+        let picked = rfd::FileDialog::new()
+            .add_filter(
+                "Motions (BVH, VMD)",
+                &super::super::import_motion::EXTENSIONS,
+            )
+            .pick_file();
+        if let Some(path) = picked {
+            self.apply(Action::ImportMotion(path));
+        }
+    }
+
+    /// The import window, while open.
+    fn motion_import_window(&mut self, ctx: &egui::Context) {
+        let Some(window) = &mut self.motion_import else {
+            return;
+        };
+        let mut open = true;
+        let actions = window.ui(ctx, &mut open);
+        if !open {
+            self.motion_import = None;
+        }
+        for action in actions {
+            self.apply(action);
+        }
+    }
+
     pub(super) fn handle_files(&mut self, ctx: &egui::Context) {
         let dropped: Vec<PathBuf> = ctx.input(|i| {
             i.raw
@@ -50,12 +79,14 @@ impl StudioApp {
                 .unwrap_or_default();
             match ext.as_str() {
                 "mid" | "midi" | "rmi" | "kar" => self.request(Pending::OpenSong(path)),
+                "bvh" | "vmd" => self.apply(Action::ImportMotion(path)),
                 _ if crate::recording::is_recording_path(&path) => {
                     self.request(Pending::OpenSong(path))
                 }
                 "glb" | "gltf" => self.request(Pending::SetModel(path.display().to_string())),
                 _ => self.report(&anyhow::anyhow!(
-                    "{}: not a song (.mid, .wav, .flac, .ogg, .mp3) or a glTF character (.glb, .gltf)",
+                    "{}: not a song (.mid, .wav, .flac, .ogg, .mp3), a motion (.bvh, .vmd) or a glTF \
+                     character (.glb, .gltf)",
                     path.display()
                 )),
             }
@@ -63,6 +94,7 @@ impl StudioApp {
     }
 
     pub(super) fn dialogs(&mut self, ctx: &egui::Context) {
+        self.motion_import_window(ctx);
         if self.show_help {
             let mut open = true;
             egui::Window::new("Keyboard shortcuts")

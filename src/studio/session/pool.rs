@@ -36,6 +36,28 @@ impl Session {
         Ok(path)
     }
 
+    /// Adds `postures` to the user's pool (one atomic save; a name already there is replaced) and
+    /// to the model's pool at once. Returns the pool file.
+    pub fn add_postures(&mut self, postures: &[Posture]) -> anyhow::Result<PathBuf> {
+        let path = user_pool::path_for(&self.user_dir, self.model.skeleton.name());
+        self.edit_user_pool(|pool| {
+            for p in postures {
+                pool.insert(p.clone());
+            }
+            Ok(())
+        })?;
+        let mut model = (*self.model).clone();
+        let mut defaults = (*self.model_defaults).clone();
+        for p in postures {
+            model.pool.insert(p.clone());
+            defaults.pool.insert(p.clone());
+        }
+        self.model = Arc::new(model);
+        self.model_defaults = Arc::new(defaults);
+        self.restart_engine()?;
+        Ok(path)
+    }
+
     /// Whether posture `name` is the user's own (presets cannot be renamed or deleted).
     pub fn is_user_posture(&self, name: &str) -> bool {
         let path = user_pool::path_for(&self.user_dir, self.model.skeleton.name());
