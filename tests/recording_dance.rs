@@ -57,21 +57,34 @@ fn render_wav(dir: &Path, name: &str) -> PathBuf {
     wav
 }
 
-/// The recording's dance (the auto-choreographer, as `export` plans it) as performed with
-/// `interp`: (Beat Alignment Score against `beats_s`, RMS jerk).
-fn dance_of(recording: &Path, interp: Interp, beats_s: &[f64]) -> (f64, f64) {
+/// A recording's dance, planned: the model, the recording's score and the timeline.
+type Planned = (
+    pirouette::model::file::Model,
+    midi::Score,
+    pirouette::choreo::timeline::Timeline,
+);
+
+/// The recording's dance (the auto-choreographer, as `export` plans it), analysed and planned
+/// once.
+fn plan_recording(recording: &Path) -> Planned {
     let model = builtin::load("human").unwrap();
     let song = recording::load_song(recording).unwrap();
     assert!(song.is_recording());
     let timeline = plan::plan(&song.score, &model, Some(recording), None)
         .unwrap()
         .timeline;
+    (model, song.score, timeline)
+}
+
+/// That dance performed with `interp`: (Beat Alignment Score against `beats_s`, RMS jerk).
+fn dance_of(planned: &Planned, interp: Interp, beats_s: &[f64]) -> (f64, f64) {
+    let (model, score, timeline) = planned;
     let settings = PerformerSettings {
         interp,
         ..PerformerSettings::default()
     };
-    let mut performer = Performer::new(&model, &timeline, settings).unwrap();
-    let r = export::record(&mut performer, FPS, song.score.end_time_s());
+    let mut performer = Performer::new(model, timeline, settings).unwrap();
+    let r = export::record(&mut performer, FPS, score.end_time_s());
     let n = r.joint_count();
     let bas = metrics::beat_alignment_score(&r.positions, n, FPS, beats_s).unwrap_or(0.0);
     (bas, metrics::rms_jerk(&r.positions, n, FPS))
@@ -87,8 +100,9 @@ fn recordings_dance_on_the_midi_beats() {
     for name in ["groove_44.mid", "waltz_34.mid", "jig_68.mid"] {
         let wav = render_wav(dir.path(), name);
         let score = midi::load_score(&song(name)).unwrap();
-        let (bas, jerk) = dance_of(&wav, Interp::Elastic, score.beats_s());
-        let (_, linear_jerk) = dance_of(&wav, Interp::Linear, score.beats_s());
+        let planned = plan_recording(&wav);
+        let (bas, jerk) = dance_of(&planned, Interp::Elastic, score.beats_s());
+        let (_, linear_jerk) = dance_of(&planned, Interp::Linear, score.beats_s());
         let ratio = jerk / linear_jerk;
         eprintln!("{name}: BAS {bas:.3}, jerk {jerk:.1} m/s³ = {ratio:.2}× linear");
         if bas < 0.30 || ratio > 0.5 {

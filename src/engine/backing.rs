@@ -149,14 +149,9 @@ impl Feeder {
         };
         match reader.next_block() {
             Ok(Some(block)) => {
-                let channels = block.channels.max(1);
-                for frame in block.samples.chunks_exact(channels) {
-                    if self.skip_frames > 0 {
-                        self.skip_frames -= 1;
-                        continue;
-                    }
-                    let left = frame[0];
-                    let right = if channels > 1 { frame[1] } else { left };
+                let skip = (self.skip_frames as usize).min(block.frames());
+                self.skip_frames -= skip as u64;
+                for [left, right] in block.stereo_frames(skip) {
                     self.input[0].push(left);
                     self.input[1].push(right);
                 }

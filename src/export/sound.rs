@@ -229,15 +229,10 @@ impl RecordingStream {
                     chunk[done..].fill(0.0);
                     return Ok(());
                 };
-                let channels = block.channels.max(1);
-                for frame in block.samples.chunks_exact(channels) {
-                    if self.skip_frames > 0 {
-                        self.skip_frames -= 1;
-                        continue;
-                    }
-                    let left = frame[0];
-                    let right = if channels > 1 { frame[1] } else { left };
-                    self.pending.extend_from_slice(&[left, right]);
+                let skip = (self.skip_frames as usize).min(block.frames());
+                self.skip_frames -= skip as u64;
+                for frame in block.stereo_frames(skip) {
+                    self.pending.extend_from_slice(&frame);
                 }
                 continue;
             }

@@ -46,6 +46,23 @@ pub struct AudioBlock<'a> {
     pub channels: usize,
 }
 
+impl AudioBlock<'_> {
+    /// Frames in the block.
+    pub fn frames(&self) -> usize {
+        self.samples.len() / self.channels.max(1)
+    }
+
+    /// The block's frames as stereo, from frame `first` on: mono on both sides, of more than two
+    /// channels the first two.
+    pub fn stereo_frames(&self, first: usize) -> impl Iterator<Item = [f32; 2]> + '_ {
+        let channels = self.channels.max(1);
+        self.samples
+            .chunks_exact(channels)
+            .skip(first)
+            .map(move |frame| [frame[0], if channels > 1 { frame[1] } else { frame[0] }])
+    }
+}
+
 /// An open audio file, decoded a packet at a time by [`AudioReader::next_block`].
 pub struct AudioReader {
     path: PathBuf,
