@@ -108,7 +108,9 @@ impl Backing {
             self.ask_jump(frame, rate_hz);
             return;
         }
-        self.read_frame.store(frame + n, Ordering::Relaxed);
+        // While these frames are read the feeder must not write over them: it keeps clear of
+        // `read_frame`, which moves past them only once they are read.
+        self.read_frame.store(frame, Ordering::Release);
         let generation = self.generation.load(Ordering::Acquire);
         let (start, end) = (
             self.start_frame.load(Ordering::Acquire),
@@ -142,6 +144,7 @@ impl Backing {
                 right[i] = 0.0;
             }
         }
+        self.read_frame.store(frame + n, Ordering::Release);
         if have < n {
             self.count_underrun(in_recording);
         }
