@@ -129,29 +129,11 @@ fn event_editor(ui: &mut egui::Ui, event: &mut Event) -> bool {
             min_velocity,
         } => {
             ui.label("keys");
-            changed |= ui
-                .add(
-                    egui::DragValue::new(&mut pitch[0])
-                        .range(0..=127)
-                        .clamp_existing_to_range(false),
-                )
-                .changed();
+            changed |= midi_value(ui, &mut pitch[0]);
             ui.label("–");
-            changed |= ui
-                .add(
-                    egui::DragValue::new(&mut pitch[1])
-                        .range(0..=127)
-                        .clamp_existing_to_range(false),
-                )
-                .changed();
+            changed |= midi_value(ui, &mut pitch[1]);
             ui.label("min vel");
-            changed |= ui
-                .add(
-                    egui::DragValue::new(min_velocity)
-                        .range(0..=127)
-                        .clamp_existing_to_range(false),
-                )
-                .changed();
+            changed |= midi_value(ui, min_velocity);
             let mut ch = channel.map_or(0, |c| c.number());
             ui.label("channel");
             if ui
@@ -181,13 +163,7 @@ fn event_editor(ui: &mut egui::Ui, event: &mut Event) -> bool {
                     }
                 });
             ui.label("min vel");
-            changed |= ui
-                .add(
-                    egui::DragValue::new(min_velocity)
-                        .range(0..=127)
-                        .clamp_existing_to_range(false),
-                )
-                .changed();
+            changed |= midi_value(ui, min_velocity);
         }
         Event::Phrase { repeated } => {
             let mut which = match repeated {
@@ -489,4 +465,15 @@ fn extent_editor(ui: &mut egui::Ui, extent: &mut Extent) -> bool {
         }
     }
     changed
+}
+
+/// A 0–127 MIDI value (key, velocity) as a drag field; a value outside the range, as read from a
+/// file, is shown as it is rather than clamped by being drawn. Whether it was changed.
+fn midi_value(ui: &mut egui::Ui, value: &mut u8) -> bool {
+    ui.add(
+        egui::DragValue::new(value)
+            .range(0..=127)
+            .clamp_existing_to_range(false),
+    )
+    .changed()
 }
