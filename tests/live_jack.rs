@@ -198,19 +198,23 @@ fn jack_midiseq_notes_trigger_postures_within_a_millisecond() {
     // a release, it goes back to the dance (no layers). Counted from the messages received: a
     // note-off lost on the way (JACK's dummy driver drops one in an xrun now and then) leaves
     // its key held, as it would on any synth.
-    let mut held = std::collections::BTreeSet::new();
+    // The keys held in press order, as the engine layers them: pressing a held key again
+    // moves it to the top, which changes nothing when it is the only one held.
+    let mut held: Vec<(u8, u8)> = Vec::new();
     let (mut changes, mut back_to_dance) = (0, 0);
     for l in &lines {
+        let before = held.clone();
         match l.status & 0xF0 {
             0x90 if l.velocity > 0 => {
-                held.insert(l.key);
-                changes += 1;
+                held.retain(|h| h.0 != l.key);
+                held.push((l.key, l.velocity));
             }
-            0x80 | 0x90 if held.remove(&l.key) => {
-                changes += 1;
-                back_to_dance += usize::from(held.is_empty());
-            }
+            0x80 | 0x90 => held.retain(|h| h.0 != l.key),
             _ => {}
+        }
+        if held != before {
+            changes += 1;
+            back_to_dance += usize::from(held.is_empty());
         }
     }
     assert!(
