@@ -5,16 +5,24 @@
 //! (this bench run again), which reports its peak resident memory (`VmHWM` in
 //! `/proc/self/status`) after planning and after exporting, its time and the file's size.
 //!
+//! The `engine` rows are what the studio's engine holds open on the song: the performer and
+//! every seek checkpoint the service thread builds (run to the end in a [`ManualEngine`]).
+//!
 //! Run with `cargo bench --bench export_memory` (Linux: it reads `/proc`).
 //! `PIROUETTE_EXPORT_MINUTES=1,10` picks the lengths; the songs are kept in `target/bench/`.
-//! The goal: export's peak under ~300 MB at any length.
+//! The goals: export's peak under ~300 MB at any length; the studio under ~500 MB on a 2-hour
+//! song.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::Arc;
 use std::time::Instant;
 
+use pirouette::audio::clock::PlaybackClock;
+use pirouette::audio::sequence::Sequence;
 use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::plan::plan;
+use pirouette::engine::{EngineCore, EngineSetup, ManualEngine};
 use pirouette::export::{Frames, bvh, gltf, json};
 use pirouette::model::builtin;
 
@@ -63,6 +71,19 @@ fn child(job: &str) {
             let mesh = pirouette::render::mesh::BodyMesh::new(&model.skeleton).to_skinned();
             gltf::export(out, &mut performer, frames, &mesh).unwrap()
         }
+        "engine" => {
+            let model = Arc::new(model);
+            let keymap = pirouette::midi::keymap::KeyMap::default_for(&model.pool);
+            let core = EngineCore::new(Arc::clone(&model), Box::new(performer), keymap);
+            let setup = EngineSetup {
+                core,
+                sequence: Arc::new(Sequence::from_notes(&score)),
+                rate_hz: 1000.0,
+            };
+            let mut engine = ManualEngine::new(setup, Arc::new(PlaybackClock::new(48_000)));
+            while engine.serve() {}
+            std::fs::write(out, b"").unwrap();
+        }
         other => panic!("unknown format {other}"),
     }
     let export_s = start.elapsed().as_secs_f64();
@@ -100,7 +121,7 @@ fn main() {
         let song = dir.join(format!("long_{m}min.mid"));
         make_long_song::ensure_song(&song, &make_long_song::long_song_of(m * 60.0))
             .expect("write the long song");
-        for format in ["bvh", "json", "glb"] {
+        for format in ["bvh", "json", "glb", "engine"] {
             let out: PathBuf = dir.join(format!("long_{m}min.{format}"));
             let run = Command::new(&me)
                 .env(

@@ -191,7 +191,15 @@ fn pose_drag_fix_and_save() {
     let rest = json(&["pose", "human", "--json"], &dir);
     let shoulder = position(&rest, "left_shoulder");
     let hand = position(&rest, "left_hand");
-    let target = [hand[0], hand[1], hand[2] + 0.1];
+    // The hand swung 0.16 rad forward about the shoulder: within the straight arm's reach (a
+    // point 10 cm straight ahead of the hanging hand is 8 mm beyond it).
+    let (dy, dz) = (hand[1] - shoulder[1], hand[2] - shoulder[2]);
+    let (sin, cos) = 0.16f32.sin_cos();
+    let target = [
+        hand[0],
+        shoulder[1] + dy * cos - dz * sin,
+        shoulder[2] + dy * sin + dz * cos,
+    ];
     let drag = format!("left_hand={},{},{}", target[0], target[1], target[2]);
     let posed = json(
         &[
@@ -207,16 +215,13 @@ fn pose_drag_fix_and_save() {
         ],
         &dir,
     );
-    assert_eq!(
-        position(&posed, "left_shoulder").map(f32::to_bits),
-        shoulder.map(f32::to_bits)
-    );
-    let got = position(&posed, "left_hand");
-    let miss = (0..3)
-        .map(|i| (got[i] - target[i]).powi(2))
-        .sum::<f32>()
-        .sqrt();
-    assert!(miss < 1e-5, "hand {miss} m off target");
+    // The answer is a rigid pose (what the saved rotations give back): the fixed shoulder
+    // stays and the hand lands, each within a tenth of a millimetre.
+    let dist = |a: [f32; 3], b: [f32; 3]| (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f32>().sqrt();
+    let moved = dist(position(&posed, "left_shoulder"), shoulder);
+    assert!(moved < 1e-4, "the fixed shoulder moved {moved} m");
+    let miss = dist(position(&posed, "left_hand"), target);
+    assert!(miss < 1e-4, "hand {miss} m off target");
     assert!(posed["max_elongation"].as_f64().unwrap() <= 0.05);
     assert_eq!(posed.as_object().unwrap().len(), 2);
     let pool = json(&["postures", "human", "--json"], &dir);
@@ -235,14 +240,10 @@ fn pose_drag_fix_and_save() {
     assert!(moved.contains(&"left_elbow"), "{moved:?}");
     // The saved posture reproduces the dragged arm when applied again.
     let again = json(&["pose", "human", "--posture", "reach", "--json"], &dir);
-    let back = position(&again, "left_hand");
-    let drift = (0..3)
-        .map(|i| (back[i] - target[i]).powi(2))
-        .sum::<f32>()
-        .sqrt();
+    let off = round_trip_mm(&posed, &again);
     assert!(
-        drift < 0.03,
-        "saved posture puts the hand {drift} m from where it was dragged"
+        off <= 1.0,
+        "the saved posture gives a joint back {off} mm from where the drag put it"
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -562,8 +563,50 @@ fn documented_drags_reach_their_targets() {
             "`pirouette {}` stops {miss} mm short",
             args.join(" ")
         );
+        // Saved, the pose comes back: every joint within 1 mm of the drag's answer, the hips
+        // placed where they were (a posture holds rotations; the grounding places it).
+        let Some(at) = args.iter().position(|a| *a == "--save") else {
+            continue;
+        };
+        let mut shown_args = args.clone();
+        shown_args.drain(at..at + 2);
+        shown_args.push("--json");
+        let shown = json(&shown_args, &dir);
+        let again = json(
+            &["pose", "human", "--posture", args[at + 1], "--json"],
+            &dir,
+        );
+        let off = round_trip_mm(&shown, &again);
+        assert!(
+            off <= 1.0,
+            "`pirouette {}` saved comes back {off} mm off",
+            args.join(" ")
+        );
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The largest distance between a joint of `a` and of `b` (`pose --json`), millimetres, with
+/// `b` moved so that the hips coincide.
+fn round_trip_mm(a: &serde_json::Value, b: &serde_json::Value) -> f32 {
+    let shift: Vec<f32> = {
+        let (pa, pb) = (position(a, "hips"), position(b, "hips"));
+        (0..3).map(|i| pa[i] - pb[i]).collect()
+    };
+    a["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|j| {
+            let name = j["name"].as_str().unwrap();
+            let (pa, pb) = (position(a, name), position(b, name));
+            (0..3)
+                .map(|i| (pa[i] - pb[i] - shift[i]).powi(2))
+                .sum::<f32>()
+                .sqrt()
+                * 1000.0
+        })
+        .fold(0.0, f32::max)
 }
 
 /// A posture saved after a drag says what made it (the postures under it, the joint dragged and

@@ -147,19 +147,20 @@ pub struct Performer {
     settings: PerformerSettings,
     body: Body,
     /// The body and its grounding as constructed, for replays.
-    start: Body,
+    start: Arc<Body>,
     start_ground: Option<Ground>,
     base_dynamics: Vec<JointDynamics>,
     style: Option<Style>,
     frequency_scale: f64,
-    /// Keyframes in send order (the timeline's order).
-    cues: Vec<Cue>,
-    /// `cues.len() × joints` rotations, cue by cue (shared: clones of a performer, such as the
-    /// engine's seek checkpoints, cost only their state).
+    /// Keyframes in send order (the timeline's order). This, the rotations and the landing
+    /// order are shared: clones of a performer, such as the engine's seek checkpoints, cost
+    /// only their state.
+    cues: Arc<[Cue]>,
+    /// `cues.len() × joints` rotations, cue by cue.
     cue_rotations: Arc<[Vec3]>,
     /// Cue indices in landing order, and their landing times (for the linear baseline).
-    by_time: Vec<usize>,
-    times_s: Vec<f64>,
+    by_time: Arc<[usize]>,
+    times_s: Arc<[f64]>,
     next_cue: usize,
     target: Vec<Vec3>,
     eased: Vec<DVec3>,
@@ -223,7 +224,7 @@ impl Performer {
         }
         let mut by_time: Vec<usize> = (0..cues.len()).collect();
         by_time.sort_by(|&a, &b| cues[a].time_s.total_cmp(&cues[b].time_s));
-        let times_s = by_time.iter().map(|&i| cues[i].time_s).collect();
+        let times_s: Arc<[f64]> = by_time.iter().map(|&i| cues[i].time_s).collect();
         if let Some(rho) = settings.tempo_fit {
             if !(rho.is_finite() && rho > 0.0) {
                 return Err(PerformError::BadSetting(format!(
@@ -239,15 +240,15 @@ impl Performer {
         let ground = settings.ground.map(|g| Ground::new(skeleton, g));
         let mut performer = Self {
             settings,
-            start: body.clone(),
+            start: Arc::new(body.clone()),
             body,
             start_ground: ground.clone(),
             base_dynamics,
             style: None,
             frequency_scale: 1.0,
-            cues,
+            cues: cues.into(),
             cue_rotations: cue_rotations.into(),
-            by_time,
+            by_time: by_time.into(),
             times_s,
             next_cue: 0,
             target: vec![Vec3::ZERO; n],
@@ -272,7 +273,7 @@ impl Performer {
         if let Some(g) = &mut performer.ground {
             g.apply(&mut performer.body, 0.0);
         }
-        performer.start.clone_from(&performer.body);
+        performer.start = Arc::new(performer.body.clone());
         performer.start_ground.clone_from(&performer.ground);
         Ok(performer)
     }

@@ -11,7 +11,7 @@ use serde::Serialize;
 use pirouette::fsutil::nearest;
 use pirouette::model::user_pool;
 use pirouette::physics::ground::{GroundSettings, ground_pose};
-use pirouette::physics::spring::{SpringModel, SpringSettings, max_elongation, settle};
+use pirouette::physics::spring::{SpringModel, SpringSettings, max_elongation, settle_rigid};
 use pirouette::pose::pool::MAX_EXTENT;
 use pirouette::pose::{Layer, Posture};
 use pirouette::skeleton::{JointId, Skeleton};
@@ -150,6 +150,11 @@ fn describe(
     format!("saved by `pirouette pose`: {}", parts.join("; "))
 }
 
+/// How close forward kinematics of a drag's saved rotations must come to the spring model's
+/// positions, and how many times the drag is solved again from the rigid pose to get there.
+const RIGID_TOLERANCE_M: f32 = 0.2e-3;
+const RIGID_ROUNDS: u32 = 12;
+
 /// Runs `pirouette pose`.
 pub fn run(args: &PoseArgs) -> anyhow::Result<()> {
     let model = args.model.load()?;
@@ -185,19 +190,26 @@ pub fn run(args: &PoseArgs) -> anyhow::Result<()> {
         ..SpringSettings::default()
     };
     let mut springs = SpringModel::new(skeleton, &pose, settings);
+    // The springs as the pose began: the deviation reported is from its shape.
+    let original = springs.springs().to_vec();
     let mut frames = 0;
-    // Without a drag the positions are the posture's; with one, the spring model's solution (the
-    // saved rotations reproduce it up to the springs' residual stretch).
-    let mut positions = pose.positions(skeleton);
+    // Without a drag the positions are the posture's; with one, the spring model's solution made
+    // rigid, so the saved rotations give back exactly what is shown.
     if let Some(pin) = drag {
         for &f in &fixed {
             springs.set_fixed(f, true);
         }
-        (frames, _) = settle(&mut springs, skeleton, &[pin], args.max_frames);
-        pose = springs.to_pose(skeleton);
-        positions = springs.positions().to_vec();
+        (frames, _, pose) = settle_rigid(
+            &mut springs,
+            skeleton,
+            &[pin],
+            args.max_frames,
+            RIGID_TOLERANCE_M,
+            RIGID_ROUNDS,
+        );
     }
-    let elongation = max_elongation(springs.springs(), &positions);
+    let positions = pose.positions(skeleton);
+    let elongation = max_elongation(&original, &positions);
     if let Some(name) = &args.save {
         // Every joint the drag or the postures turned at all: a posture holds rotations only,
         // so one left out comes back at rest.
@@ -208,18 +220,27 @@ pub fn run(args: &PoseArgs) -> anyhow::Result<()> {
         if !args.json {
             println!("saved posture `{name}` to {}", path.display());
             if drag.is_some() {
-                // What the saved rotations give back, against the spring model's positions (its
-                // springs' residual stretch, and the joint limits applied when read back).
-                let back = pose.positions(skeleton);
+                // What the saved posture gives back (read from the file, at full extent),
+                // against this pose, with the hips put where they are here: a posture holds
+                // rotations, and where it stands is the grounding's.
+                let pool = user_pool::load(&path, skeleton)?;
+                let saved = pool.get(name).ok_or_else(|| {
+                    anyhow::anyhow!("{} lost the posture just saved", path.display())
+                })?;
+                let back = saved.to_pose(skeleton, 1.0).positions(skeleton);
+                let shift = positions[0] - back[0];
                 let (worst, off) = skeleton
                     .ids()
-                    .map(|id| (id, back[id.index()].distance(positions[id.index()])))
+                    .map(|id| {
+                        let at = back[id.index()] + shift;
+                        (id, at.distance(positions[id.index()]))
+                    })
                     .fold(
                         (skeleton.root(), 0.0f32),
                         |a, b| if b.1 > a.1 { b } else { a },
                     );
                 println!(
-                    "  applied again it puts every joint within {:.1} mm of this pose ({})",
+                    "  applied again it gives every joint back within {:.2} mm of this pose ({}), the hips placed as here",
                     off * 1000.0,
                     skeleton.joint(worst).name
                 );

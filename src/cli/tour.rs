@@ -17,7 +17,7 @@ pub fn run() -> anyhow::Result<()> {
     println!("  pirouette postures human                 the posture pool");
     println!("  pirouette pose human --posture raise_arms:0.5 --posture bend_knees");
     println!(
-        "  pirouette pose human --drag left_hand=0.21,0.79,0.1 --fix left_shoulder --save reach"
+        "  pirouette pose human --drag left_hand=0.25,0.9,0.3 --fix left_shoulder --fix hips --save reach"
     );
     println!("  pirouette analyze songs/groove_44.mid     tempo, meter, beats, drums, phrases");
     println!("  pirouette choreograph songs/waltz_34.mid -o waltz.dance.toml");

@@ -12,6 +12,8 @@ pub mod ground;
 pub mod spring;
 pub mod wind;
 
+use std::sync::Arc;
+
 use glam::{Quat, Vec3};
 
 use crate::pose::Pose;
@@ -22,7 +24,8 @@ use wind::{Wind, WindScratch};
 /// One dancer: skeleton, elastic state, wind, and the forward-kinematics buffers, sized once.
 #[derive(Clone, Debug)]
 pub struct Body {
-    skeleton: Skeleton,
+    /// Shared: a clone of a body (a performer's start, a seek checkpoint) copies only its state.
+    skeleton: Arc<Skeleton>,
     /// The elastic joint model.
     pub elastic: ElasticModel,
     /// The wind blowing on the body (calm by default).
@@ -57,6 +60,7 @@ impl Body {
     pub fn new(skeleton: Skeleton, dynamics: Vec<JointDynamics>) -> Self {
         let n = skeleton.len();
         let elastic = ElasticModel::for_skeleton(&skeleton, dynamics);
+        let skeleton = Arc::new(skeleton);
         let mut body = Self {
             skeleton,
             elastic,

@@ -30,6 +30,7 @@
 mod graph;
 pub mod handedness;
 mod projection;
+mod rigid;
 mod rotations;
 mod stretch;
 
@@ -45,6 +46,7 @@ use stretch::StopTest;
 
 pub use graph::Spring;
 pub use projection::{LIMIT_TOLERANCE_RAD, MAX_LIMIT_CORRECTION_RAD, PROJECTION_SLACK_RAD};
+pub use rigid::settle_rigid;
 pub use stretch::{max_deviation, max_elongation};
 
 /// Each frame relaxes until no spring is stretched beyond this share of `d_max` (or `N` more

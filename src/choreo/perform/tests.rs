@@ -155,3 +155,22 @@ fn unknown_posture_is_an_error() {
         "{e}"
     );
 }
+
+/// A clone (what the engine keeps as a seek checkpoint every 2 s of song) shares the dance's
+/// cues, rotations, landing order, skeleton and start with the original, so a 2-hour song's
+/// 3,600 checkpoints cost their state only; and it plays on exactly as the original does.
+#[test]
+fn a_clone_shares_the_dance_and_copies_only_its_state() {
+    let (mut p, _model) = performer(Interp::Elastic);
+    p.step_to(0.7);
+    let mut c = p.clone();
+    assert!(Arc::ptr_eq(&p.cues, &c.cues));
+    assert!(Arc::ptr_eq(&p.cue_rotations, &c.cue_rotations));
+    assert!(Arc::ptr_eq(&p.by_time, &c.by_time));
+    assert!(Arc::ptr_eq(&p.times_s, &c.times_s));
+    assert!(Arc::ptr_eq(&p.start, &c.start));
+    assert!(std::ptr::eq(p.body.skeleton(), c.body.skeleton()));
+    p.step_to(2.5);
+    c.step_to(2.5);
+    assert_eq!(p.body.pose().rotations, c.body.pose().rotations);
+}
