@@ -723,3 +723,34 @@ fn wind_takes_a_time_span() {
         );
     }
 }
+
+/// The ankle drag with the hips fixed and 2-hop springs: the pelvis holds its frame (the
+/// left hip stays on the left, the right on the right, each within 1 mm of where it was) while
+/// the ankle reaches its target; before, springs turned the pelvis round and crossed the legs.
+#[test]
+fn a_fixed_pelvis_keeps_its_frame_under_a_leg_drag() {
+    let dir = temp_dir("pelvis");
+    let rest = json(&["pose", "human", "--json"], &dir);
+    let posed = json(
+        &[
+            "pose",
+            "human",
+            "--drag",
+            "left_ankle=0.09,0.3,0.35",
+            "--fix",
+            "hips",
+            "--hops",
+            "2",
+            "--json",
+        ],
+        &dir,
+    );
+    let dist = |a: [f32; 3], b: [f32; 3]| (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f32>().sqrt();
+    for hip in ["left_hip", "right_hip", "spine"] {
+        let moved = dist(position(&posed, hip), position(&rest, hip));
+        assert!(moved < 1e-3, "{hip} moved {moved} m");
+    }
+    let miss = dist(position(&posed, "left_ankle"), [0.09, 0.3, 0.35]);
+    assert!(miss < 1e-3, "ankle {miss} m off target");
+    let _ = std::fs::remove_dir_all(&dir);
+}

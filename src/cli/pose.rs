@@ -196,8 +196,18 @@ pub fn run(args: &PoseArgs) -> anyhow::Result<()> {
     // Without a drag the positions are the posture's; with one, the spring model's solution made
     // rigid, so the saved rotations give back exactly what is shown.
     if let Some(pin) = drag {
+        // A fixed joint with several children (the hips) holds its frame too, by holding the
+        // children's places: springs keep distances only, and would turn a pelvis held by its
+        // centre round to bring a foot forward.
         for &f in &fixed {
             springs.set_fixed(f, true);
+            if f != pin.0 && skeleton.children(f).len() > 1 {
+                for &c in skeleton.children(f) {
+                    if c != pin.0 {
+                        springs.set_fixed(c, true);
+                    }
+                }
+            }
         }
         (frames, _, pose) = settle_rigid(
             &mut springs,

@@ -66,9 +66,9 @@ pub fn settle_rigid(
 }
 
 /// Cyclic coordinate descent: turns each joint from `end`'s parent up to the nearest fixed
-/// ancestor (or the root) so that `end` points at `target` from it, within the joint's limits,
-/// until `end` is within a hundredth of a millimetre of it or nothing gets closer; a chain that
-/// ends at a root not fixed then moves the body by what is left.
+/// ancestor (or below the root) so that `end` points at `target` from it, within the joint's
+/// limits, until `end` is within a hundredth of a millimetre of it or nothing gets closer; a
+/// chain that ends at a root not fixed then moves the body by what is left.
 fn polish(
     skeleton: &Skeleton,
     pose: &mut Pose,
@@ -77,13 +77,23 @@ fn polish(
     fixed: &[JointId],
     limits: bool,
 ) {
+    // A fixed joint with one child turns its bone (a fixed shoulder swings the arm); one with
+    // several, and the root, would turn the rest of the body round with it, so they stay.
     let mut chain = Vec::new();
+    let mut free_root = false;
     let mut at = skeleton.parent(end);
     while let Some(j) = at {
-        chain.push(j);
         if fixed.contains(&j) {
+            if skeleton.children(j).len() == 1 {
+                chain.push(j);
+            }
             break;
         }
+        if j == skeleton.root() {
+            free_root = true;
+            break;
+        }
+        chain.push(j);
         at = skeleton.parent(j);
     }
     let n = skeleton.len();
@@ -127,7 +137,7 @@ fn polish(
         }
     }
     // A chain up to a root nobody fixed may move the whole body: what the limits left over.
-    if chain.last() == Some(&skeleton.root()) && !fixed.contains(&skeleton.root()) {
+    if free_root {
         pose.root_translation += target - positions[end.index()];
     }
 }
