@@ -331,14 +331,17 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
                 inputs = Some(i);
             }
         }
-        if Instant::now() >= next_poll {
+        // Ports are scanned every 250 ms, and at once when JACK says the port graph changed (a
+        // keyboard replugged within one scan is then connected again before it plays).
+        let poll_due = Instant::now() >= next_poll;
+        if poll_due || inputs.as_ref().is_some_and(LiveInputs::ports_changed) {
             if let Some(inputs) = &mut inputs {
                 let changes = inputs.poll();
-                for p in &changes.connected {
-                    eprintln!("MIDI input connected: {p}");
-                }
                 for p in &changes.disconnected {
                     eprintln!("MIDI input gone: {p}");
+                }
+                for p in &changes.connected {
+                    eprintln!("MIDI input connected: {p}");
                 }
                 for p in &changes.failed {
                     eprintln!("MIDI input failed: {p}");
@@ -351,7 +354,9 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
                     eprintln!("{}", no_match_line(wanted, &inputs.available()));
                 }
             }
-            next_poll += Duration::from_millis(250);
+            if poll_due {
+                next_poll += Duration::from_millis(250);
+            }
         }
         while let Ok(r) = engine.log().try_recv() {
             if let Some(log) = &mut log {

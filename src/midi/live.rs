@@ -1,7 +1,13 @@
 //! Live MIDI input through midir: connects to every input port (or those whose name contains a
 //! filter), and keeps doing so as ports appear and disappear — [`LiveInputs::poll`] is called
-//! every half second or so by whoever owns it (the engine's service loop, the CLI), so a keyboard
-//! plugged in mid-show is picked up and one pulled out is let go, without a restart.
+//! every quarter to half second by whoever owns it (the CLI, the studio's MIDI panel), and at once
+//! when [`LiveInputs::ports_changed`] says so, so a keyboard plugged in mid-show is picked up and
+//! one pulled out is let go, without a restart.
+//!
+//! A port is matched by name and by identity: midir's id where it is more than the name (ALSA's
+//! client:port address) and, on JACK, whether the port still feeds our connection. A keyboard
+//! pulled out and plugged back in between two scans is then a new port, connected again, rather
+//! than a dead connection kept under a live name (JACK's part is in `live/jack_watch.rs`).
 //!
 //! Each message is stamped on arrival with the engine's monotonic clock (seconds since its
 //! origin) and handed to the sink given at construction; midir calls the sink on its own thread.
@@ -12,6 +18,11 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use midir::{Ignore, MidiInput, MidiInputConnection};
+
+#[cfg(feature = "jack")]
+mod jack_watch;
+#[cfg(test)]
+mod tests;
 
 /// One message as received.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -73,14 +84,47 @@ pub const RETRY_UNAVAILABLE: bool = cfg!(feature = "jack");
 /// Client name our connections take; ports of clients with this prefix are never connected.
 pub const CLIENT_NAME: &str = "pirouette";
 
+/// One input connected.
+struct Connected {
+    /// The port's name.
+    name: String,
+    /// midir's id of the port when it was connected.
+    id: String,
+    /// Our port receiving from it (JACK: `client:in`), when the backend can say whether the two
+    /// are still connected.
+    receiver: Option<String>,
+    connection: MidiInputConnection<()>,
+}
+
+/// A port as a scan lists it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+struct Listed {
+    /// Its name.
+    name: String,
+    /// midir's id of it (JACK: the name again; ALSA: its client:port address).
+    id: String,
+}
+
+/// Whether a port connected as `name` with id `id` is still among `listed`: under the same name
+/// and the same id (a port that came back at another address is another port).
+fn still_listed(listed: &[Listed], name: &str, id: &str) -> bool {
+    listed.iter().any(|l| l.name == name && l.id == id)
+}
+
 /// The set of live input connections.
 pub struct LiveInputs {
     filter: Option<String>,
     /// The client that lists ports (`None` only once dropped).
     scanner: Option<MidiInput>,
-    connections: Vec<(String, MidiInputConnection<()>)>,
+    connections: Vec<Connected>,
     sink: LiveSink,
     origin: Instant,
+    /// Connections made so far: each takes a client name of its own (JACK), so that its port's
+    /// name is known.
+    serial: u32,
+    /// Port-graph notifications and connection checks (`None`: no JACK server answered).
+    #[cfg(feature = "jack")]
+    watch: Option<jack_watch::PortWatch>,
 }
 
 impl Drop for LiveInputs {
@@ -90,7 +134,7 @@ impl Drop for LiveInputs {
     fn drop(&mut self) {
         if cfg!(feature = "jack") && crate::audio::output::device_lost_once() {
             for c in self.connections.drain(..) {
-                std::mem::forget(c);
+                std::mem::forget(c.connection);
             }
             std::mem::forget(self.scanner.take());
         }
@@ -122,7 +166,21 @@ impl LiveInputs {
             connections: Vec::new(),
             sink,
             origin,
+            serial: 0,
+            #[cfg(feature = "jack")]
+            watch: jack_watch::PortWatch::new(&format!("{CLIENT_NAME}-watch")),
         })
+    }
+
+    /// Whether ports came, went or were reconnected since the last [`LiveInputs::poll`], so that
+    /// one is due now (JACK says so as it happens; on ALSA this is always false and the owner's
+    /// regular scan finds the changes).
+    pub fn ports_changed(&self) -> bool {
+        #[cfg(feature = "jack")]
+        if let Some(watch) = &self.watch {
+            return watch.changed();
+        }
+        false
     }
 
     /// Names of the input ports there are now (whether connected or not).
@@ -141,54 +199,107 @@ impl LiveInputs {
 
     /// Names of the ports connected.
     pub fn connected(&self) -> Vec<String> {
-        self.connections.iter().map(|(n, _)| n.clone()).collect()
+        self.connections.iter().map(|c| c.name.clone()).collect()
     }
 
-    /// Connects ports that appeared (and match), lets go of ports that vanished.
+    /// Connects ports that appeared (and match), lets go of ports that vanished. A port that
+    /// vanished and came back under its name since the last poll is reported gone and connected.
     pub fn poll(&mut self) -> PortChanges {
         crate::audio::output::quiet_alsa();
         let mut changes = PortChanges::default();
+        #[cfg(feature = "jack")]
+        if let Some(watch) = &self.watch {
+            watch.take_changed();
+        }
         let Some(scanner) = &self.scanner else {
             return changes;
         };
         let ports = scanner.ports();
-        let names: Vec<(String, usize)> = ports
+        let listed: Vec<(Listed, usize)> = ports
             .iter()
             .enumerate()
-            .filter_map(|(i, p)| scanner.port_name(p).ok().map(|n| (n, i)))
+            .filter_map(|(i, p)| {
+                let name = scanner.port_name(p).ok()?;
+                Some((Listed { name, id: p.id() }, i))
+            })
             .collect();
-        self.connections.retain(|(name, _)| {
-            let present = names.iter().any(|(n, _)| n == name);
-            if !present {
-                changes.disconnected.push(name.clone());
-            }
-            present
-        });
-        for (name, i) in &names {
-            let lower = name.to_lowercase();
+        let names: Vec<Listed> = listed.iter().map(|(l, _)| l.clone()).collect();
+        let (kept, gone): (Vec<Connected>, Vec<Connected>) = std::mem::take(&mut self.connections)
+            .into_iter()
+            .partition(|c| still_listed(&names, &c.name, &c.id) && self.still_fed(c));
+        self.connections = kept;
+        for c in gone {
+            changes.disconnected.push(c.name);
+        }
+        for (port, i) in &listed {
+            let lower = port.name.to_lowercase();
             if lower.starts_with(CLIENT_NAME)
                 || self.filter.as_ref().is_some_and(|f| !lower.contains(f))
-                || self.connections.iter().any(|(n, _)| n == name)
+                || self.connections.iter().any(|c| c.name == port.name)
             {
                 continue;
             }
             match self.connect(&ports[*i]) {
-                Ok(conn) => {
-                    self.connections.push((name.clone(), conn));
-                    changes.connected.push(name.clone());
+                Ok((connection, receiver)) => {
+                    let mut c = Connected {
+                        name: port.name.clone(),
+                        id: port.id.clone(),
+                        receiver: Some(receiver),
+                        connection,
+                    };
+                    // A connection the backend cannot vouch for at once is matched by name and
+                    // id only (rather than connected again at every poll).
+                    if !self.vouched_for(&c) {
+                        c.receiver = None;
+                    }
+                    self.connections.push(c);
+                    changes.connected.push(port.name.clone());
                 }
-                Err(e) => changes.failed.push(format!("{name}: {e}")),
+                Err(e) => changes.failed.push(format!("{}: {e}", port.name)),
             }
         }
         changes
     }
 
-    fn connect(&self, port: &midir::MidiInputPort) -> Result<MidiInputConnection<()>, String> {
-        let mut input = MidiInput::new(CLIENT_NAME).map_err(|e| e.to_string())?;
+    /// Whether `c` still receives from its port, as far as the backend can tell (JACK: our port
+    /// is still connected to it; elsewhere, and when JACK cannot say, taken as yes).
+    fn still_fed(&self, c: &Connected) -> bool {
+        self.feeds(c) != Some(false)
+    }
+
+    /// Whether the backend says, now, that `c` receives from its port.
+    fn vouched_for(&self, c: &Connected) -> bool {
+        self.feeds(c) == Some(true)
+    }
+
+    /// Whether `c`'s port is connected to its receiver (`None`: the backend cannot say).
+    fn feeds(&self, c: &Connected) -> Option<bool> {
+        let receiver = c.receiver.as_deref()?;
+        #[cfg(feature = "jack")]
+        if let Some(watch) = &self.watch {
+            return watch.feeds(&c.name, receiver);
+        }
+        let _ = receiver;
+        None
+    }
+
+    /// Connects to `port` through a client of its own; the connection and the full name of the
+    /// port receiving from it.
+    fn connect(
+        &mut self,
+        port: &midir::MidiInputPort,
+    ) -> Result<(MidiInputConnection<()>, String), String> {
+        self.serial += 1;
+        let client = if cfg!(feature = "jack") {
+            format!("{CLIENT_NAME}-{}-{}", std::process::id(), self.serial)
+        } else {
+            CLIENT_NAME.to_string()
+        };
+        let mut input = MidiInput::new(&client).map_err(|e| e.to_string())?;
         input.ignore(Ignore::All);
         let sink = Arc::clone(&self.sink);
         let origin = self.origin;
-        input
+        let connection = input
             .connect(
                 port,
                 "in",
@@ -200,7 +311,8 @@ impl LiveInputs {
                 },
                 (),
             )
-            .map_err(|e| e.to_string())
+            .map_err(|e| e.to_string())?;
+        Ok((connection, format!("{client}:in")))
     }
 }
 

@@ -3,10 +3,10 @@
 //! key-map editor ("Learn": play a key to bind it to the picked posture), and recording a live
 //! take.
 //!
-//! Touch this for live-input features. Ports are polled every half second; messages go from
-//! midir's thread straight to the engine (through the sender kept in
-//! [`crate::midi::live::LiveSink`]); what the engine integrated comes back on its log, which
-//! [`MidiPanel::poll`] drains every frame, shown or not.
+//! Touch this for live-input features. Ports are polled every half second (inputs at once when
+//! JACK reports a change); messages go from midir's thread straight to the engine (through the
+//! sender kept in [`crate::midi::live::LiveSink`]); what the engine integrated comes back on its
+//! log, which [`MidiPanel::poll`] drains every frame, shown or not.
 
 use std::collections::VecDeque;
 use std::path::PathBuf;
@@ -165,6 +165,11 @@ impl MidiPanel {
             if let Some(ports) = &self.output_ports {
                 self.outputs = ports.names();
             }
+        } else if let Some(inputs) = &mut self.inputs
+            && inputs.ports_changed()
+        {
+            // JACK says ports came or went: scan now (a keyboard replugged within a scan).
+            inputs.poll();
         }
         let pool = session.model().pool.clone();
         let records: Vec<LogRecord> = session.engine().log().try_iter().collect();
