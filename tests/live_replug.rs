@@ -1,26 +1,57 @@
-//! A keyboard pulled out and plugged back in quickly (the `jack` build, on the JACK server CI
-//! starts): a `jack_midiseq` sender is killed and a sender of the test's own takes its name within
-//! 100 ms — far inside one of `live`'s 250 ms port scans — and `pirouette live --headless`
-//! connects to it again and receives its notes. Matched by name only, the dead connection would
-//! be kept and every note after the replug lost. Touch this when hot-plug changes.
+//! Keyboards pulled out and plugged back in quickly (the `jack` build, on the JACK server CI
+//! starts), under `pirouette live --headless`: a `jack_midiseq` sender killed and a sender of the
+//! test's own opened under its name at once, then that sender's port unregistered and registered
+//! again within 100 ms (as a bridge such as a2jmidid does when a USB keyboard is replugged) — both
+//! inside one of `live`'s 250 ms port scans. Each time `live` connects again and the notes played
+//! afterwards trigger their postures; matched by name only, the dead connection was kept and every
+//! later note lost. Touch this when hot-plug changes.
 #![cfg(feature = "jack")]
 
 use std::process::{Child, Command, Stdio};
-use std::sync::mpsc::Receiver;
+use std::sync::mpsc::{Receiver, Sender};
 use std::time::{Duration, Instant};
-
-use midir::os::unix::VirtualOutput;
 
 /// The sender's JACK client, and its port's full name.
 const SENDER: &str = "pirreplug";
 const SENDER_PORT: &str = "pirreplug:out";
 
-/// Seconds between the replug and the first note the new sender plays: past a whole port scan,
-/// so that the notes asserted do not depend on how soon the notification comes.
+/// Seconds between a replug and the first note played after it: past a whole port scan, so
+/// that the notes asserted do not depend on how soon JACK's notification comes.
 const FIRST_NOTE_AFTER_S: f64 = 0.3;
 
-/// Note-ons the new sender plays, 50 ms apart.
-const NOTES: usize = 16;
+/// Note-ons played after each replug, 50 ms apart.
+const NOTES: usize = 8;
+
+/// The keyboard of this test: its port plays, at the next JACK cycle, what comes on `notes`.
+struct Keys {
+    port: jack::Port<jack::MidiOut>,
+    notes: Receiver<[u8; 3]>,
+}
+
+impl jack::ProcessHandler for Keys {
+    fn process(&mut self, _: &jack::Client, ps: &jack::ProcessScope) -> jack::Control {
+        let mut out = self.port.writer(ps);
+        while let Ok(bytes) = self.notes.try_recv() {
+            let _ = out.write(&jack::RawMidi {
+                time: 0,
+                bytes: &bytes,
+            });
+        }
+        jack::Control::Continue
+    }
+}
+
+/// Plays [`NOTES`] note-ons (each let go 25 ms later), alternating `keys`, from `start`.
+fn play(notes: &Sender<[u8; 3]>, start: Instant, keys: [u8; 2]) {
+    for i in 0..NOTES {
+        let key = keys[i % 2];
+        let due = start + Duration::from_millis(50 * i as u64);
+        std::thread::sleep(due.saturating_duration_since(Instant::now()));
+        notes.send([0x90, key, 100]).unwrap();
+        std::thread::sleep(Duration::from_millis(25));
+        notes.send([0x80, key, 0]).unwrap();
+    }
+}
 
 /// Whether the default JACK server answers `jack_lsp`.
 fn jack_running() -> bool {
@@ -81,9 +112,9 @@ fn poll_until(timeout: Duration, mut done: impl FnMut() -> bool) -> Option<Insta
     None
 }
 
-/// A sender killed and replaced under the same port name within 100 ms is connected again by
-/// `live`, which says so ("MIDI input gone", then "connected" a second time), and the notes
-/// played after the replug trigger their postures.
+/// A sender killed and replaced at once under its name, then that sender's port replaced
+/// within 100 ms: `live` connects again each time, says so ("MIDI input gone", then "connected"
+/// again), and the notes played after each replug trigger their postures.
 #[test]
 fn a_sender_replugged_within_100_ms_is_connected_again() {
     assert!(
@@ -92,8 +123,16 @@ fn a_sender_replugged_within_100_ms_is_connected_again() {
     );
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("live.jsonl");
+    let run_s = 6.0;
+    let spawned = Instant::now();
     let mut live = Command::new(env!("CARGO_BIN_EXE_pirouette"))
-        .args(["live", "--headless", "--no-audio", "--seconds", "5"])
+        .args([
+            "live",
+            "--headless",
+            "--no-audio",
+            "--seconds",
+            &format!("{run_s}"),
+        ])
         .args(["--port", SENDER, "--log"])
         .arg(&log)
         .env("PIROUETTE_USER_DIR", dir.path())
@@ -132,49 +171,54 @@ fn a_sender_replugged_within_100_ms_is_connected_again() {
         watch.uuid_of_client_by_name(SENDER).is_none()
     })
     .expect("the killed sender's client is still there");
-    // Plugged back in: a port of the same name, from this test.
-    let mut second = midir::MidiOutput::new(SENDER)
-        .unwrap()
-        .create_virtual("out")
+    // Plugged back in: the test's own keyboard under the same names.
+    let exact = jack::ClientOptions::NO_START_SERVER | jack::ClientOptions::USE_EXACT_NAME;
+    let (client, _) = jack::Client::new(SENDER, exact).expect("the sender's name is free");
+    let (notes, rx) = std::sync::mpsc::channel();
+    let port = client
+        .register_port("out", jack::MidiOut::default())
         .unwrap();
-    let port_back = poll_until(Duration::from_secs(1), || {
-        watch.port_by_name(SENDER_PORT).is_some()
-    })
-    .expect("the new sender's port did not appear under the old name");
-    let gap_ms = (port_back - port_gone).as_secs_f64() * 1e3;
-    assert!(gap_ms <= 100.0, "the replug took {gap_ms:.1} ms");
+    let kill_back = Instant::now();
+    let kill_gap_ms = (kill_back - port_gone).as_secs_f64() * 1e3;
+    let keys = client.activate_async((), Keys { port, notes: rx }).unwrap();
+    play(
+        &notes,
+        kill_back + Duration::from_secs_f64(FIRST_NOTE_AFTER_S),
+        [62, 65],
+    );
 
-    // How soon `live` says it connected again (as read here, through its stderr pipe).
-    let reconnected_ms = wait_for(
-        &lines,
-        &mut seen,
-        &connected,
-        Duration::from_secs_f64(FIRST_NOTE_AFTER_S),
-    )
-    .map(|t| (t - port_back).as_secs_f64() * 1e3);
+    // Replugged on the bridge: the port unregistered and registered again under its name while
+    // its client stays.
+    let (client, (), Keys { port, notes: rx }) = keys.deactivate().unwrap();
+    let unplugged = Instant::now();
+    client.unregister_port(port).unwrap();
+    let port = client
+        .register_port("out", jack::MidiOut::default())
+        .unwrap();
+    let replugged = Instant::now();
+    let gap_ms = (replugged - unplugged).as_secs_f64() * 1e3;
+    assert!(gap_ms <= 100.0, "the port came back after {gap_ms:.1} ms");
+    let keys = client.activate_async((), Keys { port, notes: rx }).unwrap();
+    play(
+        &notes,
+        replugged + Duration::from_secs_f64(FIRST_NOTE_AFTER_S),
+        [64, 67],
+    );
+    let played_s = (Instant::now() - spawned).as_secs_f64();
+    assert!(
+        played_s < run_s - 0.3,
+        "the notes took until {played_s:.2} s of a {run_s} s run"
+    );
 
-    // Notes from the new sender, on keys the first did not play (D4, F4).
-    let first_note = port_back + Duration::from_secs_f64(FIRST_NOTE_AFTER_S);
-    for i in 0..NOTES {
-        let key = if i % 2 == 0 { 62 } else { 65 };
-        let due = first_note + Duration::from_millis(50 * i as u64);
-        std::thread::sleep(due.saturating_duration_since(Instant::now()));
-        second.send(&[0x90, key, 100]).unwrap();
-        std::thread::sleep(Duration::from_millis(25));
-        second.send(&[0x80, key, 0]).unwrap();
-    }
     let status = live.wait().unwrap();
+    drop(keys);
     seen.extend(lines.iter());
     let stderr = seen.join("\n");
     assert!(status.success(), "{stderr}");
-    let connects = seen.iter().filter(|l| l.contains(&connected)).count();
-    assert_eq!(connects, 2, "not connected twice: {stderr}");
+    let count = |text: &str| seen.iter().filter(|l| l.contains(text)).count();
+    assert_eq!(count(&connected), 3, "not connected three times: {stderr}");
     let gone = format!("MIDI input gone: {SENDER_PORT}");
-    assert_eq!(
-        seen.iter().filter(|l| l.contains(&gone)).count(),
-        1,
-        "{stderr}"
-    );
+    assert_eq!(count(&gone), 2, "not gone twice: {stderr}");
 
     let model = pirouette::model::builtin::load("human").unwrap();
     let names = model.pool.postures();
@@ -188,27 +232,28 @@ fn a_sender_replugged_within_100_ms_is_connected_again() {
             (key, v["posture"].as_str().map(str::to_owned))
         })
         .collect();
-    let before = ons.iter().filter(|(k, _)| [60, 63].contains(k)).count();
-    let after: Vec<&(u8, Option<String>)> =
-        ons.iter().filter(|(k, _)| [62, 65].contains(k)).collect();
+    let on_keys = |keys: [u8; 2]| ons.iter().filter(|(k, _)| keys.contains(k)).count();
+    let (before, after_kill, after_port) =
+        (on_keys([60, 63]), on_keys([62, 65]), on_keys([64, 67]));
     assert!(
         before >= 5,
         "{before} notes from the first sender: {stderr}"
     );
     assert_eq!(
-        after.len(),
-        NOTES,
-        "{} of the {NOTES} notes after the replug received: {stderr}",
-        after.len()
+        after_kill, NOTES,
+        "{after_kill} notes after the sender was replaced: {stderr}"
+    );
+    assert_eq!(
+        after_port, NOTES,
+        "{after_port} notes after its port was replaced: {stderr}"
     );
     // Each triggered its key's posture (default key map: from C4 up, the pool in order).
-    for (key, posture) in after {
+    for (key, posture) in &ons {
         let want = &names[usize::from(key - 60)].name;
         assert_eq!(posture.as_deref(), Some(want.as_str()), "key {key}");
     }
-    let reconnected = reconnected_ms.map_or("not within 0.3 s".into(), |ms| format!("{ms:.1} ms"));
     eprintln!(
-        "replug gap {gap_ms:.1} ms, connected again after {reconnected}; {before} notes \
-         before it, {NOTES} of {NOTES} after it"
+        "sender killed and back after {kill_gap_ms:.1} ms, its port replaced in {gap_ms:.2} ms; \
+         {before} notes before, {after_kill} and {after_port} of {NOTES} after each"
     );
 }

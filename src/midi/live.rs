@@ -90,11 +90,20 @@ struct Connected {
     name: String,
     /// midir's id of the port when it was connected.
     id: String,
-    /// Our port receiving from it (JACK: `client:in`), when the backend can say whether the two
+    /// Our port receiving from it (JACK: `client:in`), while the backend can say whether the two
     /// are still connected.
     receiver: Option<String>,
+    /// Whether the backend has shown the two connected yet (JACK shows a connection from a
+    /// later cycle, which a loaded machine can delay): until then, "not connected" is not news.
+    confirmed: bool,
+    /// When it was connected.
+    since: Instant,
     connection: MidiInputConnection<()>,
 }
+
+/// Seconds a connection may stay unconfirmed before it is matched by name and id only (rather
+/// than taken for dead, or connected again at every scan, where the check cannot work).
+const CONFIRM_S: f64 = 2.0;
 
 /// A port as a scan lists it.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -224,9 +233,13 @@ impl LiveInputs {
             })
             .collect();
         let names: Vec<Listed> = listed.iter().map(|(l, _)| l.clone()).collect();
-        let (kept, gone): (Vec<Connected>, Vec<Connected>) = std::mem::take(&mut self.connections)
-            .into_iter()
-            .partition(|c| still_listed(&names, &c.name, &c.id) && self.still_fed(c));
+        let (mut kept, gone): (Vec<Connected>, Vec<Connected>) =
+            std::mem::take(&mut self.connections)
+                .into_iter()
+                .partition(|c| still_listed(&names, &c.name, &c.id) && self.still_fed(c));
+        for c in &mut kept {
+            self.confirm(c);
+        }
         self.connections = kept;
         for c in gone {
             changes.disconnected.push(c.name);
@@ -244,14 +257,12 @@ impl LiveInputs {
                     let mut c = Connected {
                         name: port.name.clone(),
                         id: port.id.clone(),
-                        receiver: Some(receiver),
+                        receiver,
+                        confirmed: false,
+                        since: Instant::now(),
                         connection,
                     };
-                    // A connection the backend cannot vouch for at once is matched by name and
-                    // id only (rather than connected again at every poll).
-                    if !self.vouched_for(&c) {
-                        c.receiver = None;
-                    }
+                    self.confirm(&mut c);
                     self.connections.push(c);
                     changes.connected.push(port.name.clone());
                 }
@@ -262,14 +273,23 @@ impl LiveInputs {
     }
 
     /// Whether `c` still receives from its port, as far as the backend can tell (JACK: our port
-    /// is still connected to it; elsewhere, and when JACK cannot say, taken as yes).
+    /// is still connected to it, once it was seen to be; elsewhere, and when JACK cannot say,
+    /// taken as yes).
     fn still_fed(&self, c: &Connected) -> bool {
-        self.feeds(c) != Some(false)
+        !c.confirmed || self.feeds(c) != Some(false)
     }
 
-    /// Whether the backend says, now, that `c` receives from its port.
-    fn vouched_for(&self, c: &Connected) -> bool {
-        self.feeds(c) == Some(true)
+    /// Marks `c` confirmed when the backend shows it connected, or gives up checking it after
+    /// [`CONFIRM_S`].
+    fn confirm(&self, c: &mut Connected) {
+        if c.confirmed || c.receiver.is_none() {
+            return;
+        }
+        if self.feeds(c) == Some(true) {
+            c.confirmed = true;
+        } else if c.since.elapsed().as_secs_f64() > CONFIRM_S {
+            c.receiver = None;
+        }
     }
 
     /// Whether `c`'s port is connected to its receiver (`None`: the backend cannot say).
@@ -284,11 +304,11 @@ impl LiveInputs {
     }
 
     /// Connects to `port` through a client of its own; the connection and the full name of the
-    /// port receiving from it.
+    /// port receiving from it (JACK; `None` elsewhere).
     fn connect(
         &mut self,
         port: &midir::MidiInputPort,
-    ) -> Result<(MidiInputConnection<()>, String), String> {
+    ) -> Result<(MidiInputConnection<()>, Option<String>), String> {
         self.serial += 1;
         let client = if cfg!(feature = "jack") {
             format!("{CLIENT_NAME}-{}-{}", std::process::id(), self.serial)
@@ -312,7 +332,8 @@ impl LiveInputs {
                 (),
             )
             .map_err(|e| e.to_string())?;
-        Ok((connection, format!("{client}:in")))
+        let receiver = cfg!(feature = "jack").then(|| format!("{client}:in"));
+        Ok((connection, receiver))
     }
 }
 
