@@ -42,27 +42,63 @@ pub enum CameraPreset {
 /// Time for one turn of the `orbit` preset, seconds.
 pub const ORBIT_PERIOD_S: f32 = 24.0;
 
+/// Share of the picture's half-width or half-height the room a model dances in fills, from the
+/// side that shows it widest (the rest is margin).
+pub const FRAME_FILL: f32 = 0.95;
+/// Sides the framing distance is fitted from, evenly spread round the model, so that one distance
+/// holds all the way round an orbit.
+const FIT_YAWS: usize = 16;
+/// Vertical field of view of every framing, degrees.
+const FOV_Y_DEG: f32 = 32.0;
+/// Elevation of the framing camera for an upright model, degrees; a long, low one is seen from
+/// up to [`LOW_PITCH_DEG`] more (a centipede, as much as it is longer than twice its height), so
+/// that from its ends its length still shows.
+const PITCH_DEG: f32 = 12.0;
+/// See [`PITCH_DEG`].
+const LOW_PITCH_DEG: f32 = 30.0;
+
 impl Camera {
-    /// A camera framing `skeleton` (its rest pose with room to dance: arms raised, a leg kicked,
-    /// a stem bent) in a `viewport_px` image, from `yaw_rad`.
+    /// A camera framing `skeleton` in a `viewport_px` image, from `yaw_rad`: fitted to the room it
+    /// dances in ([`dance_balls`]: its rest silhouette with room for raised arms, kicks and a bent
+    /// stem), so that from the side that shows it widest that room fills [`FRAME_FILL`] of the
+    /// picture's width or height, and from every other side no more. The distance, the point
+    /// looked at and the elevation depend on the model and the picture's shape, not on `yaw_rad`:
+    /// an orbit stays as close all the way round. Long, low models are looked at from higher up.
     pub fn framing(skeleton: &Skeleton, viewport_px: UVec2, yaw_rad: f32) -> Self {
-        let (lo, hi) = dance_bounds(skeleton);
-        let fov_y_rad = 32f32.to_radians();
-        let pitch_rad = 12f32.to_radians();
-        let centre = 0.5 * (lo + hi);
-        let half = 0.5 * (hi - lo);
+        let balls = dance_balls(skeleton);
+        let fov_y_rad = FOV_Y_DEG.to_radians();
         let aspect = viewport_px.x.max(1) as f32 / viewport_px.y.max(1) as f32;
         let tan_y = (0.5 * fov_y_rad).tan();
-        let tan_x = tan_y * aspect;
-        // Fit the box's height and its widest horizontal extent (any yaw) in the view, plus the
-        // depth of the box in front of the target.
-        let horizontal = half.x.hypot(half.z);
-        let distance_m = (half.y / tan_y).max(horizontal / tan_x) + 0.6 * horizontal;
+        let tan = Vec2::new(tan_y * aspect, tan_y);
+        let (lo, hi) = balls_bounds(&balls);
+        let size = rest_size(skeleton);
+        let lowness = (1.0 - 2.0 * size.y / size.x.max(size.z).max(1e-3)).clamp(0.0, 1.0);
+        let pitch_rad = (PITCH_DEG + LOW_PITCH_DEG * lowness).to_radians();
+        let yaws = (0..FIT_YAWS).map(|k| std::f32::consts::TAU * k as f32 / FIT_YAWS as f32);
+        let mut target = 0.5 * (lo + hi);
+        let mut distance_m = 0.1f32;
+        // Fit the distance, then centre the silhouette vertically (on average over the sides) and
+        // fit again; the second pass moves the target by millimetres.
+        for pass in 0..3 {
+            distance_m = yaws
+                .clone()
+                .map(|yaw| fit_distance_m(&balls, target, yaw, pitch_rad, tan))
+                .fold(0.1, f32::max);
+            if pass == 2 {
+                break;
+            }
+            let middle = yaws
+                .clone()
+                .map(|yaw| vertical_middle(&balls, target, yaw, pitch_rad, distance_m, tan_y))
+                .sum::<f32>()
+                / FIT_YAWS as f32;
+            target.y += middle * distance_m * tan_y / pitch_rad.cos();
+        }
         Self {
-            target: centre,
+            target,
             yaw_rad,
             pitch_rad,
-            distance_m: distance_m.max(0.1),
+            distance_m,
             fov_y_rad,
             viewport_px,
         }
@@ -94,8 +130,10 @@ impl Camera {
     /// by [`Camera::framing`] (from any side): at the dance bounds' nearest reach to the eye.
     pub fn framed_px_per_m(skeleton: &Skeleton, viewport_px: UVec2) -> f32 {
         let camera = Self::framing(skeleton, viewport_px, 0.0);
-        let (lo, hi) = dance_bounds(skeleton);
-        let reach_m = 0.5 * (hi - lo).length();
+        let reach_m = dance_balls(skeleton)
+            .iter()
+            .map(|&(c, r)| (c - camera.target).length() + r)
+            .fold(0.0, f32::max);
         camera.px_per_m_at(camera.distance_m - reach_m)
     }
 
@@ -174,23 +212,99 @@ pub fn balls_rect_px(camera: &Camera, centres: &[Vec3], radii_m: &[f32]) -> Opti
     Some((lo.floor().as_ivec2(), hi.ceil().as_ivec2()))
 }
 
-/// Bounds of what a dance may reach: the rest pose's box, with each joint's body radius, grown by
-/// a fifth of its height upwards and an eighth of its size sideways (raised arms, kicks, a swaying stem), and
-/// down to the floor.
-pub fn dance_bounds(skeleton: &Skeleton) -> (Vec3, Vec3) {
-    let mut lo = Vec3::splat(f32::INFINITY);
-    let mut hi = Vec3::splat(f32::NEG_INFINITY);
-    for (p, j) in skeleton.rest_positions().iter().zip(skeleton.joints()) {
-        lo = lo.min(*p - j.radius_m);
-        hi = hi.max(*p + j.radius_m);
-    }
-    let size = hi - lo;
-    let height = size.y.max(0.05);
-    let grow_side = 0.12 * height.max(size.x).max(size.z);
-    lo -= Vec3::new(grow_side, 0.0, grow_side);
-    hi += Vec3::new(grow_side, 0.2 * height, grow_side);
-    lo.y = lo.y.min(0.0);
-    (lo, hi)
+/// The room a dance of `skeleton` may take: a ball round every joint at rest, of the joint's
+/// radius grown by [`DANCE_REACH`] of the model's largest size (raised arms, kicks, a swaying
+/// stem), and the same balls raised by a quarter more than that: centres and radii, metres.
+pub fn dance_balls(skeleton: &Skeleton) -> Vec<(Vec3, f32)> {
+    let grow_m = DANCE_REACH * rest_size(skeleton).max_element().max(0.05);
+    let balls = skeleton
+        .rest_positions()
+        .iter()
+        .zip(skeleton.joints())
+        .map(|(&p, j)| (p, j.radius_m + grow_m));
+    // More room above (a jump, a dog rearing up).
+    balls
+        .clone()
+        .chain(balls.map(|(p, r)| (p + Vec3::Y * 1.25 * grow_m, r)))
+        .collect()
+}
+
+/// Size of the box holding the rest pose's joint balls, metres.
+fn rest_size(skeleton: &Skeleton) -> Vec3 {
+    let balls: Vec<(Vec3, f32)> = skeleton
+        .rest_positions()
+        .iter()
+        .zip(skeleton.joints())
+        .map(|(&p, j)| (p, j.radius_m))
+        .collect();
+    let (lo, hi) = balls_bounds(&balls);
+    hi - lo
+}
+
+/// How far a dance reaches past the rest pose, as a share of the model's largest size.
+pub const DANCE_REACH: f32 = 0.12;
+
+/// The box holding `balls` (centre, radius), corners.
+fn balls_bounds(balls: &[(Vec3, f32)]) -> (Vec3, Vec3) {
+    balls.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), &(c, r)| (lo.min(c - r), hi.max(c + r)),
+    )
+}
+
+/// Unit vectors right, up and towards the eye of a camera at `yaw_rad`, `pitch_rad`.
+fn view_axes(yaw_rad: f32, pitch_rad: f32) -> (Vec3, Vec3, Vec3) {
+    let (sy, cy) = yaw_rad.sin_cos();
+    let (sp, cp) = pitch_rad.sin_cos();
+    let back = Vec3::new(sy * cp, sp, cy * cp);
+    let right = Vec3::new(cy, 0.0, -sy);
+    (right, back.cross(right), back)
+}
+
+/// The least distance from `target` at which a camera at `yaw_rad`, `pitch_rad` with half-view
+/// tangents `tan` (x, y) sees every ball within [`FRAME_FILL`] of the picture's half-size: a ball
+/// `ρ` across at `x` right of the axis and `z` nearer the eye needs `|x| + ρ ≤ fill·tan·(d − z)`.
+fn fit_distance_m(
+    balls: &[(Vec3, f32)],
+    target: Vec3,
+    yaw_rad: f32,
+    pitch_rad: f32,
+    tan: Vec2,
+) -> f32 {
+    let (right, up, back) = view_axes(yaw_rad, pitch_rad);
+    balls
+        .iter()
+        .map(|&(c, r)| {
+            let v = c - target;
+            let across = Vec2::new(v.dot(right).abs(), v.dot(up).abs()) + r;
+            (across / (FRAME_FILL * tan)).max_element() + v.dot(back)
+        })
+        .fold(0.0, f32::max)
+}
+
+/// Where the middle of the balls' vertical extent lies in a picture from `yaw_rad`, `pitch_rad`
+/// at `distance_m` from `target`, as a share of the half-height (positive above the centre).
+fn vertical_middle(
+    balls: &[(Vec3, f32)],
+    target: Vec3,
+    yaw_rad: f32,
+    pitch_rad: f32,
+    distance_m: f32,
+    tan_y: f32,
+) -> f32 {
+    let (_, up, back) = view_axes(yaw_rad, pitch_rad);
+    let (top, bottom) = balls
+        .iter()
+        .fold((f32::NEG_INFINITY, f32::INFINITY), |(t, b), &(c, r)| {
+            let v = c - target;
+            let depth = (distance_m - v.dot(back)).max(1e-3);
+            let y = v.dot(up);
+            (
+                t.max((y + r) / (depth * tan_y)),
+                b.min((y - r) / (depth * tan_y)),
+            )
+        });
+    0.5 * (top + bottom)
 }
 
 /// The pickable ball around a joint: at least 2 cm, or 2.5 % of the camera distance, so thin

@@ -3,7 +3,7 @@
 
 use glam::{UVec2, Vec2, Vec3};
 
-use super::camera::{Camera, CameraPreset, dance_bounds, pick, ray_sphere};
+use super::camera::{Camera, CameraPreset, dance_balls, pick, ray_sphere};
 use super::mesh::{BodyMesh, PartKind, part_kind};
 use crate::model::builtin;
 use crate::skeleton::JointId;
@@ -133,25 +133,22 @@ fn sole_is_the_contact_radius() {
     assert!((0.02..0.05).contains(&sole), "{sole}");
 }
 
-/// The framing camera sees the model and the room it dances in: every rest joint projects inside
-/// the image, and so does every top corner of the dance box (raised arms, a bent stem).
+/// The framing camera sees the model and the room it dances in: from every preset and time, every
+/// rest joint projects inside the image, and so does the top and each side of every dance ball
+/// (raised arms, a bent stem).
 #[test]
-fn framing_sees_the_dance_bounds() {
+fn framing_sees_the_dance_balls() {
     for name in builtin::names() {
         let skeleton = builtin::load(name).unwrap().skeleton;
         let size = UVec2::new(640, 360);
         for preset in [CameraPreset::Front, CameraPreset::Side, CameraPreset::Orbit] {
             for t in [0.0, 5.0, 13.0] {
                 let camera = Camera::preset(preset, &skeleton, size, t);
-                let (lo, hi) = dance_bounds(&skeleton);
-                let corners = (0..4).map(|i| {
-                    Vec3::new(
-                        if i & 1 == 0 { lo.x } else { hi.x },
-                        hi.y,
-                        if i & 2 == 0 { lo.z } else { hi.z },
-                    )
-                });
-                for point in corners.chain(skeleton.rest_positions().iter().copied()) {
+                let side = (camera.target - camera.eye()).cross(Vec3::Y).normalize();
+                let edges = dance_balls(&skeleton)
+                    .into_iter()
+                    .flat_map(|(c, r)| [c + Vec3::Y * r, c + side * r, c - side * r]);
+                for point in edges.chain(skeleton.rest_positions().iter().copied()) {
                     let px = camera.project(point).expect("in front of the camera");
                     assert!(
                         (0.0..=640.0).contains(&px.x) && (0.0..=360.0).contains(&px.y),
@@ -391,4 +388,106 @@ fn the_body_bound_holds_every_vertex_of_the_skin() {
             }
         }
     }
+}
+
+/// The span of `points` in `camera`'s picture as shares of its width and height.
+fn picture_span(camera: &Camera, points: &[Vec3]) -> Vec2 {
+    let mut lo = Vec2::splat(f32::INFINITY);
+    let mut hi = Vec2::splat(f32::NEG_INFINITY);
+    for &p in points {
+        let px = camera.project(p).expect("in front of the camera");
+        lo = lo.min(px);
+        hi = hi.max(px);
+    }
+    (hi - lo) / camera.viewport_px.as_vec2()
+}
+
+/// `pose` posed (forward kinematics from the root, as the pool mixes it) and set down as the dance
+/// sets a body down: its lowest floor contact at the rest pose's height.
+fn grounded(skeleton: &crate::skeleton::Skeleton, pose: &crate::pose::Pose) -> super::PosedJoints {
+    let mut posed = super::PosedJoints::new(skeleton, pose);
+    let rest = skeleton.rest_positions();
+    let lowest = |p: &[Vec3]| {
+        skeleton
+            .contacts()
+            .map(|c| p[c.index()].y)
+            .fold(f32::INFINITY, f32::min)
+    };
+    let lift = lowest(rest) - lowest(&posed.positions);
+    if lift.is_finite() {
+        for p in &mut posed.positions {
+            p.y += lift;
+        }
+    }
+    posed
+}
+
+/// `render`'s default camera (the orbit) frames every built-in model alike, long and low or tall:
+/// from every side of an orbit the body at rest spans 40–80 % of the picture's width or height
+/// (whichever it fills more), from its widest side at least 55 %, on average over the orbit within
+/// 1.4 times any other model's share; and every posture of its pool, set on the floor, stays
+/// inside the picture. (The myriapod spanned 24–60 %, the others 66–75 %, before framing fitted
+/// each model's silhouette.)
+#[test]
+fn the_orbit_frames_every_model_to_the_same_share() {
+    let size = UVec2::new(640, 360);
+    let orbit = |skeleton: &crate::skeleton::Skeleton, k: usize| {
+        let time_s = k as f32 * super::camera::ORBIT_PERIOD_S / 12.0;
+        Camera::preset(CameraPreset::Orbit, skeleton, size, time_s)
+    };
+    let mut failures = Vec::new();
+    let mut means = Vec::new();
+    for name in builtin::names() {
+        let model = builtin::load(name).unwrap();
+        let skeleton = &model.skeleton;
+        let mesh = BodyMesh::new(skeleton);
+        let rest = super::PosedJoints::rest(skeleton);
+        let at_rest = skinned_positions(skeleton, &mesh, &rest.positions, &rest.rotations);
+        let fills: Vec<f32> = (0..12)
+            .map(|k| picture_span(&orbit(skeleton, k), &at_rest).max_element())
+            .collect();
+        eprintln!("{name}: fills {fills:.2?}");
+        means.push((name, fills.iter().sum::<f32>() / fills.len() as f32));
+        for (k, fill) in fills.iter().enumerate() {
+            if !(0.4..=0.8).contains(fill) {
+                failures.push(format!(
+                    "{name}: {fill:.2} of the picture at {k}/12 of the orbit"
+                ));
+            }
+        }
+        let widest = fills.iter().copied().fold(0.0, f32::max);
+        if widest < 0.55 {
+            failures.push(format!("{name}: at most {widest:.2} of the picture"));
+        }
+        for posture in model.pool.postures() {
+            let layers = [crate::pose::Layer {
+                posture: posture.name.clone(),
+                extent: 1.0,
+            }];
+            let pose = model.pool.mix(skeleton, &layers).unwrap();
+            let posed = grounded(skeleton, &pose);
+            let skin = skinned_positions(skeleton, &mesh, &posed.positions, &posed.rotations);
+            for k in 0..12 {
+                let camera = orbit(skeleton, k);
+                let outside = skin.iter().find_map(|&p| {
+                    let px = camera.project(p).expect("in front of the camera");
+                    let inside = (0.0..=640.0).contains(&px.x) && (0.0..=360.0).contains(&px.y);
+                    (!inside).then_some(px)
+                });
+                if let Some(px) = outside {
+                    failures.push(format!(
+                        "{name} in {} at {k}/12 of the orbit: a vertex at {px}",
+                        posture.name
+                    ));
+                    break;
+                }
+            }
+        }
+    }
+    let least = means.iter().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+    let most = means.iter().max_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+    if most.1 > 1.4 * least.1 {
+        failures.push(format!("{most:.2?} on average, {least:.2?} only"));
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
 }
