@@ -430,3 +430,64 @@ fn plants_stay_sane_in_gusts() {
         assert!(r.tip_mean_m > r.low_mean_m);
     }
 }
+
+/// The willow's strands, each a chain `NAME_1` (at its bough) … `NAME_5` (its tip).
+fn willow_strands(s: &Skeleton) -> Vec<[usize; 5]> {
+    s.joints()
+        .iter()
+        .filter_map(|j| {
+            j.name
+                .strip_suffix("_strand_inner_1")
+                .map(|b| (b, "inner"))
+                .or_else(|| j.name.strip_suffix("_strand_outer_1").map(|b| (b, "outer")))
+        })
+        .map(|(bough, which)| {
+            std::array::from_fn(|k| joint(s, &format!("{bough}_strand_{which}_{}", k + 1)).index())
+        })
+        .collect()
+}
+
+/// The willow's eight strands hang at rest as gravity hangs a strand, not as spokes: each leaves
+/// its bough at least 40° from plumb, outwards, turns towards plumb at every joint down, hangs its
+/// last segment within 5° of straight down, and ends at least 0.65 m below where it starts.
+#[test]
+fn willow_strands_hang_in_a_curve() {
+    let m = model("willow");
+    let s = &m.skeleton;
+    let rest = s.rest_positions();
+    let strands = willow_strands(s);
+    assert_eq!(strands.len(), 8);
+    for strand in strands {
+        let name = &s.joint(JointId(strand[0] as u16)).name;
+        let from_plumb: Vec<f32> = strand
+            .windows(2)
+            .map(|w| {
+                (rest[w[1]] - rest[w[0]])
+                    .angle_between(Vec3::NEG_Y)
+                    .to_degrees()
+            })
+            .collect();
+        assert!(
+            from_plumb[0] >= 40.0,
+            "{name}: leaves its bough {from_plumb:.0?}° from plumb"
+        );
+        assert!(
+            from_plumb.windows(2).all(|w| w[1] < w[0]),
+            "{name}: turns towards plumb all the way down: {from_plumb:.0?}°"
+        );
+        assert!(
+            from_plumb[3] <= 5.0,
+            "{name}: its last segment {from_plumb:.0?}° from plumb"
+        );
+        let out = |p: Vec3| Vec3::new(p.x, 0.0, p.z).length();
+        assert!(
+            out(rest[strand[4]]) > out(rest[strand[0]]),
+            "{name}: hangs outwards"
+        );
+        let drop_m = rest[strand[0]].y - rest[strand[4]].y;
+        assert!(
+            drop_m >= 0.65,
+            "{name}: its tip hangs {drop_m:.2} m below its start"
+        );
+    }
+}

@@ -8,7 +8,8 @@ use pirouette::physics::Body;
 use pirouette::physics::wind::Wind;
 use pirouette::pose::Pose;
 
-/// Standard deviation over time of a joint's position (how much it sways), metres.
+/// Standard deviation over time of a joint's position (how much it sways), metres, or of any
+/// other vector track about its mean.
 fn sway(track: &[Vec3]) -> f32 {
     let mean = track.iter().copied().sum::<Vec3>() / track.len() as f32;
     (track.iter().map(|p| p.distance_squared(mean)).sum::<f32>() / track.len() as f32).sqrt()
@@ -200,4 +201,55 @@ fn a_wind_that_stops_lets_the_dance_settle_back() {
         later < 0.2 * just_after,
         "the sway did not die away: {later}° after {just_after}°"
     );
+}
+
+/// In gusty wind the willow's strands bend like whips, not like spokes on a hinge: at the joint
+/// above each strand's tip the strand bends back and forth at least four times as much as at its
+/// bough (a strand swinging stiffly from its bough would bend there alone; before the strands were
+/// tuned to hang, the ratio was 1.4; now it is 5 to 6), and the tips move more than 5 cm back and forth.
+#[test]
+fn willow_strand_tips_sway_more_than_their_roots() {
+    let model = builtin::load("willow").unwrap();
+    let s = model.skeleton.clone();
+    let rest = Pose::rest(s.len());
+    let mut body = Body::new(s.clone(), model.joint_dynamics());
+    body.wind = Wind::new(Vec3::new(1.0, 0.0, 0.3), 8.0, 0.8);
+    let strands: Vec<[usize; 5]> = s
+        .joints()
+        .iter()
+        .filter(|j| j.name.contains("_strand_") && j.name.ends_with("_1"))
+        .map(|j| {
+            let stem = j.name.strip_suffix("_1").unwrap();
+            std::array::from_fn(|k| s.find(&format!("{stem}_{}", k + 1)).unwrap().index())
+        })
+        .collect();
+    assert_eq!(strands.len(), 8);
+    let mut roots = vec![Vec::new(); strands.len()];
+    let mut tips = vec![Vec::new(); strands.len()];
+    let mut tip_positions = vec![Vec::new(); strands.len()];
+    // 12 s of gusts at 1 kHz, sampled at 100 Hz after a 2 s start.
+    for step in 0..12_000 {
+        body.step(1e-3, &rest.rotations);
+        if step >= 2000 && step % 10 == 0 {
+            let angle = |i: usize| body.elastic.angle(i).as_vec3();
+            for (k, strand) in strands.iter().enumerate() {
+                roots[k].push(angle(strand[0]));
+                tips[k].push(angle(strand[3]));
+                tip_positions[k].push(body.positions()[strand[4]]);
+            }
+        }
+    }
+    for (k, strand) in strands.iter().enumerate() {
+        let name = &s.joint(pirouette::skeleton::JointId(strand[0] as u16)).name;
+        let (root, tip) = (sway(&roots[k]), sway(&tips[k]));
+        let tip_m = sway(&tip_positions[k]);
+        eprintln!(
+            "{name}: bends {root:.3} rad at its bough, {tip:.3} rad above its tip; tip {tip_m:.3} m"
+        );
+        assert!(
+            tip > 4.0 * root,
+            "{name}: bends {tip} rad above its tip, {root} rad at its bough"
+        );
+        assert!(tip_m > 0.05, "{name}: the tip sways {tip_m} m");
+    }
 }
