@@ -560,9 +560,13 @@ fn capsule_sides(r_m: f32, px_per_m: Option<f32>) -> (usize, usize) {
 /// bone is the trunk's continuation (its parent's thickest child, with children of its own: a
 /// chest into the neck), at least 85 % of its parent's, so a trunk narrows gradually instead of in
 /// a step. It ends where the trunk's next bone starts, else at the mean radius of its children's
-/// bones (between 60 % and 100 % of its own); ends round off to 70 %, thorns to a point.
+/// bones (between 60 % and 100 % of its own); ends round off to 70 %, thorns to a point. A
+/// willow's strands are drawn thinner and taper to a fine tip ([`STRAND_DRAWN_SHARE`]).
 pub fn capsule_radii(skeleton: &Skeleton, id: JointId) -> (f32, f32) {
     let joint = skeleton.joint(id);
+    if joint.name.contains("strand") {
+        return strand_radii(skeleton, id);
+    }
     let own = joint.radius_m.max(0.002);
     let children: Vec<JointId> = skeleton
         .children(id)
@@ -585,6 +589,24 @@ pub fn capsule_radii(skeleton: &Skeleton, id: JointId) -> (f32, f32) {
         mean.clamp(0.6 * own, own)
     };
     (start_radius(skeleton, id), r1.max(0.0015))
+}
+
+/// Share of a strand joint's radius (the width its foliage catches the wind with) drawn as the
+/// twig: a strand reads as a hanging twig in leaf, not as a pole.
+pub const STRAND_DRAWN_SHARE: f32 = 0.75;
+
+/// Start and end radius of the capsule into a strand's joint `id`: [`STRAND_DRAWN_SHARE`] of the
+/// joint's radius, ending at the next strand joint's (so a strand narrows evenly along its
+/// length) and at its tip at a third of its own, a fine point.
+fn strand_radii(skeleton: &Skeleton, id: JointId) -> (f32, f32) {
+    let own = STRAND_DRAWN_SHARE * skeleton.joint(id).radius_m.max(0.002);
+    let next = skeleton
+        .children(id)
+        .iter()
+        .map(|&c| STRAND_DRAWN_SHARE * skeleton.joint(c).radius_m)
+        .fold(0.0, f32::max);
+    let end = if next > 0.0 { next.min(own) } else { own / 3.0 };
+    (own, end.max(0.0015))
 }
 
 /// Whether the bone into `id` continues its parent's trunk: the parent's thickest child, with
