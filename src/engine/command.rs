@@ -45,8 +45,10 @@ pub enum Command {
     SetPlaying(bool),
     /// Output gain (audio only).
     Volume(f32),
-    /// Live stiffness and damping scales.
-    LiveDynamics(f64, f64),
+    /// The live stiffness scale set (the mod wheel moves it on from there).
+    LiveStiffness(f64),
+    /// The live damping scale set (CC 74 moves it on from there).
+    LiveDamping(f64),
     /// Wind on the dancer.
     Wind(Wind),
     /// Hold a pose (posing) or dance again (`None`). The box goes back to be freed elsewhere.

@@ -6,12 +6,16 @@
 //! note-on layers its posture (extent from the velocity) over the dance; its note-off releases it
 //! (held while the sustain pedal, CC 64, is down); the mod wheel (CC 1) scales stiffness and CC 74
 //! damping by `4^((v − 64)/64)`; pitch bend blows wind along ±X up to the key map's
-//! `wind_max_m_s`. Nothing here allocates after construction.
+//! `wind_max_m_s`, on top of the wind set; reset all controllers (CC 121) brings stiffness,
+//! damping and wind back to what the caller set and lifts the pedal. The values in effect, and
+//! which controller set each, are [`EngineCore::live_controls`]. Nothing here allocates after
+//! construction.
 
 use std::sync::Arc;
 
 use glam::Vec3;
 
+use super::controls::{ControlSource, LiveControls};
 use crate::choreo::perform::Performer;
 use crate::midi::keymap::KeyMap;
 use crate::model::file::Model;
@@ -63,9 +67,14 @@ pub struct EngineCore {
     layers: [Option<LiveLayer>; MAX_LIVE_LAYERS],
     presses: u64,
     sustain: bool,
-    stiffness_scale: f64,
-    damping_scale: f64,
+    /// The stiffness and damping scales the caller set (what reset all controllers returns to).
+    setting_scales: (f64, f64),
+    /// The wind the caller set (what pitch bend adds to).
     base_wind: Wind,
+    /// The pitch wheel, −1 (down) to 1 (up).
+    bend: f32,
+    /// The scales and wind in effect.
+    controls: LiveControls,
     scratch: Pose,
 }
 
@@ -81,9 +90,10 @@ impl EngineCore {
             layers: [None; MAX_LIVE_LAYERS],
             presses: 0,
             sustain: false,
-            stiffness_scale: 1.0,
-            damping_scale: 1.0,
+            setting_scales: (1.0, 1.0),
             base_wind,
+            bend: 0.0,
+            controls: LiveControls::settled(base_wind),
             scratch: Pose::rest(n),
         }
     }
@@ -114,17 +124,60 @@ impl EngineCore {
     pub fn replace_performer(&mut self, mut performer: Box<Performer>) -> Box<Performer> {
         // The wind is live, as the controllers are: it blows on through seeks and new dances
         // (whose settings may predate the last change).
-        let wind = self.performer.body().wind;
         std::mem::swap(&mut self.performer, &mut performer);
-        self.performer
-            .set_live_dynamics(self.stiffness_scale, self.damping_scale);
-        self.apply_wind(wind);
+        self.apply_controls();
         self.refresh_overlay();
         performer
     }
 
-    fn apply_wind(&mut self, wind: Wind) {
+    /// The stiffness and damping scales and the wind in effect, and who set each.
+    pub fn live_controls(&self) -> LiveControls {
+        self.controls
+    }
+
+    /// Hands the controls in effect to the performer.
+    fn apply_controls(&mut self) {
+        self.apply_dynamics();
+        self.performer.set_wind(self.controls.wind);
+    }
+
+    /// The wind set, bent by the pitch wheel: along ±X, stronger by the bend's share of the key
+    /// map's `wind_max_m_s` (a bend within 0.05 m/s of centre leaves the setting's wind).
+    fn bend_wind(&mut self) {
+        let push = self.bend * self.keymap.wind_max_m_s;
+        let (wind, from) = if push.abs() > 0.05 {
+            let bent = Wind::new(
+                Vec3::X * push.signum(),
+                self.base_wind.strength_m_s + push.abs(),
+                self.base_wind.gustiness.max(0.3),
+            );
+            (bent, ControlSource::PitchBend)
+        } else {
+            (self.base_wind, ControlSource::Setting)
+        };
+        self.controls.wind = wind;
+        self.controls.wind_from = from;
         self.performer.set_wind(wind);
+    }
+
+    /// Stiffness × `scale` from now on, as set by `from`.
+    fn set_stiffness_scale(&mut self, scale: f64, from: ControlSource) {
+        self.controls.stiffness_scale = scale;
+        self.controls.stiffness_from = from;
+        self.apply_dynamics();
+    }
+
+    /// Damping × `scale` from now on, as set by `from`.
+    fn set_damping_scale(&mut self, scale: f64, from: ControlSource) {
+        self.controls.damping_scale = scale;
+        self.controls.damping_from = from;
+        self.apply_dynamics();
+    }
+
+    /// Hands the scales in effect to the performer.
+    fn apply_dynamics(&mut self) {
+        self.performer
+            .set_live_dynamics(self.controls.stiffness_scale, self.controls.damping_scale);
     }
 
     /// Performed time, seconds.
@@ -213,18 +266,23 @@ impl EngineCore {
         }
     }
 
-    /// Live stiffness and damping scales (1: the dance's own).
-    pub fn set_live_dynamics(&mut self, stiffness_scale: f64, damping_scale: f64) {
-        self.stiffness_scale = stiffness_scale;
-        self.damping_scale = damping_scale;
-        self.performer
-            .set_live_dynamics(stiffness_scale, damping_scale);
+    /// The live stiffness scale the caller sets (1: the dance's own), in effect until the mod
+    /// wheel moves.
+    pub fn set_live_stiffness(&mut self, scale: f64) {
+        self.setting_scales.0 = scale;
+        self.set_stiffness_scale(scale, ControlSource::Setting);
     }
 
-    /// The wind from now on (also the base that pitch bend adds to).
+    /// The live damping scale the caller sets (1: the dance's own), in effect until CC 74 moves.
+    pub fn set_live_damping(&mut self, scale: f64) {
+        self.setting_scales.1 = scale;
+        self.set_damping_scale(scale, ControlSource::Setting);
+    }
+
+    /// The wind from now on (also the base that pitch bend adds to: a bend held stays on it).
     pub fn set_wind(&mut self, wind: Wind) {
         self.base_wind = wind;
-        self.apply_wind(wind);
+        self.bend_wind();
     }
 
     /// Holds the body at `pose` (posing) or lets it dance again (`None`).
@@ -267,13 +325,20 @@ impl EngineCore {
                     LiveEffect::Control
                 }
                 1 => {
-                    let k = controller_scale(d2);
-                    self.set_live_dynamics(k, self.damping_scale);
+                    self.set_stiffness_scale(controller_scale(d2), ControlSource::ModWheel);
                     LiveEffect::Control
                 }
                 74 => {
-                    let c = controller_scale(d2);
-                    self.set_live_dynamics(self.stiffness_scale, c);
+                    self.set_damping_scale(controller_scale(d2), ControlSource::Cc74);
+                    LiveEffect::Control
+                }
+                121 => {
+                    let (k, c) = self.setting_scales;
+                    self.set_stiffness_scale(k, ControlSource::Setting);
+                    self.set_damping_scale(c, ControlSource::Setting);
+                    self.bend = 0.0;
+                    self.bend_wind();
+                    self.set_sustain(false);
                     LiveEffect::Control
                 }
                 120 | 123 => {
@@ -285,17 +350,8 @@ impl EngineCore {
                 _ => LiveEffect::None,
             },
             0xE0 => {
-                let bend = ((i32::from(d2) << 7 | i32::from(d1)) - 8192) as f32 / 8192.0;
-                let mut wind = self.base_wind;
-                let push = bend * self.keymap.wind_max_m_s;
-                if push.abs() > 0.05 {
-                    wind = Wind::new(
-                        Vec3::X * push.signum(),
-                        self.base_wind.strength_m_s + push.abs(),
-                        wind.gustiness.max(0.3),
-                    );
-                }
-                self.apply_wind(wind);
+                self.bend = ((i32::from(d2) << 7 | i32::from(d1)) - 8192) as f32 / 8192.0;
+                self.bend_wind();
                 LiveEffect::Control
             }
             _ => LiveEffect::None,

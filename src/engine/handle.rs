@@ -127,6 +127,7 @@ impl Wiring {
             time_s: 0.0,
             pose: Pose::rest(n),
             positions: setup.core.performer().positions().to_vec(),
+            controls: setup.core.live_controls(),
         };
         let (pose_in, poses) = triple_buffer::TripleBuffer::new(&first).split();
         let (source, audio_commands) = match audio {

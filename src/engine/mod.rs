@@ -8,7 +8,8 @@
 //! * **Commands in** through a bounded crossbeam channel, read with `try_recv` only; senders
 //!   unpark the thread, so a trigger is integrated at once instead of at the next tick.
 //! * **Newest pose out** through a triple buffer (a single-slot hand-off: the engine never waits,
-//!   the reader takes the latest and may skip some).
+//!   the reader takes the latest and may skip some), with the live controls in effect beside it
+//!   (published as soon as a controller moves, even while paused).
 //! * **Stats** (steps, late steps, dropped commands and requests, step time) as atomics.
 //! * **Nothing allocates, frees or locks in the loop**: anything that allocates (a performer for
 //!   a seek, a new key map) is built by the service thread or the caller and handed over boxed;
@@ -22,10 +23,12 @@
 //! `stats.rs` the counters; `source.rs` where the time comes from; `midi_out.rs` the thread
 //! feeding an external synth; [`backing`] the thread feeding a recording to the player;
 //! `manual.rs` the engine without threads, for tests; [`core`] what
-//! a live message does to the dancer, as a plain struct; [`virtual_audio`] a paced sound card
+//! a live message does to the dancer, as a plain struct; [`controls`] the stiffness, damping and
+//! wind the controllers have set, published with each pose; [`virtual_audio`] a paced sound card
 //! with no sound.
 
 pub mod backing;
+pub mod controls;
 pub mod core;
 pub mod virtual_audio;
 
@@ -40,6 +43,7 @@ mod source;
 mod stats;
 
 pub use self::command::{COMMAND_CAPACITY, Command, CommandSender, EngineSlot, live_sink};
+pub use self::controls::{ControlSource, LiveControls};
 pub use self::core::{EngineCore, LiveEffect, TriggerId};
 pub use self::graveyard::GRAVE_SLOTS;
 pub use self::handle::{Engine, EngineSetup};

@@ -24,6 +24,7 @@ use crossbeam_channel::{Receiver, Sender, TryRecvError};
 use glam::Vec3;
 
 use super::command::Command;
+use super::controls::LiveControls;
 use super::core::{EngineCore, LiveEffect};
 use super::graveyard::{Graveyard, Retired};
 use super::service::ServiceRequest;
@@ -61,7 +62,7 @@ pub struct LogRecord {
     pub posture: Option<usize>,
 }
 
-/// The newest pose, as handed to the renderer.
+/// The newest pose, as handed to the renderer, with the live controls it was stepped under.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PoseFrame {
     /// Performed time, seconds.
@@ -70,6 +71,9 @@ pub struct PoseFrame {
     pub pose: Pose,
     /// World joint positions, metres.
     pub positions: Vec<Vec3>,
+    /// The stiffness and damping scales and the wind in effect, and who set each (the studio's
+    /// physics panel shows them).
+    pub controls: LiveControls,
 }
 
 /// How the engine moves the clock: through the audio callback's commands, or, with no audio
@@ -174,6 +178,9 @@ pub(super) struct Follow {
     lead_steps: u64,
     /// A new dance was swapped in: the steps up to the clock are a catch-up, not late.
     catching_up: bool,
+    /// A controller or setting changed the live controls: publish them even with no step due
+    /// (paused).
+    controls_changed: bool,
     /// When the thread asked to wake (monotonic ns), to tell an oversleep from a clock jump.
     wake_due_ns: u64,
     /// The last clock reading while playing: (epoch, position s, monotonic ns).
@@ -192,6 +199,7 @@ impl Follow {
             pending: [None; PENDING_LOGS],
             lead_steps: 1,
             catching_up: false,
+            controls_changed: false,
             wake_due_ns: 0,
             last_reading: None,
         }
@@ -254,8 +262,12 @@ impl RealtimeLoop {
                     LiveEffect::Triggered(p) => Some(p),
                     _ => None,
                 };
-                if matches!(effect, LiveEffect::Triggered(_) | LiveEffect::Released(_)) {
-                    self.follow.lead_steps = 2;
+                match effect {
+                    LiveEffect::Triggered(_) | LiveEffect::Released(_) => {
+                        self.follow.lead_steps = 2;
+                    }
+                    LiveEffect::Control => self.follow.controls_changed = true,
+                    LiveEffect::None => {}
                 }
                 let record = LogRecord {
                     t_recv_s: m.t_recv_s,
@@ -287,8 +299,18 @@ impl RealtimeLoop {
             }
             Command::SetPlaying(p) => self.transport.set_playing(&self.clock, p),
             Command::Volume(v) => self.transport.volume(v),
-            Command::LiveDynamics(k, c) => self.core.set_live_dynamics(k, c),
-            Command::Wind(w) => self.core.set_wind(w),
+            Command::LiveStiffness(k) => {
+                self.core.set_live_stiffness(k);
+                self.follow.controls_changed = true;
+            }
+            Command::LiveDamping(c) => {
+                self.core.set_live_damping(c);
+                self.follow.controls_changed = true;
+            }
+            Command::Wind(w) => {
+                self.core.set_wind(w);
+                self.follow.controls_changed = true;
+            }
             Command::HoldPose(pose) => {
                 self.core.hold_pose(pose.as_deref());
                 if let Some(p) = pose {
@@ -444,6 +466,8 @@ impl RealtimeLoop {
             self.stats
                 .time_us
                 .store((self.core.time_s() * 1e6).round() as u64, Ordering::Relaxed);
+        }
+        if stepped || std::mem::take(&mut self.follow.controls_changed) {
             self.publish_pose();
         }
         if !reading.playing {
@@ -485,6 +509,7 @@ impl RealtimeLoop {
     pub(super) fn publish_pose(&mut self) {
         let frame = self.pose_in.input_buffer_mut();
         frame.time_s = self.core.time_s();
+        frame.controls = self.core.live_controls();
         self.core.write_pose(&mut frame.pose);
         frame
             .positions

@@ -149,3 +149,85 @@ fn the_wind_blows_on_through_a_seek() {
     core.replace_performer(calm);
     assert_eq!(core.performer().body().wind, wind);
 }
+
+/// The live controls say what each controller set and which one: the mod wheel's stiffness,
+/// CC 74's damping and pitch bend's wind, each reported as it reaches the performer.
+#[test]
+fn the_live_controls_name_the_controller_that_set_them() {
+    let mut core = core();
+    assert_eq!(core.live_controls(), LiveControls::settled(Wind::default()));
+    core.midi([0xB0, 1, 127]);
+    core.midi([0xB0, 74, 0]);
+    core.midi([0xE0, 0x7F, 0x7F]);
+    let c = core.live_controls();
+    assert!((c.stiffness_scale - controller_scale(127)).abs() < 1e-12);
+    assert_eq!(c.stiffness_from, ControlSource::ModWheel);
+    assert!((c.damping_scale - 0.25).abs() < 1e-12);
+    assert_eq!(c.damping_from, ControlSource::Cc74);
+    assert_eq!(c.wind, core.performer().body().wind);
+    assert!(c.wind.strength_m_s > 11.0, "{:?}", c.wind);
+    assert_eq!(c.wind_from, ControlSource::PitchBend);
+    // The pitch wheel centred: the wind set, from the setting.
+    core.midi([0xE0, 0, 0x40]);
+    assert_eq!(core.live_controls().wind_from, ControlSource::Setting);
+    assert!(core.live_controls().wind.is_calm());
+}
+
+/// A scale set by the caller holds until its controller moves, and reset all controllers
+/// (CC 121) brings the caller's scales and wind back, with the pitch wheel centred and the
+/// pedal up.
+#[test]
+fn reset_all_controllers_returns_to_the_settings() {
+    let mut core = core();
+    core.set_live_stiffness(2.0);
+    core.set_live_damping(0.5);
+    let set = Wind::new(glam::Vec3::Z, 3.0, 0.2);
+    core.set_wind(set);
+    let c = core.live_controls();
+    assert_eq!(
+        (c.stiffness_scale, c.damping_scale, c.wind),
+        (2.0, 0.5, set)
+    );
+    core.midi([0xB0, 1, 0]);
+    core.midi([0xB0, 74, 127]);
+    core.midi([0xE0, 0, 0]);
+    core.midi([0xB0, 64, 127]);
+    core.midi([0x90, 60, 100]);
+    core.midi([0x80, 60, 0]);
+    assert_eq!(core.live_postures().count(), 1, "the pedal holds the key");
+    let c = core.live_controls();
+    assert!((c.stiffness_scale - 0.25).abs() < 1e-12);
+    assert!(c.wind.direction.x < 0.0, "bent down: towards −X");
+
+    assert_eq!(core.midi([0xB0, 121, 0]), LiveEffect::Control);
+    let c = core.live_controls();
+    assert_eq!(
+        c,
+        LiveControls {
+            stiffness_scale: 2.0,
+            damping_scale: 0.5,
+            wind: set,
+            ..LiveControls::default()
+        }
+    );
+    assert_eq!(core.performer().body().wind, set);
+    assert_eq!(core.live_postures().count(), 0, "the pedal came up");
+}
+
+/// The wind set while the pitch wheel is held stays bent: the bend blows on top of the new
+/// setting, as it does on top of the old.
+#[test]
+fn a_held_bend_blows_on_top_of_a_new_wind() {
+    let mut core = core();
+    core.midi([0xE0, 0x7F, 0x7F]);
+    let bent = core.live_controls().wind.strength_m_s;
+    core.set_wind(Wind::new(glam::Vec3::Z, 4.0, 0.2));
+    let c = core.live_controls();
+    assert_eq!(c.wind_from, ControlSource::PitchBend);
+    assert!(
+        (c.wind.strength_m_s - (bent + 4.0)).abs() < 1e-4,
+        "{:?}",
+        c.wind
+    );
+    assert_eq!(core.performer().body().wind, c.wind);
+}

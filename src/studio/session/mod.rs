@@ -41,7 +41,8 @@ pub use self::song::{Song, TimeSpan};
 pub use self::start::{AudioMode, AudioState, scaled_timeline};
 
 /// Scales on every joint's stiffness and damping, applied live (the physics panel's global
-/// sliders; the engine's mod wheel and CC 74 do the same).
+/// sliders; the mod wheel and CC 74 move the engine's on from there, see
+/// [`crate::engine::LiveControls`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LiveScales {
     /// Stiffness × this.
@@ -523,9 +524,12 @@ impl Session {
         old.stop();
         self.audio_state = audio_state;
         self.engine.send(Command::Volume(self.volume));
-        if self.live_scales != LiveScales::NONE {
-            let LiveScales { stiffness, damping } = self.live_scales;
-            self.engine.send(Command::LiveDynamics(stiffness, damping));
+        let LiveScales { stiffness, damping } = self.live_scales;
+        if stiffness != 1.0 {
+            self.engine.send(Command::LiveStiffness(stiffness));
+        }
+        if damping != 1.0 {
+            self.engine.send(Command::LiveDamping(damping));
         }
         if position_s > 0.0 {
             self.engine.seek(position_s / self.tempo_scale);

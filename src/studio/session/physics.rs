@@ -1,5 +1,6 @@
 //! The session's edits to how the dancer moves: the model's dynamics (every joint, one joint,
-//! the paper's §5.2 styles), fitting the stiffness to the tempo, the wind, and the live scales.
+//! the paper's §5.2 styles), fitting the stiffness to the tempo, the wind, and the live scales;
+//! and what is live in the engine now (the controllers' scales and wind over those settings).
 //!
 //! Touch this for what a physics-panel edit does. Dynamics edits rebuild the performer; wind
 //! and live scales go to the running engine at once.
@@ -8,7 +9,7 @@ use std::sync::Arc;
 
 use super::{LiveScales, Session};
 use crate::choreo::perform::DEFAULT_TEMPO_FIT;
-use crate::engine::Command;
+use crate::engine::{Command, LiveControls};
 use crate::physics::elastic::{JointDynamics, Style};
 use crate::physics::wind::Wind;
 use crate::skeleton::{JointId, Skeleton};
@@ -101,15 +102,27 @@ impl Session {
         self.engine.send(Command::Wind(wind));
     }
 
-    /// The live stiffness and damping scales set here (not the MIDI controllers').
+    /// The live stiffness and damping scales set here (not the MIDI controllers': see
+    /// [`Session::live_controls`]).
     pub fn live_scales(&self) -> LiveScales {
         self.live_scales
     }
 
-    /// Scales every joint's stiffness and damping live.
+    /// Scales every joint's stiffness and damping live: the scale that changed takes over from
+    /// its controller (the other stays as it is).
     pub fn set_live_scales(&mut self, scales: LiveScales) {
-        self.live_scales = scales;
-        self.engine
-            .send(Command::LiveDynamics(scales.stiffness, scales.damping));
+        let old = std::mem::replace(&mut self.live_scales, scales);
+        if scales.stiffness != old.stiffness {
+            self.engine.send(Command::LiveStiffness(scales.stiffness));
+        }
+        if scales.damping != old.damping {
+            self.engine.send(Command::LiveDamping(scales.damping));
+        }
+    }
+
+    /// What is live in the engine now: the stiffness and damping scales and the wind in effect,
+    /// each the setting's here or a MIDI controller's (the mod wheel, CC 74, pitch bend).
+    pub fn live_controls(&mut self) -> LiveControls {
+        self.engine.latest().controls
     }
 }
