@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use egui::{Event, Modifiers, PointerButton, Pos2, Vec2};
 use egui_kittest::Harness;
-use egui_kittest::kittest::Queryable;
+use egui_kittest::kittest::{NodeT, Queryable};
 use pirouette::choreo::timeline::Timeline;
 use pirouette::studio::{Action, AudioMode, Clock, Mode, Pending, Settings, StudioApp};
 use pirouette::studio::{StudioOptions, recovery};
@@ -532,4 +532,77 @@ fn a_motion_is_imported_as_postures_with_a_preview() {
     let file = pirouette::model::user_pool::path_for(&dir.path().join("user"), "human");
     let pool = std::fs::read_to_string(&file).unwrap();
     assert!(found.iter().all(|n| pool.contains(n.as_str())), "{pool}");
+}
+
+/// Sends `bytes` to the studio's engine the way a connected keyboard does (the live input's
+/// sender), stamped on the engine's clock.
+fn play_controller(harness: &mut Harness<'static, StudioApp>, bytes: [u8; 3]) {
+    let session = &mut harness.state_mut().session;
+    let t_s = session.clock_origin().elapsed().as_secs_f64();
+    let message = pirouette::midi::live::message(t_s, &bytes).unwrap();
+    session.engine().sender().live(message);
+}
+
+/// Steps the studio until a label with `text` shows (the engine publishes on its own thread),
+/// at most 10 s; panics with the panel's live lines if it never does.
+fn wait_for_label(harness: &mut Harness<'static, StudioApp>, text: &str) {
+    let start = std::time::Instant::now();
+    while harness.query_by_label(text).is_none() {
+        if start.elapsed() > Duration::from_secs(10) {
+            let shown: Vec<String> = harness
+                .query_all_by_label_contains(" · live ")
+                .filter_map(|n| n.accesskit_node().label())
+                .collect();
+            panic!("no label {text:?}; the panel shows {shown:?}");
+        }
+        harness.step();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// The Physics panel shows what is live: the mod wheel, CC 74 and pitch bend, played while
+/// paused, show beside the sliders' own settings with the controller named, the sliders stay
+/// the user's, and reset all controllers (CC 121) shows the settings live again.
+#[test]
+fn the_physics_panel_shows_the_controllers_live_values() {
+    use pirouette::engine::core::controller_scale;
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = groove(dir.path(), &Clock::manual());
+    harness.get_by_label("Physics").click();
+    harness.run_steps(3);
+    let as_set = [
+        "stiffness ×1.00 · live ×1.00 (as set)",
+        "damping ×1.00 · live ×1.00 (as set)",
+        "wind calm · live calm (as set)",
+    ];
+    for text in as_set {
+        wait_for_label(&mut harness, text);
+    }
+
+    play_controller(&mut harness, [0xB0, 1, 127]);
+    play_controller(&mut harness, [0xB0, 74, 0]);
+    play_controller(&mut harness, [0xE0, 0x7F, 0x7F]);
+    let wind_max_m_s = harness.state().session.keymap().wind_max_m_s;
+    let bent_m_s = wind_max_m_s * (8191.0 / 8192.0);
+    let live = [
+        format!(
+            "stiffness ×1.00 · live ×{:.2} (mod wheel)",
+            controller_scale(127)
+        ),
+        format!("damping ×1.00 · live ×{:.2} (CC 74)", controller_scale(0)),
+        format!("wind calm · live {bent_m_s:.1} m/s towards +X (pitch bend)"),
+    ];
+    for text in &live {
+        wait_for_label(&mut harness, text);
+    }
+    assert_eq!(
+        harness.state().session.live_scales(),
+        pirouette::studio::session::LiveScales::NONE,
+        "the controllers moved the user's own settings"
+    );
+
+    play_controller(&mut harness, [0xB0, 121, 0]);
+    for text in as_set {
+        wait_for_label(&mut harness, text);
+    }
 }

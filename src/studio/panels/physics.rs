@@ -1,6 +1,8 @@
 //! The physics panel: the paper's §5.2 style presets, every joint's inertia, damping and
 //! stiffness (and fitting them to the tempo), the live scales, one joint's own parameters, and
-//! the wind. Every slider edits the session at once.
+//! the wind. Every slider edits the session at once. Under the live scales and the wind a line
+//! says what is live in the engine beside the setting ("stiffness ×1.00 · live ×2.30 (mod
+//! wheel)"): the mod wheel, CC 74 and pitch bend move them on from the sliders.
 //!
 //! Touch this to change what the physics panel offers.
 
@@ -8,6 +10,7 @@ use egui::RichText;
 use glam::Vec3;
 
 use super::PanelContext;
+use crate::engine::{ControlSource, LiveControls};
 use crate::physics::elastic::{
     DAMPING_RANGE, INERTIA_RANGE, JointDynamics, STIFFNESS_RANGE, Style,
 };
@@ -176,7 +179,7 @@ fn every_joint(ui: &mut egui::Ui, ctx: &mut PanelContext<'_>) {
     {
         ctx.attempt(|ctx| ctx.session.set_tempo_fit(fit));
     }
-    ui.label(RichText::new("Live scales (instant, like the mod wheel)").small());
+    ui.label(RichText::new("Live scales (instant; the mod wheel and CC 74 move them too)").small());
     let mut scales = ctx.session.live_scales();
     let mut live = false;
     ui.horizontal(|ui| {
@@ -194,13 +197,85 @@ fn every_joint(ui: &mut egui::Ui, ctx: &mut PanelContext<'_>) {
     if live {
         ctx.session.set_live_scales(scales);
     }
+    let now = ctx.session.live_controls();
+    live_line(
+        ui,
+        format!(
+            "stiffness ×{:.2} · live ×{:.2}",
+            scales.stiffness, now.stiffness_scale
+        ),
+        now.stiffness_from,
+        "moving the stiffness slider takes over",
+    );
+    live_line(
+        ui,
+        format!(
+            "damping ×{:.2} · live ×{:.2}",
+            scales.damping, now.damping_scale
+        ),
+        now.damping_from,
+        "moving the damping slider takes over",
+    );
+}
+
+/// A line saying what is live beside the setting: `text` (the setting, then the value in
+/// effect) and who set that value, marked when a controller did.
+fn live_line(ui: &mut egui::Ui, text: String, from: ControlSource, take_over: &str) {
+    let (text, hover) = match from.controller_name() {
+        Some(controller) => (
+            RichText::new(format!("{text} ({controller})")).color(ui.visuals().warn_fg_color),
+            format!(
+                "first: your setting; live: what the dancer has now, set last by the {controller} \
+                 ({take_over})"
+            ),
+        ),
+        None => (
+            RichText::new(format!("{text} (as set)")),
+            "first: your setting; live: what the dancer has now, which is your setting".to_owned(),
+        ),
+    };
+    ui.label(text.small()).on_hover_text(hover);
+}
+
+/// The compass name of a wind blowing towards `angle_deg` (0°: +X, 90°: +Z).
+fn direction_name(angle_deg: f64) -> &'static str {
+    let names = ["+X", "+Z (front)", "−X", "−Z (back)"];
+    names[(((angle_deg + 360.0 + 45.0) % 360.0) / 90.0) as usize % 4]
+}
+
+/// The angle in the ground plane a wind blows towards, degrees (0°: +X, 90°: +Z).
+fn towards_deg(wind: &Wind) -> f32 {
+    wind.direction.z.atan2(wind.direction.x).to_degrees()
+}
+
+/// "3.0 m/s towards +X", or "calm".
+fn wind_words(wind: &Wind) -> String {
+    if wind.is_calm() {
+        "calm".to_owned()
+    } else {
+        format!(
+            "{:.1} m/s towards {}",
+            wind.strength_m_s,
+            direction_name(f64::from(towards_deg(wind)))
+        )
+    }
+}
+
+/// The wind set and the wind live (pitch bend blows along ±X on top of the setting).
+fn live_wind_line(ui: &mut egui::Ui, set: &Wind, now: &LiveControls) {
+    live_line(
+        ui,
+        format!("wind {} · live {}", wind_words(set), wind_words(&now.wind)),
+        now.wind_from,
+        "centre the wheel for the wind set",
+    );
 }
 
 /// The wind's strength, direction and gusts.
 fn wind(ui: &mut egui::Ui, ctx: &mut PanelContext<'_>) {
     ui.label(RichText::new("Wind").strong());
     let mut wind = ctx.session.wind();
-    let mut angle_deg = wind.direction.z.atan2(wind.direction.x).to_degrees();
+    let mut angle_deg = towards_deg(&wind);
     let mut changed = false;
     changed |= ui
         .add(
@@ -213,11 +288,7 @@ fn wind(ui: &mut egui::Ui, ctx: &mut PanelContext<'_>) {
         .add(
             egui::Slider::new(&mut angle_deg, -180.0..=180.0)
                 .text("towards")
-                .custom_formatter(|v, _| {
-                    let names = ["+X", "+Z (front)", "−X", "−Z (back)"];
-                    let i = (((v + 360.0 + 45.0) % 360.0) / 90.0) as usize % 4;
-                    format!("{v:.0}° {}", names[i])
-                }),
+                .custom_formatter(|v, _| format!("{v:.0}° {}", direction_name(v))),
         )
         .changed();
     changed |= ui
@@ -231,4 +302,6 @@ fn wind(ui: &mut egui::Ui, ctx: &mut PanelContext<'_>) {
         };
         ctx.session.set_wind(wind);
     }
+    let now = ctx.session.live_controls();
+    live_wind_line(ui, &wind, &now);
 }
