@@ -44,15 +44,12 @@ fn options(dir: &Path) -> StudioOptions {
     }
 }
 
-/// The studio on `options`, headless at 1280×800.
+/// The studio on `options`, headless at 1280×800; kittest checks, whenever it settles, that
+/// every widget has an accessible name.
 fn harness(options: StudioOptions) -> Harness<'static, StudioApp> {
     let app = StudioApp::new(options, Settings::default(), None).unwrap();
     Harness::builder()
         .with_size(Vec2::new(1280.0, 800.0))
-        // A paused studio now settles (it stops repainting when still), and kittest then checks
-        // every widget has an accessible name; naming the unlabelled sliders and drag values is
-        // its own piece of work.
-        .with_accessibility_check(false)
         .build_ui_state(|ui, app: &mut StudioApp| app.ui(ui), app)
 }
 

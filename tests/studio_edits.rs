@@ -31,14 +31,11 @@ fn options(dir: &Path, song: PathBuf, clock: &Clock) -> StudioOptions {
     }
 }
 
-/// The studio `app`, headless at 1280×800.
+/// The studio `app`, headless at 1280×800; kittest checks, whenever it settles, that every
+/// widget has an accessible name.
 fn harness(app: StudioApp) -> Harness<'static, StudioApp> {
     let mut harness = Harness::builder()
         .with_size(Vec2::new(1280.0, 800.0))
-        // A paused studio now settles (it stops repainting when still), and kittest then checks
-        // every widget has an accessible name; naming the unlabelled sliders and drag values is
-        // its own piece of work.
-        .with_accessibility_check(false)
         .build_ui_state(|ui, app: &mut StudioApp| app.ui(ui), app);
     harness.run_steps(3);
     harness
@@ -604,5 +601,70 @@ fn the_physics_panel_shows_the_controllers_live_values() {
     play_controller(&mut harness, [0xB0, 121, 0]);
     for text in as_set {
         wait_for_label(&mut harness, text);
+    }
+}
+
+/// Every widget on every tab has an accessible name, so a screen reader and kittest's queries by
+/// label reach it: both modes, each left tab (one joint's own parameters and a layer shown), and
+/// each right tab with a rule of every event kind, an extent from velocity and energy bounds set.
+#[test]
+fn every_widget_on_every_tab_has_an_accessible_name() {
+    use pirouette::choreo::mapping::{EVENT_KINDS, EnergyRange, Event, Extent};
+    use pirouette::studio::panels::mapping::default_event;
+
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = groove(dir.path(), &Clock::manual());
+    let mut rules = harness.state().session.rules().rules.clone();
+    let template = rules[0].clone();
+    for kind in EVENT_KINDS {
+        let mut rule = template.clone();
+        rule.event = match default_event(kind) {
+            Event::Section { .. } => Event::Section {
+                energy: EnergyRange {
+                    min: Some(0.2),
+                    max: None,
+                },
+            },
+            event => event,
+        };
+        rule.extent = Extent::Velocity { range: [0.5, 1.5] };
+        rules.push(rule);
+    }
+    harness.state_mut().session.set_rules(rules).unwrap();
+    click_first_posture(&mut harness);
+
+    for mode in ["💃 Dance", "✋ Pose"] {
+        harness.get_by_label(mode).click();
+        harness.run_steps(2);
+        for tab in ["Models", "Postures", "Physics"] {
+            harness.get_by_label(tab).click();
+            harness.run_steps(2);
+            if tab == "Physics" && mode == "💃 Dance" {
+                harness.get_by_label("its own parameters").click();
+                harness.run_steps(2);
+            }
+            for right in ["Mapping rules", "MIDI"] {
+                harness.get_by_label(right).click();
+                harness.run_steps(2);
+                let unnamed = harness.unnamed_widgets();
+                assert!(unnamed.is_empty(), "{mode}, {tab}, {right}: {unnamed:#?}");
+            }
+        }
+    }
+    // The widgets named last were on screen: the one joint's own sliders beside every joint's.
+    assert_eq!(harness.query_all_by_label("Inertia m").count(), 4);
+    harness.get_by_label("Mapping rules").click();
+    harness.run_steps(2);
+    for name in [
+        "energy from",
+        "extent high",
+        "keys to",
+        "min velocity",
+        "3 priority",
+    ] {
+        assert!(
+            harness.query_all_by_label_contains(name).next().is_some(),
+            "no {name}"
+        );
     }
 }

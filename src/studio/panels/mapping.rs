@@ -86,7 +86,9 @@ pub fn parse_moves(text: &str, pool: &PosturePool) -> Result<Vec<Vec<crate::pose
     Ok(moves)
 }
 
-fn event_editor(ui: &mut egui::Ui, event: &mut Event) -> bool {
+/// The editor of a rule's event; `rule` ("rule 2") starts the accessible name of each field, so
+/// that a screen reader tells one rule's "every" from the next one's. Whether it changed.
+fn event_editor(ui: &mut egui::Ui, rule: &str, event: &mut Event) -> bool {
     let mut changed = false;
     let mut kind = event.kind_name();
     egui::ComboBox::from_id_salt("event kind")
@@ -95,7 +97,9 @@ fn event_editor(ui: &mut egui::Ui, event: &mut Event) -> bool {
             for k in EVENT_KINDS {
                 ui.selectable_value(&mut kind, k, k);
             }
-        });
+        })
+        .response
+        .accessible_name(format!("{rule} event"));
     if kind != event.kind_name() {
         *event = default_event(kind);
         changed = true;
@@ -107,6 +111,7 @@ fn event_editor(ui: &mut egui::Ui, event: &mut Event) -> bool {
                 .range(lo..=1024)
                 .clamp_existing_to_range(false),
         )
+        .accessible_name(format!("{rule} {label}"))
         .changed()
     };
     ui.horizontal_wrapped(|ui| match event {
@@ -129,11 +134,11 @@ fn event_editor(ui: &mut egui::Ui, event: &mut Event) -> bool {
             min_velocity,
         } => {
             ui.label("keys");
-            changed |= midi_value(ui, &mut pitch[0]);
+            changed |= midi_value(ui, &mut pitch[0], format!("{rule} keys from"));
             ui.label("–");
-            changed |= midi_value(ui, &mut pitch[1]);
+            changed |= midi_value(ui, &mut pitch[1], format!("{rule} keys to"));
             ui.label("min vel");
-            changed |= midi_value(ui, min_velocity);
+            changed |= midi_value(ui, min_velocity, format!("{rule} min velocity"));
             let mut ch = channel.map_or(0, |c| c.number());
             ui.label("channel");
             if ui
@@ -148,6 +153,7 @@ fn event_editor(ui: &mut egui::Ui, event: &mut Event) -> bool {
                             }
                         }),
                 )
+                .accessible_name(format!("{rule} channel"))
                 .changed()
             {
                 *channel = if ch == 0 { None } else { Channel::new(ch - 1) };
@@ -161,9 +167,11 @@ fn event_editor(ui: &mut egui::Ui, event: &mut Event) -> bool {
                     for k in DrumKind::ALL {
                         changed |= ui.selectable_value(kind, k, drum_kind_name(k)).changed();
                     }
-                });
+                })
+                .response
+                .accessible_name(format!("{rule} drum"));
             ui.label("min vel");
-            changed |= midi_value(ui, min_velocity);
+            changed |= midi_value(ui, min_velocity, format!("{rule} min velocity"));
         }
         Event::Phrase { repeated } => {
             let mut which = match repeated {
@@ -182,9 +190,10 @@ fn event_editor(ui: &mut egui::Ui, event: &mut Event) -> bool {
         }
         Event::Section { energy } => {
             ui.label("energy");
-            changed |= energy_bound(ui, &mut energy.min, "from any");
+            let name = format!("{rule} energy from");
+            changed |= energy_bound(ui, &mut energy.min, "from any", name);
             ui.label("–");
-            changed |= energy_bound(ui, &mut energy.max, "to any");
+            changed |= energy_bound(ui, &mut energy.max, "to any", format!("{rule} energy to"));
         }
     });
     changed
@@ -192,8 +201,8 @@ fn event_editor(ui: &mut egui::Ui, event: &mut Event) -> bool {
 
 /// One bound of a section's energy range (bar energy, unbounded above): a number, or a button
 /// saying there is none; returns whether it changed. The number is never clamped on display:
-/// drawing the rule must not change it.
-fn energy_bound(ui: &mut egui::Ui, bound: &mut Option<f64>, none_text: &str) -> bool {
+/// drawing the rule must not change it. `name` is the number's accessible name.
+fn energy_bound(ui: &mut egui::Ui, bound: &mut Option<f64>, none_text: &str, name: String) -> bool {
     match bound {
         Some(v) => {
             let mut changed = ui
@@ -203,6 +212,7 @@ fn energy_bound(ui: &mut egui::Ui, bound: &mut Option<f64>, none_text: &str) -> 
                         .clamp_existing_to_range(false)
                         .speed(0.01),
                 )
+                .accessible_name(name)
                 .changed();
             if ui.small_button("✖").on_hover_text("no bound").clicked() {
                 *bound = None;
@@ -322,6 +332,7 @@ fn rule_card(
     edits: &mut RuleEdits,
 ) {
     let Moves { text, error } = moves;
+    let number = format!("rule {}", i + 1);
     ui.horizontal(|ui| {
         ui.label(RichText::new(format!("{}.", i + 1)).strong());
         let mut name = rule.name.clone().unwrap_or_default();
@@ -331,6 +342,7 @@ fn rule_card(
                     .hint_text(rule.label(i))
                     .desired_width(110.0),
             )
+            .accessible_name(format!("{number} name"))
             .lost_focus()
         {
             let new = (!name.trim().is_empty()).then(|| name.trim().to_owned());
@@ -360,7 +372,7 @@ fn rule_card(
     });
     ui.horizontal(|ui| {
         ui.label("on");
-        edits.changed |= event_editor(ui, &mut rule.event);
+        edits.changed |= event_editor(ui, &number, &mut rule.event);
     });
     ui.horizontal(|ui| {
         ui.label("moves");
@@ -370,7 +382,7 @@ fn rule_card(
         if error.is_some() {
             field = field.text_color(ERROR_COLOUR);
         }
-        let mut r = ui.add(field);
+        let mut r = ui.add(field).accessible_name(format!("{number} moves"));
         if let Some(e) = error.as_deref() {
             ui.painter().rect_stroke(
                 r.rect,
@@ -401,7 +413,7 @@ fn rule_card(
     }
     ui.horizontal_wrapped(|ui| {
         ui.label("extent");
-        edits.changed |= extent_editor(ui, &mut rule.extent);
+        edits.changed |= extent_editor(ui, &number, &mut rule.extent);
     });
     ui.horizontal_wrapped(|ui| {
         ui.label("style");
@@ -423,9 +435,14 @@ fn rule_card(
                     rule.style = s;
                     edits.changed = true;
                 }
-            });
+            })
+            .response
+            .accessible_name(format!("{number} style"));
         ui.label("priority");
-        edits.changed |= ui.add(egui::DragValue::new(&mut rule.priority)).changed();
+        edits.changed |= ui
+            .add(egui::DragValue::new(&mut rule.priority))
+            .accessible_name(format!("{number} priority"))
+            .changed();
         edits.changed |= ui
             .checkbox(&mut rule.mirror_alternate, "mirror every other")
             .changed();
@@ -434,7 +451,8 @@ fn rule_card(
 }
 
 /// A rule's extent: constant, or from the velocity over a range; returns whether it changed.
-fn extent_editor(ui: &mut egui::Ui, extent: &mut Extent) -> bool {
+/// `rule` ("rule 2") starts the fields' accessible names.
+fn extent_editor(ui: &mut egui::Ui, rule: &str, extent: &mut Extent) -> bool {
     let mut changed = false;
     let mut by_velocity = matches!(extent, Extent::Velocity { .. });
     if ui.checkbox(&mut by_velocity, "from velocity").changed() {
@@ -447,33 +465,36 @@ fn extent_editor(ui: &mut egui::Ui, extent: &mut Extent) -> bool {
         };
         changed = true;
     }
-    let drag = |ui: &mut egui::Ui, v: &mut f64| {
+    let drag = |ui: &mut egui::Ui, v: &mut f64, name: String| {
         ui.add(
             egui::DragValue::new(v)
                 .range(0.0..=2.0)
                 .clamp_existing_to_range(false)
                 .speed(0.01),
         )
+        .accessible_name(name)
         .changed()
     };
     match extent {
-        Extent::Constant(c) => changed |= drag(ui, c),
+        Extent::Constant(c) => changed |= drag(ui, c, format!("{rule} extent")),
         Extent::Velocity { range } => {
-            changed |= drag(ui, &mut range[0]);
+            changed |= drag(ui, &mut range[0], format!("{rule} extent low"));
             ui.label("–");
-            changed |= drag(ui, &mut range[1]);
+            changed |= drag(ui, &mut range[1], format!("{rule} extent high"));
         }
     }
     changed
 }
 
 /// A 0–127 MIDI value (key, velocity) as a drag field; a value outside the range, as read from a
-/// file, is shown as it is rather than clamped by being drawn. Whether it was changed.
-fn midi_value(ui: &mut egui::Ui, value: &mut u8) -> bool {
+/// file, is shown as it is rather than clamped by being drawn; `name` is its accessible name.
+/// Whether it was changed.
+fn midi_value(ui: &mut egui::Ui, value: &mut u8, name: String) -> bool {
     ui.add(
         egui::DragValue::new(value)
             .range(0..=127)
             .clamp_existing_to_range(false),
     )
+    .accessible_name(name)
     .changed()
 }

@@ -289,7 +289,9 @@ impl MidiPanel {
                         choice = Some(Some(port.clone()));
                     }
                 }
-            });
+            })
+            .response
+            .accessible_name("MIDI output");
         ui.label(
             RichText::new(if current.is_some() {
                 "the song and the keys go to this MIDI port; the internal synth is muted"
@@ -396,7 +398,8 @@ impl MidiPanel {
     fn take(&mut self, ui: &mut egui::Ui, ctx: &mut PanelContext<'_>) {
         ui.horizontal(|ui| {
             ui.label("to");
-            ui.add(egui::TextEdit::singleline(&mut self.take_prefix).desired_width(170.0));
+            ui.add(egui::TextEdit::singleline(&mut self.take_prefix).desired_width(170.0))
+                .accessible_name("take to");
         });
         ui.horizontal(|ui| match self.recording.take() {
             None => {

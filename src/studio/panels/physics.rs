@@ -31,17 +31,18 @@ fn dynamics_sliders(ui: &mut egui::Ui, id: &str, d: JointDynamics) -> Option<Joi
     let mut e = d;
     let mut changed = false;
     egui::Grid::new(id).num_columns(2).show(ui, |ui| {
-        ui.label("Inertia m");
+        let label = ui.label("Inertia m");
         changed |= ui
             .add(
                 egui::Slider::new(&mut e.inertia, INERTIA_RANGE.0..=INERTIA_RANGE.1)
                     .logarithmic(true)
                     .suffix(" kg·m²"),
             )
+            .labelled_by(label.id)
             .on_hover_text("larger: clumsy; smaller: brisk")
             .changed();
         ui.end_row();
-        ui.label("Damping c");
+        let label = ui.label("Damping c");
         changed |= ui
             .add(
                 egui::Slider::new(&mut e.damping, DAMPING_RANGE.0..=DAMPING_RANGE.1)
@@ -49,16 +50,18 @@ fn dynamics_sliders(ui: &mut egui::Ui, id: &str, d: JointDynamics) -> Option<Joi
                     .smallest_positive(0.01)
                     .suffix(" N·m·s/rad"),
             )
+            .labelled_by(label.id)
             .on_hover_text("smaller: crazier, overshooting")
             .changed();
         ui.end_row();
-        ui.label("Stiffness k");
+        let label = ui.label("Stiffness k");
         changed |= ui
             .add(
                 egui::Slider::new(&mut e.stiffness, STIFFNESS_RANGE.0..=STIFFNESS_RANGE.1)
                     .logarithmic(true)
                     .suffix(" N·m/rad"),
             )
+            .labelled_by(label.id)
             .on_hover_text("larger: rigid")
             .changed();
         ui.end_row();
@@ -140,7 +143,9 @@ impl PhysicsPanel {
                 for id in skeleton.ids() {
                     ui.selectable_value(&mut joint, id, skeleton.joint(id).name.clone());
                 }
-            });
+            })
+            .response
+            .accessible_name("joint");
         self.joint = Some(joint);
         ui.label(
             RichText::new("(or hover a joint in the view)")
@@ -183,15 +188,17 @@ fn every_joint(ui: &mut egui::Ui, ctx: &mut PanelContext<'_>) {
     let mut scales = ctx.session.live_scales();
     let mut live = false;
     ui.horizontal(|ui| {
-        ui.label("stiffness ×");
+        let label = ui.label("stiffness ×");
         live |= ui
             .add(egui::Slider::new(&mut scales.stiffness, 0.25..=4.0).logarithmic(true))
+            .labelled_by(label.id)
             .changed();
     });
     ui.horizontal(|ui| {
-        ui.label("damping ×");
+        let label = ui.label("damping ×");
         live |= ui
             .add(egui::Slider::new(&mut scales.damping, 0.25..=4.0).logarithmic(true))
+            .labelled_by(label.id)
             .changed();
     });
     if live {

@@ -97,9 +97,10 @@ impl PosturePanel {
     ) -> Vec<Action> {
         let mut actions = Vec::new();
         ui.horizontal(|ui| {
-            ui.label("Extent");
+            let label = ui.label("Extent");
             let moved = ui
                 .add(egui::Slider::new(&mut self.extent, 0.0..=MAX_EXTENT).step_by(0.05))
+                .labelled_by(label.id)
                 .on_hover_text("how far the posture goes: 1 as made, above 1 exaggerates")
                 .changed();
             // The pose being edited follows when its top layer is the posture picked here.
@@ -115,8 +116,9 @@ impl PosturePanel {
             }
         });
         ui.horizontal(|ui| {
-            ui.label("Filter");
-            ui.text_edit_singleline(&mut self.filter);
+            let label = ui.label("Filter");
+            ui.text_edit_singleline(&mut self.filter)
+                .labelled_by(label.id);
         });
         ui.label(
             RichText::new("Click: pose it · Shift+click: add as a layer · right-click: more")
@@ -144,8 +146,11 @@ impl PosturePanel {
         for (i, layer) in layers.iter_mut().enumerate() {
             ui.horizontal(|ui| {
                 ui.label(&layer.posture);
+                // Named apart from the posture's label: a test or a screen reader asking for
+                // the posture by name finds its thumbnail, not this slider.
                 changed |= ui
                     .add(egui::Slider::new(&mut layer.extent, 0.0..=MAX_EXTENT).step_by(0.05))
+                    .accessible_name(format!("{} extent", layer.posture))
                     .changed();
                 if ui
                     .small_button("✖")
@@ -180,7 +185,8 @@ impl PosturePanel {
                 egui::TextEdit::singleline(&mut self.new_name)
                     .hint_text("name, e.g. my_reach")
                     .desired_width(140.0),
-            );
+            )
+            .accessible_name("new posture name");
             let ok = !self.new_name.trim().is_empty();
             if ui.add_enabled(ok, egui::Button::new("💾 Save")).clicked() {
                 actions.push(Action::SavePoseAs(self.new_name.trim().to_owned()));
@@ -322,7 +328,7 @@ impl PosturePanel {
             let mut decision = None;
             egui::Modal::new(egui::Id::unique("rename posture")).show(egui_ctx, |ui| {
                 ui.heading(format!("Rename `{from}`"));
-                let r = ui.text_edit_singleline(&mut to);
+                let r = ui.text_edit_singleline(&mut to).accessible_name("new name");
                 if r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)) {
                     decision = Some(true);
                 }

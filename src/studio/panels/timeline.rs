@@ -159,11 +159,13 @@ impl TimelinePanel {
                         .monospace(),
                 );
                 let mut seek = position as f32;
-                let slider = ui.add(
-                    egui::Slider::new(&mut seek, 0.0..=end.max(0.1) as f32)
-                        .show_value(false)
-                        .trailing_fill(true),
-                );
+                let slider = ui
+                    .add(
+                        egui::Slider::new(&mut seek, 0.0..=end.max(0.1) as f32)
+                            .show_value(false)
+                            .trailing_fill(true),
+                    )
+                    .accessible_name("position");
                 if slider.changed() {
                     ctx.session.seek(f64::from(seek));
                 }
@@ -204,7 +206,7 @@ impl TimelinePanel {
                 self.toggle_loop(ctx);
             }
             ui.separator();
-            ui.label("Tempo");
+            let label = ui.label("Tempo");
             let r = ui
                 .add(
                     egui::DragValue::new(&mut self.tempo)
@@ -213,6 +215,7 @@ impl TimelinePanel {
                         .fixed_decimals(2)
                         .suffix("×"),
                 )
+                .labelled_by(label.id)
                 .on_hover_text("play the song slower or faster (same pitch); double-click to type");
             let scale = self.tempo;
             if (r.changed() && !r.dragged()) || r.drag_stopped() {
@@ -223,10 +226,11 @@ impl TimelinePanel {
                 ctx.attempt(|ctx| ctx.session.set_tempo_scale(1.0));
             }
             ui.separator();
-            ui.label("Volume");
+            let label = ui.label("Volume");
             let mut v = ctx.session.volume();
             if ui
                 .add(egui::Slider::new(&mut v, 0.0..=2.0).show_value(false))
+                .labelled_by(label.id)
                 .changed()
             {
                 actions.push(Action::SetVolume(v));
