@@ -651,16 +651,19 @@ fn every_widget_on_every_tab_has_an_accessible_name() {
             }
         }
     }
-    // The widgets named last were on screen: the one joint's own sliders beside every joint's.
+    // The widgets checked were on screen: the one joint's own sliders beside every joint's, and
+    // the rules' fields and buttons, each named after its rule.
     assert_eq!(harness.query_all_by_label("Inertia m").count(), 4);
     harness.get_by_label("Mapping rules").click();
     harness.run_steps(2);
     for name in [
         "energy from",
+        "energy from: no bound",
         "extent high",
         "keys to",
         "min velocity",
         "3 priority",
+        "move rule 2 down",
     ] {
         assert!(
             harness.query_all_by_label_contains(name).next().is_some(),

@@ -144,6 +144,7 @@ pub fn toolbar(ui: &mut egui::Ui, mode: Mode, editor: &PoseEditor) -> Vec<Action
                 let mut hops = editor.hops;
                 for h in 1..=3u8 {
                     ui.selectable_value(&mut hops, h, format!("{h}"))
+                        .accessible_name(format!("springs across {h} bones"))
                         .on_hover_text(format!("springs join joints up to {h} bones apart"));
                 }
                 if hops != editor.hops {

@@ -212,9 +212,14 @@ fn energy_bound(ui: &mut egui::Ui, bound: &mut Option<f64>, none_text: &str, nam
                         .clamp_existing_to_range(false)
                         .speed(0.01),
                 )
-                .accessible_name(name)
+                .accessible_name(name.clone())
                 .changed();
-            if ui.small_button("✖").on_hover_text("no bound").clicked() {
+            if ui
+                .small_button("✖")
+                .accessible_name(format!("{name}: no bound"))
+                .on_hover_text("no bound")
+                .clicked()
+            {
                 *bound = None;
                 changed = true;
             }
@@ -353,17 +358,23 @@ fn rule_card(
         }
         if ui
             .small_button("⬆")
+            .accessible_name(format!("move {number} up"))
             .on_hover_text("earlier wins ties")
             .clicked()
             && i > 0
         {
             edits.swap_with_next = Some(i - 1);
         }
-        if ui.small_button("⬇").clicked() {
+        if ui
+            .small_button("⬇")
+            .accessible_name(format!("move {number} down"))
+            .clicked()
+        {
             edits.swap_with_next = Some(i);
         }
         if ui
             .small_button("✖")
+            .accessible_name(format!("delete {number}"))
             .on_hover_text("delete this rule")
             .clicked()
         {

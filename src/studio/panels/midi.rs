@@ -378,7 +378,12 @@ impl MidiPanel {
                                 .get(posture)
                                 .map_or("?", |p| p.name.as_str()),
                         );
-                        if ui.small_button("✖").on_hover_text("unbind").clicked() {
+                        if ui
+                            .small_button("✖")
+                            .accessible_name(format!("unbind {}", key_name(key)))
+                            .on_hover_text("unbind")
+                            .clicked()
+                        {
                             unbind = Some(key);
                         }
                         ui.end_row();

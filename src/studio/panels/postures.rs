@@ -154,6 +154,7 @@ impl PosturePanel {
                     .changed();
                 if ui
                     .small_button("✖")
+                    .accessible_name(format!("remove the {} layer", layer.posture))
                     .on_hover_text("remove this layer")
                     .clicked()
                 {

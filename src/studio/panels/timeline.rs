@@ -143,7 +143,12 @@ impl TimelinePanel {
         let position = ctx.session.position_s();
         let end = ctx.session.song_end_s();
         ui.horizontal(|ui| {
-            if ui.button("⏮").on_hover_text("back to the start").clicked() {
+            if ui
+                .button("⏮")
+                .accessible_name("back to the start")
+                .on_hover_text("back to the start")
+                .clicked()
+            {
                 ctx.session.seek(0.0);
             }
             let playing = ctx.session.is_playing();
