@@ -1,8 +1,8 @@
 //! The command-line interface as a user types it: `models`, `skeleton`, `postures` and `pose`,
 //! their `--json` shapes, saving to the user pool, one-line errors with the right exit status
 //! (2 for every argument mistake), what `analyze` says of a compound meter's tempo, `score`'s
-//! warning when dance and song differ in length, and `tour`, whose every printed command must
-//! run.
+//! warning when dance and song differ in length and its foot measures, and `tour`, whose every
+//! printed command must run.
 //!
 //! Touch this when a command's output changes shape or the tour lists another command.
 
@@ -164,6 +164,110 @@ fn score_warns_when_dance_and_song_differ_in_length() {
     );
     let longer = score(&whole, "songs/jig_68.mid");
     assert!(longer.contains("s longer"), "{longer}");
+}
+
+/// `score --json` gives the foot-skate ratio, PFC and foot travel that EDGE's code (adapted to
+/// Y up) and numpy give on the motions in `tests/data/footwork`: the reference numbers in its
+/// `reference.json` are what `tests/footwork/eval_pfc.py --fixtures` wrote.
+#[test]
+fn score_feet_match_the_python_reference() {
+    let user = temp_dir("score-feet-ref");
+    let dir = PathBuf::from("tests/data/footwork");
+    let reference: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("reference.json")).unwrap())
+            .unwrap();
+    let files = reference["files"].as_object().unwrap();
+    assert_eq!(files.len(), 3);
+    for (name, expected) in files {
+        let dance = dir.join(name);
+        let got = json(
+            &[
+                "score",
+                dance.to_str().unwrap(),
+                "songs/groove_44.mid",
+                "--json",
+            ],
+            &user,
+        );
+        for key in ["pfc", "foot_skate_ratio", "foot_travel_m_per_min"] {
+            let (have, want) = (got[key].as_f64().unwrap(), expected[key].as_f64().unwrap());
+            assert!(
+                (have - want).abs() <= 1e-4 * want.abs() + 1e-6,
+                "{name}: {key} {have}, the reference {want}"
+            );
+        }
+    }
+}
+
+/// `score` measures the feet of a BVH and a JSON export of the same dance alike; a dog has no
+/// PFC (no ankle and toe on each side) but skates and travels; a plant has no feet, and says so.
+#[test]
+fn score_measures_the_feet_of_exports() {
+    let dir = temp_dir("score-feet");
+    let user = dir.join("user");
+    let export = |model: &str, ext: &str| {
+        let out = dir.join(format!("{model}.{ext}"));
+        let args = [
+            "export",
+            "songs/groove_44.mid",
+            "--model",
+            model,
+            "--duration",
+            "10",
+            "--fps",
+            "30",
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        assert!(pirouette(&args, &user).status.success(), "{model}.{ext}");
+        out
+    };
+    let score = |dance: &PathBuf| {
+        json(
+            &[
+                "score",
+                dance.to_str().unwrap(),
+                "songs/groove_44.mid",
+                "--json",
+            ],
+            &user,
+        )
+    };
+    let (bvh, positions) = (
+        score(&export("human", "bvh")),
+        score(&export("human", "json")),
+    );
+    for key in ["pfc", "foot_skate_ratio", "foot_travel_m_per_min"] {
+        let (b, j) = (bvh[key].as_f64().unwrap(), positions[key].as_f64().unwrap());
+        assert!(
+            j >= 0.0 && (b - j).abs() <= 0.02 * j + 1e-3,
+            "{key}: BVH {b}, JSON {j}"
+        );
+    }
+    assert!(positions["foot_skate_ratio"].as_f64().unwrap() <= 1.0);
+    assert!(positions["foot_travel_m_per_min"].as_f64().unwrap() > 0.0);
+    let dog = score(&export("quadruped", "json"));
+    assert!(dog["pfc"].is_null(), "{dog}");
+    assert!(dog["foot_skate_ratio"].is_number() && dog["foot_travel_m_per_min"].is_number());
+    let lily = export("lily", "json");
+    let v = score(&lily);
+    for key in ["pfc", "foot_skate_ratio", "foot_travel_m_per_min"] {
+        assert!(v[key].is_null(), "{key}: {v}");
+    }
+    let text = pirouette(
+        &["score", lily.to_str().unwrap(), "songs/groove_44.mid"],
+        &user,
+    );
+    assert!(String::from_utf8_lossy(&text.stdout).contains("feet: none"));
+    let human = dir.join("human.json");
+    let text = pirouette(
+        &["score", human.to_str().unwrap(), "songs/groove_44.mid"],
+        &user,
+    );
+    let text = String::from_utf8_lossy(&text.stdout);
+    for line in ["foot skate ", "PFC ", "foot travel "] {
+        assert!(text.contains(line), "no `{line}` in {text}");
+    }
 }
 
 /// `postures human --json` lists at least 12 presets with the joints each moves.

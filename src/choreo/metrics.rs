@@ -1,4 +1,5 @@
-//! Metrics that judge a dance against its music: the Beat Alignment Score and RMS jerk.
+//! Metrics that judge a dance against its music: the Beat Alignment Score and RMS jerk; the foot
+//! measures (foot skate, PFC, foot travel) are in [`feet`].
 //!
 //! Touch this to add a metric, or if a published protocol changes. Both take joint positions
 //! sampled at a fixed frame rate, `frames × joints` flattened frame by frame (metres).
@@ -15,6 +16,8 @@
 //! **RMS jerk**: the third derivative of every joint's position by the forward difference
 //! `(P_{i+3} − 3P_{i+2} + 3P_{i+1} − P_i)·fps³` (m/s³; exact for cubics), its length RMS over
 //! joints and frames.
+
+pub mod feet;
 
 use glam::Vec3;
 

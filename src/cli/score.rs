@@ -1,9 +1,12 @@
 //! `pirouette score DANCE.bvh SONG [--json]`: how well a dance fits its music — the Beat
-//! Alignment Score (Bailando protocol) against the song's beats, and RMS jerk.
+//! Alignment Score (Bailando protocol) against the song's beats, RMS jerk, and how its feet meet
+//! the floor: the foot-skate ratio, PFC (EDGE's physical foot contact score) and foot travel.
 //!
 //! Touch this when a metric is added. Reads BVH (any tool's; `--unit` says its length unit,
 //! centimetres by default as `pirouette export` writes) or the JSON positions export (metres).
-//! Metrics are computed at the file's frame rate; Bailando's numbers assume 60 fps.
+//! Metrics are computed at the file's frame rate (Bailando's numbers assume 60 fps), PFC at EDGE's
+//! 30 fps. The feet are found by joint name ([`feet::Feet::find`]); a model without feet (a plant)
+//! gets no foot measures.
 
 use std::path::PathBuf;
 
@@ -11,7 +14,7 @@ use anyhow::bail;
 use clap::{Args, ValueEnum};
 use serde::Serialize;
 
-use pirouette::choreo::metrics;
+use pirouette::choreo::metrics::{self, feet};
 use pirouette::export::{bvh, json};
 
 /// Length unit of a BVH file.
@@ -49,7 +52,9 @@ pub struct ScoreArgs {
     /// Length unit of a BVH file.
     #[arg(long, value_enum, default_value_t = UnitArg::Cm)]
     pub unit: UnitArg,
-    /// Print JSON: `{"bas": …, "rms_jerk_m_s3": …, "fps": …, "frames": …, "beats": …}`.
+    /// Print JSON: `{"bas": …, "rms_jerk_m_s3": …, "foot_skate_ratio": …, "pfc": …,
+    /// "foot_travel_m_per_min": …, "fps": …, "frames": …, "beats": …}` (the foot measures `null`
+    /// where the dance has no such feet).
     #[arg(long)]
     pub json: bool,
 }
@@ -58,6 +63,9 @@ pub struct ScoreArgs {
 struct ScoreJson {
     bas: Option<f64>,
     rms_jerk_m_s3: f64,
+    foot_skate_ratio: Option<f64>,
+    pfc: Option<f64>,
+    foot_travel_m_per_min: Option<f64>,
     fps: f64,
     frames: usize,
     joints: usize,
@@ -71,24 +79,22 @@ pub fn run(args: &ScoreArgs) -> anyhow::Result<()> {
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
-    let (fps, joints, positions) = match extension.as_deref() {
+    let (fps, names, positions) = match extension.as_deref() {
         Some("bvh") => {
             let file = bvh::load(&args.dance)?;
-            (
-                file.fps(),
-                file.joints.len(),
-                file.positions(args.unit.metres()),
-            )
+            let names = file.joints.iter().map(|j| j.name.clone()).collect();
+            (file.fps(), names, file.positions(args.unit.metres()))
         }
         Some("json") => {
             let file = json::read(&args.dance)?;
-            (file.fps, file.joints.len(), file.positions)
+            (file.fps, file.joints, file.positions)
         }
         _ => super::usage!(
             "{}: unknown dance format; give a `.bvh` or a `.json` positions export",
             args.dance.display()
         ),
     };
+    let joints = names.len();
     if joints == 0 {
         bail!("{}: no joints", args.dance.display());
     }
@@ -99,6 +105,8 @@ pub fn run(args: &ScoreArgs) -> anyhow::Result<()> {
     }
     let bas = metrics::beat_alignment_score(&positions, joints, fps, score.beats_s());
     let jerk = metrics::rms_jerk(&positions, joints, fps);
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    let feet = FootScores::of(&positions, &names, fps);
     let beats = score
         .beats_s()
         .iter()
@@ -108,6 +116,9 @@ pub fn run(args: &ScoreArgs) -> anyhow::Result<()> {
         return super::print_json(&ScoreJson {
             bas,
             rms_jerk_m_s3: jerk,
+            foot_skate_ratio: feet.as_ref().and_then(|f| f.skate_ratio),
+            pfc: feet.as_ref().and_then(|f| f.pfc),
+            foot_travel_m_per_min: feet.as_ref().map(|f| f.travel_m_per_min),
             fps,
             frames,
             joints,
@@ -119,7 +130,61 @@ pub fn run(args: &ScoreArgs) -> anyhow::Result<()> {
         None => println!("beat alignment score: none (no beat falls inside the dance)"),
     }
     println!("RMS jerk {jerk:.2} m/s³ ({frames} frames at {fps:.2} fps, {joints} joints)");
+    let Some(feet) = feet else {
+        println!("feet: none (no heel, toe, ankle, foot or paw joint): no foot measures");
+        return Ok(());
+    };
+    match feet.skate_ratio {
+        Some(r) => println!(
+            "foot skate {:.1} % (foot joints within 3 cm of the floor moving over 5 cm/s)",
+            r * 100.0
+        ),
+        None => println!("foot skate: none (no foot joint comes within 3 cm of the floor)"),
+    }
+    match feet.pfc {
+        Some(pfc) => {
+            println!("PFC {pfc:.4} (EDGE's physical foot contact at 30 fps; lower is better)")
+        }
+        None => println!("PFC: none (it needs an ankle and a toe on each side)"),
+    }
+    println!(
+        "foot travel {:.1} m a minute ({})",
+        feet.travel_m_per_min, feet.travelling
+    );
     Ok(())
+}
+
+/// The foot measures of a dance with feet.
+struct FootScores {
+    skate_ratio: Option<f64>,
+    /// `None` where the feet are no left and right ankle and toe.
+    pfc: Option<f64>,
+    travel_m_per_min: f64,
+    /// Which joints travel, in words.
+    travelling: String,
+}
+
+impl FootScores {
+    /// The foot measures of `positions` (`frames × names.len()` at `fps`); `None` when no joint
+    /// is a foot.
+    fn of(positions: &[glam::Vec3], names: &[&str], fps: f64) -> Option<FootScores> {
+        let joints = names.len();
+        let found = feet::Feet::find(names)?;
+        let pfc = found.pfc.map(|pfc_joints| {
+            let at_30 = feet::resample(positions, joints, fps, feet::PFC_FPS);
+            feet::pfc(&at_30, joints, pfc_joints)
+        });
+        let travelling = match found.ankles.len() {
+            2 => "both ankles".to_owned(),
+            n => format!("{n} ankles, paws or feet, summed"),
+        };
+        Some(FootScores {
+            skate_ratio: feet::skate_ratio(positions, joints, fps, &found.contacts),
+            pfc,
+            travel_m_per_min: feet::foot_travel_m_per_min(positions, joints, fps, &found.ankles),
+            travelling,
+        })
+    }
 }
 
 /// What to say when a dance of `frames` at `fps` and a song of `song_s` seconds differ in length
