@@ -57,7 +57,8 @@ pub enum Command {
     Render(render::RenderArgs),
     /// Play postures live from a MIDI keyboard, over a song's dance or alone.
     Live(live::LiveArgs),
-    /// Score a dance (BVH or JSON positions) against a song: beat alignment and RMS jerk.
+    /// Score a dance (BVH or JSON positions) against a song: beat alignment, RMS jerk, foot skate,
+    /// PFC and foot travel.
     Score(score::ScoreArgs),
     /// Open the studio window (what `pirouette` alone does).
     Studio(studio::StudioArgs),

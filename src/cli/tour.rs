@@ -25,7 +25,7 @@ pub fn run() -> anyhow::Result<()> {
         "  pirouette export songs/groove_44.mid -o groove.bvh   (or .json, .glb, .gltf, .wav)"
     );
     println!("  pirouette render songs/groove_44.mid -o groove.mp4   (video with its music)");
-    println!("  pirouette score groove.bvh songs/groove_44.mid       beat alignment, jerk");
+    println!("  pirouette score groove.bvh songs/groove_44.mid       beat alignment, jerk, feet");
     println!(
         "  pirouette live --song songs/groove_44.mid            postures from a MIDI keyboard"
     );

@@ -16,7 +16,9 @@
 //!   the two; the mean over frames of `left · right · root acceleration`, times 10⁴. EDGE samples
 //!   at 30 fps (distances per frame depend on it, so [`resample`] first) and takes SMPL's ankles
 //!   and feet (joints 7, 10, 8, 11): here the ankles and toes. A root that never accelerates
-//!   scores 0 (EDGE divides 0 by 0).
+//!   scores 0 (EDGE divides 0 by 0). Normalised by its own maximum, the root's acceleration
+//!   weighs the frames by when the root jolts, not by how hard: a root that barely moves (even by
+//!   rounding) weighs its frames as fully as a leaping one.
 //! * **Foot travel**: the horizontal path length of the ankles (both, on a biped), summed, per
 //!   minute.
 

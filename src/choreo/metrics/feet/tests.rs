@@ -57,17 +57,33 @@ const PFC_JOINTS: PfcJoints = PfcJoints {
     right: [3, 4],
 };
 
-/// A root at rest scores PFC 0 however the feet slide (EDGE would divide 0 by 0), and so does a
-/// root moving at a steady speed.
+/// A root at rest scores PFC 0 however the feet slide (EDGE would divide 0 by 0).
 #[test]
 fn a_root_at_rest_scores_pfc_zero() {
     let rest = |_: f64| Vec3::new(0.0, 0.9, 0.0);
-    let steady = |t: f64| Vec3::new((0.7 * t) as f32, 0.9, 0.0);
     let slide = |t: f64| Vec3::new((0.3 * t) as f32, 0.0, 0.0);
-    for root in [&rest as &dyn Fn(f64) -> Vec3, &steady] {
-        let m = motion(4.0, FPS, &[root, &slide, &slide, &slide, &slide]);
-        assert_eq!(pfc(&m, 5, PFC_JOINTS), 0.0);
-    }
+    let m = motion(4.0, FPS, &[&rest, &slide, &slide, &slide, &slide]);
+    assert_eq!(pfc(&m, 5, PFC_JOINTS), 0.0);
+}
+
+/// PFC's root acceleration is normalised by its own maximum, so only its shape over time counts:
+/// a root that jolts a thousand times less scores the same.
+#[test]
+fn pfc_ignores_the_scale_of_the_roots_acceleration() {
+    let root = |scale: f64| move |t: f64| Vec3::new((scale * (3.0 * t).sin()) as f32, 0.9, 0.0);
+    let slide = |t: f64| Vec3::new((0.3 * t) as f32, 0.0, (0.1 * t.sin()) as f32);
+    let (big, small) = (root(0.5), root(0.0005));
+    let a = pfc(
+        &motion(4.0, FPS, &[&big, &slide, &slide, &slide, &slide]),
+        5,
+        PFC_JOINTS,
+    );
+    let b = pfc(
+        &motion(4.0, FPS, &[&small, &slide, &slide, &slide, &slide]),
+        5,
+        PFC_JOINTS,
+    );
+    assert!(a > 0.0 && (a - b).abs() < 0.05 * a, "{a} vs {b}");
 }
 
 /// Both feet sliding at `v` while the root accelerates steadily: PFC is `(v / 30)² · 10⁴`. With
