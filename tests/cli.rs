@@ -46,6 +46,20 @@ fn position(pose: &Value, joint: &str) -> [f32; 3] {
     [0, 1, 2].map(|i| p[i].as_f64().unwrap() as f32)
 }
 
+/// The distance between two points, metres.
+fn distance_m(a: [f32; 3], b: [f32; 3]) -> f32 {
+    (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f32>().sqrt()
+}
+
+/// The posture `name` in a `postures --json` listing.
+fn listed<'a>(pool: &'a Value, name: &str) -> &'a Value {
+    pool.as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["name"] == name)
+        .expect("saved posture listed")
+}
+
 /// `models --json` lists every built-in model with its joint count, human first with 39.
 #[test]
 fn models_json() {
@@ -321,20 +335,14 @@ fn pose_drag_fix_and_save() {
     );
     // The answer is a rigid pose (what the saved rotations give back): the fixed shoulder
     // stays and the hand lands, each within a tenth of a millimetre.
-    let dist = |a: [f32; 3], b: [f32; 3]| (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f32>().sqrt();
-    let moved = dist(position(&posed, "left_shoulder"), shoulder);
+    let moved = distance_m(position(&posed, "left_shoulder"), shoulder);
     assert!(moved < 1e-4, "the fixed shoulder moved {moved} m");
-    let miss = dist(position(&posed, "left_hand"), target);
+    let miss = distance_m(position(&posed, "left_hand"), target);
     assert!(miss < 1e-4, "hand {miss} m off target");
     assert!(posed["max_elongation"].as_f64().unwrap() <= 0.05);
     assert_eq!(posed.as_object().unwrap().len(), 2);
     let pool = json(&["postures", "human", "--json"], &dir);
-    let saved = pool
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|r| r["name"] == "reach")
-        .expect("saved posture listed");
+    let saved = listed(&pool, "reach");
     let moved: Vec<&str> = saved["joints"]
         .as_array()
         .unwrap()
@@ -692,23 +700,17 @@ fn documented_drags_reach_their_targets() {
 
 /// The largest distance between a joint of `a` and of `b` (`pose --json`), millimetres, with
 /// `b` moved so that the hips coincide.
-fn round_trip_mm(a: &serde_json::Value, b: &serde_json::Value) -> f32 {
-    let shift: Vec<f32> = {
-        let (pa, pb) = (position(a, "hips"), position(b, "hips"));
-        (0..3).map(|i| pa[i] - pb[i]).collect()
-    };
+fn round_trip_mm(a: &Value, b: &Value) -> f32 {
+    let (ha, hb) = (position(a, "hips"), position(b, "hips"));
     a["joints"]
         .as_array()
         .unwrap()
         .iter()
         .map(|j| {
             let name = j["name"].as_str().unwrap();
-            let (pa, pb) = (position(a, name), position(b, name));
-            (0..3)
-                .map(|i| (pa[i] - pb[i] - shift[i]).powi(2))
-                .sum::<f32>()
-                .sqrt()
-                * 1000.0
+            let pb = position(b, name);
+            let moved = [0, 1, 2].map(|i| pb[i] + ha[i] - hb[i]);
+            distance_m(position(a, name), moved) * 1000.0
         })
         .fold(0.0, f32::max)
 }
@@ -735,12 +737,7 @@ fn a_saved_drag_describes_itself_and_keeps_the_arm() {
     );
     assert!(out.status.success());
     let pool = json(&["postures", "human", "--json"], &dir);
-    let saved = pool
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|r| r["name"] == "reach")
-        .expect("saved posture listed");
+    let saved = listed(&pool, "reach");
     // `postures --json` lists names and joints; the description is in the saved file.
     let file = std::fs::read_to_string(dir.join("postures/human.toml")).unwrap();
     let description = file
@@ -849,12 +846,11 @@ fn a_fixed_pelvis_keeps_its_frame_under_a_leg_drag() {
         ],
         &dir,
     );
-    let dist = |a: [f32; 3], b: [f32; 3]| (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f32>().sqrt();
     for hip in ["left_hip", "right_hip", "spine"] {
-        let moved = dist(position(&posed, hip), position(&rest, hip));
+        let moved = distance_m(position(&posed, hip), position(&rest, hip));
         assert!(moved < 1e-3, "{hip} moved {moved} m");
     }
-    let miss = dist(position(&posed, "left_ankle"), [0.09, 0.3, 0.35]);
+    let miss = distance_m(position(&posed, "left_ankle"), [0.09, 0.3, 0.35]);
     assert!(miss < 1e-3, "ankle {miss} m off target");
     let _ = std::fs::remove_dir_all(&dir);
 }
