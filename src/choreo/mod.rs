@@ -5,10 +5,13 @@
 //! same code serves the headless export, the studio and the real-time engine.
 
 pub mod auto;
+pub mod floor;
+pub mod footmetrics;
 pub mod mapping;
 pub mod metrics;
 pub mod perform;
 pub mod schedule;
+pub mod stepping;
 pub mod take;
 pub mod timeline;
 

@@ -7,6 +7,7 @@
 
 pub mod builtin;
 pub mod file;
+pub mod footwork;
 pub mod gltf_import;
 mod skinned_mesh;
 pub mod user_pool;

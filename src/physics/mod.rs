@@ -5,7 +5,9 @@
 //! export and the real-time engine drive the same code and get bit-identical results.
 
 pub mod elastic;
+pub mod footing;
 pub mod ground;
+pub mod legs;
 pub mod spring;
 pub mod wind;
 
