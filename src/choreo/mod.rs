@@ -10,12 +10,14 @@
 
 pub mod auto;
 pub mod grid;
+pub mod floor;
 pub mod mapping;
 pub mod metrics;
 pub mod perform;
 pub mod plan;
 pub mod schedule;
 pub mod send;
+pub mod stepping;
 pub mod take;
 pub mod timeline;
 

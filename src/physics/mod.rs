@@ -8,7 +8,9 @@
 //! bit-identical results. The models are described in `docs/design.md` ("Physics").
 
 pub mod elastic;
+pub mod footing;
 pub mod ground;
+pub mod legs;
 pub mod spring;
 pub mod wind;
 

@@ -21,6 +21,10 @@
 //!   rounding) weighs its frames as fully as a leaping one.
 //! * **Foot travel**: the horizontal path length of the ankles (both, on a biped), summed, per
 //!   minute.
+//! * **Touchdowns**: a foot is down in a frame when its lowest joint is within [`DOWN_HEIGHT_M`]
+//!   of the floor and none of its joints moves faster than [`DOWN_SPEED_M_S`]; a touchdown is
+//!   the first frame down after at least [`AIRBORNE_S`] up. [`share_near_beats`] says how many
+//!   land on the beat.
 
 use glam::{DVec3, Vec3};
 
@@ -28,6 +32,12 @@ use glam::{DVec3, Vec3};
 pub const NEAR_FLOOR_M: f64 = 0.03;
 /// A foot joint near the floor moving faster than this horizontally (m/s) skates.
 pub const SKATE_SPEED_M_S: f64 = 0.05;
+/// A foot whose lowest joint is this near the floor (metres), and still, is down.
+pub const DOWN_HEIGHT_M: f64 = 0.02;
+/// A foot with a joint moving faster than this (m/s) is not down.
+pub const DOWN_SPEED_M_S: f64 = 0.25;
+/// A foot must have been up this long (seconds) for its next frame down to be a touchdown.
+pub const AIRBORNE_S: f64 = 0.08;
 /// EDGE's frame rate for PFC, frames per second.
 pub const PFC_FPS: f64 = 30.0;
 
@@ -221,6 +231,72 @@ pub fn foot_travel_m_per_min(
         })
         .sum();
     path / ((frames - 1) as f64 / fps / 60.0)
+}
+
+/// The times (seconds) one foot, given as its joints, touches down (see the module docs).
+pub fn touchdowns_s(
+    positions: &[Vec3],
+    joint_count: usize,
+    fps: f64,
+    foot: &[usize],
+    floor_y: f64,
+) -> Vec<f64> {
+    let frames = positions.len() / joint_count;
+    let mut out = Vec::new();
+    let airborne = (AIRBORNE_S * fps).ceil() as usize;
+    let mut up_frames = 0usize;
+    for f in 0..frames.saturating_sub(1) {
+        let lowest = foot
+            .iter()
+            .map(|&j| at(positions, joint_count, f, j).y - floor_y)
+            .fold(f64::INFINITY, f64::min);
+        let fastest = foot
+            .iter()
+            .map(|&j| {
+                (at(positions, joint_count, f + 1, j) - at(positions, joint_count, f, j)).length()
+                    * fps
+            })
+            .fold(0.0f64, f64::max);
+        if lowest <= DOWN_HEIGHT_M && fastest <= DOWN_SPEED_M_S {
+            if up_frames >= airborne {
+                out.push(f as f64 / fps);
+            }
+            up_frames = 0;
+        } else {
+            up_frames += 1;
+        }
+    }
+    out
+}
+
+/// The share of `times_s` within `tolerance_s` of a beat of `beats_s` (sorted); `None` for no
+/// times.
+pub fn share_near_beats(times_s: &[f64], beats_s: &[f64], tolerance_s: f64) -> Option<f64> {
+    if times_s.is_empty() {
+        return None;
+    }
+    let near = times_s
+        .iter()
+        .filter(|&&t| {
+            let i = beats_s.partition_point(|&b| b < t);
+            let after = beats_s.get(i).map_or(f64::INFINITY, |b| b - t);
+            let before = i.checked_sub(1).map_or(f64::INFINITY, |k| t - beats_s[k]);
+            after.min(before) <= tolerance_s
+        })
+        .count();
+    Some(near as f64 / times_s.len() as f64)
+}
+
+/// The lowest height any of `joints` reaches over the motion, metres.
+pub fn lowest_m(positions: &[Vec3], joint_count: usize, joints: &[usize]) -> f64 {
+    let frames = positions.len() / joint_count;
+    let mut lowest = f64::INFINITY;
+    for f in 0..frames {
+        for &j in joints {
+            lowest = lowest.min(f64::from(positions[f * joint_count + j].y));
+        }
+    }
+    lowest
 }
 
 /// A motion at `fps` resampled to `to_fps` by linear interpolation between frames (what PFC's
