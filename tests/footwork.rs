@@ -12,10 +12,11 @@ use std::path::{Path, PathBuf};
 use glam::{Vec2, Vec3};
 
 use pirouette::choreo::floor::{FloorPlan, FloorSettings};
-use pirouette::choreo::footmetrics;
+use pirouette::choreo::metrics::feet as footmetrics;
 use pirouette::choreo::metrics;
 use pirouette::choreo::perform::PerformerSettings;
-use pirouette::choreo::schedule::{phrases, plan};
+use pirouette::choreo::grid::phrases;
+use pirouette::choreo::plan::plan;
 use pirouette::choreo::stepping::{Stepper, lay_steps};
 use pirouette::midi::{self, Score};
 use pirouette::model::builtin;
@@ -81,7 +82,7 @@ impl Danced {
 fn dance(model: &str, song: &Path, steps: &[&str], seconds: f64) -> Danced {
     let m = builtin::load(model).unwrap();
     let score: Score = midi::load_score(song).unwrap();
-    let (timeline, _) = plan(&score, &m, Some(song), None).unwrap();
+    let timeline = plan(&score, &m, Some(song), None).unwrap().timeline;
     let footwork = footwork(model, &m.skeleton);
     let beats = score.beats_s().to_vec();
     let end = seconds.min(score.end_time_s());
@@ -164,14 +165,13 @@ fn the_human_steps_every_song() {
         let d = dance("human", &song(name), &human_steps(name), 40.0);
         let feet = d.foot_joints();
         let n = d.joints;
-        let skate = footmetrics::skate_ratio(&d.positions, n, FPS, &feet, 0.0).unwrap();
-        let pfc = footmetrics::pfc(
-            &d.positions,
-            n,
-            0,
-            [d.index("left_ankle"), d.index("left_toe")],
-            [d.index("right_ankle"), d.index("right_toe")],
-        );
+        let skate = footmetrics::skate_ratio(&d.positions, n, FPS, &feet).unwrap();
+        let joints = footmetrics::PfcJoints {
+            root: 0,
+            left: [d.index("left_ankle"), d.index("left_toe")],
+            right: [d.index("right_ankle"), d.index("right_toe")],
+        };
+        let pfc = footmetrics::pfc(&d.positions, n, joints);
         let ankles = [d.index("left_ankle"), d.index("right_ankle")];
         let travel = footmetrics::foot_travel_m_per_min(&d.positions, n, FPS, &ankles);
         let downs: Vec<f64> = d
@@ -223,7 +223,7 @@ fn the_dog_and_the_centipede_step_without_skating() {
     for (model, steps) in cases {
         let d = dance(model, &song("groove_44.mid"), &steps, 30.0);
         let feet = d.foot_joints();
-        let skate = footmetrics::skate_ratio(&d.positions, d.joints, FPS, &feet, 0.0).unwrap();
+        let skate = footmetrics::skate_ratio(&d.positions, d.joints, FPS, &feet).unwrap();
         let lowest = footmetrics::lowest_m(&d.positions, d.joints, &feet);
         let travel = footmetrics::foot_travel_m_per_min(&d.positions, d.joints, FPS, &feet);
         eprintln!("{model}: skate {skate:.4}, lowest {lowest:.4} m, travel {travel:.1} m/min");
