@@ -41,6 +41,7 @@ fn ten_minutes(model: &pirouette::model::file::Model) -> Timeline {
         model: "human".into(),
         song: None,
         keyframes,
+        ..Default::default()
     }
 }
 

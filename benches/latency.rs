@@ -24,6 +24,7 @@ fn main() {
         model: "human".into(),
         song: None,
         keyframes: Vec::new(),
+        ..Default::default()
     };
     let sequence = Arc::new(Sequence::empty());
     let (clock, source, tx) = device_or_virtual_audio(Arc::clone(&sequence)).unwrap();

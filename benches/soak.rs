@@ -51,6 +51,7 @@ fn main() {
                 source: "soak".into(),
             })
             .collect(),
+        ..Default::default()
     };
     let mut messages = Vec::new();
     for i in 0..beats * 2 {

@@ -119,6 +119,7 @@ fn timeline(model: &pirouette::model::file::Model, seconds: usize) -> Timeline {
                 source: "test".into(),
             })
             .collect(),
+        ..Default::default()
     }
 }
 

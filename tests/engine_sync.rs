@@ -62,6 +62,7 @@ fn timeline(model: &Model) -> Timeline {
                 source: "test".into(),
             })
             .collect(),
+        ..Default::default()
     }
 }
 

@@ -180,6 +180,7 @@ fn on_beat_dance(score: &Score, model: &Model) -> Timeline {
         model: model.skeleton.name().to_owned(),
         song: None,
         keyframes,
+        ..Default::default()
     }
 }
 
@@ -567,6 +568,7 @@ fn bending_knees_lowers_the_hips() {
             style: None,
             source: String::new(),
         }],
+        ..Default::default()
     };
     let mut performer = Performer::new(&model, &timeline, PerformerSettings::default()).unwrap();
     let s = &model.skeleton;

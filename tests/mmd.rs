@@ -207,6 +207,7 @@ fn preset_dance(
             model: "human".into(),
             song: Some(song_path.to_owned()),
             keyframes,
+            ..Default::default()
         },
         used,
         beats_s,

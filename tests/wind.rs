@@ -138,6 +138,7 @@ fn a_dancing_lily_leans_in_wind_as_one_at_rest() {
         model: "lily".into(),
         song: None,
         keyframes: Vec::new(),
+        ..Default::default()
     };
     let seconds = score.end_time_s().min(30.0);
     let wind = Wind::new(Vec3::X, 8.0, Wind::default().gustiness);

@@ -83,6 +83,7 @@ pub fn schedule(
         model: model.skeleton.name().to_owned(),
         song: None,
         keyframes,
+        ..Default::default()
     })
 }
 
@@ -143,6 +144,7 @@ pub fn regenerate(
         model: timeline.model.clone(),
         song: timeline.song.clone(),
         keyframes,
+        ..Default::default()
     })
 }
 

@@ -63,6 +63,7 @@ pub fn write_take_over(
         model: model.skeleton.name().to_owned(),
         song: dance.and_then(|d| d.song.clone()),
         keyframes: layered(dance.map_or(&[][..], |d| &d.keyframes), &changes, rise_s),
+        ..Default::default()
     };
     timeline.sort();
     let dance_path = PathBuf::from(format!("{}.dance.toml", prefix.display()));
@@ -141,6 +142,7 @@ fn live_changes(
         model: model.skeleton.name().to_owned(),
         song: None,
         keyframes: Vec::new(),
+        ..Default::default()
     };
     let performer = Performer::new(model, &still, PerformerSettings::default())
         .map_err(|e| io::Error::other(format!("cannot replay the take: {e}")))?;

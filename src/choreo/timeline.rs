@@ -16,6 +16,17 @@
 //! postures = ["raise_arms:1.2", "bend_knees:0.5"]   # layered, bottom first; extent 0–2
 //! style = "brisk"                # optional: clumsy, brisk, crazy, rigid, soft (or "normal")
 //! source = "rule 3"              # optional: which rule or override made it
+//!
+//! # A model with footwork also steps (see `crate::model::footwork`): each step starts on a beat
+//! # of `beats_s`, the grid its moves land on, and the dancer faces front at each of `phrases_s`.
+//! beats_s = [0.5, 1.0, 1.5, 2.0, 2.5]
+//! phrases_s = [0.5]
+//!
+//! [[steps]]
+//! time_s = 0.5                   # its first beat (a time in beats_s)
+//! step = "step_touch"            # a step of the model's vocabulary
+//! mirror = true                  # optional: left and right swapped
+//! source = "steps 1"             # optional: which rule made it
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -44,7 +55,20 @@ pub struct Keyframe {
     pub source: String,
 }
 
-/// A whole dance: keyframes sorted by `send_s`.
+/// One step of the model's footwork, danced from the beat at `time_s`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepKey {
+    /// Its first beat, seconds (a time of the timeline's `beats_s`).
+    pub time_s: f64,
+    /// The step's name in the model's vocabulary.
+    pub step: String,
+    /// Danced mirrored (left and right swapped).
+    pub mirror: bool,
+    /// What made it, for people.
+    pub source: String,
+}
+
+/// A whole dance: keyframes sorted by `send_s`, and the steps under them.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Timeline {
     /// The model it was made for (a built-in name or a model file path).
@@ -53,12 +77,31 @@ pub struct Timeline {
     pub song: Option<PathBuf>,
     /// Keyframes, sorted by `send_s`.
     pub keyframes: Vec<Keyframe>,
+    /// Steps, sorted by `time_s` (none: the dancer keeps its feet where they are).
+    pub steps: Vec<StepKey>,
+    /// The beat grid the steps are laid on, seconds, ascending.
+    pub beats_s: Vec<f64>,
+    /// Phrase starts, seconds: the dancer faces the front as each begins.
+    pub phrases_s: Vec<f64>,
 }
 
 impl Timeline {
     /// Sorts keyframes by send time (stable, so equal times keep their order).
     pub fn sort(&mut self) {
         self.keyframes.sort_by(|a, b| a.send_s.total_cmp(&b.send_s));
+        self.steps.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+    }
+
+    /// The index of the beat of `beats_s` nearest `time_s` (`None` without beats).
+    pub fn beat_index(&self, time_s: f64) -> Option<usize> {
+        let i = self.beats_s.partition_point(|&b| b < time_s);
+        let before = i.checked_sub(1);
+        match (before, self.beats_s.get(i)) {
+            (Some(b), Some(&a)) if time_s - self.beats_s[b] <= a - time_s => Some(b),
+            (_, Some(_)) => Some(i),
+            (Some(b), None) => Some(b),
+            (None, None) => None,
+        }
     }
 
     /// Time of the last landing, seconds (0 for an empty timeline).
@@ -104,6 +147,23 @@ impl Timeline {
                                 .map(|l| Spanned::new(0..0, format_layer(l)))
                                 .collect(),
                             style: k.style.map(style_name).map(str::to_owned),
+                            source: (!k.source.is_empty()).then(|| k.source.clone()),
+                        },
+                    )
+                })
+                .collect(),
+            beats_s: self.beats_s.iter().map(|&t| round_us(t)).collect(),
+            phrases_s: self.phrases_s.iter().map(|&t| round_us(t)).collect(),
+            steps: self
+                .steps
+                .iter()
+                .map(|k| {
+                    Spanned::new(
+                        0..0,
+                        StepKeyToml {
+                            time_s: k.time_s,
+                            step: Spanned::new(0..0, k.step.clone()),
+                            mirror: k.mirror,
                             source: (!k.source.is_empty()).then(|| k.source.clone()),
                         },
                     )
@@ -199,10 +259,40 @@ impl Timeline {
                 source: k.source.unwrap_or_default(),
             });
         }
+        let err = |offset: usize, m: String| ModelFileError::at(path, text, offset, m);
+        for w in file.beats_s.windows(2) {
+            if !(w[0].is_finite() && w[1].is_finite() && w[0] < w[1]) {
+                return Err(err(0, "beats_s must be finite times in ascending order".into()));
+            }
+        }
+        let mut steps = Vec::with_capacity(file.steps.len());
+        for spanned in file.steps {
+            let at = spanned.span().start;
+            let k = spanned.into_inner();
+            let on_grid = file
+                .beats_s
+                .iter()
+                .any(|&b| (b - k.time_s).abs() <= STEP_ON_BEAT_S);
+            if !on_grid {
+                return Err(err(
+                    at,
+                    format!("step `{}` at {} s is not on a beat of beats_s", k.step.get_ref(), k.time_s),
+                ));
+            }
+            steps.push(StepKey {
+                time_s: k.time_s,
+                step: k.step.into_inner(),
+                mirror: k.mirror,
+                source: k.source.unwrap_or_default(),
+            });
+        }
         let mut timeline = Timeline {
             model: file.model.into_inner(),
             song: file.song.map(PathBuf::from),
             keyframes,
+            steps,
+            beats_s: file.beats_s,
+            phrases_s: file.phrases_s,
         };
         timeline.sort();
         Ok(timeline)
@@ -277,8 +367,33 @@ struct TimelineToml {
     model: Spanned<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     song: Option<String>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    beats_s: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    phrases_s: Vec<f64>,
     #[serde(default)]
     keyframes: Vec<Spanned<KeyframeToml>>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    steps: Vec<Spanned<StepKeyToml>>,
+}
+
+#[derive(Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct StepKeyToml {
+    time_s: f64,
+    step: Spanned<String>,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    mirror: bool,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    source: Option<String>,
+}
+
+/// A step this near a beat of the grid (seconds) starts on it.
+pub const STEP_ON_BEAT_S: f64 = 0.001;
+
+/// `t` rounded to the microsecond, so a file's beat grid reads as people write times.
+fn round_us(t: f64) -> f64 {
+    (t * 1e6).round() / 1e6
 }
 
 #[derive(Deserialize, Serialize)]

@@ -137,6 +137,7 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
                 model: model.skeleton.name().to_owned(),
                 song: None,
                 keyframes: Vec::new(),
+                ..Default::default()
             },
             Sequence::empty(),
         ),

@@ -30,16 +30,21 @@
 //! joints = { left_knee = [1.2, 0.0, 0.0], right_knee = [1.2, 0.0, 0.0] } # rotation vectors, radians
 //! ```
 //!
+//! A model that steps adds its footwork: `[footwork]`, `[[legs]]` and `[[steps]]`, as
+//! [`super::footwork`] describes them.
+//!
 //! Limits are in degrees because people write them; rotations are rotation vectors in radians
 //! because the physics uses them. Unknown keys are errors (a typo should not silently do nothing).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use glam::Vec3;
 use serde::Deserialize;
 use toml::Spanned;
 
+use super::footwork::{Footwork, FootworkToml, LegToml, SettingsToml, StepToml};
 use crate::fsutil::{line_col, nearest};
 use crate::physics::elastic::JointDynamics;
 use crate::pose::{Posture, PosturePool};
@@ -56,6 +61,10 @@ pub struct Model {
     pub dynamics: JointDynamics,
     /// Presets first, then the user's postures once merged in.
     pub pool: PosturePool,
+    /// Its legs and step vocabulary (`[footwork]`, `[[legs]]`, `[[steps]]`; see
+    /// [`super::footwork`]); `None` for a model without steps, which dances on the spot (a plant
+    /// stays rooted).
+    pub footwork: Option<Arc<Footwork>>,
 }
 
 impl Model {
@@ -122,6 +131,12 @@ struct ModelToml {
     joints: Vec<Spanned<JointToml>>,
     #[serde(default)]
     postures: Vec<Spanned<PostureToml>>,
+    #[serde(default)]
+    footwork: Option<Spanned<SettingsToml>>,
+    #[serde(default)]
+    legs: Vec<Spanned<LegToml>>,
+    #[serde(default)]
+    steps: Vec<Spanned<StepToml>>,
 }
 
 #[derive(Deserialize)]
@@ -346,11 +361,22 @@ pub fn parse_model(text: &str, path: &Path) -> Result<Model, ModelFileError> {
         }
         pool.insert(posture.resolve(&skeleton, path, text)?);
     }
+    let footwork = if file.steps.is_empty() {
+        None
+    } else {
+        let sections = FootworkToml {
+            footwork: file.footwork,
+            legs: file.legs,
+            steps: file.steps,
+        };
+        Some(Arc::new(sections.resolve(&skeleton, path, text)?))
+    };
     Ok(Model {
         skeleton,
         description: file.description,
         dynamics,
         pool,
+        footwork,
     })
 }
 

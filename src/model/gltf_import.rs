@@ -360,6 +360,7 @@ pub fn load(path: &Path, human: &Model) -> Result<ImportedCharacter, ImportError
             description,
             dynamics: JointDynamics::default(),
             pool,
+            footwork: None,
         },
         mesh,
         pool_path,

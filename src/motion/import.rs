@@ -184,5 +184,6 @@ pub fn dance(import: &Import, model: &Model, model_name: &str, song: Option<&Pat
         model: model_name.to_owned(),
         song: song.map(Path::to_path_buf),
         keyframes,
+        ..Default::default()
     }
 }

@@ -29,6 +29,7 @@ fn dance() -> Timeline {
             keyframe(1.5, 1.0, "star", 1.0),
             keyframe(2.0, 1.5, "bow", 0.6),
         ],
+        ..Default::default()
     }
 }
 
@@ -106,6 +107,7 @@ fn style_is_per_joint() {
         model: "lily".into(),
         song: None,
         keyframes: vec![keyframe(0.5, 0.1, "bow", 1.0)],
+        ..Default::default()
     };
     t.keyframes[0].style = Some(Style::Brisk);
     let settings = PerformerSettings {
@@ -130,6 +132,7 @@ fn tempo_fit_sets_the_rise_time() {
         model: "human".into(),
         song: None,
         keyframes,
+        ..Default::default()
     };
     let mut p = Performer::new(&model, &t, PerformerSettings::default()).unwrap();
     p.step_to(0.1);

@@ -120,6 +120,7 @@ fn a_take_over_a_song_layers_on_the_songs_dance() {
             song_key(2.0, &names[4]),
             song_key(8.0, &names[3]),
         ],
+        ..Default::default()
     };
     let records = [record(1.0, [0x90, 60, 100]), record(3.0, [0x80, 60, 0])];
     let files = write_take_over(

@@ -36,6 +36,7 @@ fn round_trip() {
                 source: String::new(),
             },
         ],
+        ..Default::default()
     };
     let back = Timeline::parse(&t.to_toml(), Path::new("t.toml")).unwrap();
     let mut sorted = t.clone();

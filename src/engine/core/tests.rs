@@ -12,6 +12,7 @@ fn core() -> EngineCore {
         model: "human".into(),
         song: None,
         keyframes: Vec::new(),
+        ..Default::default()
     };
     let performer =
         Box::new(Performer::new(&model, &timeline, PerformerSettings::default()).unwrap());
@@ -140,6 +141,7 @@ fn the_wind_blows_on_through_a_seek() {
                 model: "human".into(),
                 song: None,
                 keyframes: Vec::new(),
+                ..Default::default()
             },
             PerformerSettings::default(),
         )

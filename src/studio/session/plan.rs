@@ -94,6 +94,7 @@ pub fn plan_for(model: &Model, song: Option<&Song>, data_dir: &Path) -> anyhow::
                 model: model.skeleton.name().to_owned(),
                 song: None,
                 keyframes: Vec::new(),
+                ..Default::default()
             },
             rules: MappingRules::default(),
             dance_path: None,
