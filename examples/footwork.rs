@@ -15,10 +15,10 @@ use std::time::Instant;
 use glam::{Quat, Vec2, Vec3};
 
 use pirouette::choreo::floor::{FloorPlan, FloorSettings};
-use pirouette::choreo::metrics::feet as footmetrics;
-use pirouette::choreo::metrics;
-use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::grid::phrases;
+use pirouette::choreo::metrics;
+use pirouette::choreo::metrics::feet as footmetrics;
+use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::plan::plan;
 use pirouette::choreo::stepping::{Stepper, lay_steps};
 use pirouette::export::{Recording, bvh, json};
@@ -68,13 +68,32 @@ fn args() -> Args {
 
 fn default_steps(model: &str, song: &str) -> Vec<&'static str> {
     match (model, song) {
-        ("quadruped", _) => vec!["trot", "trot_forward", "prance", "prance_forward", "play_bow"],
+        ("quadruped", _) => vec![
+            "trot",
+            "trot_forward",
+            "prance",
+            "prance_forward",
+            "play_bow",
+        ],
         ("myriapod", _) => vec!["wave_forward", "wave"],
         (_, s) if s.contains("waltz") => {
-            vec!["box_step", "box_step", "pivot_quarter", "side_step", "step_touch"]
+            vec![
+                "box_step",
+                "box_step",
+                "pivot_quarter",
+                "side_step",
+                "step_touch",
+            ]
         }
         (_, s) if s.contains("jig") => {
-            vec!["jig_hop", "jig_hop", "bounce", "hop_step", "hop_step", "step_touch"]
+            vec![
+                "jig_hop",
+                "jig_hop",
+                "bounce",
+                "hop_step",
+                "hop_step",
+                "step_touch",
+            ]
         }
         _ => vec![
             "step_touch",
@@ -100,7 +119,9 @@ fn main() {
     let model = builtin::load(&a.model).expect("a built-in model");
     let skeleton = &model.skeleton;
     let score = midi::load_score(&a.song).expect("a readable song");
-    let timeline = plan(&score, &model, Some(&a.song), None).expect("a dance").timeline;
+    let timeline = plan(&score, &model, Some(&a.song), None)
+        .expect("a dance")
+        .timeline;
     let steps_path = PathBuf::from(format!("postures/steps/{}.toml", a.model));
     let text = std::fs::read_to_string(&steps_path).expect("the model's steps");
     let footwork = parse_footwork(&text, &steps_path, skeleton).unwrap_or_else(|e| panic!("{e}"));
@@ -230,7 +251,11 @@ fn main() {
         let ends = |j: pirouette::skeleton::JointId| j.index();
         let left = [ends(la), ends(lt)];
         let right = [ends(ra), ends(rt)];
-        let joints = footmetrics::PfcJoints { root: 0, left, right };
+        let joints = footmetrics::PfcJoints {
+            root: 0,
+            left,
+            right,
+        };
         let pfc = footmetrics::pfc(&positions, n, joints);
         print!(", PFC {pfc:.4}");
     }
@@ -244,8 +269,7 @@ fn main() {
             let p = positions[f * n + j];
             let q = positions[(f + 1) * n + j];
             let speed = Vec2::new(q.x - p.x, q.z - p.z).length() as f64 * FPS;
-            if f64::from(p.y) <= footmetrics::NEAR_FLOOR_M && speed > footmetrics::SKATE_SPEED_M_S
-            {
+            if f64::from(p.y) <= footmetrics::NEAR_FLOOR_M && speed > footmetrics::SKATE_SPEED_M_S {
                 skates.push((speed, f as f64 / FPS, j, p.y));
             }
         }
@@ -263,7 +287,12 @@ fn main() {
         for &j in &feet {
             let y = positions[f * n + j].y;
             if y < -0.005 {
-                println!("  low {:.1} cm at {:.3} s: {}", y * 100.0, f as f64 / FPS, name(j));
+                println!(
+                    "  low {:.1} cm at {:.3} s: {}",
+                    y * 100.0,
+                    f as f64 / FPS,
+                    name(j)
+                );
             }
         }
     }
@@ -360,7 +389,12 @@ fn bench(
                 p.step();
                 let body = p.body();
                 floor2.at(p.time_s(), &mut cursor, &mut stance);
-                footing2.place(body.positions(), body.world_rotations(), &stance, &mut placement);
+                footing2.place(
+                    body.positions(),
+                    body.world_rotations(),
+                    &stance,
+                    &mut placement,
+                );
             }
             black_box(&placement);
         }),

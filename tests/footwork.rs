@@ -12,10 +12,10 @@ use std::path::{Path, PathBuf};
 use glam::{Vec2, Vec3};
 
 use pirouette::choreo::floor::{FloorPlan, FloorSettings};
-use pirouette::choreo::metrics::feet as footmetrics;
-use pirouette::choreo::metrics;
-use pirouette::choreo::perform::PerformerSettings;
 use pirouette::choreo::grid::phrases;
+use pirouette::choreo::metrics;
+use pirouette::choreo::metrics::feet as footmetrics;
+use pirouette::choreo::perform::PerformerSettings;
 use pirouette::choreo::plan::plan;
 use pirouette::choreo::stepping::{Stepper, lay_steps};
 use pirouette::midi::{self, Score};
@@ -128,8 +128,21 @@ fn song(name: &str) -> PathBuf {
 /// The human's steps for a song's meter: box steps in 3/4, jigs in 6/8, the rest in 4/4.
 fn human_steps(song: &str) -> Vec<&'static str> {
     match song {
-        "waltz_34.mid" => vec!["box_step", "box_step", "pivot_quarter", "side_step", "step_touch"],
-        "jig_68.mid" => vec!["jig_hop", "jig_hop", "bounce", "hop_step", "hop_step", "step_touch"],
+        "waltz_34.mid" => vec![
+            "box_step",
+            "box_step",
+            "pivot_quarter",
+            "side_step",
+            "step_touch",
+        ],
+        "jig_68.mid" => vec![
+            "jig_hop",
+            "jig_hop",
+            "bounce",
+            "hop_step",
+            "hop_step",
+            "step_touch",
+        ],
         _ => vec![
             "step_touch",
             "step_touch",
@@ -216,7 +229,13 @@ fn the_dog_and_the_centipede_step_without_skating() {
     let cases = [
         (
             "quadruped",
-            vec!["trot", "trot_forward", "prance", "prance_forward", "play_bow"],
+            vec![
+                "trot",
+                "trot_forward",
+                "prance",
+                "prance_forward",
+                "play_bow",
+            ],
         ),
         ("myriapod", vec!["wave_forward", "wave"]),
     ];

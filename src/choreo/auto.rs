@@ -28,9 +28,11 @@
 //! plus two sections — calm bars (energy ≤ 0.7 × the median bar's) dance `clumsy` (heavier, more
 //! damping) and smaller, loud bars (≥ 1.3 × median) `brisk` and bigger — repeated bars copying
 //! their original's moves, mirrored on alternate repeats, and `max_run = 4`, so no posture comes
-//! more than 4 times in a row. Off-beat rules use moves that are not big where at least two such
+//! more than 4 times in a row. A model with footwork also gets step rules ([`steps`]). Off-beat rules use moves that are not big where at least two such
 //! remain, so that downbeats stand out. Hi-hats and other percussion make no rule: they are too
 //! dense to dance every hit.
+
+pub mod steps;
 
 use glam::Vec3;
 
@@ -333,6 +335,7 @@ pub fn choreograph_with(score: &Score, model: &Model, settings: &AutoSettings) -
             10,
         )
     });
+    (rules.steps, rules.half_time_steps) = steps::step_rules(score, model);
     rules
 }
 

@@ -47,6 +47,7 @@ use crate::pose::{Layer, PosturePool};
 
 pub mod format;
 mod read;
+mod steps;
 #[cfg(test)]
 mod tests;
 
@@ -71,6 +72,56 @@ pub struct MappingRules {
     pub rules: Vec<Rule>,
     /// Explicit keyframes that win over every rule.
     pub overrides: Vec<Override>,
+    /// The footwork under the postures (`[[steps]]`): which steps, where (see [`StepRule`]).
+    pub steps: Vec<StepRule>,
+    /// Steps count every other beat (`half_time_steps = true`): for fast songs.
+    pub half_time_steps: bool,
+}
+
+/// Steps danced in turn over the bars it matches (`[[steps]]` in a mapping file). Steps are laid
+/// back to back on the beats: where a step ends the next begins, taken from the first step rule
+/// matching the bar it starts in (its `bars` and energy range); a beat no rule matches is
+/// danced in place. Each step starts with the rule's next name in turn; with `mirror_alternate`
+/// (the default) every other time a step comes it is danced mirrored, so the dancer's travel
+/// evens out. A bar that repeats an earlier bar (with `[repeats] copy`) repeats the step that
+/// started on its original's first beat, mirrored.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepRule {
+    /// A name for people; the steps carry it as their source.
+    pub name: Option<String>,
+    /// The steps used in turn (`steps = "side_step | box_step"`).
+    pub steps: Vec<String>,
+    /// Only in these bars (from 1, inclusive).
+    pub bars: Option<[usize; 2]>,
+    /// Only in bars whose energy lies in this range.
+    pub energy: EnergyRange,
+    /// Every other time a step comes it is mirrored.
+    pub mirror_alternate: bool,
+}
+
+impl StepRule {
+    /// A rule dancing `steps` in turn everywhere, mirrored on alternate times.
+    pub fn new(steps: &[&str]) -> Self {
+        Self {
+            name: None,
+            steps: steps.iter().map(|s| (*s).to_owned()).collect(),
+            bars: None,
+            energy: EnergyRange::default(),
+            mirror_alternate: true,
+        }
+    }
+
+    /// What its steps carry as `source`: its name, else `steps N` (`index` from 0).
+    pub fn label(&self, index: usize) -> String {
+        self.name
+            .clone()
+            .unwrap_or_else(|| format!("steps {}", index + 1))
+    }
+
+    /// Whether it applies to bar `bar` (from 1) of energy `energy`.
+    pub fn matches(&self, bar: usize, energy: f64) -> bool {
+        self.bars.is_none_or(|[a, b]| (a..=b).contains(&bar)) && self.energy.contains(energy)
+    }
 }
 
 /// What a bar that repeats an earlier bar's notes (see [`crate::midi::Score::repeated_bars`]) does.

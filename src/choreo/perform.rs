@@ -14,7 +14,10 @@
 //!    mean over the step, which removes the acceleration jump a stepped target causes
 //!    (docs/design.md, *Landing on the beat*);
 //! 3. the body takes one exact elastic step (wind included), then grounding
-//!    ([`crate::physics::ground`]) puts it on the floor.
+//!    ([`crate::physics::ground`]) puts it on the floor;
+//! 4. where the model has footwork and the timeline steps, the footing stands the body on the
+//!    feet the floor plan places instead of grounding, each time the whole body is computed
+//!    ([`feet`]): exports, the engine and the studio all see the stepping dancer.
 //!
 //! [`Interp::Linear`] is the paper's baseline instead: the keyframe poses linearly interpolated
 //! (rotation vectors, per joint) between their landing times `time_s`, from the rest pose at time 0,
@@ -35,9 +38,11 @@ use std::sync::Arc;
 
 use glam::{DVec3, Quat, Vec3};
 
+use super::floor::{FloorPlan, Stage};
 use super::timeline::Timeline;
 use crate::model::file::Model;
 use crate::physics::elastic::{JointDynamics, STIFFNESS_RANGE, Style};
+use crate::physics::footing::{Placement, Stance};
 use crate::physics::ground::{Ground, GroundSettings};
 use crate::physics::wind::Wind;
 use crate::physics::{Body, KinematicsScope};
@@ -86,6 +91,8 @@ pub struct PerformerSettings {
     /// of parked early (docs/design.md, *Landing on the beat*). Per-joint ratios (a plant's stiff root, soft tips) and styles
     /// are kept. `None` plays the model's own dynamics.
     pub tempo_fit: Option<f64>,
+    /// The floor a stepping dancer stays on (default 4 m × 4 m round the origin).
+    pub stage: Stage,
 }
 
 impl Default for PerformerSettings {
@@ -102,6 +109,7 @@ impl Default for PerformerSettings {
             ground: Some(GroundSettings::default()),
             wind: Wind::default(),
             tempo_fit: Some(DEFAULT_TEMPO_FIT),
+            stage: Stage::default(),
         }
     }
 }
@@ -125,6 +133,16 @@ pub enum PerformError {
         time_s: f64,
         /// The unknown name, with a suggestion.
         source: UnknownPosture,
+    },
+    /// A step the model's footwork does not hold.
+    #[error("step at {time_s:.3} s: unknown step `{name}` (the model's steps: {known})")]
+    UnknownStep {
+        /// The step's first beat, seconds.
+        time_s: f64,
+        /// The unknown name.
+        name: String,
+        /// The steps the model has.
+        known: String,
     },
     /// A setting is out of range.
     #[error("performer setting {0}")]
@@ -178,6 +196,8 @@ pub struct Performer {
     held: Vec<Vec3>,
     holding: bool,
     ground: Option<Ground>,
+    /// Footwork, where the model steps and the timeline has steps (grounding is then off).
+    feet: Option<feet::Feet>,
     steps: u64,
 }
 
@@ -237,7 +257,11 @@ impl Performer {
         let base_dynamics = model.joint_dynamics();
         let mut body = Body::new(skeleton.clone(), base_dynamics.clone());
         body.wind = settings.wind;
-        let ground = settings.ground.map(|g| Ground::new(skeleton, g));
+        let feet = feet::Feet::new(model, timeline, settings.stage)?;
+        let ground = match feet {
+            Some(_) => None,
+            None => settings.ground.map(|g| Ground::new(skeleton, g)),
+        };
         let mut performer = Self {
             settings,
             start: Arc::new(body.clone()),
@@ -263,6 +287,7 @@ impl Performer {
             held: vec![Vec3::ZERO; n],
             holding: false,
             ground,
+            feet,
             steps: 0,
         };
         // Time 0: the linear baseline is already at its first pose's share (a keyframe landing at
@@ -272,6 +297,10 @@ impl Performer {
         }
         if let Some(g) = &mut performer.ground {
             g.apply(&mut performer.body, 0.0);
+        }
+        if let Some(f) = &mut performer.feet {
+            f.place(&mut performer.body, 0.0);
+            f.rewind();
         }
         performer.start = Arc::new(performer.body.clone());
         performer.start_ground.clone_from(&performer.ground);
@@ -310,13 +339,31 @@ impl Performer {
 
     /// The pose now (allocates; see [`Performer::write_pose`]).
     pub fn pose(&self) -> Pose {
-        self.body.pose()
+        let mut pose = self.body.pose();
+        if let Some(f) = &self.feet {
+            f.write_pose(&self.body, &mut pose);
+        }
+        pose
     }
 
-    /// Writes the pose now into `pose` (same joint count), allocating nothing.
+    /// Writes the pose now into `pose` (same joint count), allocating nothing. With footwork the
+    /// root's translation and rotation and the legs' rotations are the placed ones.
     pub fn write_pose(&self, pose: &mut Pose) {
         self.body.elastic.write_pose(pose);
         pose.root_translation = self.body.root_translation;
+        if let Some(f) = &self.feet {
+            f.write_pose(&self.body, pose);
+        }
+    }
+
+    /// The floor plan, when the dancer steps (footprints, the stage, where it travels).
+    pub fn floor_plan(&self) -> Option<&FloorPlan> {
+        self.feet.as_ref().map(feet::Feet::plan)
+    }
+
+    /// Where the feet are now and how the body stands on them, when the dancer steps.
+    pub fn stance(&self) -> Option<(&Stance, &Placement)> {
+        self.feet.as_ref().map(|f| (f.stance(), f.placement()))
     }
 
     /// Number of keyframes.
@@ -355,6 +402,11 @@ impl Performer {
         self.steps += 1;
         if let Some(g) = &mut self.ground {
             g.apply(&mut self.body, dt_s);
+        }
+        if let Some(f) = &mut self.feet
+            && self.body.kinematics_scope() == KinematicsScope::Full
+        {
+            f.place(&mut self.body, self.steps as f64 / self.settings.rate_hz);
         }
     }
 
@@ -454,6 +506,10 @@ impl Performer {
         }
         self.body.set_kinematics_scope(KinematicsScope::Full);
         self.body.update_kinematics();
+        let time_s = self.time_s();
+        if let Some(f) = &mut self.feet {
+            f.place(&mut self.body, time_s);
+        }
     }
 
     /// Puts the performance at `time_s`, forwards or backwards. Equivalent to replaying from time 0
@@ -479,6 +535,9 @@ impl Performer {
         self.eased.fill(DVec3::ZERO);
         self.steps = 0;
         self.ground.clone_from(&self.start_ground);
+        if let Some(f) = &mut self.feet {
+            f.rewind();
+        }
     }
 
     /// Live layers over the timeline: `overlay` holds a rotation vector per joint (zero: none),
@@ -662,5 +721,6 @@ pub fn style_rise_fraction(style: Option<Style>) -> f64 {
 /// Landings closer than this (seconds) count as one for the tempo fit.
 const MIN_FIT_INTERVAL_S: f64 = 0.05;
 
+mod feet;
 #[cfg(test)]
 mod tests;

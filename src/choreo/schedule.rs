@@ -16,12 +16,15 @@
 //! 5. each keyframe's target is sent ahead of its landing by the rise time of the slowest joint it
 //!    moves, with its style applied ([`super::send`]), so that the pose *arrives* on the beat
 //!    (docs/design.md, *Landing on the beat*).
+//! 6. the step rules lay the footwork under the keyframes ([`steps`]).
 //!
 //! Its limits: stiffness is not chosen from the tempo here (the timeline carries a style, not
 //! parameters), and a lead longer than the gap to the previous keyframe is clamped rather than
 //! shortened by a stiffer style.
 
 use std::ops::Range;
+
+pub mod steps;
 
 use super::auto;
 use super::grid::{Grid, phrases_of};
@@ -79,11 +82,14 @@ pub fn schedule(
     let mut keyframes: Vec<Keyframe> = planned.into_iter().map(Planned::into_keyframe).collect();
     let all = vec![true; keyframes.len()];
     assign_send_times(&mut keyframes, model, &all);
+    let laid = steps::lay_steps(score, model, rules);
     Ok(Timeline {
         model: model.skeleton.name().to_owned(),
         song: None,
         keyframes,
-        ..Default::default()
+        steps: laid.steps,
+        beats_s: laid.beats_s,
+        phrases_s: laid.phrases_s,
     })
 }
 
@@ -140,11 +146,15 @@ pub fn regenerate(
     let mut keyframes: Vec<Keyframe> = order.iter().map(|&i| kept[i].clone()).collect();
     let recompute: Vec<bool> = order.iter().map(|&i| recompute[i]).collect();
     assign_send_times(&mut keyframes, model, &recompute);
+    // The steps stay as they were: they are laid back to back, so a range of them cannot be
+    // re-laid without moving the rest.
     Ok(Timeline {
         model: timeline.model.clone(),
         song: timeline.song.clone(),
         keyframes,
-        ..Default::default()
+        steps: timeline.steps.clone(),
+        beats_s: timeline.beats_s.clone(),
+        phrases_s: timeline.phrases_s.clone(),
     })
 }
 

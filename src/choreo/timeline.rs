@@ -262,7 +262,10 @@ impl Timeline {
         let err = |offset: usize, m: String| ModelFileError::at(path, text, offset, m);
         for w in file.beats_s.windows(2) {
             if !(w[0].is_finite() && w[1].is_finite() && w[0] < w[1]) {
-                return Err(err(0, "beats_s must be finite times in ascending order".into()));
+                return Err(err(
+                    0,
+                    "beats_s must be finite times in ascending order".into(),
+                ));
             }
         }
         let mut steps = Vec::with_capacity(file.steps.len());
@@ -276,7 +279,11 @@ impl Timeline {
             if !on_grid {
                 return Err(err(
                     at,
-                    format!("step `{}` at {} s is not on a beat of beats_s", k.step.get_ref(), k.time_s),
+                    format!(
+                        "step `{}` at {} s is not on a beat of beats_s",
+                        k.step.get_ref(),
+                        k.time_s
+                    ),
                 ));
             }
             steps.push(StepKey {

@@ -9,11 +9,29 @@ use super::file::{Model, ModelFileError, load_model_file, parse_model};
 
 /// Name and file text of every built-in model, in the order the model pool lists them.
 pub const BUILTIN: [(&str, &str); 6] = [
-    ("human", concat!(include_str!("../../postures/human.toml"), include_str!("../../postures/steps/human.toml"))),
+    (
+        "human",
+        concat!(
+            include_str!("../../postures/human.toml"),
+            include_str!("../../postures/steps/human.toml")
+        ),
+    ),
     ("lily", include_str!("../../postures/lily.toml")),
     ("rose", include_str!("../../postures/rose.toml")),
-    ("quadruped", concat!(include_str!("../../postures/quadruped.toml"), include_str!("../../postures/steps/quadruped.toml"))),
-    ("myriapod", concat!(include_str!("../../postures/myriapod.toml"), include_str!("../../postures/steps/myriapod.toml"))),
+    (
+        "quadruped",
+        concat!(
+            include_str!("../../postures/quadruped.toml"),
+            include_str!("../../postures/steps/quadruped.toml")
+        ),
+    ),
+    (
+        "myriapod",
+        concat!(
+            include_str!("../../postures/myriapod.toml"),
+            include_str!("../../postures/steps/myriapod.toml")
+        ),
+    ),
     ("willow", include_str!("../../postures/willow.toml")),
 ];
 

@@ -102,6 +102,11 @@ impl Body {
         );
     }
 
+    /// How much forward kinematics each step does.
+    pub fn kinematics_scope(&self) -> KinematicsScope {
+        self.scope
+    }
+
     /// Sets how much forward kinematics each step does.
     pub fn set_kinematics_scope(&mut self, scope: KinematicsScope) {
         self.scope = scope;
@@ -161,6 +166,21 @@ impl Body {
             *p += shift;
         }
         self.root_translation = translation;
+    }
+
+    /// Replaces the kinematics by `place`'s (footwork standing the body on its feet): it gets the
+    /// skeleton, the elastic model and the position and world-rotation buffers, writes every
+    /// joint's, and returns the root translation they imply. Allocates nothing.
+    pub fn override_kinematics(
+        &mut self,
+        place: impl FnOnce(&Skeleton, &ElasticModel, &mut [Vec3], &mut [Quat]) -> Vec3,
+    ) {
+        self.root_translation = place(
+            &self.skeleton,
+            &self.elastic,
+            &mut self.positions,
+            &mut self.world,
+        );
     }
 
     /// World joint positions after the last step, metres.

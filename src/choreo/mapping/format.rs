@@ -9,6 +9,7 @@
 //! ```toml
 //! model = "human"              # the model whose posture names these are (for people and hints)
 //! max_run = 4                  # no posture mix more than 4 keyframes in a row (default: no limit)
+//! half_time_steps = true       # steps count every other beat (fast songs; default false)
 //!
 //! [repeats]                    # a bar that repeats an earlier bar's notes repeats its moves
 //! copy = true
@@ -82,6 +83,13 @@
 //! snap = false                 # land on the note itself, not on its beat (default: the beat)
 //! per_beat = 2                 # up to 2 keyframes in one beat (default 1)
 //!
+//! [[steps]]                    # footwork, for a model with steps: laid back to back on the beats
+//! name = "verse steps"         # the steps say `source = "verse steps"` (default: `steps 1`)
+//! steps = "step_touch | side_step | box_step"   # danced in turn
+//! bars = [1, 16]               # optional: only steps starting in these bars ...
+//! max_energy = 2.0             # ... and in bars of this energy (min_energy too)
+//! mirror_alternate = true      # every other time a step comes, mirrored (default true)
+//!
 //! [[overrides]]                # explicit keyframes: they replace whatever lands on their beat
 //! bar = 9                      # a bar and beat, both from 1 (beat default 1) ...
 //! beat = 1
@@ -118,6 +126,12 @@ impl MappingRules {
             sections: self.sections.iter().map(section_toml).collect(),
             rules: self.rules.iter().map(rule_toml).collect(),
             overrides: self.overrides.iter().map(override_toml).collect(),
+            half_time_steps: self.half_time_steps,
+            steps: self
+                .steps
+                .iter()
+                .map(super::steps::step_rule_toml)
+                .collect(),
         };
         toml::to_string(&file).expect("mapping rules always serialise")
     }
@@ -143,6 +157,10 @@ pub(super) struct MappingToml {
     pub(super) rules: Vec<Spanned<RuleToml>>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub(super) overrides: Vec<Spanned<OverrideToml>>,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub(super) half_time_steps: bool,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(super) steps: Vec<Spanned<super::steps::StepRuleToml>>,
 }
 
 #[derive(Deserialize, Serialize)]

@@ -48,19 +48,19 @@ impl MappingRules {
 }
 
 /// One file being read: where errors point, and the pool names are checked against.
-struct Reader<'a> {
+pub(super) struct Reader<'a> {
     /// The file, for messages.
     path: &'a Path,
     /// Its text, for line and column.
     text: &'a str,
     /// The model whose pool posture names must be in (`None`: unchecked).
-    model: Option<&'a Model>,
+    pub(super) model: Option<&'a Model>,
     /// The model the file says it is for, for hints.
     file_model: Option<String>,
 }
 
 impl Reader<'_> {
-    fn err(&self, offset: usize, message: impl Into<String>) -> ModelFileError {
+    pub(super) fn err(&self, offset: usize, message: impl Into<String>) -> ModelFileError {
         ModelFileError::at(self.path, self.text, offset, message)
     }
 
@@ -86,6 +86,10 @@ impl Reader<'_> {
         for o in file.overrides {
             overrides.push(self.override_(o)?);
         }
+        let mut steps = Vec::with_capacity(file.steps.len());
+        for r in file.steps {
+            steps.push(self.step_rule(r)?);
+        }
         Ok(MappingRules {
             model: file.model,
             max_run: file.max_run.map(Spanned::into_inner),
@@ -93,10 +97,12 @@ impl Reader<'_> {
             sections,
             rules,
             overrides,
+            steps,
+            half_time_steps: file.half_time_steps,
         })
     }
 
-    fn energy(
+    pub(super) fn energy(
         &self,
         min: Option<Spanned<f64>>,
         max: Option<Spanned<f64>>,
@@ -343,7 +349,7 @@ impl Reader<'_> {
     }
 
     /// `bars = [first, last]`, counting from 1.
-    fn bars(
+    pub(super) fn bars(
         &self,
         bars: &Option<Spanned<[usize; 2]>>,
     ) -> Result<Option<[usize; 2]>, ModelFileError> {

@@ -1,0 +1,142 @@
+//! Footwork in a performance: the timeline's steps laid on its beat grid as a [`FloorPlan`], and
+//! the body stood on its feet by the [`Footing`] each time the performer's pose is looked at.
+//!
+//! Touch this to change how the performer and footwork meet. The elastic model dances the
+//! keyframes ungrounded (upper body, crouches); the floor plan says where each foot and the body
+//! are at that instant; the footing puts the root over the support, facing the plan's way, at
+//! the posed height within the legs' reach, and solves every leg. Footwork keeps no state between
+//! looks (the plan and the pose say everything), so it runs only when the whole body's kinematics
+//! are computed, and seeking needs nothing more than a fresh cursor.
+
+use std::sync::Arc;
+
+use super::PerformError;
+use crate::choreo::floor::{FloorCursor, FloorPlan, FloorSettings, Stage, StepCue};
+use crate::choreo::timeline::Timeline;
+use crate::model::file::Model;
+use crate::physics::Body;
+use crate::physics::footing::{Footing, FootingSettings, Placement, Stance};
+use crate::pose::Pose;
+use crate::skeleton::JointId;
+
+/// A performance's footwork: its plan (shared by clones) and the state of the last look.
+#[derive(Clone, Debug)]
+pub(super) struct Feet {
+    plan: Arc<FloorPlan>,
+    footing: Arc<Footing>,
+    cursor: FloorCursor,
+    stance: Stance,
+    placement: Placement,
+}
+
+impl Feet {
+    /// The footwork of `timeline`'s steps on `model` within `stage`: `None` when the model has no
+    /// footwork or the timeline no steps (the body is grounded as before).
+    pub(super) fn new(
+        model: &Model,
+        timeline: &Timeline,
+        stage: Stage,
+    ) -> Result<Option<Self>, PerformError> {
+        let Some(footwork) = &model.footwork else {
+            return Ok(None);
+        };
+        if timeline.steps.is_empty() || timeline.beats_s.is_empty() {
+            return Ok(None);
+        }
+        let mut cues = Vec::with_capacity(timeline.steps.len());
+        for key in &timeline.steps {
+            let step = footwork
+                .step_index(&key.step)
+                .ok_or_else(|| PerformError::UnknownStep {
+                    time_s: key.time_s,
+                    name: key.step.clone(),
+                    known: footwork
+                        .steps
+                        .iter()
+                        .map(|s| s.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                })?;
+            let beat = timeline.beat_index(key.time_s).expect("the grid has beats");
+            cues.push(StepCue {
+                step,
+                beat,
+                mirror: key.mirror,
+            });
+        }
+        let skeleton = &model.skeleton;
+        let legs = footwork.solver_legs(skeleton);
+        let settings = FloorSettings {
+            stage,
+            ..FloorSettings::default()
+        };
+        let plan = FloorPlan::new(
+            footwork,
+            &legs,
+            &cues,
+            &timeline.beats_s,
+            &timeline.phrases_s,
+            &settings,
+        );
+        let footing = Footing::new(skeleton, legs, FootingSettings::default());
+        let stance = Stance::rest(&footing);
+        let placement = footing.placement(skeleton.len());
+        Ok(Some(Self {
+            cursor: plan.cursor(),
+            plan: Arc::new(plan),
+            footing: Arc::new(footing),
+            stance,
+            placement,
+        }))
+    }
+
+    /// The floor plan.
+    pub(super) fn plan(&self) -> &FloorPlan {
+        &self.plan
+    }
+
+    /// The stance of the last look.
+    pub(super) fn stance(&self) -> &Stance {
+        &self.stance
+    }
+
+    /// The placement of the last look.
+    pub(super) fn placement(&self) -> &Placement {
+        &self.placement
+    }
+
+    /// Back to the start of the plan (after a rewind).
+    pub(super) fn rewind(&mut self) {
+        self.cursor = self.plan.cursor();
+    }
+
+    /// Stands `body` (its whole kinematics current, as the elastic model posed it) on its feet at
+    /// `time_s`: the placed positions and rotations replace the elastic ones. Allocates nothing.
+    pub(super) fn place(&mut self, body: &mut Body, time_s: f64) {
+        self.plan.at(time_s, &mut self.cursor, &mut self.stance);
+        self.footing.place(
+            body.positions(),
+            body.world_rotations(),
+            &self.stance,
+            &mut self.placement,
+        );
+        let (footing, placement) = (&self.footing, &self.placement);
+        body.override_kinematics(|skeleton, elastic, positions, world| {
+            footing.forward_kinematics(
+                skeleton,
+                |i| elastic.rotation(i),
+                placement,
+                positions,
+                world,
+            );
+            placement.root_position - skeleton.joint(JointId(0)).rest_offset
+        });
+    }
+
+    /// Writes the placement (the root's translation and rotation, the legs) over the elastic pose
+    /// in `pose`.
+    pub(super) fn write_pose(&self, body: &Body, pose: &mut Pose) {
+        self.footing
+            .write_pose(body.skeleton(), &self.placement, pose);
+    }
+}
