@@ -367,16 +367,26 @@ fn unknown_export_format_is_an_error() {
 }
 
 /// Horizontal travel of every contact over each stretch it stays planted, and the lowest point of
-/// the body at every frame, over a whole performance sampled at 60 fps.
+/// the body at every frame (the highest only over frames it stands, not mid-hop), over a whole
+/// performance sampled at 60 fps. A stepping dancer's contacts are its feet's, planted while the
+/// floor plan stands them.
 fn grounding_figures(model: &Model, timeline: &Timeline, end_s: f64) -> (f32, f32, f32) {
     let mut performer = Performer::new(model, timeline, PerformerSettings::default()).unwrap();
-    let contacts: Vec<usize> = performer
-        .ground()
-        .unwrap()
-        .contacts()
-        .iter()
-        .map(|c| c.index())
-        .collect();
+    let contacts: Vec<(usize, usize)> = match (performer.ground(), performer.footing()) {
+        (Some(ground), _) => ground
+            .contacts()
+            .iter()
+            .enumerate()
+            .map(|(i, c)| (i, c.index()))
+            .collect(),
+        (None, Some(footing)) => footing
+            .legs()
+            .iter()
+            .enumerate()
+            .flat_map(|(i, leg)| leg.contacts().iter().map(move |c| (i, c.index())))
+            .collect(),
+        (None, None) => panic!("the human stands on something"),
+    };
     let mut anchor: Vec<Option<Vec2>> = vec![None; contacts.len()];
     let (mut slide, mut lowest, mut highest) = (0.0f32, f32::INFINITY, f32::NEG_INFINITY);
     for f in 0..=(end_s * FPS) as usize {
@@ -384,15 +394,25 @@ fn grounding_figures(model: &Model, timeline: &Timeline, end_s: f64) -> (f32, f3
         let positions = performer.positions();
         let low = positions.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
         lowest = lowest.min(low);
-        highest = highest.max(low);
-        let ground = performer.ground().unwrap();
-        for (i, &c) in contacts.iter().enumerate() {
+        // A hop leaves the floor on purpose: the body stands only while a foot is planted.
+        let hopping = performer
+            .stance()
+            .is_some_and(|(stance, _)| stance.feet.iter().all(|f| !f.planted));
+        if !hopping {
+            highest = highest.max(low);
+        }
+        for (k, &(i, c)) in contacts.iter().enumerate() {
+            let planted = match (performer.ground(), performer.stance()) {
+                (Some(ground), _) => ground.is_planted(i),
+                (None, Some((stance, _))) => stance.feet[i].planted,
+                (None, None) => false,
+            };
             let here = Vec2::new(positions[c].x, positions[c].z);
-            if ground.is_planted(i) {
-                let start = *anchor[i].get_or_insert(here);
+            if planted {
+                let start = *anchor[k].get_or_insert(here);
                 slide = slide.max((here - start).length());
             } else {
-                anchor[i] = None;
+                anchor[k] = None;
             }
         }
     }
@@ -613,7 +633,9 @@ fn linear_hits_every_keyframe() {
 
 /// On every song longer than 10 s the dance `pirouette export` makes (the song's own mapping, else
 /// the auto-choreographer, through the scheduler) has a Beat Alignment Score of at least 0.30 and
-/// at most half the RMS jerk of the linear baseline over the same keyframes.
+/// at most half the RMS jerk of the linear baseline over the same keyframes. The steps are taken
+/// out for the jerk: they move the feet and the root alike under both, so they would only blur
+/// what the elastic model does (tests/stepping.rs judges the stepping dance).
 #[test]
 fn elastic_lands_on_the_beat_smoothly() {
     let model = human();
@@ -632,8 +654,27 @@ fn elastic_lands_on_the_beat_smoothly() {
                     chunk
                         .iter()
                         .map(|(path, score)| {
-                            let timeline =
+                            let stepping =
                                 plan::plan(score, model, Some(path), None).unwrap().timeline;
+                            let timeline = Timeline {
+                                steps: Vec::new(),
+                                ..stepping.clone()
+                            };
+                            let bas = {
+                                let r = record(
+                                    model,
+                                    &stepping,
+                                    Interp::Elastic,
+                                    score.end_time_s(),
+                                );
+                                metrics::beat_alignment_score(
+                                    &r.positions,
+                                    r.joint_count(),
+                                    FPS,
+                                    score.beats_s(),
+                                )
+                                .unwrap_or(0.0)
+                            };
                             let measure = |interp| {
                                 let r = record(model, &timeline, interp, score.end_time_s());
                                 let n = r.joint_count();
@@ -645,7 +686,7 @@ fn elastic_lands_on_the_beat_smoothly() {
                                 );
                                 (bas.unwrap_or(0.0), metrics::rms_jerk(&r.positions, n, FPS))
                             };
-                            let (bas, jerk) = measure(Interp::Elastic);
+                            let (_, jerk) = measure(Interp::Elastic);
                             let (linear_bas, linear_jerk) = measure(Interp::Linear);
                             let name = path.file_name().unwrap().to_string_lossy().into_owned();
                             (name, bas, jerk, linear_bas, linear_jerk)

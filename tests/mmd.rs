@@ -71,7 +71,8 @@ fn replay_against_joints(vmd: &Vmd, rig: &Rig, recording: &Recording) -> (f32, f
 
 /// MMD's standard bones built from the rest pose replay the VMD export of a dance (its curves
 /// interpolated, IK off as the file says) within 1 cm RMS and 2 cm of our joints, with at most
-/// 30 % of frames keyed, and the file reads back as written.
+/// 40 % of frames keyed (a stepping dancer's travelling centre and legs need more keys than a
+/// dance on the spot's 30 %), and the file reads back as written.
 #[test]
 fn vmd_replays_within_a_centimetre() {
     let model = human();
@@ -91,7 +92,7 @@ fn vmd_replays_within_a_centimetre() {
     );
     assert!(compared >= 30, "{compared} bones compared");
     assert!(rms <= 0.01 && max <= 0.02, "{rms} m RMS, {max} m max");
-    assert!(written.keyed_fraction <= 0.30, "{}", written.keyed_fraction);
+    assert!(written.keyed_fraction <= 0.40, "{}", written.keyed_fraction);
     // The IK bones are switched off at frame 0, and the file says so for all four.
     assert_eq!(back.ik.len(), 1);
     assert_eq!(back.ik[0].bones.len(), 4);

@@ -38,6 +38,9 @@ use crate::physics::footing::{FootState, Stance};
 use crate::physics::legs::{FootTarget, Leg};
 use swing::{Bump, Place, Swing, eased};
 
+/// How much weight the centre of the feet carries of its own when the body's support is found.
+const CENTRE_WEIGHT: f32 = 0.02;
+
 /// A rectangle of floor the dancer stays on.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Stage {
@@ -541,11 +544,9 @@ impl FloorPlan {
             lowest = lowest.min(height);
         }
         let centre = sum_xz / n as f32;
-        let support = if weight_total > 1e-4 {
-            support / weight_total
-        } else {
-            centre
-        };
+        // The centre of the feet counts as a little weight of its own, so the support moves
+        // continuously even as the first weight comes back onto a foot.
+        let support = (support + CENTRE_WEIGHT * centre) / (weight_total + CENTRE_WEIGHT);
         stance.centre = centre + self.weight_shift * (support - centre);
         stance.yaw_rad = sum_yaw / n as f32;
 
@@ -665,13 +666,27 @@ impl WeightEvent {
     }
 }
 
-/// Builds every foot's weight keys from the events, in time order.
+/// Builds every foot's weight keys from the events, in time order. A foot lifting while no other
+/// foot carries weight (after a touch) first puts the weight back on the others, so the body
+/// always stands on something unless it hops.
 fn weigh(feet: &mut [FootPlan], mut events: Vec<WeightEvent>, shift_s: f64) {
     events.sort_by(|a, b| a.time_s().total_cmp(&b.time_s()));
     for e in events {
         match e {
             WeightEvent::Lift { foot, at_s } => {
-                ramp(&mut feet[foot].weights, at_s - shift_s, at_s, 0.0);
+                let from_s = at_s - shift_s;
+                let others: f32 = (0..feet.len())
+                    .filter(|&f| f != foot)
+                    .map(|f| eased_at(&feet[f].weights, from_s))
+                    .sum();
+                if others < 0.5 {
+                    for (f, plan) in feet.iter_mut().enumerate() {
+                        if f != foot {
+                            ramp(&mut plan.weights, from_s - shift_s, from_s, 1.0);
+                        }
+                    }
+                }
+                ramp(&mut feet[foot].weights, from_s, at_s, 0.0);
             }
             WeightEvent::Land { foot, at_s } => {
                 ramp(&mut feet[foot].weights, at_s, at_s + shift_s, 1.0);

@@ -361,6 +361,12 @@ impl Performer {
         self.feet.as_ref().map(feet::Feet::plan)
     }
 
+    /// The footing that stands the body on its feet (its legs, in the stance's order), when the
+    /// dancer steps.
+    pub fn footing(&self) -> Option<&crate::physics::footing::Footing> {
+        self.feet.as_ref().map(feet::Feet::footing)
+    }
+
     /// Where the feet are now and how the body stands on them, when the dancer steps.
     pub fn stance(&self) -> Option<(&Stance, &Placement)> {
         self.feet.as_ref().map(|f| (f.stance(), f.placement()))

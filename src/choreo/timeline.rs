@@ -152,8 +152,8 @@ impl Timeline {
                     )
                 })
                 .collect(),
-            beats_s: self.beats_s.iter().map(|&t| round_us(t)).collect(),
-            phrases_s: self.phrases_s.iter().map(|&t| round_us(t)).collect(),
+            beats_s: self.beats_s.clone(),
+            phrases_s: self.phrases_s.clone(),
             steps: self
                 .steps
                 .iter()
@@ -397,11 +397,6 @@ struct StepKeyToml {
 
 /// A step this near a beat of the grid (seconds) starts on it.
 pub const STEP_ON_BEAT_S: f64 = 0.001;
-
-/// `t` rounded to the microsecond, so a file's beat grid reads as people write times.
-fn round_us(t: f64) -> f64 {
-    (t * 1e6).round() / 1e6
-}
 
 #[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]

@@ -1,6 +1,8 @@
-//! Joint positions as JSON: `{"fps": …, "joints": [names], "frames": [[[x, y, z], …], …]}`, one
-//! line per frame, positions in **metres** (Y up) with 6 decimals (1 µm, fine enough for jerk),
-//! for plotting, metrics and other tools. [`read`] loads such a file back (what `pirouette score`
+//! Joint positions as JSON: `{"fps": …, "joints": [names], "frames": [[[x, y, z], …], …],
+//! "root": [[x, y, z, qx, qy, qz, qw], …]}`, one line per frame, positions in **metres** (Y up)
+//! with 6 decimals (1 µm, fine enough for jerk); `root` is the root joint's translation from rest
+//! and its rotation (a unit quaternion) in each frame, so a travelling, turning dancer's path and
+//! facing read straight off. For plotting, metrics and other tools. [`read`] loads such a file back (what `pirouette score`
 //! does with `.json`).
 //!
 //! [`JsonWriter`] writes it as frames are performed. Touch this if the shape changes; it is a
@@ -9,7 +11,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use glam::Vec3;
+use glam::{Quat, Vec3};
 use serde::Deserialize;
 
 use super::{ExportError, FrameSink, Frames, Recording, fixed, save_with};
@@ -28,6 +30,8 @@ pub struct JsonWriter<W: Write> {
     frames: u64,
     /// The line being formatted.
     line: String,
+    /// Each frame's root translation and rotation, written after the frames.
+    roots: Vec<[f32; 7]>,
 }
 
 impl<W: Write> JsonWriter<W> {
@@ -49,6 +53,7 @@ impl<W: Write> JsonWriter<W> {
             out,
             frames: 0,
             line: String::with_capacity(32 * skeleton.len() + 8),
+            roots: Vec::new(),
         })
     }
 
@@ -72,8 +77,32 @@ impl<W: Write> JsonWriter<W> {
         self.out.write_all(self.line.as_bytes())
     }
 
+    /// Notes the root of the frame last pushed (its translation from rest and its rotation).
+    pub fn push_root(&mut self, pose: &Pose) {
+        let t = pose.root_translation;
+        let q = pose
+            .rotations
+            .first()
+            .map_or(Quat::IDENTITY, |r| Quat::from_scaled_axis(*r));
+        self.roots.push([t.x, t.y, t.z, q.x, q.y, q.z, q.w]);
+    }
+
     /// Closes the document and returns the output.
     pub fn finish(mut self) -> std::io::Result<W> {
+        self.out.write_all(b"\n],\"root\":[")?;
+        for (f, root) in self.roots.iter().enumerate() {
+            let out = &mut self.line;
+            out.clear();
+            out.push_str(if f == 0 { "\n[" } else { ",\n[" });
+            for (c, v) in root.iter().enumerate() {
+                if c > 0 {
+                    out.push(',');
+                }
+                fixed(f64::from(*v), DECIMALS, out);
+            }
+            out.push(']');
+            self.out.write_all(self.line.as_bytes())?;
+        }
         self.out.write_all(b"\n]}\n")?;
         self.out.flush()?;
         Ok(self.out)
@@ -83,8 +112,10 @@ impl<W: Write> JsonWriter<W> {
 impl<W: Write> FrameSink for JsonWriter<W> {
     type Error = std::io::Error;
 
-    fn frame(&mut self, _pose: &Pose, positions: &[Vec3]) -> std::io::Result<()> {
-        self.push(positions)
+    fn frame(&mut self, pose: &Pose, positions: &[Vec3]) -> std::io::Result<()> {
+        self.push(positions)?;
+        self.push_root(pose);
+        Ok(())
     }
 }
 

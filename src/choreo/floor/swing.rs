@@ -8,11 +8,17 @@
 //!   the floor with no vertical speed (the touchdown is where the foot's speed dips, on the beat),
 //!   its apex `H` at mid-swing.
 //! * **Horizontal motion, yaw and pitch** happen only while that height is at least the clearance
-//!   `c`, between `s_a = asin(√(c/H)) / π` and `1 − s_a`, eased by smootherstep (no speed or
-//!   acceleration at either end). A foot near the floor therefore never slides: it rises and falls
-//!   straight. With a `via` point the path is the quadratic Bézier through it at mid-swing (a kick).
+//!   `c`, between `s_a = asin(√(c/H)) / π` (plus [`RISE_GUARD_S`]) and `1 − s_a`, eased by
+//!   smootherstep (no speed or acceleration at either end). A foot near the floor therefore never
+//!   slides: it rises straight for a frame's time after clearing the floor, then travels, and
+//!   falls straight. With a `via` point the path is the quadratic Bézier through it at mid-swing (a kick).
 
 use glam::Vec2;
+
+/// A lifting foot rises straight this long after it clears the floor before it travels, seconds:
+/// a motion sampled at 30 fps (PFC's rate) then never sees a foot still near the floor in one
+/// frame and already travelling by the next.
+pub const RISE_GUARD_S: f64 = 0.035;
 
 /// Where a foot stands: its place on the floor, its yaw and its pitch.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -40,8 +46,10 @@ pub struct Swing {
     pub height_m: f32,
     /// A point on the floor plan the path passes at mid-swing (a kick), metres.
     pub via: Option<Vec2>,
-    /// The fraction of the swing at which horizontal motion starts (it ends at `1 − start`).
+    /// The fraction of the swing at which horizontal motion starts.
     pub window_start: f32,
+    /// The fraction at which it ends.
+    pub window_end: f32,
 }
 
 impl Swing {
@@ -57,11 +65,20 @@ impl Swing {
         clearance_m: f32,
     ) -> Self {
         let height_m = height_m.max(1.3 * clearance_m);
-        let window_start = if clearance_m > 0.0 {
+        let clear = if clearance_m > 0.0 {
             (clearance_m / height_m).sqrt().asin() / std::f32::consts::PI
         } else {
             0.0
         };
+        let span_s = land_s - lift_s;
+        let guard = if span_s > 0.0 {
+            (RISE_GUARD_S / span_s) as f32
+        } else {
+            0.0
+        };
+        let window_end = 1.0 - clear;
+        // A swing too short for the guard still travels in the middle fifth of its window.
+        let window_start = (clear + guard).min(window_end - 0.2 * (window_end - clear));
         Self {
             lift_s,
             land_s,
@@ -70,6 +87,7 @@ impl Swing {
             height_m,
             via,
             window_start,
+            window_end,
         }
     }
 
@@ -90,7 +108,7 @@ impl Swing {
 
     /// Progress of the horizontal motion (and of the yaw and pitch) at fraction `s`, `0…1`.
     pub fn progress_at(&self, s: f32) -> f32 {
-        let width = 1.0 - 2.0 * self.window_start;
+        let width = self.window_end - self.window_start;
         if width <= 0.0 {
             return if s < 0.5 { 0.0 } else { 1.0 };
         }

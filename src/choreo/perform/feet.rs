@@ -95,6 +95,11 @@ impl Feet {
         &self.plan
     }
 
+    /// The footing.
+    pub(super) fn footing(&self) -> &Footing {
+        &self.footing
+    }
+
     /// The stance of the last look.
     pub(super) fn stance(&self) -> &Stance {
         &self.stance
