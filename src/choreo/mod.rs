@@ -6,11 +6,13 @@
 //! [`mapping`] (the rules and their file), [`auto`] (rules written for a song), [`grid`] (beats
 //! and phrases as the scheduler sees them), [`send`] (when targets go out), [`schedule`] (rules →
 //! keyframes), [`plan`] (a song's rules found and scheduled), [`timeline`] and [`perform`]
-//! (keyframes played on a body), [`take`] (a live take recorded), [`metrics`].
+//! (keyframes played on a body), [`live_steps`] (steps keyed live), [`take`] (a live take
+//! recorded), [`metrics`].
 
 pub mod auto;
 pub mod floor;
 pub mod grid;
+pub mod live_steps;
 pub mod mapping;
 pub mod metrics;
 pub mod perform;

@@ -38,7 +38,7 @@ use std::sync::Arc;
 
 use glam::{DVec3, Quat, Vec3};
 
-use super::floor::{FloorPlan, Stage};
+use super::floor::{FloorCursor, FloorPlan, Stage};
 use super::timeline::Timeline;
 use crate::model::file::Model;
 use crate::physics::elastic::{JointDynamics, STIFFNESS_RANGE, Style};
@@ -359,6 +359,41 @@ impl Performer {
     /// The floor plan, when the dancer steps (footprints, the stage, where it travels).
     pub fn floor_plan(&self) -> Option<&FloorPlan> {
         self.feet.as_ref().map(feet::Feet::plan)
+    }
+
+    /// Stands the dancer on its feet even though the timeline has no steps (grounding gives way
+    /// to the footing), so that live steps can be swapped in ([`Performer::swap_floor_plan`]).
+    /// Puts the performance back at time 0 and allocates: call it before playing. False when the
+    /// model has no footwork.
+    pub fn stand_on_feet(&mut self, model: &Model) -> bool {
+        if self.feet.is_none() {
+            let Some(feet) = feet::Feet::standing(model, self.settings.stage) else {
+                return false;
+            };
+            self.feet = Some(feet);
+            self.start_ground = None;
+        }
+        self.rewind();
+        if let Some(f) = &mut self.feet {
+            f.place(&mut self.body, 0.0);
+            f.rewind();
+        }
+        self.start = Arc::new(self.body.clone());
+        true
+    }
+
+    /// Swaps in another floor plan (live steps) with a `cursor` made for it, from the next look
+    /// on; the old plan and cursor come back in `plan` and `cursor`, to be dropped elsewhere.
+    /// Seamless when the new plan agrees with the old one up to now. Allocates and frees nothing;
+    /// false (nothing swapped) when the dancer does not step.
+    pub fn swap_floor_plan(&mut self, plan: &mut Arc<FloorPlan>, cursor: &mut FloorCursor) -> bool {
+        match &mut self.feet {
+            Some(f) => {
+                f.swap_plan(plan, cursor);
+                true
+            }
+            None => false,
+        }
     }
 
     /// Where the feet are now and how the body stands on them, when the dancer steps.

@@ -16,6 +16,7 @@ use super::core::TriggerId;
 use super::graveyard::GraveSlots;
 use super::stats::EngineStats;
 use crate::audio::output::AudioCommand;
+use crate::choreo::floor::{FloorCursor, FloorPlan};
 use crate::choreo::perform::Performer;
 use crate::midi::keymap::KeyMap;
 use crate::midi::live::{LiveMessage, LiveSink};
@@ -70,6 +71,10 @@ pub enum Command {
     },
     /// From the service: the performer to swap in when the loop wraps.
     LoopStart(Box<Performer>, f64),
+    /// From the service: the floor plan with a live step added, swapped in at once (it agrees
+    /// with the one in force until the step's first change). The box goes back holding the old
+    /// plan.
+    FloorPlan(Box<LivePlan>),
     /// Stop the thread.
     Shutdown,
 }
@@ -84,8 +89,18 @@ impl Command {
                 | Command::KeyMap(_)
                 | Command::Replace { .. }
                 | Command::LoopStart(..)
+                | Command::FloorPlan(_)
         )
     }
+}
+
+/// A floor plan laid off the real-time thread, with a cursor for it, to swap into the dance.
+#[derive(Debug)]
+pub struct LivePlan {
+    /// The plan.
+    pub plan: Arc<FloorPlan>,
+    /// A cursor made for it.
+    pub cursor: FloorCursor,
 }
 
 /// The engine that live inputs send to, swapped when the engine restarts (a new model, a sound

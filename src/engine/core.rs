@@ -3,7 +3,9 @@
 //! wraps it; tests and export drive it directly, so the same inputs give the same motion.
 //!
 //! Touch this to change what a live message does. Per message ([`EngineCore::midi`]): a bound key's
-//! note-on layers its posture (extent from the velocity) over the dance; its note-off releases it
+//! note-on layers its posture (extent from the velocity) over the dance, or, for a key bound to a
+//! step, asks for the step ([`LiveEffect::Step`]: the engine has its floor plan laid off the
+//! real-time thread, see [`crate::choreo::live_steps`]); its note-off releases a posture
 //! (held while the sustain pedal, CC 64, is down); the mod wheel (CC 1) scales stiffness and CC 74
 //! damping by `4^((v − 64)/64)`; pitch bend blows wind along ±X up to the key map's
 //! `wind_max_m_s`, on top of the wind set; reset all controllers (CC 121) brings stiffness,
@@ -56,6 +58,8 @@ pub enum LiveEffect {
     Released(usize),
     /// Changed stiffness, damping, wind or the pedal.
     Control,
+    /// Asked for a step (an index into the model's footwork steps).
+    Step(usize),
 }
 
 /// A performer plus live layers, key map and controllers.
@@ -117,6 +121,16 @@ impl EngineCore {
     pub fn replace_keymap(&mut self, mut keymap: Box<KeyMap>) -> Box<KeyMap> {
         std::mem::swap(&mut self.keymap, &mut *keymap);
         keymap
+    }
+
+    /// Swaps in another floor plan and its cursor (live steps; see
+    /// [`Performer::swap_floor_plan`]): the old ones come back in `plan` and `cursor`.
+    pub fn swap_floor_plan(
+        &mut self,
+        plan: &mut Arc<crate::choreo::floor::FloorPlan>,
+        cursor: &mut crate::choreo::floor::FloorCursor,
+    ) -> bool {
+        self.performer.swap_floor_plan(plan, cursor)
     }
 
     /// Swaps in another performer (a seek, a loop wrap, a new timeline), keeping the live layers,
@@ -312,6 +326,7 @@ impl EngineCore {
         let [status, d1, d2] = bytes;
         match status & 0xF0 {
             0x90 if d2 > 0 => match self.keymap.binding(d1) {
+                None if let Some(step) = self.keymap.step_binding(d1) => LiveEffect::Step(step),
                 Some(b) => {
                     let extent = self.keymap.extent(b, d2);
                     self.trigger(TriggerId::Key(d1), b.posture, extent)

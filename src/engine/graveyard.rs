@@ -15,6 +15,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crossbeam_channel::{Receiver, Sender, bounded};
 
+use super::command::LivePlan;
 use super::stats::EngineStats;
 use crate::choreo::perform::Performer;
 use crate::midi::keymap::KeyMap;
@@ -36,6 +37,8 @@ pub(super) enum Retired {
     Pose(Box<Pose>),
     /// The key map a new one replaced.
     KeyMap(Box<KeyMap>),
+    /// A floor plan a live step replaced (or one that found no dancer stepping).
+    FloorPlan(Box<LivePlan>),
 }
 
 /// The free grave slots, shared by every sender of boxes and the service.

@@ -20,6 +20,7 @@ use super::stats::{EngineStats, StatsSnapshot};
 use crate::audio::clock::{PlaybackClock, WallTransport};
 use crate::audio::output::AudioCommand;
 use crate::audio::sequence::Sequence;
+use crate::choreo::live_steps::LiveSteps;
 use crate::choreo::perform::Performer;
 use crate::midi::out::MidiOut;
 use crate::pose::Pose;
@@ -316,6 +317,13 @@ impl Engine {
     pub fn load_performer(&self, performer: Performer) {
         let now_s = self.clock.read().position_s;
         self.request(ServiceRequest::Load(Box::new(performer), now_s));
+    }
+
+    /// Lets step keys step: `live` holds the dance's steps, which the service adds each pressed
+    /// step to, sending the engine the new floor plan. The performer must stand on its feet
+    /// ([`Performer::stand_on_feet`]); a new dance ([`Engine::load_performer`]) ends it.
+    pub fn set_live_steps(&self, live: LiveSteps) {
+        self.request(ServiceRequest::LiveSteps(Box::new(live)));
     }
 
     /// Loops `[a, b)` seconds, or stops looping.

@@ -23,7 +23,7 @@ use std::time::Duration;
 use crossbeam_channel::{Receiver, Sender, TryRecvError};
 use glam::Vec3;
 
-use super::command::Command;
+use super::command::{Command, LivePlan};
 use super::controls::LiveControls;
 use super::core::{EngineCore, LiveEffect};
 use super::graveyard::{Graveyard, Retired};
@@ -262,12 +262,22 @@ impl RealtimeLoop {
                     LiveEffect::Triggered(p) => Some(p),
                     _ => None,
                 };
+                if let LiveEffect::Step(step) = effect {
+                    let press_s = self.core.time_s();
+                    if self
+                        .requests
+                        .try_send(ServiceRequest::Step { step, press_s })
+                        .is_err()
+                    {
+                        self.stats.count_dropped_request();
+                    }
+                }
                 match effect {
                     LiveEffect::Triggered(_) | LiveEffect::Released(_) => {
                         self.follow.lead_steps = 2;
                     }
                     LiveEffect::Control => self.follow.controls_changed = true,
-                    LiveEffect::None => {}
+                    LiveEffect::None | LiveEffect::Step(_) => {}
                 }
                 let record = LogRecord {
                     t_recv_s: m.t_recv_s,
@@ -320,6 +330,11 @@ impl RealtimeLoop {
             Command::KeyMap(k) => {
                 let old = self.core.replace_keymap(k);
                 self.graveyard.bury(Retired::KeyMap(old));
+            }
+            Command::FloorPlan(mut live) => {
+                let LivePlan { plan, cursor } = &mut *live;
+                self.core.swap_floor_plan(plan, cursor);
+                self.graveyard.bury(Retired::FloorPlan(live));
             }
             Command::SetLoop(range) => self.set_loop(range),
             Command::Replace {

@@ -11,9 +11,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use crossbeam_channel::{Receiver, TryRecvError, select};
 
-use super::command::{Command, CommandSender};
+use super::command::{Command, CommandSender, LivePlan};
 use super::graveyard::Graves;
 use crate::audio::clock::PlaybackClock;
+use crate::choreo::live_steps::LiveSteps;
 use crate::choreo::perform::Performer;
 
 /// Seconds between the service thread's seek checkpoints.
@@ -31,6 +32,15 @@ pub(super) enum ServiceRequest {
     Load(Box<Performer>, f64),
     /// A performer at this loop start, for the next pass.
     LoopStart(f64),
+    /// The steps a live step key adds to (see [`crate::choreo::live_steps`]).
+    LiveSteps(Box<LiveSteps>),
+    /// A step key pressed: step `step` of the footwork, at song time `press_s`.
+    Step {
+        /// An index into the model's footwork steps.
+        step: usize,
+        /// Where the dance was when the press was integrated, seconds.
+        press_s: f64,
+    },
 }
 
 /// What one round of the service did.
@@ -56,6 +66,8 @@ pub(super) struct Service {
     clock: Arc<PlaybackClock>,
     /// Set when the engine stops (the requests still queued are not served).
     shutdown: Arc<AtomicBool>,
+    /// The steps live keys add to, once the caller gave them.
+    live: Option<Box<LiveSteps>>,
 }
 
 impl Service {
@@ -78,6 +90,7 @@ impl Service {
             engine,
             clock,
             shutdown,
+            live: None,
         }
     }
 
@@ -133,6 +146,20 @@ impl Service {
             ServiceRequest::Seek(t) => self.seek(t),
             ServiceRequest::Load(fresh, resume_s) => self.load(fresh, resume_s),
             ServiceRequest::LoopStart(a) => self.loop_start(a),
+            ServiceRequest::LiveSteps(live) => self.live = Some(live),
+            ServiceRequest::Step { step, press_s } => self.step(step, press_s),
+        }
+    }
+
+    /// A step key pressed: the plan laid again with the step and sent to the engine.
+    fn step(&mut self, step: usize, press_s: f64) {
+        let Some(live) = &mut self.live else {
+            return;
+        };
+        if live.press(step, press_s).is_some() {
+            let plan = Arc::clone(live.plan());
+            let cursor = plan.cursor();
+            self.send(Command::FloorPlan(Box::new(LivePlan { plan, cursor })));
         }
     }
 
@@ -144,6 +171,13 @@ impl Service {
             .max(1)
             - 1;
         let mut p = Box::new(self.checkpoints[i].clone());
+        // The checkpoints predate the live steps: the plan is stateless, so the newest one
+        // swapped in before stepping on is exact.
+        if let Some(live) = &self.live {
+            let mut plan = Arc::clone(live.plan());
+            let mut cursor = plan.cursor();
+            p.swap_floor_plan(&mut plan, &mut cursor);
+        }
         p.step_to(t);
         p
     }
@@ -185,6 +219,8 @@ impl Service {
             }
         }
         fresh.rewind();
+        // A new dance has steps of its own: live steps start again once the caller gives them.
+        self.live = None;
         self.checkpoints.clear();
         self.checkpoints.push((*fresh).clone());
         self.builder = *fresh;

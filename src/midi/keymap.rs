@@ -6,12 +6,21 @@
 //! velocity_extent = [0.4, 1.6]   # extent at velocity 1 and at 127 (default [0.4, 1.6])
 //! wind_max_m_s = 12.0            # pitch bend fully up or down: wind this strong along ±X
 //! first_key = 48                 # where the default layout starts (default 60); 0 = no default
+//! tempo_bpm = 120.0              # the live beat when no song plays (default 120)
 //!
 //! [[keys]]
 //! key = 60                       # or a name: "C4" (middle C), "F#3", "Bb5"
 //! posture = "raise_arms"
 //! extent = 1.2                   # a fixed extent instead of the velocity's (optional)
+//!
+//! [[steps]]                      # a key that steps (models with footwork)
+//! key = 48                       # or a name, as above; it no longer plays a posture
+//! step = "side_step"             # a step of the model's vocabulary
 //! ```
+//!
+//! A step key starts its step on the next beat its first swing can still lift for (the song's
+//! beats, else `tempo_bpm` from time 0), after the live step before it; alternate presses of a
+//! step dance it mirrored (see [`crate::choreo::live_steps`]).
 //!
 //! Live controllers, whatever the file: note-off releases the key's posture (the sustain pedal,
 //! CC 64, holds every posture released while it is down); the mod wheel (CC 1) scales every
@@ -24,6 +33,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use crate::model::file::ModelFileError;
+use crate::model::footwork::Footwork;
 use crate::pose::PosturePool;
 
 /// Keys the default layout covers (two octaves).
@@ -38,10 +48,19 @@ pub struct KeyBinding {
     pub extent: Option<f32>,
 }
 
-/// A resolved key map: a fixed table, looked up without allocating.
+/// Live beat when no song plays, beats a minute (see [`KeyMap::tempo_bpm`]).
+pub const DEFAULT_TEMPO_BPM: f64 = 120.0;
+
+/// A resolved key map: fixed tables, looked up without allocating.
 #[derive(Clone, Debug, PartialEq)]
 pub struct KeyMap {
     keys: [Option<KeyBinding>; 128],
+    /// Step bindings: an index into the model's footwork steps.
+    steps: [Option<usize>; 128],
+    /// The footwork's step names when the map was read (for [`KeyMap::to_toml`]).
+    step_names: Vec<String>,
+    /// The live beat when no song plays, beats a minute.
+    pub tempo_bpm: f64,
     /// Extent at velocity 1 and at velocity 127 (linear between).
     pub velocity_extent: [f32; 2],
     /// Wind speed at full pitch bend, m/s.
@@ -70,6 +89,9 @@ impl KeyMap {
         }
         Self {
             keys,
+            steps: [None; 128],
+            step_names: Vec::new(),
+            tempo_bpm: DEFAULT_TEMPO_BPM,
             velocity_extent: [0.4, 1.6],
             wind_max_m_s: 12.0,
         }
@@ -85,6 +107,33 @@ impl KeyMap {
         if let Some(slot) = self.keys.get_mut(usize::from(key)) {
             *slot = binding;
         }
+    }
+
+    /// The step (an index into the model's footwork steps) `key` starts, if any.
+    pub fn step_binding(&self, key: u8) -> Option<usize> {
+        self.steps.get(usize::from(key)).copied().flatten()
+    }
+
+    /// Binds `key` to step `step` of the footwork with `step_names` (its posture binding goes), or
+    /// unbinds its step with `None`.
+    pub fn bind_step(&mut self, key: u8, step: Option<usize>, step_names: &[String]) {
+        if usize::from(key) < 128 {
+            if step.is_some() {
+                self.keys[usize::from(key)] = None;
+                if self.step_names.as_slice() != step_names {
+                    self.step_names = step_names.to_vec();
+                }
+            }
+            self.steps[usize::from(key)] = step;
+        }
+    }
+
+    /// Every key bound to a step, with the step's index, in key order.
+    pub fn step_bindings(&self) -> impl Iterator<Item = (u8, usize)> + '_ {
+        self.steps
+            .iter()
+            .enumerate()
+            .filter_map(|(k, s)| s.map(|s| (k as u8, s)))
     }
 
     /// Every bound key with its binding, in key order.
@@ -103,18 +152,38 @@ impl KeyMap {
         })
     }
 
-    /// Reads a key-map file for `pool`; errors name the file, line and column (and suggest the
-    /// nearest posture for a misspelt one).
+    /// Reads a key-map file for `pool` (a model without footwork: a `[[steps]]` entry is an
+    /// error); see [`KeyMap::load_with`].
     pub fn load(path: &Path, pool: &PosturePool) -> Result<Self, ModelFileError> {
+        Self::load_with(path, pool, None)
+    }
+
+    /// Reads a key-map file for a model's `pool` and `footwork`; errors name the file, line and
+    /// column (and suggest the nearest posture or step for a misspelt one).
+    pub fn load_with(
+        path: &Path,
+        pool: &PosturePool,
+        footwork: Option<&Footwork>,
+    ) -> Result<Self, ModelFileError> {
         let text = std::fs::read_to_string(path).map_err(|source| ModelFileError::Io {
             path: path.to_owned(),
             source,
         })?;
-        Self::parse(&text, path, pool)
+        Self::parse_with(&text, path, pool, footwork)
     }
 
-    /// Parses key-map text (`path` names it in errors).
+    /// Parses key-map text for a model without footwork (`path` names it in errors).
     pub fn parse(text: &str, path: &Path, pool: &PosturePool) -> Result<Self, ModelFileError> {
+        Self::parse_with(text, path, pool, None)
+    }
+
+    /// Parses key-map text for a model's `pool` and `footwork` (`path` names it in errors).
+    pub fn parse_with(
+        text: &str,
+        path: &Path,
+        pool: &PosturePool,
+        footwork: Option<&Footwork>,
+    ) -> Result<Self, ModelFileError> {
         let file: KeyMapToml =
             toml::from_str(text).map_err(|e| ModelFileError::from_toml(path, text, &e))?;
         let first = match &file.first_key {
@@ -160,25 +229,7 @@ impl KeyMap {
         }
         for key in &file.keys {
             let k = key.get_ref();
-            let number = match k.key.get_ref() {
-                KeyToml::Number(n) if (0..=127).contains(n) => *n as u8,
-                KeyToml::Number(n) => {
-                    return Err(ModelFileError::at(
-                        path,
-                        text,
-                        k.key.span().start,
-                        format!("key {n} is not 0–127"),
-                    ));
-                }
-                KeyToml::Name(s) => parse_key_name(s).ok_or_else(|| {
-                    ModelFileError::at(
-                        path,
-                        text,
-                        k.key.span().start,
-                        format!("{s:?} is not a key name (like \"C4\", \"F#3\", \"Bb5\")"),
-                    )
-                })?,
-            };
+            let number = key_number(&k.key, path, text)?;
             let name = k.posture.get_ref();
             let posture = pool
                 .postures()
@@ -211,6 +262,48 @@ impl KeyMap {
                 None => None,
             };
             map.bind(number, Some(KeyBinding { posture, extent }));
+            map.steps[usize::from(number)] = None;
+        }
+        if let Some(t) = &file.tempo_bpm {
+            let bpm = *t.get_ref();
+            if !(bpm.is_finite() && (20.0..=400.0).contains(&bpm)) {
+                return Err(ModelFileError::at(
+                    path,
+                    text,
+                    t.span().start,
+                    "tempo_bpm must be 20–400",
+                ));
+            }
+            map.tempo_bpm = bpm;
+        }
+        for entry in &file.steps {
+            let e = entry.get_ref();
+            let number = key_number(&e.key, path, text)?;
+            let name = e.step.get_ref();
+            let Some(footwork) = footwork.filter(|f| !f.steps.is_empty()) else {
+                return Err(ModelFileError::at(
+                    path,
+                    text,
+                    e.step.span().start,
+                    format!("step `{name}`: this model has no steps"),
+                ));
+            };
+            let step = footwork.step_index(name).ok_or_else(|| {
+                let hint = crate::fsutil::nearest(
+                    name,
+                    footwork.steps.iter().map(|s| s.name.as_str()),
+                )
+                .map(|n| format!(" (did you mean `{n}`?)"))
+                .unwrap_or_default();
+                ModelFileError::at(
+                    path,
+                    text,
+                    e.step.span().start,
+                    format!("unknown step `{name}`{hint}"),
+                )
+            })?;
+            let names: Vec<String> = footwork.steps.iter().map(|s| s.name.clone()).collect();
+            map.bind_step(number, Some(step), &names);
         }
         Ok(map)
     }
@@ -221,8 +314,8 @@ impl KeyMap {
             "# Pirouette key map: MIDI keys → postures (see `pirouette live --help`).\n",
         );
         s.push_str(&format!(
-            "velocity_extent = [{:?}, {:?}]\nwind_max_m_s = {:?}\nfirst_key = 0\n",
-            self.velocity_extent[0], self.velocity_extent[1], self.wind_max_m_s
+            "velocity_extent = [{:?}, {:?}]\nwind_max_m_s = {:?}\nfirst_key = 0\ntempo_bpm = {:?}\n",
+            self.velocity_extent[0], self.velocity_extent[1], self.wind_max_m_s, self.tempo_bpm
         ));
         for (key, b) in self.bindings() {
             let Some(p) = pool.postures().get(b.posture) else {
@@ -237,12 +330,42 @@ impl KeyMap {
                 s.push_str(&format!("extent = {e:?}\n"));
             }
         }
+        for (key, step) in self.step_bindings() {
+            let Some(name) = self.step_names.get(step) else {
+                continue;
+            };
+            s.push_str(&format!(
+                "\n[[steps]]\nkey = {key}  # {}\nstep = {name:?}\n",
+                key_name(key)
+            ));
+        }
         s
     }
 
     /// Saves the key map atomically.
     pub fn save(&self, path: &Path, pool: &PosturePool) -> std::io::Result<()> {
         crate::fsutil::write_atomic(path, self.to_toml(pool).as_bytes())
+    }
+}
+
+/// A file's key (a number or a name) as a key number; errors name where it is.
+fn key_number(key: &Spanned<KeyToml>, path: &Path, text: &str) -> Result<u8, ModelFileError> {
+    match key.get_ref() {
+        KeyToml::Number(n) if (0..=127).contains(n) => Ok(*n as u8),
+        KeyToml::Number(n) => Err(ModelFileError::at(
+            path,
+            text,
+            key.span().start,
+            format!("key {n} is not 0–127"),
+        )),
+        KeyToml::Name(s) => parse_key_name(s).ok_or_else(|| {
+            ModelFileError::at(
+                path,
+                text,
+                key.span().start,
+                format!("{s:?} is not a key name (like \"C4\", \"F#3\", \"Bb5\")"),
+            )
+        }),
     }
 }
 
@@ -292,8 +415,11 @@ struct KeyMapToml {
     velocity_extent: Option<Spanned<[f32; 2]>>,
     wind_max_m_s: Option<Spanned<f32>>,
     first_key: Option<Spanned<u32>>,
+    tempo_bpm: Option<Spanned<f64>>,
     #[serde(default)]
     keys: Vec<Spanned<KeyEntryToml>>,
+    #[serde(default)]
+    steps: Vec<Spanned<StepEntryToml>>,
     /// For people: the model the file is for.
     #[allow(dead_code)]
     model: Option<String>,
@@ -305,6 +431,13 @@ struct KeyEntryToml {
     key: Spanned<KeyToml>,
     posture: Spanned<String>,
     extent: Option<Spanned<f32>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StepEntryToml {
+    key: Spanned<KeyToml>,
+    step: Spanned<String>,
 }
 
 #[derive(Deserialize)]

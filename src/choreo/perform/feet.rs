@@ -64,30 +64,56 @@ impl Feet {
                 mirror: key.mirror,
             });
         }
+        Ok(Some(Self::on_plan(
+            model,
+            footwork,
+            &cues,
+            &timeline.beats_s,
+            &timeline.phrases_s,
+            stage,
+        )))
+    }
+
+    /// Feet standing where they are, with no steps planned yet (live steps come with
+    /// [`Feet::swap_plan`]); `None` when the model has no footwork.
+    pub(super) fn standing(model: &Model, stage: Stage) -> Option<Self> {
+        let footwork = model.footwork.as_ref()?;
+        Some(Self::on_plan(model, footwork, &[], &[], &[], stage))
+    }
+
+    /// Swaps `plan` and its `cursor` (made for it, any time before now) for the ones in force.
+    /// Seamless when the new plan agrees with the old one up to now: footwork keeps no other
+    /// state. Allocates and frees nothing (the old ones come back in `plan` and `cursor`).
+    pub(super) fn swap_plan(&mut self, plan: &mut Arc<FloorPlan>, cursor: &mut FloorCursor) {
+        std::mem::swap(&mut self.plan, plan);
+        std::mem::swap(&mut self.cursor, cursor);
+    }
+
+    fn on_plan(
+        model: &Model,
+        footwork: &crate::model::footwork::Footwork,
+        cues: &[StepCue],
+        beats_s: &[f64],
+        phrases_s: &[f64],
+        stage: Stage,
+    ) -> Self {
         let skeleton = &model.skeleton;
         let legs = footwork.solver_legs(skeleton);
         let settings = FloorSettings {
             stage,
             ..FloorSettings::default()
         };
-        let plan = FloorPlan::new(
-            footwork,
-            &legs,
-            &cues,
-            &timeline.beats_s,
-            &timeline.phrases_s,
-            &settings,
-        );
+        let plan = FloorPlan::new(footwork, &legs, cues, beats_s, phrases_s, &settings);
         let footing = Footing::new(skeleton, legs, FootingSettings::default());
         let stance = Stance::rest(&footing);
         let placement = footing.placement(skeleton.len());
-        Ok(Some(Self {
+        Self {
             cursor: plan.cursor(),
             plan: Arc::new(plan),
             footing: Arc::new(footing),
             stance,
             placement,
-        }))
+        }
     }
 
     /// The floor plan.
