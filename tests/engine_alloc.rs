@@ -18,6 +18,8 @@ use pirouette::audio::output::{AudioCommand, Callback};
 use pirouette::audio::player::Player;
 use pirouette::audio::sequence::{Sequence, TimedMessage};
 use pirouette::audio::synth::Synth;
+use pirouette::choreo::floor::Stage;
+use pirouette::choreo::live_steps::LiveSteps;
 use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::timeline::{Keyframe, Timeline};
 use pirouette::engine::virtual_audio::VirtualAudio;
@@ -154,6 +156,8 @@ fn main() {
     println!("test nothing_allocates_in_the_real_time_paths ... ok");
     the_real_time_loop_frees_nothing_when_the_service_falls_behind();
     println!("test the_real_time_loop_frees_nothing_when_the_service_falls_behind ... ok");
+    a_step_key_allocates_nothing_on_the_real_time_loop();
+    println!("test a_step_key_allocates_nothing_on_the_real_time_loop ... ok");
 }
 
 /// Nothing allocates in 4000 core steps with live messages of every kind, in 2000 audio
@@ -445,4 +449,68 @@ fn the_real_time_loop_frees_nothing_when_the_service_falls_behind() {
         "allocations or frees on the real-time loop taking the seek and the key maps"
     );
     assert_ne!(manual.engine().stats().epoch, 0, "the seek was taken");
+}
+
+/// A step key pressed on a running (manually stepped) engine: the real-time loop asks the
+/// service for the step, takes the floor plan it lays, swaps it in and steps on it, allocating
+/// and freeing nothing; the dancer then travels sideways.
+fn a_step_key_allocates_nothing_on_the_real_time_loop() {
+    let model = Arc::new(builtin::load("human").unwrap());
+    let tl = timeline(&model, 4);
+    let keymap = KeyMap::parse_with(
+        "[[steps]]\nkey = 48\nstep = \"side_step\"\n",
+        std::path::Path::new("steps.toml"),
+        &model.pool,
+        model.footwork.as_deref(),
+    )
+    .unwrap();
+    let mut performer = Box::new(Performer::new(&model, &tl, PerformerSettings::default()).unwrap());
+    assert!(performer.stand_on_feet(&model));
+    let core = EngineCore::new(Arc::clone(&model), performer, keymap.clone());
+    let clock = Arc::new(PlaybackClock::new(48_000));
+    let mut manual = ManualEngine::new(
+        EngineSetup {
+            core,
+            sequence: song(4),
+            rate_hz: 1000.0,
+        },
+        Arc::clone(&clock),
+    );
+    let live = LiveSteps::new(&model, &tl, Stage::default(), keymap.tempo_bpm).unwrap();
+    manual.engine().set_live_steps(live);
+    while manual.serve() {}
+    manual.engine().play();
+    for _ in 0..5 {
+        std::thread::sleep(Duration::from_millis(2));
+        as_real_time(|| manual.tick());
+    }
+    let start = manual.engine().latest().pose.root_translation;
+    let sender = manual.engine().sender();
+    let (allocs_before, frees_before) = watched_counts();
+    sender.live(message(clock.now_s(), &[0x90, 48, 100]).unwrap());
+    as_real_time(|| manual.tick());
+    let asked = watched_counts();
+    // The service lays the plan (allocating, off the real-time loop) and sends it.
+    assert!(manual.serve());
+    let mut moved = 0.0f32;
+    let until = std::time::Instant::now() + Duration::from_millis(2200);
+    while std::time::Instant::now() < until {
+        std::thread::sleep(Duration::from_millis(1));
+        as_real_time(|| manual.tick());
+        let now = manual.engine().latest().pose.root_translation;
+        moved = moved.max(glam::Vec2::new(now.x - start.x, now.z - start.z).length());
+    }
+    assert_eq!(
+        asked,
+        (allocs_before, frees_before),
+        "allocations or frees on the real-time loop taking a step key"
+    );
+    assert_eq!(
+        watched_counts(),
+        (allocs_before, frees_before),
+        "allocations or frees on the real-time loop swapping in the live floor plan"
+    );
+    assert!(moved > 0.15, "the dancer stepped aside ({moved} m)");
+    // The old plan went back through the graveyard and is freed by the service.
+    while manual.serve() {}
 }

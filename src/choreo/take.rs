@@ -5,16 +5,19 @@
 //! Touch this to change what a take keeps. Everything is placed at the song time the engine
 //! integrated it at ([`LogRecord::song_s`]), so a take over a song sits where it was played, and
 //! the live layers are replayed through the engine's own [`EngineCore`], so what the take holds
-//! (sustain pedal included) is what the audience saw. Used by `pirouette live --record` and the
+//! (sustain pedal included) is what the audience saw. Step keys are replayed through
+//! [`LiveSteps`] as the engine's service placed them, so the take's timeline carries the steps
+//! (with a beat grid long enough for them) and plays back stepping the same. Used by `pirouette live --record` and the
 //! studio's MIDI panel.
 
 use std::io;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use super::live_steps::LiveSteps;
 use super::perform::{Performer, PerformerSettings};
 use super::timeline::{Keyframe, Timeline};
-use crate::engine::{EngineCore, LogRecord};
+use crate::engine::{EngineCore, LiveEffect, LogRecord};
 use crate::midi::keymap::KeyMap;
 use crate::model::file::Model;
 use crate::pose::Layer;
@@ -57,7 +60,7 @@ pub fn write_take_over(
     let mid = PathBuf::from(format!("{}.mid", prefix.display()));
     crate::fsutil::write_atomic(&mid, &midi_bytes(records, &song_times)?)?;
 
-    let changes = live_changes(records, &song_times, model, keymap)?;
+    let (changes, presses) = live_changes(records, &song_times, model, keymap)?;
     let rise_s = model.dynamics.rise_time_s();
     let mut timeline = Timeline {
         model: model.skeleton.name().to_owned(),
@@ -65,6 +68,24 @@ pub fn write_take_over(
         keyframes: layered(dance.map_or(&[][..], |d| &d.keyframes), &changes, rise_s),
         ..Default::default()
     };
+    if let Some(d) = dance {
+        timeline.steps.clone_from(&d.steps);
+        timeline.beats_s.clone_from(&d.beats_s);
+        timeline.phrases_s.clone_from(&d.phrases_s);
+    }
+    if !presses.is_empty()
+        && let Some(mut live) = LiveSteps::new(
+            model,
+            &timeline,
+            PerformerSettings::default().stage,
+            keymap.tempo_bpm,
+        )
+    {
+        for &(press_s, step) in &presses {
+            live.press(step, press_s);
+        }
+        live.write_steps(&mut timeline);
+    }
     timeline.sort();
     let dance_path = PathBuf::from(format!("{}.dance.toml", prefix.display()));
     timeline.save(&dance_path)?;
@@ -129,15 +150,19 @@ fn midi_bytes(records: &[LogRecord], song_times: &[f64]) -> io::Result<Vec<u8>> 
     Ok(bytes)
 }
 
-/// The live layers after every message that changed them, with its song time: the records
-/// replayed through an [`EngineCore`] of their own, so the key map, the sustain pedal and all
-/// notes off hold and release exactly as they did in the engine.
+/// A change of the live layers: its song time and the layers then.
+type LayerChange = (f64, Vec<Layer>);
+
+/// The live layers after every message that changed them, with its song time, and every step key
+/// pressed (its song time, the step): the records replayed through an [`EngineCore`] of their
+/// own, so the key map, the sustain pedal and all notes off hold and release exactly as they did
+/// in the engine.
 fn live_changes(
     records: &[LogRecord],
     song_times: &[f64],
     model: &Model,
     keymap: &KeyMap,
-) -> io::Result<Vec<(f64, Vec<Layer>)>> {
+) -> io::Result<(Vec<LayerChange>, Vec<(f64, usize)>)> {
     let still = Timeline {
         model: model.skeleton.name().to_owned(),
         song: None,
@@ -149,8 +174,11 @@ fn live_changes(
     let mut core = EngineCore::new(Arc::new(model.clone()), Box::new(performer), keymap.clone());
     let mut held: Vec<(usize, f32)> = Vec::new();
     let mut changes = Vec::new();
+    let mut presses = Vec::new();
     for (r, &song_s) in records.iter().zip(song_times) {
-        core.midi(r.bytes);
+        if let LiveEffect::Step(step) = core.midi(r.bytes) {
+            presses.push((song_s, step));
+        }
         let now: Vec<(usize, f32)> = core.live_postures().collect();
         if now != held {
             let layers = now
@@ -164,7 +192,7 @@ fn live_changes(
             held = now;
         }
     }
-    Ok(changes)
+    Ok((changes, presses))
 }
 
 /// The song's keyframes (sorted by send time) with the live layers held at each added on top,

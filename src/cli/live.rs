@@ -1,5 +1,6 @@
 //! `pirouette live [--model M] [--port SUBSTRING] [--keymap F] [--song SONG.mid] [--headless]
-//! [--seconds N] [--log FILE.jsonl] [--record PREFIX]`: plays postures from a MIDI keyboard, over
+//! [--seconds N] [--log FILE.jsonl] [--record PREFIX]`: plays postures (and steps, on keys a key map
+//! binds to them) from a MIDI keyboard, over
 //! a song's dance or alone, with the song (and the keys) heard through the synth.
 //!
 //! Touch this for the live command's options and outputs. Without `--headless` (or a headless
@@ -28,6 +29,7 @@ use pirouette::audio::clock::PlaybackClock;
 use pirouette::audio::output;
 use pirouette::audio::sequence::Sequence;
 use pirouette::audio::synth;
+use pirouette::choreo::live_steps::LiveSteps;
 use pirouette::choreo::perform::{Performer, PerformerSettings};
 use pirouette::choreo::plan::plan;
 use pirouette::choreo::take;
@@ -105,11 +107,11 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
         .load()?,
     );
     let keymap = match &args.keymap {
-        Some(path) => KeyMap::load(path, &model.pool)?,
+        Some(path) => KeyMap::load_with(path, &model.pool, model.footwork.as_deref())?,
         None => {
             let own = keymap::user_keymap_path(model.skeleton.name());
             if own.is_file() {
-                KeyMap::load(&own, &model.pool)?
+                KeyMap::load_with(&own, &model.pool, model.footwork.as_deref())?
             } else {
                 KeyMap::default_for(&model.pool)
             }
@@ -174,7 +176,9 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
     let settings = PerformerSettings::default();
     let clock = Arc::new(PlaybackClock::new(FALLBACK_RATE_HZ));
     let start = |quiet: bool| -> anyhow::Result<Engine> {
-        let performer = Box::new(Performer::new(&model, &timeline, settings)?);
+        let mut performer = Box::new(Performer::new(&model, &timeline, settings)?);
+        // Step keys step the dancer even over a song that has no steps of its own.
+        let stepping = keymap.step_bindings().next().is_some() && performer.stand_on_feet(&model);
         let core = EngineCore::new(Arc::clone(&model), performer, keymap.clone());
         let audio = if args.no_audio {
             if !quiet {
@@ -207,6 +211,12 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
             audio,
         )
         .context("cannot start the engine thread")?;
+        if stepping
+            && let Some(live) =
+                LiveSteps::new(&model, &timeline, settings.stage, keymap.tempo_bpm)
+        {
+            engine.set_live_steps(live);
+        }
         if let ClockSource::Audio(out) = engine.source() {
             eprintln!("audio: {} at {} Hz", out.description, out.sample_rate_hz);
         }

@@ -69,3 +69,31 @@ fn file_round_trips_and_errors_name_the_line() {
     assert!(msg.starts_with("keys.toml:3:"), "{msg}");
     assert!(msg.contains("did you mean `bow`"), "{msg}");
 }
+
+/// `[[steps]]` binds keys to the model's steps (in place of a posture), `tempo_bpm` sets the live
+/// beat, both read back from `to_toml`, and a misspelt step names its line and the nearest step.
+#[test]
+fn step_keys_bind_steps_and_round_trip() {
+    let model = builtin::load("human").unwrap();
+    let footwork = model.footwork.as_deref();
+    let path = Path::new("steps.toml");
+    let text = "tempo_bpm = 96.0\n\n[[steps]]\nkey = 60\nstep = \"side_step\"\n\n[[steps]]\nkey = \"C3\"\nstep = \"box_step\"\n";
+    let map = KeyMap::parse_with(text, path, &model.pool, footwork).unwrap();
+    let fw = footwork.unwrap();
+    assert_eq!(map.step_binding(60), fw.step_index("side_step"));
+    assert_eq!(map.step_binding(48), fw.step_index("box_step"));
+    assert_eq!(map.binding(60), None, "the step replaced the default posture");
+    assert_eq!(map.binding(61).map(|b| b.posture), Some(1));
+    assert_eq!(map.tempo_bpm, 96.0);
+    let back = KeyMap::parse_with(&map.to_toml(&model.pool), path, &model.pool, footwork).unwrap();
+    assert_eq!(back, map);
+
+    let bad = "[[steps]]\nkey = 50\nstep = \"side_stpe\"\n";
+    let e = KeyMap::parse_with(bad, path, &model.pool, footwork)
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("steps.toml:3:"), "{e}");
+    assert!(e.contains("did you mean `side_step`"), "{e}");
+    let e = KeyMap::parse(text, path, &model.pool).unwrap_err().to_string();
+    assert!(e.contains("this model has no steps"), "{e}");
+}
