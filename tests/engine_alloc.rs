@@ -464,7 +464,8 @@ fn a_step_key_allocates_nothing_on_the_real_time_loop() {
         model.footwork.as_deref(),
     )
     .unwrap();
-    let mut performer = Box::new(Performer::new(&model, &tl, PerformerSettings::default()).unwrap());
+    let mut performer =
+        Box::new(Performer::new(&model, &tl, PerformerSettings::default()).unwrap());
     assert!(performer.stand_on_feet(&model));
     let core = EngineCore::new(Arc::clone(&model), performer, keymap.clone());
     let clock = Arc::new(PlaybackClock::new(48_000));

@@ -73,7 +73,10 @@ fn a_step_key_steps_on_the_next_beat_and_the_take_keeps_it() {
         .map(|n| usize::from(model.skeleton.find(n).unwrap().0))
         .collect();
     let mut was_planted = [true, true];
-    let mut last: Vec<glam::Vec3> = ankles.iter().map(|&a| core.performer().positions()[a]).collect();
+    let mut last: Vec<glam::Vec3> = ankles
+        .iter()
+        .map(|&a| core.performer().positions()[a])
+        .collect();
     let start_x = last[0].x;
     let mut touchdowns = Vec::new();
     while core.time_s() < 3.0 - 1e-9 {
@@ -84,7 +87,11 @@ fn a_step_key_steps_on_the_next_beat_and_the_take_keeps_it() {
             let p = core.performer().positions()[ankles[f]];
             if planted && was_planted[f] {
                 let slide_m_s = glam::Vec2::new(p.x - last[f].x, p.z - last[f].z).length() * 1000.0;
-                assert!(slide_m_s < 0.05, "foot {f} slides {slide_m_s} m/s at {} s", core.time_s());
+                assert!(
+                    slide_m_s < 0.05,
+                    "foot {f} slides {slide_m_s} m/s at {} s",
+                    core.time_s()
+                );
             }
             if planted && !was_planted[f] {
                 touchdowns.push(core.time_s());
@@ -96,9 +103,15 @@ fn a_step_key_steps_on_the_next_beat_and_the_take_keeps_it() {
     assert_eq!(touchdowns.len(), 2, "{touchdowns:?}");
     for t in &touchdowns {
         let beats = t / 0.5;
-        assert!((beats - beats.round()).abs() * 0.5 < 0.0015, "touchdown at {t} s");
+        assert!(
+            (beats - beats.round()).abs() * 0.5 < 0.0015,
+            "touchdown at {t} s"
+        );
     }
-    assert!(last[0].x - start_x > 0.25, "the left foot stepped to the side");
+    assert!(
+        last[0].x - start_x > 0.25,
+        "the left foot stepped to the side"
+    );
 
     // The take: the step at 1.5 s, from the live key, on a grid that has its beats.
     let dir = tempfile::tempdir().unwrap();

@@ -254,7 +254,8 @@ impl LiveSteps {
             let lift_s = match m.swing_beats {
                 Some(b) => self.beat_time_s(b0 + m.land_beats - b),
                 None => {
-                    let natural = land_s - self.beat_time_s(b0 + m.land_beats - DEFAULT_SWING_BEATS);
+                    let natural =
+                        land_s - self.beat_time_s(b0 + m.land_beats - DEFAULT_SWING_BEATS);
                     land_s - natural.clamp(s.min_swing_s, s.max_swing_s)
                 }
             };

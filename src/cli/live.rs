@@ -212,8 +212,7 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
         )
         .context("cannot start the engine thread")?;
         if stepping
-            && let Some(live) =
-                LiveSteps::new(&model, &timeline, settings.stage, keymap.tempo_bpm)
+            && let Some(live) = LiveSteps::new(&model, &timeline, settings.stage, keymap.tempo_bpm)
         {
             engine.set_live_steps(live);
         }

@@ -42,7 +42,9 @@ mod service;
 mod source;
 mod stats;
 
-pub use self::command::{COMMAND_CAPACITY, Command, CommandSender, EngineSlot, LivePlan, live_sink};
+pub use self::command::{
+    COMMAND_CAPACITY, Command, CommandSender, EngineSlot, LivePlan, live_sink,
+};
 pub use self::controls::{ControlSource, LiveControls};
 pub use self::core::{EngineCore, LiveEffect, TriggerId};
 pub use self::graveyard::GRAVE_SLOTS;

@@ -289,12 +289,10 @@ impl KeyMap {
                 ));
             };
             let step = footwork.step_index(name).ok_or_else(|| {
-                let hint = crate::fsutil::nearest(
-                    name,
-                    footwork.steps.iter().map(|s| s.name.as_str()),
-                )
-                .map(|n| format!(" (did you mean `{n}`?)"))
-                .unwrap_or_default();
+                let hint =
+                    crate::fsutil::nearest(name, footwork.steps.iter().map(|s| s.name.as_str()))
+                        .map(|n| format!(" (did you mean `{n}`?)"))
+                        .unwrap_or_default();
                 ModelFileError::at(
                     path,
                     text,

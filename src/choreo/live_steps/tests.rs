@@ -54,7 +54,11 @@ fn a_press_starts_on_the_next_beat_it_fits() {
     assert_eq!(landings.len(), 2);
     for l in landings {
         let beats = l.time_s / 0.5;
-        assert!((beats - beats.round()).abs() < 1e-9, "landing at {} s", l.time_s);
+        assert!(
+            (beats - beats.round()).abs() < 1e-9,
+            "landing at {} s",
+            l.time_s
+        );
     }
     assert!((landings[0].time_s - 1.5).abs() < 1e-9);
     let first_change_s = live.first_change_s(side, 3);
@@ -80,7 +84,10 @@ fn presses_mirror_in_turn_and_go_back_to_back() {
     let b = live.press(side, 0.1).unwrap();
     let c = live.press(box_step, 0.2).unwrap();
     let d = live.press(side, 0.3).unwrap();
-    assert_eq!((a.mirror, b.mirror, c.mirror, d.mirror), (false, true, false, false));
+    assert_eq!(
+        (a.mirror, b.mirror, c.mirror, d.mirror),
+        (false, true, false, false)
+    );
     assert_eq!(b.beat, a.beat + 2);
     assert_eq!(c.beat, b.beat + 2);
     assert_eq!(d.beat, c.beat + 6);
@@ -123,7 +130,10 @@ fn over_a_song_live_steps_replace_the_songs_and_write_back() {
         .filter(|k| (k.time_s - beats_s[6]).abs() < 1e-9)
         .collect();
     assert_eq!(at_6.len(), 1);
-    assert_eq!((at_6[0].step.as_str(), at_6[0].source.as_str()), ("walk", LIVE_SOURCE));
+    assert_eq!(
+        (at_6[0].step.as_str(), at_6[0].source.as_str()),
+        ("walk", LIVE_SOURCE)
+    );
     let again = LiveSteps::new(&model, &timeline, Stage::default(), 120.0).unwrap();
     assert_eq!(again.plan().landings(), live.plan().landings());
 }

@@ -82,7 +82,11 @@ fn step_keys_bind_steps_and_round_trip() {
     let fw = footwork.unwrap();
     assert_eq!(map.step_binding(60), fw.step_index("side_step"));
     assert_eq!(map.step_binding(48), fw.step_index("box_step"));
-    assert_eq!(map.binding(60), None, "the step replaced the default posture");
+    assert_eq!(
+        map.binding(60),
+        None,
+        "the step replaced the default posture"
+    );
     assert_eq!(map.binding(61).map(|b| b.posture), Some(1));
     assert_eq!(map.tempo_bpm, 96.0);
     let back = KeyMap::parse_with(&map.to_toml(&model.pool), path, &model.pool, footwork).unwrap();
@@ -94,6 +98,8 @@ fn step_keys_bind_steps_and_round_trip() {
         .to_string();
     assert!(e.starts_with("steps.toml:3:"), "{e}");
     assert!(e.contains("did you mean `side_step`"), "{e}");
-    let e = KeyMap::parse(text, path, &model.pool).unwrap_err().to_string();
+    let e = KeyMap::parse(text, path, &model.pool)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("this model has no steps"), "{e}");
 }
