@@ -153,6 +153,9 @@ fn midi_bytes(records: &[LogRecord], song_times: &[f64]) -> io::Result<Vec<u8>> 
 /// A change of the live layers: its song time and the layers then.
 type LayerChange = (f64, Vec<Layer>);
 
+/// A step key pressed: its song time and the step (an index into the footwork's steps).
+type StepPress = (f64, usize);
+
 /// The live layers after every message that changed them, with its song time, and every step key
 /// pressed (its song time, the step): the records replayed through an [`EngineCore`] of their
 /// own, so the key map, the sustain pedal and all notes off hold and release exactly as they did
@@ -162,7 +165,7 @@ fn live_changes(
     song_times: &[f64],
     model: &Model,
     keymap: &KeyMap,
-) -> io::Result<(Vec<LayerChange>, Vec<(f64, usize)>)> {
+) -> io::Result<(Vec<LayerChange>, Vec<StepPress>)> {
     let still = Timeline {
         model: model.skeleton.name().to_owned(),
         song: None,
