@@ -634,8 +634,8 @@ fn linear_hits_every_keyframe() {
 /// On every song longer than 10 s the dance `pirouette export` makes (the song's own mapping, else
 /// the auto-choreographer, through the scheduler) has a Beat Alignment Score of at least 0.30 and
 /// at most half the RMS jerk of the linear baseline over the same keyframes. The steps are taken
-/// out for the jerk: they move the feet and the root alike under both, so they would only blur
-/// what the elastic model does (tests/stepping.rs judges the stepping dance).
+/// out: they move the feet and the root alike under both, so they would only blur what the
+/// elastic model does (tests/stepping.rs judges the stepping dance, BAS included).
 #[test]
 fn elastic_lands_on_the_beat_smoothly() {
     let model = human();
@@ -658,22 +658,7 @@ fn elastic_lands_on_the_beat_smoothly() {
                                 plan::plan(score, model, Some(path), None).unwrap().timeline;
                             let timeline = Timeline {
                                 steps: Vec::new(),
-                                ..stepping.clone()
-                            };
-                            let bas = {
-                                let r = record(
-                                    model,
-                                    &stepping,
-                                    Interp::Elastic,
-                                    score.end_time_s(),
-                                );
-                                metrics::beat_alignment_score(
-                                    &r.positions,
-                                    r.joint_count(),
-                                    FPS,
-                                    score.beats_s(),
-                                )
-                                .unwrap_or(0.0)
+                                ..stepping
                             };
                             let measure = |interp| {
                                 let r = record(model, &timeline, interp, score.end_time_s());
@@ -686,7 +671,7 @@ fn elastic_lands_on_the_beat_smoothly() {
                                 );
                                 (bas.unwrap_or(0.0), metrics::rms_jerk(&r.positions, n, FPS))
                             };
-                            let (_, jerk) = measure(Interp::Elastic);
+                            let (bas, jerk) = measure(Interp::Elastic);
                             let (linear_bas, linear_jerk) = measure(Interp::Linear);
                             let name = path.file_name().unwrap().to_string_lossy().into_owned();
                             (name, bas, jerk, linear_bas, linear_jerk)

@@ -8,7 +8,8 @@
 //! [`JsonWriter`] writes it as frames are performed. Touch this if the shape changes; it is a
 //! stable interface, so add keys rather than change them.
 
-use std::io::Write;
+use std::fs::File;
+use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 use glam::{Quat, Vec3};
@@ -30,8 +31,11 @@ pub struct JsonWriter<W: Write> {
     frames: u64,
     /// The line being formatted.
     line: String,
-    /// Each frame's root translation and rotation, written after the frames.
-    roots: Vec<[f32; 7]>,
+    /// Each frame's root translation and rotation as text, spilled to an anonymous temporary
+    /// file and copied in after the frames, so the export holds no frame it has written.
+    roots: BufWriter<File>,
+    /// Roots noted so far.
+    root_count: u64,
 }
 
 impl<W: Write> JsonWriter<W> {
@@ -53,7 +57,8 @@ impl<W: Write> JsonWriter<W> {
             out,
             frames: 0,
             line: String::with_capacity(32 * skeleton.len() + 8),
-            roots: Vec::new(),
+            roots: BufWriter::new(tempfile::tempfile()?),
+            root_count: 0,
         })
     }
 
@@ -78,31 +83,32 @@ impl<W: Write> JsonWriter<W> {
     }
 
     /// Notes the root of the frame last pushed (its translation from rest and its rotation).
-    pub fn push_root(&mut self, pose: &Pose) {
+    pub fn push_root(&mut self, pose: &Pose) -> std::io::Result<()> {
         let t = pose.root_translation;
         let q = pose
             .rotations
             .first()
             .map_or(Quat::IDENTITY, |r| Quat::from_scaled_axis(*r));
-        self.roots.push([t.x, t.y, t.z, q.x, q.y, q.z, q.w]);
+        let out = &mut self.line;
+        out.clear();
+        out.push_str(if self.root_count == 0 { "\n[" } else { ",\n[" });
+        for (c, v) in [t.x, t.y, t.z, q.x, q.y, q.z, q.w].into_iter().enumerate() {
+            if c > 0 {
+                out.push(',');
+            }
+            fixed(f64::from(v), DECIMALS, out);
+        }
+        out.push(']');
+        self.root_count += 1;
+        self.roots.write_all(self.line.as_bytes())
     }
 
     /// Closes the document and returns the output.
     pub fn finish(mut self) -> std::io::Result<W> {
         self.out.write_all(b"\n],\"root\":[")?;
-        for (f, root) in self.roots.iter().enumerate() {
-            let out = &mut self.line;
-            out.clear();
-            out.push_str(if f == 0 { "\n[" } else { ",\n[" });
-            for (c, v) in root.iter().enumerate() {
-                if c > 0 {
-                    out.push(',');
-                }
-                fixed(f64::from(*v), DECIMALS, out);
-            }
-            out.push(']');
-            self.out.write_all(self.line.as_bytes())?;
-        }
+        let mut roots = self.roots.into_inner().map_err(|e| e.into_error())?;
+        roots.seek(SeekFrom::Start(0))?;
+        std::io::copy(&mut roots, &mut self.out)?;
         self.out.write_all(b"\n]}\n")?;
         self.out.flush()?;
         Ok(self.out)
@@ -114,8 +120,7 @@ impl<W: Write> FrameSink for JsonWriter<W> {
 
     fn frame(&mut self, pose: &Pose, positions: &[Vec3]) -> std::io::Result<()> {
         self.push(positions)?;
-        self.push_root(pose);
-        Ok(())
+        self.push_root(pose)
     }
 }
 
