@@ -21,7 +21,7 @@
 //! Without legs (a plant) the body is left where it stands. Nothing allocates after
 //! [`Footing::new`]; a placement is a few square roots and exponentials and one solve per leg.
 
-use glam::{Quat, Vec2, Vec3};
+use glam::{Mat3, Quat, Vec2, Vec3};
 
 use super::legs::{FootTarget, Leg, LegReport};
 use crate::pose::Pose;
@@ -118,6 +118,10 @@ pub struct Footing {
     legs: Vec<Leg>,
     /// Each leg's reach with a soft knee, metres.
     reach_m: Vec<f32>,
+    /// Each leg's shortest hip-to-shin-end span with a soft knee, metres.
+    fold_m: Vec<f32>,
+    /// Each leg's hip's rest offset from the root, metres.
+    hip_rest: Vec<Vec3>,
     /// Each leg's hip's parent.
     hip_parents: Vec<usize>,
     /// Whether footing owns a joint's rotation (a leg joint).
@@ -140,6 +144,15 @@ impl Footing {
             .iter()
             .map(|l| l.reach_m(settings.knee_margin_rad))
             .collect();
+        let fold_m = legs
+            .iter()
+            .map(|l| l.fold_m(settings.knee_margin_rad))
+            .collect();
+        let rest = skeleton.rest_positions();
+        let hip_rest = legs
+            .iter()
+            .map(|l| rest[l.hip().index()] - rest[0])
+            .collect();
         let hip_parents = legs
             .iter()
             .map(|l| skeleton.parent(l.hip()).map_or(0, JointId::index))
@@ -153,6 +166,8 @@ impl Footing {
             settings,
             legs,
             reach_m,
+            fold_m,
+            hip_rest,
             hip_parents,
             owned,
             contacts: skeleton.contacts().collect(),
@@ -197,8 +212,8 @@ impl Footing {
         let s = self.settings;
         let turn = Quat::from_rotation_y(stance.yaw_rad);
         let posed_root = positions[0];
-        out.root_rotation = (turn * world[0]).normalize();
         if self.legs.is_empty() {
+            out.root_rotation = (turn * world[0]).normalize();
             out.root_position = posed_root;
             return;
         }
@@ -208,44 +223,174 @@ impl Footing {
                 0.0,
                 self.root_rest.z - self.centre_rest.y,
             );
-        let root_x = stance.centre.x + offset.x;
-        let root_z = stance.centre.y + offset.z;
+        let root_xz = Vec2::new(stance.centre.x + offset.x, stance.centre.y + offset.z);
+        let softness = s.softness_m.max(1e-6);
+
+        // Level the body as far as its feet need: the posed body turned about its root, first
+        // so far that every foot is within the legs' spans, then, should a joint's limit still
+        // keep a planted foot off its target, further.
+        let margin = 2.0 * softness * ((self.legs.len() + 1) as f32).ln();
+        let (start, full) = self.levelling(positions, world[0], turn, root_xz, stance, margin);
+        let level0 = Quat::IDENTITY.slerp(full, start);
+        let miss0 = self.place_level(positions, world, stance, turn, root_xz, level0, out);
+        let goal = 0.5 * LIMIT_MISS_M;
+        if miss0 <= LIMIT_MISS_M || start >= 1.0 {
+            return;
+        }
+        let full = if start > 0.0 {
+            full
+        } else {
+            self.hips_level(positions, world[0])
+        };
+        let at = |k: f32| Quat::IDENTITY.slerp(full, k);
+        let miss1 = self.place_level(positions, world, stance, turn, root_xz, full, out);
+        if miss1 > goal {
+            return;
+        }
+        let k = illinois(start, miss0 - goal, 1.0, miss1 - goal, |k| {
+            self.place_level(positions, world, stance, turn, root_xz, at(k), out) - goal
+        });
+        self.place_level(positions, world, stance, turn, root_xz, at(k), out);
+    }
+
+    /// [`Footing::place`] with the posed body turned by `level` about its root: writes `out` and
+    /// returns the worst miss of a planted foot, metres.
+    #[allow(clippy::too_many_arguments)]
+    fn place_level(
+        &self,
+        positions: &[Vec3],
+        world: &[Quat],
+        stance: &Stance,
+        turn: Quat,
+        root_xz: Vec2,
+        level: Quat,
+        out: &mut Placement,
+    ) -> f32 {
+        let s = self.settings;
+        let softness = s.softness_m.max(1e-6);
+        let posed_root = positions[0];
+        let body = turn * level;
+        out.root_rotation = (body * world[0]).normalize();
 
         // The posed body's own height: its lowest contact on the floor (a soft lowest point that
         // is the lowest exactly when several contacts lie level, as a flat sole's do).
-        let softness = s.softness_m.max(1e-6);
         let lowest = soft_lowest(
             self.contacts
                 .iter()
-                .map(|c| positions[c.index()].y - posed_root.y),
+                .map(|c| (level * (positions[c.index()] - posed_root)).y),
             softness,
         );
         let posed_y = s.floor_y_m - lowest + stance.lift_m;
 
-        // The highest the root may be for each foot to stay within a soft knee's reach.
-        let reach_y = self.legs.iter().enumerate().map(|(i, leg)| {
-            let hip = turn * (positions[leg.hip().index()] - posed_root);
-            let end = leg.end_target(&stance.feet[i].target);
-            let dx = end.x - (root_x + hip.x);
-            let dz = end.z - (root_z + hip.z);
-            let r = self.reach_m[i];
-            let horizontal_sq = dx * dx + dz * dz;
-            let rise = if horizontal_sq < r * r {
-                (r * r - horizontal_sq).sqrt()
-            } else {
-                0.0
-            };
-            end.y + rise - hip.y
-        });
-        let root_y = soft_min(std::iter::once(posed_y).chain(reach_y), softness);
-        let root = Vec3::new(root_x, root_y, root_z);
+        // Within every leg's soft reach and above its soft fold.
+        let bounds = |i: usize| self.height_bounds(i, positions, body, root_xz, stance);
+        let highest = soft_min(
+            std::iter::once(posed_y).chain((0..self.legs.len()).map(|i| bounds(i).1)),
+            softness,
+        );
+        let root_y = soft_max(
+            std::iter::once(highest).chain((0..self.legs.len()).map(|i| bounds(i).0)),
+            softness,
+        );
+        let root = Vec3::new(root_xz.x, root_y, root_xz.y);
         out.root_position = root;
 
+        let mut miss = 0.0f32;
         for (i, leg) in self.legs.iter().enumerate() {
-            let hip = root + turn * (positions[leg.hip().index()] - posed_root);
-            let parent_world = turn * world[self.hip_parents[i]];
-            out.reports[i] = leg.solve(parent_world, hip, &stance.feet[i].target, &mut out.locals);
+            let hip = root + body * (positions[leg.hip().index()] - posed_root);
+            let parent_world = body * world[self.hip_parents[i]];
+            let foot = &stance.feet[i];
+            out.reports[i] = leg.solve(parent_world, hip, &foot.target, &mut out.locals);
+            if foot.planted {
+                miss = miss.max(out.reports[i].error_m);
+            }
         }
+        miss
+    }
+
+    /// The lowest and highest root heights at which leg `i` reaches its target with a soft knee
+    /// (neither locked straight nor folded shut, the hip above the end of the shin), the posed
+    /// body turned by `body` about its root standing over `root_xz`. Out of reach across the floor,
+    /// the highest is below the lowest by how far.
+    fn height_bounds(
+        &self,
+        i: usize,
+        positions: &[Vec3],
+        body: Quat,
+        root_xz: Vec2,
+        stance: &Stance,
+    ) -> (f32, f32) {
+        let leg = &self.legs[i];
+        let hip = body * (positions[leg.hip().index()] - positions[0]);
+        let end = leg.end_target(&stance.feet[i].target);
+        let across = Vec2::new(end.x - (root_xz.x + hip.x), end.z - (root_xz.y + hip.z)).length();
+        let (reach, fold) = (self.reach_m[i], self.fold_m[i]);
+        let base = end.y - hip.y;
+        let rise = if across < reach {
+            (reach * reach - across * across).sqrt()
+        } else {
+            reach - across
+        };
+        let drop = (fold * fold - across * across).max(0.0).sqrt();
+        (base + drop, base + rise)
+    }
+
+    /// How far the body's heights leave room for every leg, turned by `body`: the lowest highest
+    /// root height less the highest lowest, metres (negative: no height reaches every foot).
+    fn room(&self, positions: &[Vec3], body: Quat, root_xz: Vec2, stance: &Stance) -> f32 {
+        let (mut lo, mut hi) = (f32::NEG_INFINITY, f32::INFINITY);
+        for i in 0..self.legs.len() {
+            let (l, h) = self.height_bounds(i, positions, body, root_xz, stance);
+            lo = lo.max(l);
+            hi = hi.min(h);
+        }
+        hi - lo
+    }
+
+    /// How far to level the posed body for every foot to be within its leg's span: the least
+    /// part `k` of the way to levelling the hips' tilt (see the module docs) that leaves
+    /// `margin_m` of room (0 when the pose leaves it), and the levelling turn itself.
+    fn levelling(
+        &self,
+        positions: &[Vec3],
+        root_world: Quat,
+        turn: Quat,
+        root_xz: Vec2,
+        stance: &Stance,
+        margin_m: f32,
+    ) -> (f32, Quat) {
+        let room0 = self.room(positions, turn, root_xz, stance) - margin_m;
+        if room0 >= 0.0 {
+            return (0.0, Quat::IDENTITY);
+        }
+        let full = self.hips_level(positions, root_world);
+        let room_at = |k: f32| {
+            let level = Quat::IDENTITY.slerp(full, k);
+            margin_m - self.room(positions, turn * level, root_xz, stance)
+        };
+        let room1 = room_at(1.0);
+        if room1 >= 0.0 {
+            return (1.0, full);
+        }
+        (illinois(0.0, -room0, 1.0, room1, room_at), full)
+    }
+
+    /// The tilt that brings the posed hips back level: the rotation that best turns the hips'
+    /// rest offsets from the root onto their posed ones, `root_world` (the posed root's rotation,
+    /// lightly weighted) settling any turn the hips leave free (two hips turn freely about the
+    /// line through them); the turn that takes that rotation's up axis back to up.
+    fn hips_level(&self, positions: &[Vec3], root_world: Quat) -> Quat {
+        let root = positions[0];
+        let mut m = Mat3::ZERO;
+        let mut spread = 0.0f32;
+        for (leg, rest) in self.legs.iter().zip(&self.hip_rest) {
+            let posed = positions[leg.hip().index()] - root;
+            m += outer(posed, *rest);
+            spread += rest.length_squared();
+        }
+        m += Mat3::from_quat(root_world) * (ROOT_HINT_WEIGHT * spread.max(1e-6));
+        let up = fit_rotation(m).map_or(root_world * Vec3::Y, |r| r * Vec3::Y);
+        Quat::from_rotation_arc(up.normalize(), Vec3::Y)
     }
 
     /// World positions and rotations of every joint of `skeleton` once placed: the root and the
@@ -286,6 +431,80 @@ impl Footing {
             }
         }
     }
+}
+
+/// Most regula falsi steps [`Footing::place`] takes to find how far to level the body.
+const LEVEL_ITERATIONS: usize = 12;
+
+/// A planted foot a joint's limit keeps further than this from its target levels the body
+/// further, metres.
+const LIMIT_MISS_M: f32 = 5e-4;
+
+/// The `x` in `[a, b]` where `f` crosses zero, by Illinois regula falsi: `f(a) = fa > 0` and
+/// `f(b) = fb ≤ 0` (the end where `f` is not above zero is returned, so the answer keeps
+/// `f ≤ 0` where `f` is continuous).
+fn illinois(a: f32, fa: f32, b: f32, fb: f32, mut f: impl FnMut(f32) -> f32) -> f32 {
+    let (mut a, mut fa, mut b, mut fb) = (a, fa, b, fb);
+    let mut side = 0i8;
+    for _ in 0..LEVEL_ITERATIONS {
+        let x = if fa != fb {
+            (a * fb - b * fa) / (fb - fa)
+        } else {
+            0.5 * (a + b)
+        };
+        let fx = f(x);
+        if fx <= 0.0 {
+            (b, fb) = (x, fx);
+            if side == 1 {
+                fa *= 0.5;
+            }
+            side = 1;
+        } else {
+            (a, fa) = (x, fx);
+            if side == -1 {
+                fb *= 0.5;
+            }
+            side = -1;
+        }
+        if fb > -1e-5 || b - a < 1e-5 {
+            break;
+        }
+    }
+    b
+}
+
+/// Weight of the posed root's rotation against the hips' spread when fitting the hips' turn.
+const ROOT_HINT_WEIGHT: f32 = 1e-3;
+
+/// `a bᵀ`.
+fn outer(a: Vec3, b: Vec3) -> Mat3 {
+    Mat3::from_cols(a * b.x, a * b.y, a * b.z)
+}
+
+/// The rotation nearest `m` (its orthogonal polar factor, by Newton's iteration), or `None` when
+/// `m` is singular or a reflection.
+fn fit_rotation(m: Mat3) -> Option<Quat> {
+    if m.determinant() <= 1e-12 {
+        return None;
+    }
+    let mut x = m;
+    for _ in 0..POLAR_ITERATIONS {
+        let next = (x + x.inverse().transpose()) * 0.5;
+        let done = (next - x).abs_diff_eq(Mat3::ZERO, 1e-6);
+        x = next;
+        if done {
+            break;
+        }
+    }
+    x.is_finite().then(|| Quat::from_mat3(&x).normalize())
+}
+
+/// Most Newton steps [`fit_rotation`] takes.
+const POLAR_ITERATIONS: usize = 12;
+
+/// `max + σ ln Σ exp((x − max)/σ)`: smooth, never below the maximum, at most `σ ln n` above it.
+fn soft_max(values: impl Iterator<Item = f32> + Clone, softness: f32) -> f32 {
+    -soft_min(values.map(|v| -v), softness)
 }
 
 /// `min − σ ln Σ exp(−(x − min)/σ)`: smooth, never above the minimum, at most `σ ln n` below it.

@@ -402,10 +402,32 @@ impl Leg {
         self.span_at(bend)
     }
 
+    /// The least the hip can be from the end of the shin with the knee bent at least `margin_rad`
+    /// short of its fullest bend (so a folded leg is never locked either), metres.
+    pub fn fold_m(&self, margin_rad: f32) -> f32 {
+        let fullest = if self.bend_sign > 0.0 {
+            self.bend_max_rad - margin_rad
+        } else {
+            self.bend_min_rad + margin_rad
+        };
+        let fullest = fullest.clamp(self.bend_min_rad, self.bend_max_rad);
+        // The chain is shortest folded back on itself, half a turn from straight, if it can get
+        // there; else at its fullest bend.
+        let folded = self.phase_rad + self.bend_sign * std::f32::consts::PI;
+        let between = (folded - self.straight_bend_rad()) * (folded - fullest) <= 0.0;
+        let at = if between { folded } else { fullest };
+        self.span_at(at)
+    }
+
     /// Solves the leg for `target`: writes the local rotations of the chain and of the joints
     /// below the foot into `locals` (indexed by joint; other entries are left as they are).
     /// `parent_world` is the world rotation of the hip's parent and `hip_position` the hip's world
     /// position. Allocates nothing.
+    ///
+    /// Bones between the shin's end and the foot (the dog's hock to paw) first stand as the foot
+    /// turns them; where a joint's limit stops one (a hock folded to its stop), the bones tilt as
+    /// far as the limit lets them, and the two-bone solve runs again for where that puts the
+    /// shin's end, until the foot meets its target ([`END_PASSES`] at most).
     pub fn solve(
         &self,
         parent_world: Quat,
@@ -413,9 +435,52 @@ impl Leg {
         target: &FootTarget,
         locals: &mut [Quat],
     ) -> LegReport {
+        let mut end_to_foot = target.rotation * self.end_to_foot;
+        let mut report = LegReport::default();
+        for _ in 0..END_PASSES {
+            let (reached, tilted) =
+                self.solve_through(parent_world, hip_position, target, end_to_foot, locals);
+            report = reached;
+            if !tilted || report.error_m < END_TOLERANCE_M {
+                break;
+            }
+            // Where the bones below the shin now put the foot from the shin's end.
+            end_to_foot = self.end_to_foot_as_solved(parent_world, locals);
+        }
+        for j in &self.below {
+            locals[j.index()] = Quat::IDENTITY;
+        }
+        report
+    }
+
+    /// The world vector from the shin's end to the foot with the chain's rotations in `locals`.
+    fn end_to_foot_as_solved(&self, parent_world: Quat, locals: &[Quat]) -> Vec3 {
+        let mut world = parent_world * locals[self.chain[0].index()] * locals[self.chain[1].index()];
+        let mut v = Vec3::ZERO;
+        for k in 2..self.len {
+            world *= locals[self.chain[k].index()];
+            if k + 1 < self.len {
+                v += world * self.offsets[k + 1];
+            }
+        }
+        v
+    }
+
+    /// One two-bone solve with the shin's end at `target`'s position less `end_to_foot` (world),
+    /// the bones below it taking the foot's rotation within their limits. Returns the report and
+    /// whether a bone between the shin's end and the foot was stopped by its limit.
+    fn solve_through(
+        &self,
+        parent_world: Quat,
+        hip_position: Vec3,
+        target: &FootTarget,
+        end_to_foot: Vec3,
+        locals: &mut [Quat],
+    ) -> (LegReport, bool) {
         let mut limited = false;
+        let mut tilted = false;
         let (t, s, a) = (self.offsets[1], self.offsets[2], self.knee_axis);
-        let end = self.end_target(target);
+        let end = target.position - end_to_foot;
         let reach = end - hip_position;
         let distance = reach.length();
         let u = if distance > 1e-6 {
@@ -481,19 +546,24 @@ impl Leg {
             {
                 q = p;
                 limited = true;
+                tilted |= k + 1 < self.len;
             }
             locals[self.chain[k].index()] = q;
             world *= q;
         }
-        for j in &self.below {
-            locals[j.index()] = Quat::IDENTITY;
-        }
-        LegReport {
+        let report = LegReport {
             error_m: (position - target.position).length(),
             limited,
-        }
+        };
+        (report, tilted)
     }
 }
+
+/// Most two-bone solves [`Leg::solve`] runs for one target, tilting the bones below the shin.
+pub const END_PASSES: usize = 6;
+
+/// A foot this near its target needs no further pass, metres.
+const END_TOLERANCE_M: f32 = 1e-4;
 
 /// `v` made perpendicular to the unit `u` and normalised, unless it is (nearly) along `u`.
 fn perpendicular(v: Vec3, u: Vec3) -> Option<Vec3> {
