@@ -245,6 +245,10 @@ impl Footing {
         let at = |k: f32| Quat::IDENTITY.slerp(full, k);
         let miss1 = self.place_level(positions, world, stance, turn, root_xz, full, out);
         if miss1 > goal {
+            // Levelling cannot bring every foot home: keep whichever misses less.
+            if miss1 >= miss0 {
+                self.place_level(positions, world, stance, turn, root_xz, level0, out);
+            }
             return;
         }
         let k = illinois(start, miss0 - goal, 1.0, miss1 - goal, |k| {
@@ -254,7 +258,7 @@ impl Footing {
     }
 
     /// [`Footing::place`] with the posed body turned by `level` about its root: writes `out` and
-    /// returns the worst miss of a planted foot, metres.
+    /// returns the worst miss of a foot, metres.
     #[allow(clippy::too_many_arguments)]
     fn place_level(
         &self,
@@ -288,10 +292,13 @@ impl Footing {
             std::iter::once(posed_y).chain((0..self.legs.len()).map(|i| bounds(i).1)),
             softness,
         );
-        let root_y = soft_max(
-            std::iter::once(highest).chain((0..self.legs.len()).map(|i| bounds(i).0)),
-            softness,
-        );
+        // Reach comes first: a fold bound above a reach bound gives way to it.
+        let (lowest_allowed, highest_allowed) = (0..self.legs.len())
+            .map(bounds)
+            .fold((f32::NEG_INFINITY, f32::INFINITY), |(lo, hi), (l, h)| {
+                (lo.max(l), hi.min(h))
+            });
+        let root_y = highest.max(lowest_allowed.min(highest_allowed));
         let root = Vec3::new(root_xz.x, root_y, root_xz.y);
         out.root_position = root;
 
@@ -299,11 +306,8 @@ impl Footing {
         for (i, leg) in self.legs.iter().enumerate() {
             let hip = root + body * (positions[leg.hip().index()] - posed_root);
             let parent_world = body * world[self.hip_parents[i]];
-            let foot = &stance.feet[i];
-            out.reports[i] = leg.solve(parent_world, hip, &foot.target, &mut out.locals);
-            if foot.planted {
-                miss = miss.max(out.reports[i].error_m);
-            }
+            out.reports[i] = leg.solve(parent_world, hip, &stance.feet[i].target, &mut out.locals);
+            miss = miss.max(out.reports[i].error_m);
         }
         miss
     }
@@ -370,7 +374,9 @@ impl Footing {
         };
         let room1 = room_at(1.0);
         if room1 >= 0.0 {
-            return (1.0, full);
+            // Levelling leaves too little room too: level fully only where that helps.
+            let k = if room1 < -room0 { 1.0 } else { 0.0 };
+            return (k, full);
         }
         (illinois(0.0, -room0, 1.0, room1, room_at), full)
     }
@@ -501,11 +507,6 @@ fn fit_rotation(m: Mat3) -> Option<Quat> {
 
 /// Most Newton steps [`fit_rotation`] takes.
 const POLAR_ITERATIONS: usize = 12;
-
-/// `max + σ ln Σ exp((x − max)/σ)`: smooth, never below the maximum, at most `σ ln n` above it.
-fn soft_max(values: impl Iterator<Item = f32> + Clone, softness: f32) -> f32 {
-    -soft_min(values.map(|v| -v), softness)
-}
 
 /// `min − σ ln Σ exp(−(x − min)/σ)`: smooth, never above the minimum, at most `σ ln n` below it.
 fn soft_min(values: impl Iterator<Item = f32> + Clone, softness: f32) -> f32 {

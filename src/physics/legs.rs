@@ -455,7 +455,8 @@ impl Leg {
 
     /// The world vector from the shin's end to the foot with the chain's rotations in `locals`.
     fn end_to_foot_as_solved(&self, parent_world: Quat, locals: &[Quat]) -> Vec3 {
-        let mut world = parent_world * locals[self.chain[0].index()] * locals[self.chain[1].index()];
+        let mut world =
+            parent_world * locals[self.chain[0].index()] * locals[self.chain[1].index()];
         let mut v = Vec3::ZERO;
         for k in 2..self.len {
             world *= locals[self.chain[k].index()];
