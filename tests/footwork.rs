@@ -12,10 +12,10 @@ use std::path::{Path, PathBuf};
 use glam::{Vec2, Vec3};
 
 use pirouette::choreo::floor::{FloorPlan, FloorSettings};
-use pirouette::choreo::metrics::feet as footmetrics;
-use pirouette::choreo::metrics;
-use pirouette::choreo::perform::PerformerSettings;
 use pirouette::choreo::grid::phrases;
+use pirouette::choreo::metrics;
+use pirouette::choreo::metrics::feet as footmetrics;
+use pirouette::choreo::perform::PerformerSettings;
 use pirouette::choreo::plan::plan;
 use pirouette::choreo::stepping::{Stepper, lay_steps};
 use pirouette::midi::{self, Score};
@@ -128,8 +128,21 @@ fn song(name: &str) -> PathBuf {
 /// The human's steps for a song's meter: box steps in 3/4, jigs in 6/8, the rest in 4/4.
 fn human_steps(song: &str) -> Vec<&'static str> {
     match song {
-        "waltz_34.mid" => vec!["box_step", "box_step", "pivot_quarter", "side_step", "step_touch"],
-        "jig_68.mid" => vec!["jig_hop", "jig_hop", "bounce", "hop_step", "hop_step", "step_touch"],
+        "waltz_34.mid" => vec![
+            "box_step",
+            "box_step",
+            "pivot_quarter",
+            "side_step",
+            "step_touch",
+        ],
+        "jig_68.mid" => vec![
+            "jig_hop",
+            "jig_hop",
+            "bounce",
+            "hop_step",
+            "hop_step",
+            "step_touch",
+        ],
         _ => vec![
             "step_touch",
             "step_touch",
@@ -209,26 +222,46 @@ fn the_human_steps_every_song() {
     eprintln!("{}", report.join("\n"));
 }
 
-/// The dog trots and prances, and the centipede walks its wave gait, without their paws or feet
-/// skating (ratio ≤ 0.02) or going through the floor.
+/// The dog trots, prances and bows, and the centipede walks its wave gait, on every bundled song
+/// without their paws or feet skating (ratio ≤ 0.02) or going through the floor (none below
+/// −1 cm).
 #[test]
 fn the_dog_and_the_centipede_step_without_skating() {
     let cases = [
         (
             "quadruped",
-            vec!["trot", "trot_forward", "prance", "prance_forward", "play_bow"],
+            vec![
+                "trot",
+                "trot_forward",
+                "prance",
+                "prance_forward",
+                "play_bow",
+            ],
         ),
         ("myriapod", vec!["wave_forward", "wave"]),
     ];
-    for (model, steps) in cases {
-        let d = dance(model, &song("groove_44.mid"), &steps, 30.0);
-        let feet = d.foot_joints();
-        let skate = footmetrics::skate_ratio(&d.positions, d.joints, FPS, &feet).unwrap();
-        let lowest = footmetrics::lowest_m(&d.positions, d.joints, &feet);
-        let travel = footmetrics::foot_travel_m_per_min(&d.positions, d.joints, FPS, &feet);
-        eprintln!("{model}: skate {skate:.4}, lowest {lowest:.4} m, travel {travel:.1} m/min");
-        assert!(skate <= 0.02, "{model}: skate {skate}");
-        assert!(lowest >= -0.01, "{model}: a foot at {lowest} m");
-        assert!(travel > 1.0, "{model} hardly stepped: {travel} m/min");
+    let songs = [
+        "groove_44.mid",
+        "waltz_34.mid",
+        "jig_68.mid",
+        "tempo_ramp.mid",
+        "calm_and_loud.mid",
+    ];
+    let mut report = Vec::new();
+    for (model, steps) in &cases {
+        for name in songs {
+            let d = dance(model, &song(name), steps, 30.0);
+            let feet = d.foot_joints();
+            let n = d.joints;
+            let skate = footmetrics::skate_ratio(&d.positions, n, FPS, &feet).unwrap();
+            let lowest = footmetrics::lowest_m(&d.positions, n, &feet);
+            let travel = footmetrics::foot_travel_m_per_min(&d.positions, n, FPS, &feet);
+            report.push(format!(
+                "{model} on {name}: skate {skate:.4}, lowest {lowest:.4} m, travel {travel:.1} m/min"
+            ));
+            let ok = skate <= 0.02 && lowest >= -0.01 && travel > 1.0;
+            assert!(ok, "{}", report.join("\n"));
+        }
     }
+    eprintln!("{}", report.join("\n"));
 }

@@ -9,8 +9,8 @@
 //! (keyframes played on a body), [`take`] (a live take recorded), [`metrics`].
 
 pub mod auto;
-pub mod grid;
 pub mod floor;
+pub mod grid;
 pub mod mapping;
 pub mod metrics;
 pub mod perform;

@@ -425,9 +425,10 @@ impl Leg {
     /// position. Allocates nothing.
     ///
     /// Bones between the shin's end and the foot (the dog's hock to paw) first stand as the foot
-    /// turns them; where a joint's limit stops one (a hock folded to its stop), the bones tilt as
-    /// far as the limit lets them, and the two-bone solve runs again for where that puts the
-    /// shin's end, until the foot meets its target ([`END_PASSES`] at most).
+    /// turns them; where a joint's limit stops one (a hock folded to its stop), they keep the
+    /// tilt the limit allowed and the two-bone solve runs again for where that puts the shin's
+    /// end, until the foot meets its target ([`END_PASSES`] at most; the report then says
+    /// `limited`).
     pub fn solve(
         &self,
         parent_world: Quat,
@@ -435,17 +436,21 @@ impl Leg {
         target: &FootTarget,
         locals: &mut [Quat],
     ) -> LegReport {
-        let mut end_to_foot = target.rotation * self.end_to_foot;
+        let mut between = target.rotation;
         let mut report = LegReport::default();
-        for _ in 0..END_PASSES {
+        for pass in 0..END_PASSES {
             let (reached, tilted) =
-                self.solve_through(parent_world, hip_position, target, end_to_foot, locals);
-            report = reached;
+                self.solve_through(parent_world, hip_position, target, between, locals);
+            report = LegReport {
+                limited: reached.limited || pass > 0,
+                ..reached
+            };
             if !tilted || report.error_m < END_TOLERANCE_M {
                 break;
             }
-            // Where the bones below the shin now put the foot from the shin's end.
-            end_to_foot = self.end_to_foot_as_solved(parent_world, locals);
+            // The bones below the shin keep the tilt their limit allowed, and the shin's end
+            // goes where that puts it.
+            between = self.between_as_solved(parent_world, locals);
         }
         for j in &self.below {
             locals[j.index()] = Quat::IDENTITY;
@@ -453,35 +458,30 @@ impl Leg {
         report
     }
 
-    /// The world vector from the shin's end to the foot with the chain's rotations in `locals`.
-    fn end_to_foot_as_solved(&self, parent_world: Quat, locals: &[Quat]) -> Vec3 {
-        let mut world =
-            parent_world * locals[self.chain[0].index()] * locals[self.chain[1].index()];
-        let mut v = Vec3::ZERO;
-        for k in 2..self.len {
+    /// The world rotation of the last bone between the shin's end and the foot, as solved.
+    fn between_as_solved(&self, parent_world: Quat, locals: &[Quat]) -> Quat {
+        let mut world = parent_world;
+        for k in 0..self.len - 1 {
             world *= locals[self.chain[k].index()];
-            if k + 1 < self.len {
-                v += world * self.offsets[k + 1];
-            }
         }
-        v
+        world.normalize()
     }
 
-    /// One two-bone solve with the shin's end at `target`'s position less `end_to_foot` (world),
-    /// the bones below it taking the foot's rotation within their limits. Returns the report and
+    /// One two-bone solve with the bones between the shin's end and the foot turned by `between`
+    /// (world) within their limits and the foot by its target's rotation. Returns the report and
     /// whether a bone between the shin's end and the foot was stopped by its limit.
     fn solve_through(
         &self,
         parent_world: Quat,
         hip_position: Vec3,
         target: &FootTarget,
-        end_to_foot: Vec3,
+        between: Quat,
         locals: &mut [Quat],
     ) -> (LegReport, bool) {
         let mut limited = false;
         let mut tilted = false;
         let (t, s, a) = (self.offsets[1], self.offsets[2], self.knee_axis);
-        let end = target.position - end_to_foot;
+        let end = target.position - between * self.end_to_foot;
         let reach = end - hip_position;
         let distance = reach.length();
         let u = if distance > 1e-6 {
@@ -541,7 +541,12 @@ impl Leg {
         world *= q_knee;
         for k in 2..self.len {
             position += world * self.offsets[k];
-            let mut q = world.conjugate() * target.rotation;
+            let aim = if k + 1 < self.len {
+                between
+            } else {
+                target.rotation
+            };
+            let mut q = world.conjugate() * aim;
             if let Some(l) = &self.limits[k]
                 && let Some(p) = l.project_quat(q)
             {

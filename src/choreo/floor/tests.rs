@@ -205,7 +205,11 @@ fn phrases_start_facing_front() {
     // Facing the front as the phrase's first step lifts its first foot.
     for &p in &phrases[1..] {
         plan.at(p - 0.31, &mut cursor, &mut stance);
-        assert!(wrap(stance.yaw_rad).abs() < 0.02, "yaw {} at {p} s", stance.yaw_rad);
+        assert!(
+            wrap(stance.yaw_rad).abs() < 0.02,
+            "yaw {} at {p} s",
+            stance.yaw_rad
+        );
     }
 }
 
@@ -214,7 +218,11 @@ fn phrases_start_facing_front() {
 fn weight_shifts_move_the_hips() {
     let setup = human();
     let beats = grid(10, 0.5);
-    let plan = setup.plan(&cues(&setup.footwork, &["weight_shift"], false), &beats, &[0.0]);
+    let plan = setup.plan(
+        &cues(&setup.footwork, &["weight_shift"], false),
+        &beats,
+        &[0.0],
+    );
     let mut cursor = plan.cursor();
     let mut stance = Stance::rest(&setup.footing);
     plan.at(0.55, &mut cursor, &mut stance);
@@ -232,9 +240,17 @@ fn weight_shifts_move_the_hips() {
 fn bounce_and_hops_move_the_body_up_and_down() {
     let setup = human();
     let beats = grid(20, 0.5);
-    let on = setup.plan(&cues(&setup.footwork, &["bounce", "bounce"], false), &beats, &[0.0]);
+    let on = setup.plan(
+        &cues(&setup.footwork, &["bounce", "bounce"], false),
+        &beats,
+        &[0.0],
+    );
     let off = setup.plan(
-        &cues(&setup.footwork, &["bounce_offbeat", "bounce_offbeat"], false),
+        &cues(
+            &setup.footwork,
+            &["bounce_offbeat", "bounce_offbeat"],
+            false,
+        ),
         &beats,
         &[0.0],
     );
@@ -248,7 +264,11 @@ fn bounce_and_hops_move_the_body_up_and_down() {
     assert!((lift(&off, 1.25) + 0.03).abs() < 1e-6);
     assert!(lift(&off, 1.0).abs() < 1e-6);
 
-    let jig = setup.plan(&cues(&setup.footwork, &["jig_hop", "jig_hop"], true), &beats, &[0.0]);
+    let jig = setup.plan(
+        &cues(&setup.footwork, &["jig_hop", "jig_hop"], true),
+        &beats,
+        &[0.0],
+    );
     let stances = setup.sample(&jig, 2.5);
     let airborne = stances
         .iter()
@@ -295,4 +315,3 @@ fn impossible_moves_are_dropped() {
     let plan = setup.plan(&cues, &beats, &[0.0]);
     assert_eq!(plan.dropped(), 1);
 }
-
