@@ -402,10 +402,33 @@ impl Leg {
         self.span_at(bend)
     }
 
+    /// The least the hip can be from the end of the shin with the knee bent at least `margin_rad`
+    /// short of its fullest bend (so a folded leg is never locked either), metres.
+    pub fn fold_m(&self, margin_rad: f32) -> f32 {
+        let fullest = if self.bend_sign > 0.0 {
+            self.bend_max_rad - margin_rad
+        } else {
+            self.bend_min_rad + margin_rad
+        };
+        let fullest = fullest.clamp(self.bend_min_rad, self.bend_max_rad);
+        // The chain is shortest folded back on itself, half a turn from straight, if it can get
+        // there; else at its fullest bend.
+        let folded = self.phase_rad + self.bend_sign * std::f32::consts::PI;
+        let between = (folded - self.straight_bend_rad()) * (folded - fullest) <= 0.0;
+        let at = if between { folded } else { fullest };
+        self.span_at(at)
+    }
+
     /// Solves the leg for `target`: writes the local rotations of the chain and of the joints
     /// below the foot into `locals` (indexed by joint; other entries are left as they are).
     /// `parent_world` is the world rotation of the hip's parent and `hip_position` the hip's world
     /// position. Allocates nothing.
+    ///
+    /// Bones between the shin's end and the foot (the dog's hock to paw) first stand as the foot
+    /// turns them; where a joint's limit stops one (a hock folded to its stop), they keep the
+    /// tilt the limit allowed and the two-bone solve runs again for where that puts the shin's
+    /// end, until the foot meets its target ([`END_PASSES`] at most; the report then says
+    /// `limited`).
     pub fn solve(
         &self,
         parent_world: Quat,
@@ -413,9 +436,52 @@ impl Leg {
         target: &FootTarget,
         locals: &mut [Quat],
     ) -> LegReport {
+        let mut between = target.rotation;
+        let mut report = LegReport::default();
+        for pass in 0..END_PASSES {
+            let (reached, tilted) =
+                self.solve_through(parent_world, hip_position, target, between, locals);
+            report = LegReport {
+                limited: reached.limited || pass > 0,
+                ..reached
+            };
+            if !tilted || report.error_m < END_TOLERANCE_M {
+                break;
+            }
+            // The bones below the shin keep the tilt their limit allowed, and the shin's end
+            // goes where that puts it.
+            between = self.between_as_solved(parent_world, locals);
+        }
+        for j in &self.below {
+            locals[j.index()] = Quat::IDENTITY;
+        }
+        report
+    }
+
+    /// The world rotation of the last bone between the shin's end and the foot, as solved.
+    fn between_as_solved(&self, parent_world: Quat, locals: &[Quat]) -> Quat {
+        let mut world = parent_world;
+        for k in 0..self.len - 1 {
+            world *= locals[self.chain[k].index()];
+        }
+        world.normalize()
+    }
+
+    /// One two-bone solve with the bones between the shin's end and the foot turned by `between`
+    /// (world) within their limits and the foot by its target's rotation. Returns the report and
+    /// whether a bone between the shin's end and the foot was stopped by its limit.
+    fn solve_through(
+        &self,
+        parent_world: Quat,
+        hip_position: Vec3,
+        target: &FootTarget,
+        between: Quat,
+        locals: &mut [Quat],
+    ) -> (LegReport, bool) {
         let mut limited = false;
+        let mut tilted = false;
         let (t, s, a) = (self.offsets[1], self.offsets[2], self.knee_axis);
-        let end = self.end_target(target);
+        let end = target.position - between * self.end_to_foot;
         let reach = end - hip_position;
         let distance = reach.length();
         let u = if distance > 1e-6 {
@@ -475,25 +541,35 @@ impl Leg {
         world *= q_knee;
         for k in 2..self.len {
             position += world * self.offsets[k];
-            let mut q = world.conjugate() * target.rotation;
+            let aim = if k + 1 < self.len {
+                between
+            } else {
+                target.rotation
+            };
+            let mut q = world.conjugate() * aim;
             if let Some(l) = &self.limits[k]
                 && let Some(p) = l.project_quat(q)
             {
                 q = p;
                 limited = true;
+                tilted |= k + 1 < self.len;
             }
             locals[self.chain[k].index()] = q;
             world *= q;
         }
-        for j in &self.below {
-            locals[j.index()] = Quat::IDENTITY;
-        }
-        LegReport {
+        let report = LegReport {
             error_m: (position - target.position).length(),
             limited,
-        }
+        };
+        (report, tilted)
     }
 }
+
+/// Most two-bone solves [`Leg::solve`] runs for one target, tilting the bones below the shin.
+pub const END_PASSES: usize = 6;
+
+/// A foot this near its target needs no further pass, metres.
+const END_TOLERANCE_M: f32 = 1e-4;
 
 /// `v` made perpendicular to the unit `u` and normalised, unless it is (nearly) along `u`.
 fn perpendicular(v: Vec3, u: Vec3) -> Option<Vec3> {
