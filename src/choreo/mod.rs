@@ -19,7 +19,6 @@ pub mod perform;
 pub mod plan;
 pub mod schedule;
 pub mod send;
-pub mod stepping;
 pub mod take;
 pub mod timeline;
 

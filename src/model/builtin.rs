@@ -11,26 +11,17 @@ use super::file::{Model, ModelFileError, load_model_file, parse_model};
 pub const BUILTIN: [(&str, &str); 6] = [
     (
         "human",
-        concat!(
-            include_str!("../../postures/human.toml"),
-            include_str!("../../postures/steps/human.toml")
-        ),
+        include_str!("../../postures/human.toml"),
     ),
     ("lily", include_str!("../../postures/lily.toml")),
     ("rose", include_str!("../../postures/rose.toml")),
     (
         "quadruped",
-        concat!(
-            include_str!("../../postures/quadruped.toml"),
-            include_str!("../../postures/steps/quadruped.toml")
-        ),
+        include_str!("../../postures/quadruped.toml"),
     ),
     (
         "myriapod",
-        concat!(
-            include_str!("../../postures/myriapod.toml"),
-            include_str!("../../postures/steps/myriapod.toml")
-        ),
+        include_str!("../../postures/myriapod.toml"),
     ),
     ("willow", include_str!("../../postures/willow.toml")),
 ];

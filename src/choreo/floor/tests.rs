@@ -1,13 +1,10 @@
-use std::path::Path;
 
 use glam::Vec2;
 
 use super::*;
 use crate::model::builtin;
-use crate::model::footwork::parse_footwork;
 use crate::physics::footing::{Footing, FootingSettings};
 
-const HUMAN: &str = include_str!("../../../postures/steps/human.toml");
 
 struct Setup {
     footwork: Footwork,
@@ -15,9 +12,14 @@ struct Setup {
     footing: Footing,
 }
 
+/// The footwork of built-in model `model`, as its model file has it.
+fn builtin_footwork(model: &str) -> Footwork {
+    (*crate::model::builtin::load(model).unwrap().footwork.unwrap()).clone()
+}
+
 fn human() -> Setup {
     let model = builtin::load("human").unwrap();
-    let footwork = parse_footwork(HUMAN, Path::new("human.toml"), &model.skeleton).unwrap();
+    let footwork = builtin_footwork("human");
     let legs = footwork.solver_legs(&model.skeleton);
     let footing = Footing::new(&model.skeleton, legs.clone(), FootingSettings::default());
     Setup {

@@ -3,10 +3,11 @@ use std::path::Path;
 use super::*;
 use crate::model::builtin;
 
-const HUMAN: &str = include_str!("../../../postures/steps/human.toml");
-const QUADRUPED: &str = include_str!("../../../postures/steps/quadruped.toml");
-const MYRIAPOD: &str = include_str!("../../../postures/steps/myriapod.toml");
-const PLANTS: &str = include_str!("../../../postures/steps/plants.toml");
+
+/// The footwork of built-in model `model`, as its model file has it.
+fn builtin_footwork(model: &str) -> Footwork {
+    (*crate::model::builtin::load(model).unwrap().footwork.unwrap()).clone()
+}
 
 fn parse(model: &str, text: &str) -> Result<Footwork, ModelFileError> {
     let skeleton = builtin::load(model).unwrap().skeleton;
@@ -20,7 +21,7 @@ fn error(model: &str, text: &str) -> String {
 /// The built-in vocabularies read, and hold every step the issue asks for.
 #[test]
 fn builtin_vocabularies_parse() {
-    let human = parse("human", HUMAN).unwrap();
+    let human = builtin_footwork("human");
     for name in [
         "weight_shift",
         "step_touch",
@@ -43,7 +44,7 @@ fn builtin_vocabularies_parse() {
     }
     assert_eq!(human.legs.len(), 2);
     assert_eq!(human.mirror_of, vec![1, 0]);
-    let dog = parse("quadruped", QUADRUPED).unwrap();
+    let dog = builtin_footwork("quadruped");
     for name in [
         "trot",
         "trot_forward",
@@ -54,7 +55,7 @@ fn builtin_vocabularies_parse() {
         assert!(dog.step(name).is_some(), "the dog lacks {name}");
     }
     assert_eq!(dog.mirror_of, vec![1, 0, 3, 2]);
-    let centipede = parse("myriapod", MYRIAPOD).unwrap();
+    let centipede = builtin_footwork("myriapod");
     assert_eq!(centipede.legs.len(), 18);
     // Every leg steps exactly once in a wave.
     let wave = centipede.step("wave_forward").unwrap();
@@ -62,15 +63,15 @@ fn builtin_vocabularies_parse() {
     seen.sort();
     assert_eq!(seen, (0..18).collect::<Vec<_>>());
     for plant in ["lily", "rose", "willow"] {
-        let f = parse(plant, PLANTS).unwrap();
-        assert!(f.legs.is_empty() && f.step("rooted").unwrap().moves.is_empty());
+        let model = builtin::load(plant).unwrap();
+        assert!(model.footwork.is_none(), "{plant} stays rooted");
     }
 }
 
 /// Moves resolve to radians and leg indices, with the defaults filled in.
 #[test]
 fn moves_resolve() {
-    let human = parse("human", HUMAN).unwrap();
+    let human = builtin_footwork("human");
     let tap = human.step("heel_tap").unwrap();
     assert_eq!(tap.moves[0].feet, vec![0]);
     assert!((tap.moves[0].pitch_rad + 25f32.to_radians()).abs() < 1e-6);
@@ -93,7 +94,7 @@ fn moves_resolve() {
 /// Mirroring swaps the feet and turns, and negates sideways distances.
 #[test]
 fn mirroring_swaps_sides() {
-    let human = parse("human", HUMAN).unwrap();
+    let human = builtin_footwork("human");
     let touch = human.step("step_touch").unwrap().mirrored(&human.mirror_of);
     assert_eq!(touch.moves[0].feet, vec![1]);
     assert_eq!(touch.moves[0].to, Vec2::new(-0.3, 0.0));

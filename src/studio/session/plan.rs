@@ -142,7 +142,7 @@ pub fn plan_for(model: &Model, song: Option<&Song>, data_dir: &Path) -> anyhow::
 pub fn load_keymap(model: &Model) -> KeyMap {
     let own = keymap::user_keymap_path(model.skeleton.name());
     if own.is_file()
-        && let Ok(k) = KeyMap::load(&own, &model.pool)
+        && let Ok(k) = KeyMap::load_with(&own, &model.pool, model.footwork.as_deref())
     {
         return k;
     }
