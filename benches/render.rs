@@ -106,6 +106,7 @@ fn film(song: &Path, output: &Path, size: UVec2, fps: f64, samples: u32) {
         FilmSettings {
             fps,
             camera: CameraPreset::Orbit,
+            footprints: false,
         },
         &mut target,
         &mut writer,

@@ -1,5 +1,6 @@
 //! `pirouette render SONG [--model M] [--mapping F | --dance F] [--wind S[@FROM-TO]] [--size WxH]
 //! [--fps N] [--camera orbit|front|side] [--msaa 4|1] [--preset P] [--crf N] [--joints]
+//! [--footprints]
 //! [--start T] [--duration T] -o OUT.mp4|OUT.gif|DIR/`: performs the dance exactly as `export`
 //! does, renders every frame of the song (or of the stretch `--start`/`--duration` name: the
 //! frames before it are performed, not rendered) offscreen (wgpu; Mesa's lavapipe where there is
@@ -20,7 +21,9 @@ use pirouette::audio::synth;
 use pirouette::choreo::perform::{Interp, PerformerSettings};
 use pirouette::export::Frames;
 use pirouette::export::sound;
-use pirouette::export::video::{self, H264Settings, VideoFormat, VideoWriter, X264Preset};
+use pirouette::export::video::{
+    self, FilmSettings, H264Settings, VideoFormat, VideoWriter, X264Preset,
+};
 use pirouette::render::{CameraPreset, Offscreen};
 
 use super::export::{DanceArgs, InterpArg, performer_for, song_and_synth, wind_of};
@@ -81,6 +84,10 @@ pub struct RenderArgs {
     /// Draw the joints as balls over the body.
     #[arg(long)]
     pub joints: bool,
+    /// Draw the stage's edges and the dancer's footprints on the floor (those of the last and the
+    /// next two seconds, fading with the time to them; left feet blue, right feet orange).
+    #[arg(long)]
+    pub footprints: bool,
     /// Elastic dynamics or the linear baseline.
     #[arg(long, value_enum, default_value_t = InterpArg::Elastic)]
     pub interp: InterpArg,
@@ -213,10 +220,14 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let times = video::render_dance_frames(
         &mut performer,
         frames,
-        match args.camera {
-            CameraArg::Orbit => CameraPreset::Orbit,
-            CameraArg::Front => CameraPreset::Front,
-            CameraArg::Side => CameraPreset::Side,
+        FilmSettings {
+            fps: args.fps,
+            camera: match args.camera {
+                CameraArg::Orbit => CameraPreset::Orbit,
+                CameraArg::Front => CameraPreset::Front,
+                CameraArg::Side => CameraPreset::Side,
+            },
+            footprints: args.footprints,
         },
         &mut target,
         &mut writer,

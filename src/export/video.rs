@@ -17,7 +17,9 @@ use std::process::{Child, ChildStdin, Command, Stdio};
 use glam::UVec2;
 
 use crate::choreo::perform::Performer;
-use crate::render::{Camera, CameraPreset, Offscreen, ReadbackError, Scene};
+use crate::render::camera::FollowingCamera;
+use crate::render::footprints::{FootprintMarks, stage_marks};
+use crate::render::{CameraPreset, FloorMark, Offscreen, ReadbackError, Scene};
 
 /// What a video output is, from its name.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -645,8 +647,11 @@ pub fn yuv420(rgba: &[u8], size_px: UVec2, yuv: &mut [u8]) {
 pub struct FilmSettings {
     /// Frames per second.
     pub fps: f64,
-    /// Where the camera is.
+    /// Where the camera is (it follows the dancer over the floor).
     pub camera: CameraPreset,
+    /// Whether the stage's edges and the footprints of the dancer's floor plan (those of the
+    /// last and next two seconds) are drawn on the floor.
+    pub footprints: bool,
 }
 
 /// Time spent, for reports: seconds rendering (GPU and read-back), stepping the dance, and
@@ -680,18 +685,19 @@ pub fn render_dance(
     progress: impl FnMut(u64, u64),
 ) -> Result<FilmTimes, VideoError> {
     let frames = super::Frames::whole(settings.fps, duration_s);
-    render_dance_frames(performer, frames, settings.camera, target, writer, progress)
+    render_dance_frames(performer, frames, settings, target, writer, progress)
 }
 
 /// Performs `performer` from time 0 and films `frames` of it (`frames.fps` is the video's rate):
 /// the frames before the first are only performed, never rendered or encoded, so a short
 /// preview late in a song costs the physics up to it and its own frames. Each frame is rendered
-/// with `target` (the camera where it is at that time of the song) and written to `writer`;
-/// `progress` hears (frames done, frames in all) after each frame.
+/// with `target` (the camera where `settings` puts it at that time of the song, following the
+/// dancer's hips frame by frame from time 0) and written to `writer`; `settings.fps` is not
+/// used. `progress` hears (frames done, frames in all) after each frame.
 pub fn render_dance_frames(
     performer: &mut Performer,
     frames: super::Frames,
-    camera: CameraPreset,
+    settings: FilmSettings,
     target: &mut Offscreen,
     writer: &mut VideoWriter,
     mut progress: impl FnMut(u64, u64),
@@ -699,11 +705,27 @@ pub fn render_dance_frames(
     let total = frames.count;
     let skeleton = performer.body().skeleton().clone();
     let floor_y_m = performer.settings().ground.map_or(0.0, |g| g.floor_y_m);
+    let mut camera = FollowingCamera::new(settings.camera, &skeleton);
+    let prints = settings
+        .footprints
+        .then(|| {
+            performer
+                .floor_plan()
+                .map(|plan| FootprintMarks::new(plan, &skeleton))
+        })
+        .flatten();
+    let mut stage = Vec::new();
+    if settings.footprints {
+        stage_marks(&performer.settings().stage, &mut stage);
+    }
+    let mut marks: Vec<FloorMark> = Vec::with_capacity(crate::render::passes::marks::MAX_MARKS);
     let mut times = FilmTimes::default();
     let t0 = std::time::Instant::now();
     performer.seek(0.0);
     for f in 0..frames.first {
-        performer.step_to(f as f64 / frames.fps);
+        let time_s = f as f64 / frames.fps;
+        performer.step_to(time_s);
+        camera.follow(performer.body().positions(), time_s);
     }
     times.perform_s += t0.elapsed().as_secs_f64();
     for i in 0..total {
@@ -711,7 +733,16 @@ pub fn render_dance_frames(
         let t0 = std::time::Instant::now();
         performer.step_to(time_s);
         let t1 = std::time::Instant::now();
-        let camera = Camera::preset(camera, &skeleton, target.size_px(), time_s as f32);
+        camera.follow(performer.body().positions(), time_s);
+        let camera = camera.camera(&skeleton, target.size_px(), time_s);
+        if settings.footprints {
+            marks.clear();
+            marks.extend_from_slice(&stage);
+            if let Some(prints) = &prints {
+                prints.marks_at(time_s, &mut marks);
+            }
+            target.set_floor_marks(&marks);
+        }
         let body = performer.body();
         let scene = Scene {
             positions: body.positions(),

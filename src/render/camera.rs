@@ -1,6 +1,6 @@
 //! The orbit camera: a perspective camera on a sphere around a target, framing a model, with the
-//! `front`, `side` and `orbit` presets of `pirouette render`, and the rays the studio picks joints
-//! with ([`pick`]).
+//! `front`, `side` and `orbit` presets of `pirouette render`, the [`Follow`] that keeps a
+//! travelling dancer in the picture, and the rays the studio picks joints with ([`pick`]).
 //!
 //! Touch this to add a preset or change how a model is framed. Conventions: Y up, characters face
 //! +Z, so `front` looks from +Z towards −Z and `side` from the character's left (+X). Angles in
@@ -121,6 +121,14 @@ impl Camera {
         Self::framing(skeleton, viewport_px, yaw_rad)
     }
 
+    /// The same camera moved along the floor by `offset_m` (`x`, `z`): framing a dancer who has
+    /// travelled that far from where it stood at rest. Height, angles and distance stay, so the
+    /// floor's horizon stays where it was in the picture.
+    pub fn moved_by(mut self, offset_m: Vec2) -> Self {
+        self.target += Vec3::new(offset_m.x, 0.0, offset_m.y);
+        self
+    }
+
     /// Pixels a metre at `depth_m` in front of the eye (`viewport height / (2·depth·tan(fov/2))`).
     pub fn px_per_m_at(&self, depth_m: f32) -> f32 {
         self.viewport_px.y as f32 / (2.0 * depth_m.max(1e-3) * (0.5 * self.fov_y_rad).tan())
@@ -184,6 +192,108 @@ impl Camera {
             (ndc.x + 1.0) * 0.5 * size.x,
             (1.0 - ndc.y) * 0.5 * size.y,
         ))
+    }
+}
+
+/// How quickly a [`Follow`] catches up with the dancer, radians a second: it lags a dancer walking
+/// at `v` by `2v/ω` (0.3 m at a brisk 0.5 m/s) and passes a weight shift swaying at 2 Hz at a
+/// twentieth of its size, so that steps do not shake the picture.
+pub const FOLLOW_RATE_RAD_S: f32 = 3.0;
+
+/// Longest gap between two [`Follow::update`]s that is followed smoothly, seconds; after a longer
+/// one (a seek in the studio), or going back in time, the follow jumps to the dancer.
+pub const FOLLOW_MAX_GAP_S: f64 = 0.5;
+
+/// A critically damped follow of a point on the floor (the dancer's hips, `x`, `z`): it reaches
+/// the point without overshoot, and a step's sway barely moves it. Stepped with the exact
+/// solution of its spring, so the same times give the same path whatever the frame rate, and a
+/// video's camera is the same on every run.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Follow {
+    /// Where the follow is, metres.
+    xz: Vec2,
+    /// How fast it moves, metres a second.
+    velocity: Vec2,
+    /// The time of the last update, seconds (`None` before the first).
+    time_s: Option<f64>,
+}
+
+impl Follow {
+    /// A follow that jumps to the first point it is given.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Moves the follow on to `time_s` chasing `goal_xz` (held over the interval since the last
+    /// update) and returns where it is, metres. The first update, one going back in time and one
+    /// after more than [`FOLLOW_MAX_GAP_S`] put it on the goal, at rest.
+    pub fn update(&mut self, goal_xz: Vec2, time_s: f64) -> Vec2 {
+        let dt_s = self.time_s.map_or(f64::INFINITY, |t| time_s - t);
+        self.time_s = Some(time_s);
+        if !(0.0..=FOLLOW_MAX_GAP_S).contains(&dt_s) {
+            self.xz = goal_xz;
+            self.velocity = Vec2::ZERO;
+            return self.xz;
+        }
+        // x(t) = g + (e + (v + ωe)t)e^(−ωt), v(t) = (v − ω(v + ωe)t)e^(−ωt), with e = x₀ − g.
+        let w = FOLLOW_RATE_RAD_S;
+        let t = dt_s as f32;
+        let e = self.xz - goal_xz;
+        let c = self.velocity + w * e;
+        let decay = (-w * t).exp();
+        self.xz = goal_xz + (e + c * t) * decay;
+        self.velocity = (self.velocity - w * c * t) * decay;
+        self.xz
+    }
+
+    /// Where the follow is, metres.
+    pub fn xz(&self) -> Vec2 {
+        self.xz
+    }
+}
+
+/// The camera a film or the studio's view uses on a dancer who travels: a preset's framing (which
+/// fits the model at rest, round where it stands at rest), moved along the floor after the
+/// dancer's hips by a [`Follow`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct FollowingCamera {
+    /// Where the camera is round the dancer.
+    pub preset: CameraPreset,
+    follow: Follow,
+    /// The root joint (the hips), and where it stands at rest (`x`, `z`).
+    root: usize,
+    rest_xz: Vec2,
+}
+
+impl FollowingCamera {
+    /// A camera of `preset` following `skeleton`'s root.
+    pub fn new(preset: CameraPreset, skeleton: &Skeleton) -> Self {
+        let root = skeleton.root().index();
+        let rest = skeleton.rest_positions()[root];
+        Self {
+            preset,
+            follow: Follow::new(),
+            root,
+            rest_xz: Vec2::new(rest.x, rest.z),
+        }
+    }
+
+    /// Follows the hips of `positions`, the pose at `time_s`: call for every frame performed,
+    /// filmed or not, so that the path is the same wherever a film starts.
+    pub fn follow(&mut self, positions: &[Vec3], time_s: f64) {
+        let hips = positions[self.root];
+        self.follow
+            .update(Vec2::new(hips.x, hips.z) - self.rest_xz, time_s);
+    }
+
+    /// How far the camera has moved from the rest framing, metres (`x`, `z`).
+    pub fn offset_m(&self) -> Vec2 {
+        self.follow.xz()
+    }
+
+    /// The camera at `time_s` for `skeleton` in a `viewport_px` picture.
+    pub fn camera(&self, skeleton: &Skeleton, viewport_px: UVec2, time_s: f64) -> Camera {
+        Camera::preset(self.preset, skeleton, viewport_px, time_s as f32).moved_by(self.offset_m())
     }
 }
 

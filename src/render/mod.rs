@@ -9,6 +9,7 @@
 //! - [`mesh`]: a body built from a skeleton's rest pose (capsules, petal and leaf blades),
 //!   skinned to its joints;
 //! - [`shadow`]: the floor's contact-shadow map, computed on the CPU;
+//! - [`footprints`]: a floor plan's footprints and the stage's edges as marks on the floor;
 //! - `passes/`: one struct per piece drawn (body, joint balls, ground, composite,
 //!   background), each owning its pipelines;
 //! - [`renderer`]: the pieces together, drawn into a render pass it is given
@@ -32,6 +33,7 @@
 //! ```
 
 pub mod camera;
+pub mod footprints;
 pub mod gpu;
 pub mod mesh;
 pub mod offscreen;
@@ -47,5 +49,5 @@ pub use camera::{Camera, CameraPreset};
 pub use gpu::{Gpu, RenderInitError, required_limits};
 pub use offscreen::{Offscreen, ReadbackError};
 pub use renderer::{JOINT_COLOR, Renderer, RendererSettings};
-pub use scene::{PosedJoints, Scene};
+pub use scene::{FloorMark, MarkShape, PosedJoints, Scene};
 pub use target::TextureTarget;

@@ -177,6 +177,11 @@ impl Offscreen {
         &self.renderer
     }
 
+    /// Draws `marks` on the floor from the next frame on ([`Renderer::set_floor_marks`]).
+    pub fn set_floor_marks(&mut self, marks: &[crate::render::FloorMark]) {
+        self.renderer.set_floor_marks(marks);
+    }
+
     /// Renders `scene` from `camera` and returns the image: rows top to bottom, 4 bytes a pixel
     /// (sRGB red, green, blue, alpha). A frame left in flight by [`Offscreen::render_pipelined`]
     /// is dropped.

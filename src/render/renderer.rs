@@ -8,7 +8,7 @@
 //! surfaces: the offscreen target ([`super::Offscreen`]) and the studio's view texture
 //! ([`super::TextureTarget`]) each bring their own pass, colour format, depth format and sample
 //! count. Every pipeline is created once in [`Renderer::new`]; per frame only buffers are written
-//! (bone matrices, the shadow map, joint balls, the frame uniform).
+//! (bone matrices, the shadow map, joint balls, floor marks, the frame uniform).
 
 use glam::{IVec2, UVec2, Vec2, Vec3};
 
@@ -22,7 +22,8 @@ use super::passes::body::BodyPass;
 use super::passes::composite::CompositePass;
 use super::passes::frame::FrameBindings;
 use super::passes::ground::GroundPass;
-use super::scene::Scene;
+use super::passes::marks::MarksPass;
+use super::scene::{FloorMark, Scene};
 use crate::skeleton::{JointId, Skeleton};
 
 // The look's colours and the grid's spacing, where the studio's stick figure finds them.
@@ -61,6 +62,9 @@ pub struct Renderer {
     body: BodyPass,
     balls: JointBalls,
     ground: GroundPass,
+    marks: MarksPass,
+    /// The marks drawn on the floor from the next prepare on.
+    floor_marks: Vec<FloorMark>,
     /// With [`RendererSettings::floor_apart`]: lays the body's image over the floor.
     composite: Option<CompositePass>,
     background: BackgroundPass,
@@ -100,6 +104,8 @@ impl Renderer {
             body: BodyPass::new(device, &shared, skeleton, mesh),
             balls: JointBalls::new(device, &shared, n),
             ground: GroundPass::new(device, &shared, skeleton, settings.floor_apart),
+            marks: MarksPass::new(device, &shared, settings.floor_apart),
+            floor_marks: Vec::with_capacity(super::passes::marks::MAX_MARKS),
             composite: settings
                 .floor_apart
                 .then(|| CompositePass::new(device, &shared)),
@@ -148,6 +154,13 @@ impl Renderer {
         self.joint_colors.fill(JOINT_COLOR);
     }
 
+    /// Draws `marks` on the floor (footprints, the stage's edges) from the next
+    /// [`Renderer::prepare`] on, until set again; at most 512 are drawn.
+    pub fn set_floor_marks(&mut self, marks: &[FloorMark]) {
+        self.floor_marks.clear();
+        self.floor_marks.extend_from_slice(marks);
+    }
+
     /// Writes `scene` seen by `camera` into the buffers [`Renderer::paint`] draws from.
     ///
     /// # Panics
@@ -172,6 +185,7 @@ impl Renderer {
             scene.positions,
             floor_y_m,
         );
+        self.marks.update(queue, &self.floor_marks);
         if self.settings.show_joints {
             let mesh = self.body.mesh();
             self.balls.update(
@@ -225,6 +239,7 @@ impl Renderer {
         self.body.draw(pass, scene);
         // The floor after the body, so the body hides it early (cheap on software rasterisers).
         self.ground.draw(pass, scene);
+        self.marks.draw(pass, scene);
         self.paint_balls(pass, scene);
     }
 
@@ -262,6 +277,7 @@ impl Renderer {
     /// pixel, no depth.
     pub fn paint_floor(&self, pass: &mut wgpu::RenderPass<'_>) {
         self.ground.draw(pass, self.frame.picture_group());
+        self.marks.draw(pass, self.frame.picture_group());
     }
 
     /// With the floor apart: records the body (and joint balls) into `pass`, whose targets are

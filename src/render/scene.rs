@@ -1,11 +1,11 @@
 //! What the renderer draws: a [`Scene`] borrows every joint's world position and rotation and the
 //! floor's height; [`PosedJoints`] owns them for callers holding a [`Pose`] rather than a running
-//! body.
+//! body; [`FloorMark`]s lie on the floor (footprints, the stage's edges).
 //!
 //! Touch this to hand the renderer something new to draw each frame (and then the passes that
 //! read it, in `passes/`).
 
-use glam::{Quat, Vec3};
+use glam::{Quat, Vec2, Vec3};
 
 use crate::pose::Pose;
 use crate::skeleton::Skeleton;
@@ -56,4 +56,30 @@ impl PosedJoints {
             floor_y_m,
         }
     }
+}
+
+/// What a [`FloorMark`] looks like.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MarkShape {
+    /// A sole: rounded, wider towards the toes (+ along) than at the heel.
+    Foot,
+    /// A rectangle (a stretch of a line).
+    Bar,
+}
+
+/// A flat mark lying on the floor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FloorMark {
+    /// Its centre on the floor (`x`, `z`), metres.
+    pub centre_xz: Vec2,
+    /// Its turn about +Y, radians: at 0 its length runs along +Z.
+    pub yaw_rad: f32,
+    /// Half its width (across) and half its length (along), metres.
+    pub half_size_m: Vec2,
+    /// Its shape.
+    pub shape: MarkShape,
+    /// Its colour, linear RGB.
+    pub rgb: [f32; 3],
+    /// How opaque it is, 0…1.
+    pub alpha: f32,
 }

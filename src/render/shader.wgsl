@@ -191,6 +191,71 @@ fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
     return encode_srgb(mix(tone_map(c), frame.fog.rgb, fade));
 }
 
+// Marks on the floor (footprints, the stage's edges): one quad per instance lying on the floor,
+// turned by its yaw, blended over the floor and faded with it into the background.
+struct MarkIn {
+    @builtin(vertex_index) corner: u32,
+    // x, z: centre (m), z: yaw about +Y (rad), w: shape (0 a foot, 1 a bar).
+    @location(0) place: vec4<f32>,
+    // x: half-width across (m), y: half-length along (m), z: opacity, w unused.
+    @location(1) size: vec4<f32>,
+    // rgb: linear colour.
+    @location(2) colour: vec4<f32>,
+};
+
+struct MarkOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    // xy: position in the mark, -1…1 across and heel to toe; z: shape; w: opacity.
+    @location(1) local: vec4<f32>,
+    @location(2) colour: vec3<f32>,
+};
+
+@vertex
+fn vs_mark(v: MarkIn) -> MarkOut {
+    // Two triangles: corners (-1,-1) (1,-1) (1,1), (-1,-1) (1,1) (-1,1).
+    var corners = array<vec2<f32>, 6>(
+        vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, -1.0), vec2<f32>(1.0, 1.0),
+        vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, 1.0), vec2<f32>(-1.0, 1.0),
+    );
+    let uv = corners[v.corner];
+    let s = sin(v.place.z);
+    let c = cos(v.place.z);
+    // The mark's own x (across) and forward, on the floor, for a yaw about +Y.
+    let across = vec2<f32>(c, -s);
+    let forward = vec2<f32>(s, c);
+    let xz = v.place.xy + uv.x * v.size.x * across + uv.y * v.size.y * forward;
+    // Two millimetres above the floor, so the floor's depth does not hide it.
+    let world = vec3<f32>(xz.x, frame.ground.x + 0.002, xz.y);
+    var out: MarkOut;
+    out.clip = frame.view_proj * vec4<f32>(world, 1.0);
+    out.world = world;
+    out.local = vec4<f32>(uv, v.place.w, v.size.z);
+    out.colour = v.colour.rgb;
+    return out;
+}
+
+@fragment
+fn fs_mark(in: MarkOut) -> @location(0) vec4<f32> {
+    let uv = in.local.xy;
+    var inside: f32;
+    if (in.local.z < 0.5) {
+        // A sole: wider at the ball of the foot than at the heel, rounded at both ends.
+        let half_width = 0.72 + 0.28 * clamp(uv.y + 0.2, -1.0, 1.0);
+        let r = length(vec2<f32>(uv.x / half_width, uv.y));
+        inside = 1.0 - r;
+    } else {
+        inside = 1.0 - max(abs(uv.x), abs(uv.y));
+    }
+    let cover = clamp(inside / max(fwidth(inside), 1e-4), 0.0, 1.0);
+    let from_centre = in.world.xz - frame.ground_centre.xz;
+    let ahead = dot(from_centre, frame.facing.xy);
+    let far = smoothstep(frame.ground.z * 0.3, frame.ground.z, ahead);
+    let side = smoothstep(frame.ground.w * 0.7, frame.ground.w, length(from_centre));
+    let alpha = in.local.w * cover * (1.0 - max(far, side));
+    return vec4<f32>(encode_srgb(tone_map(in.colour)).rgb, alpha);
+}
+
 // With the floor apart: the body's image (premultiplied: alpha is its coverage), laid over the
 // floor by a triangle covering the picture; a scissor keeps it to the image's pixels.
 @group(1) @binding(0) var body_image: texture_2d<f32>;

@@ -491,3 +491,41 @@ fn the_orbit_frames_every_model_to_the_same_share() {
     }
     assert!(failures.is_empty(), "{failures:#?}");
 }
+
+/// A follow reaches a still goal without overshooting it, and the same times give the same path
+/// whatever the frame rate: 30 and 240 updates a second agree at every shared instant.
+#[test]
+fn the_follow_settles_without_overshoot_at_any_frame_rate() {
+    use super::camera::Follow;
+    let goal = Vec2::new(1.0, -0.5);
+    let run = |fps: u32| {
+        let mut follow = Follow::new();
+        follow.update(Vec2::ZERO, 0.0);
+        (1..=3 * fps)
+            .map(|k| follow.update(goal, f64::from(k) / f64::from(fps)))
+            .collect::<Vec<_>>()
+    };
+    let slow = run(30);
+    let fast = run(240);
+    for (k, p) in slow.iter().enumerate() {
+        assert!((*p - fast[8 * k + 7]).length() < 1e-5, "{p} vs {}", fast[8 * k + 7]);
+        // Along the way to the goal, never past it.
+        assert!(p.x <= 1.0 + 1e-6 && p.y >= -0.5 - 1e-6, "{p}");
+    }
+    assert!((slow[slow.len() - 1] - goal).length() < 0.01);
+    assert!((slow[14] - goal).length() > 0.2, "half a second in it is still on its way");
+}
+
+/// A follow jumps to its goal on its first update, after a long gap (a seek) and when time goes
+/// back.
+#[test]
+fn the_follow_jumps_after_a_seek() {
+    use super::camera::{FOLLOW_MAX_GAP_S, Follow};
+    let mut follow = Follow::new();
+    let a = Vec2::new(2.0, 1.0);
+    assert_eq!(follow.update(a, 5.0), a);
+    let b = Vec2::new(-1.0, 0.0);
+    assert_ne!(follow.update(b, 5.1), b, "a short step follows smoothly");
+    assert_eq!(follow.update(b, 5.1 + 2.0 * FOLLOW_MAX_GAP_S), b);
+    assert_eq!(follow.update(a, 1.0), a);
+}

@@ -2,6 +2,7 @@
 //! fails here with a message saying what to install):
 //! - `snapshots`: fixed poses seen by fixed cameras, compared with stored images, and a test that
 //!   the comparison notices a hand moved 5 cm;
+//! - `follow`: the film's camera keeps a travelling dancer in the middle (no GPU needed);
 //! - `horizon`: the floor's far edge is level across the picture;
 //! - `offscreen`: the contact shadow, and the pipelined read-back the video export uses;
 //! - `video`: filming a dance to frames and to MP4 (needs ffmpeg);
@@ -9,6 +10,7 @@
 //!
 //! This file holds what they share: the image size, loading a model with its body, posing it.
 
+mod follow;
 mod horizon;
 mod offscreen;
 mod snapshots;

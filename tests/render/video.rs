@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use glam::UVec2;
 use pirouette::model::builtin;
 use pirouette::model::file::Model;
-use pirouette::render::{Camera, Offscreen, Scene};
+use pirouette::render::camera::FollowingCamera;
+use pirouette::render::{Offscreen, Scene};
 
 /// Fails the test with what to install unless ffmpeg can be run.
 fn needs_ffmpeg() {
@@ -88,6 +89,7 @@ impl Filming {
         let film = pirouette::export::video::FilmSettings {
             fps,
             camera: pirouette::render::CameraPreset::Front,
+            footprints: false,
         };
         Self {
             model,
@@ -128,9 +130,10 @@ impl Filming {
     }
 
     /// Frames `wanted` (indices) as the renderer draws those moments on its own, performed frame
-    /// by frame from the start as the film is.
+    /// by frame from the start as the film is, the camera following the dancer as the film's does.
     fn drawn(&mut self, wanted: &[u64]) -> Vec<Vec<u8>> {
         let mut alone = self.performer();
+        let mut following = FollowingCamera::new(self.film.camera, &self.model.skeleton);
         let floor_y_m = alone.settings().ground.map_or(0.0, |g| g.floor_y_m);
         alone.seek(0.0);
         let last = wanted.iter().copied().max().unwrap_or(0);
@@ -138,15 +141,11 @@ impl Filming {
         for k in 0..=last {
             let time_s = k as f64 / self.film.fps;
             alone.step_to(time_s);
+            following.follow(alone.body().positions(), time_s);
             if !wanted.contains(&k) {
                 continue;
             }
-            let camera = Camera::preset(
-                self.film.camera,
-                &self.model.skeleton,
-                self.size,
-                time_s as f32,
-            );
+            let camera = following.camera(&self.model.skeleton, self.size, time_s);
             let body = alone.body();
             let scene = Scene {
                 positions: body.positions(),

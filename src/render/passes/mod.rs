@@ -7,6 +7,7 @@
 //! - [`body`]: the skin, capsules and blades moved by the bone matrices;
 //! - [`balls`]: the joints as balls, for posing;
 //! - [`ground`]: the floor with its grid and contact-shadow map;
+//! - [`marks`]: footprints and the stage's edges on the floor;
 //! - [`composite`]: the body's own multisampled image laid over a floor drawn apart;
 //! - [`background`]: the background over a pass nobody cleared for the scene.
 //!
@@ -20,6 +21,7 @@ pub mod body;
 pub mod composite;
 pub mod frame;
 pub mod ground;
+pub mod marks;
 
 use wgpu::util::DeviceExt;
 

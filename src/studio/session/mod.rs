@@ -9,13 +9,15 @@
 //!
 //! This file holds the session itself: opening, the transport, the live input and the engine's
 //! restarts. Its edits are grouped by what they change: [`dance`] (keyframes, rules, saving),
-//! [`pool`] (the user's postures and key map), [`physics`] (dynamics, styles, wind). What a
+//! [`pool`] (the user's postures and key map), [`physics`] (dynamics, styles, wind), [`steps`]
+//! (the footwork's steps on the beats, and the floor plan they make). What a
 //! session opens with is [`plan`], the song [`song`], starting the engine [`start`].
 
 mod dance;
 mod physics;
 pub mod plan;
 mod pool;
+mod steps;
 pub mod song;
 pub mod start;
 
@@ -121,6 +123,8 @@ pub struct Session {
     playing: bool,
     /// A pose held instead of the dance (posing).
     holding: bool,
+    /// The floor plan of the dance as last performed, and what it was made from.
+    floor_plan: steps::FloorPlanCache,
 }
 
 impl std::fmt::Debug for Session {
@@ -216,6 +220,7 @@ impl Session {
             audio_state,
             playing: false,
             holding: false,
+            floor_plan: steps::FloorPlanCache::default(),
         })
     }
 

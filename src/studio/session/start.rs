@@ -145,6 +145,12 @@ pub fn scaled_timeline(timeline: &Timeline, scale: f64) -> Timeline {
             k.time_s /= scale;
             k.send_s /= scale;
         }
+        for s in &mut t.steps {
+            s.time_s /= scale;
+        }
+        for b in t.beats_s.iter_mut().chain(&mut t.phrases_s) {
+            *b /= scale;
+        }
     }
     t
 }
