@@ -671,3 +671,45 @@ fn every_widget_on_every_tab_has_an_accessible_name() {
         );
     }
 }
+
+/// A step put on the playhead's beat from the timeline's step row joins the session's dance, and
+/// the dancer's floor plan lands a foot within it; Mirror and Delete then change and take it off.
+#[test]
+fn a_step_is_put_on_the_playheads_beat() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = groove(dir.path(), &Clock::manual());
+    harness.state_mut().session.seek(4.0);
+    harness.state_mut().timeline.steps.pick = Some("side_step".to_owned());
+    harness.run_steps(2);
+    harness.get_by_label("Add step at playhead beat").click();
+    harness.run_steps(2);
+    let app = harness.state_mut();
+    let timeline = app.session.timeline().clone();
+    let beat = timeline.beat_index(4.0).expect("the groove has beats");
+    let beat_s = timeline.beats_s[beat];
+    let index = timeline
+        .steps
+        .iter()
+        .position(|s| s.time_s == beat_s)
+        .expect("a step on the playhead's beat");
+    assert_eq!(timeline.steps[index].step, "side_step");
+    assert!(!timeline.steps[index].mirror);
+    assert!(app.session.dance_unsaved());
+    let until_s = timeline.beats_s[beat + 2];
+    let plan = app.session.floor_plan().expect("the human steps");
+    assert!(
+        plan.landings()
+            .iter()
+            .any(|l| l.time_s > beat_s && l.time_s <= until_s + 1e-9),
+        "no foot lands between {beat_s:.2} s and {until_s:.2} s"
+    );
+    harness.get_by_label("Mirror step").click();
+    harness.run_steps(2);
+    assert!(harness.state().session.timeline().steps[index].mirror);
+    let before = harness.state().session.timeline().steps.len();
+    harness.get_by_label("Delete step").click();
+    harness.run_steps(2);
+    let after = harness.state().session.timeline();
+    assert_eq!(after.steps.len(), before - 1);
+    assert!(after.steps.iter().all(|s| s.time_s != beat_s));
+}

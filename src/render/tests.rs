@@ -508,12 +508,19 @@ fn the_follow_settles_without_overshoot_at_any_frame_rate() {
     let slow = run(30);
     let fast = run(240);
     for (k, p) in slow.iter().enumerate() {
-        assert!((*p - fast[8 * k + 7]).length() < 1e-5, "{p} vs {}", fast[8 * k + 7]);
+        assert!(
+            (*p - fast[8 * k + 7]).length() < 1e-5,
+            "{p} vs {}",
+            fast[8 * k + 7]
+        );
         // Along the way to the goal, never past it.
         assert!(p.x <= 1.0 + 1e-6 && p.y >= -0.5 - 1e-6, "{p}");
     }
     assert!((slow[slow.len() - 1] - goal).length() < 0.01);
-    assert!((slow[14] - goal).length() > 0.2, "half a second in it is still on its way");
+    assert!(
+        (slow[14] - goal).length() > 0.2,
+        "half a second in it is still on its way"
+    );
 }
 
 /// A follow jumps to its goal on its first update, after a long gap (a seek) and when time goes

@@ -719,6 +719,25 @@ impl StudioApp {
             Mode::Pose => self.editor.world(&skeleton),
         };
         let fixed: Vec<_> = self.editor.fixed().collect();
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut self.viewport.follow_dancer, "follow dancer")
+                .on_hover_text("the camera follows the dancer over the floor");
+            ui.checkbox(&mut self.viewport.show_marks, "stage and footprints")
+                .on_hover_text(
+                    "the stage's edges and the footprints of the last and next two seconds \
+                     (left foot blue, right orange)",
+                );
+        });
+        let dancing = self.mode == Mode::Dance;
+        let time_s = self.session.position_s();
+        let mut marks = Vec::new();
+        if dancing && self.viewport.show_marks {
+            crate::render::footprints::stage_marks(&self.session.stage(), &mut marks);
+            if let Some(plan) = self.session.floor_plan() {
+                crate::render::footprints::FootprintMarks::new(plan, &skeleton)
+                    .marks_at(time_s, &mut marks);
+            }
+        }
         let scene = ViewScene {
             skeleton: &skeleton,
             positions: &world.positions,
@@ -728,6 +747,8 @@ impl StudioApp {
             dragging: self.editor.dragging(),
             interactive: true,
             fix_key: self.mode == Mode::Pose,
+            time_s: dancing.then_some(time_s),
+            marks: &marks,
         };
         let rs = self.render_state.clone();
         let events = self.viewport.show(ui, rs.as_ref(), &scene);

@@ -18,8 +18,11 @@ use glam::{Quat, UVec2, Vec3};
 
 use super::posing::ray_plane;
 use crate::pose::Pose;
+use crate::render::camera::Follow;
 use crate::render::mesh::BodyMesh;
-use crate::render::{Camera, JOINT_COLOR, Renderer, RendererSettings, Scene, TextureTarget};
+use crate::render::{
+    Camera, FloorMark, JOINT_COLOR, Renderer, RendererSettings, Scene, TextureTarget,
+};
 use crate::skeleton::{JointId, Skeleton};
 
 /// Hovered joint's colour (linear RGB).
@@ -60,6 +63,10 @@ pub struct ViewScene<'a> {
     pub interactive: bool,
     /// Whether F over a joint fixes it (posing; while dancing F plays a posture).
     pub fix_key: bool,
+    /// The song time the pose is at, while dancing (the camera follows the dancer then).
+    pub time_s: Option<f64>,
+    /// Marks on the floor: the stage's edges and the footprints.
+    pub marks: &'a [FloorMark],
 }
 
 /// A texture rendered into and the id egui shows it by.
@@ -131,6 +138,14 @@ pub struct Viewport {
     pub hovered: Option<JointId>,
     /// Where the view was last drawn, points.
     pub rect: Rect,
+    /// Whether the camera follows the dancer over the floor while dancing.
+    pub follow_dancer: bool,
+    /// Whether the stage and the footprints are drawn on the floor.
+    pub show_marks: bool,
+    /// The dancer's hips followed, and how far the camera has moved after them since it was
+    /// last framed (`x`, `z`), metres.
+    follow: Follow,
+    followed_m: glam::Vec2,
     framed: Option<String>,
     drag_plane: Option<DragPlane>,
     gpu: Option<GpuView>,
@@ -152,6 +167,10 @@ impl Default for Viewport {
             window_depth: None,
             hovered: None,
             rect: Rect::NOTHING,
+            follow_dancer: true,
+            show_marks: true,
+            follow: Follow::new(),
+            followed_m: glam::Vec2::ZERO,
             framed: None,
             drag_plane: None,
             gpu: None,
@@ -165,6 +184,7 @@ impl Viewport {
         let size = self.camera.viewport_px;
         self.camera = Camera::framing(skeleton, size, self.camera.yaw_rad);
         self.framed = Some(skeleton.name().to_owned());
+        self.followed_m = glam::Vec2::ZERO;
     }
 
     /// Looks from `yaw_rad` (0: the front), framing the model.
@@ -194,6 +214,17 @@ impl Viewport {
         self.camera.viewport_px = UVec2::new(size_pt.x as u32, size_pt.y as u32).max(UVec2::ONE);
         if self.framed.as_deref() != Some(scene.skeleton.name()) {
             self.frame(scene.skeleton);
+        }
+        if let Some(time_s) = scene.time_s.filter(|_| self.follow_dancer) {
+            // The hips' travel from where they stand at rest, followed smoothly; the camera
+            // moves by the change, so a pan of the user's own stays.
+            let root = scene.skeleton.root().index();
+            let (hips, rest) = (scene.positions[root], scene.skeleton.rest_positions()[root]);
+            let now = self
+                .follow
+                .update(glam::Vec2::new(hips.x - rest.x, hips.z - rest.z), time_s);
+            self.camera = self.camera.moved_by(now - self.followed_m);
+            self.followed_m = now;
         }
         let mut events = Vec::new();
         let local = |p: Pos2| glam::Vec2::new(p.x - rect.min.x, p.y - rect.min.y);
@@ -431,6 +462,7 @@ impl Viewport {
         for (i, c) in colors.iter().enumerate() {
             renderer.set_joint_color(JointId(i as u16), *c);
         }
+        renderer.set_floor_marks(if self.show_marks { scene.marks } else { &[] });
         let s = Scene {
             positions: scene.positions,
             rotations: scene.rotations,
@@ -711,6 +743,8 @@ impl Thumbnails {
                     dragging: None,
                     interactive: false,
                     fix_key: false,
+                    time_s: None,
+                    marks: &[],
                 };
                 draw_stick_figure(&painter, rect, &camera, &scene, &vec![JOINT_COLOR; n]);
             }

@@ -46,7 +46,9 @@ fn the_camera_keeps_a_travelling_dancer_in_the_middle() {
         for following in &mut cameras {
             following.follow(positions, time_s);
             let camera = following.camera(skeleton, SIZE, time_s);
-            let p = camera.project(hips).expect("the hips are in front of the camera");
+            let p = camera
+                .project(hips)
+                .expect("the hips are in front of the camera");
             // Distance from the centre as a share of the half-size: 0.6 of the picture is 0.6.
             let off = ((p / SIZE.as_vec2()) * 2.0 - 1.0).abs();
             worst = worst.max(off);

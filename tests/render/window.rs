@@ -158,6 +158,8 @@ fn the_view_drawn_in_the_window_is_the_view_drawn_as_an_image() {
         dragging: None,
         interactive: false,
         fix_key: false,
+        time_s: None,
+        marks: &[],
     };
     let draw = |window_depth| {
         let mut viewport = Viewport::default();

@@ -70,18 +70,29 @@ fn prints_show_near_their_time_and_fade_with_it() {
     let time_s = 3.0;
     let mut marks = Vec::new();
     prints.marks_at(time_s, &mut marks);
-    assert!(marks.len() > 2 && marks.len() < prints.len(), "{}", marks.len());
+    assert!(
+        marks.len() > 2 && marks.len() < prints.len(),
+        "{}",
+        marks.len()
+    );
     let strongest = marks.iter().map(|m| m.alpha).fold(0.0, f32::max);
     let weakest = marks.iter().map(|m| m.alpha).fold(1.0, f32::min);
     assert!(weakest < 0.8 * strongest, "{weakest} vs {strongest}");
     for m in &marks {
         let length = 2.0 * m.half_size_m.y;
-        assert!((0.15..0.35).contains(&length), "a human sole {length} m long");
+        assert!(
+            (0.15..0.35).contains(&length),
+            "a human sole {length} m long"
+        );
         assert!(m.half_size_m.x < m.half_size_m.y);
     }
     let mut late = Vec::new();
     prints.marks_at(1e3, &mut late);
-    assert_eq!(late.len(), 2, "long after the dance only the last prints stay");
+    assert_eq!(
+        late.len(),
+        2,
+        "long after the dance only the last prints stay"
+    );
 }
 
 /// The stage's edges are four bars along the rectangle's sides.

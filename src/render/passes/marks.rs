@@ -105,7 +105,12 @@ impl MarksPass {
                         MarkShape::Bar => 1.0,
                     },
                 ],
-                size: [m.half_size_m.x, m.half_size_m.y, m.alpha.clamp(0.0, 1.0), 0.0],
+                size: [
+                    m.half_size_m.x,
+                    m.half_size_m.y,
+                    m.alpha.clamp(0.0, 1.0),
+                    0.0,
+                ],
                 color: [m.rgb[0], m.rgb[1], m.rgb[2], 0.0],
             }));
         self.count = self.instances.len() as u32;

@@ -12,6 +12,7 @@ pub mod midi;
 pub mod models;
 pub mod physics;
 pub mod postures;
+pub mod steps;
 pub mod timeline;
 
 pub use self::mapping::MappingPanel;

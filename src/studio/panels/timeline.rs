@@ -1,6 +1,6 @@
 //! The transport (play/pause, seek, loop, volume, tempo and meter) and the timeline: bars and
-//! beats ruled, a note-density lane, the keyframe lane with posture names, the playhead
-//! following the audio.
+//! beats ruled, a note-density lane, the keyframe lane with posture names, the step lane
+//! ([`super::steps`]), the playhead following the audio.
 //!
 //! Touch this for how the timeline answers the mouse. Click the ruler to seek; drag across the
 //! note lane to select a range (loop it, regenerate it); click the keyframe lane to put the
@@ -12,6 +12,7 @@ use egui::{Align2, Color32, FontId, Pos2, Rect, RichText, Sense, Stroke, Vec2};
 
 use super::PanelContext;
 use super::postures::PosturePick;
+use super::steps::StepLane;
 use crate::choreo::mapping::{OVERRIDE_SOURCE, format_mix};
 use crate::midi::Score;
 use crate::pose::Layer;
@@ -61,6 +62,8 @@ pub struct TimelinePanel {
     /// The keyframe the open context menu is for (index, landing time): the one under the
     /// pointer when it opened, not wherever the pointer went since.
     menu_key: Option<(usize, f64)>,
+    /// The step lane and its row of edits.
+    pub steps: StepLane,
 }
 
 impl Default for TimelinePanel {
@@ -79,6 +82,7 @@ impl Default for TimelinePanel {
             density_for: None,
             select_from: None,
             menu_key: None,
+            steps: StepLane::default(),
         }
     }
 }
@@ -133,7 +137,11 @@ impl TimelinePanel {
         let mut actions = self.transport(ui, ctx);
         ui.separator();
         actions.extend(self.toolbar(ui, ctx, pick));
+        self.steps.toolbar(ui, ctx);
         self.lanes(ui, ctx, pick);
+        let (scroll_s, px_per_s, left) = (self.scroll_s, self.px_per_s, self.keys_rect.min.x);
+        self.steps
+            .lane(ui, ctx, |t| left + (t - scroll_s) as f32 * px_per_s);
         actions
     }
 

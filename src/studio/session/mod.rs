@@ -17,9 +17,9 @@ mod dance;
 mod physics;
 pub mod plan;
 mod pool;
-mod steps;
 pub mod song;
 pub mod start;
+mod steps;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;

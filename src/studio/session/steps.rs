@@ -85,12 +85,15 @@ impl Session {
         Ok(index)
     }
 
-    /// The step danced at `time_s`: the last one starting at or before it (within a millisecond).
+    /// The step at `time_s`: the one starting on the beat nearest it, else the last one starting
+    /// before it.
     pub fn step_at(&self, time_s: f64) -> Option<usize> {
+        let steps = &self.timeline.steps;
         self.timeline
-            .steps
-            .iter()
-            .rposition(|s| s.time_s <= time_s + 1e-3)
+            .beat_index(time_s)
+            .map(|b| self.timeline.beats_s[b])
+            .and_then(|beat_s| steps.iter().position(|s| (s.time_s - beat_s).abs() < 1e-6))
+            .or_else(|| steps.iter().rposition(|s| s.time_s <= time_s + 1e-3))
     }
 
     /// Takes step `index` off the dance.
@@ -116,9 +119,13 @@ impl Session {
     /// step), made again when the dance, the model or the tempo changed since it was last asked
     /// for.
     pub fn floor_plan(&mut self) -> Option<&FloorPlan> {
-        let stale = self.floor_plan.made_from.as_ref().is_none_or(|(m, scale, t)| {
-            *m != self.model_source || *scale != self.tempo_scale || *t != self.timeline
-        });
+        let stale = self
+            .floor_plan
+            .made_from
+            .as_ref()
+            .is_none_or(|(m, scale, t)| {
+                *m != self.model_source || *scale != self.tempo_scale || *t != self.timeline
+            });
         if stale {
             let timeline = scaled_timeline(&self.timeline, self.tempo_scale);
             self.floor_plan.plan = Performer::new(&self.model, &timeline, self.settings)
