@@ -9,7 +9,7 @@ use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Stroke, Vec2};
 use super::PanelContext;
 
 /// Height of the step lane, points.
-const STEPS_PT: f32 = 24.0;
+const STEPS_PT: f32 = 22.0;
 
 /// The step lane's state: the step picked to put down, and whether mirrored.
 #[derive(Clone, Debug)]
@@ -33,8 +33,9 @@ impl Default for StepLane {
 }
 
 impl StepLane {
-    /// The row of step edits: pick a step, mirrored or not, put it on the playhead's beat;
-    /// mirror or delete the step danced at the playhead. Nothing for a model that does not step.
+    /// The row of step edits: pick a step, mirrored or not, put it on the
+    /// playhead's beat; mirror or delete the step at the playhead. Nothing for a model that does
+    /// not step.
     pub fn toolbar(&mut self, ui: &mut egui::Ui, ctx: &mut PanelContext<'_>) {
         let names = ctx.session.step_names();
         if names.is_empty() {

@@ -21,10 +21,10 @@ use crate::studio::session::TimeSpan;
 
 /// Height of the bar ruler, points.
 const RULER_PT: f32 = 18.0;
-/// Height of the note lane, points.
-const NOTES_PT: f32 = 44.0;
-/// Height of the keyframe lane, points.
-const KEYS_PT: f32 = 54.0;
+/// Height of the note lane, points (lower than it was, to make room for the step row).
+const NOTES_PT: f32 = 22.0;
+/// Height of the keyframe lane, points (with the step lane under it, as tall as it was alone).
+const KEYS_PT: f32 = 32.0;
 
 /// A keyframe being dragged along the lane.
 #[derive(Clone, Copy, Debug, PartialEq)]
