@@ -73,11 +73,20 @@ fn judge(model: &str, song: &Path) -> Judged {
     let positions: Vec<Vec3> = (0..recording.frame_count())
         .flat_map(|f| recording.frame_positions(f).to_vec())
         .collect();
-    let names: Vec<&str> = m.skeleton.joints().iter().map(|j| j.name.as_str()).collect();
+    let names: Vec<&str> = m
+        .skeleton
+        .joints()
+        .iter()
+        .map(|j| j.name.as_str())
+        .collect();
     let found = Feet::find(&names).expect("a legged model has feet");
     let skate = feet::skate_ratio(&positions, n, FPS, &found.contacts).unwrap_or(0.0);
     let pfc = found.pfc.map_or(0.0, |joints| {
-        feet::pfc(&feet::resample(&positions, n, FPS, feet::PFC_FPS), n, joints)
+        feet::pfc(
+            &feet::resample(&positions, n, FPS, feet::PFC_FPS),
+            n,
+            joints,
+        )
     });
     let travel = feet::foot_travel_m_per_min(&positions, n, FPS, &found.ankles);
     let hips_m = (0..recording.frame_count())
@@ -172,8 +181,16 @@ fn the_human_dances_with_its_feet_on_every_song() {
             j.touchdowns,
             j.seconds
         );
-        assert!(j.on_beat >= MIN_ON_BEAT, "{at}: on the beat {:.2}", j.on_beat);
-        assert!(j.lowest_m >= LOWEST_M, "{at}: a foot at {:.4} m", j.lowest_m);
+        assert!(
+            j.on_beat >= MIN_ON_BEAT,
+            "{at}: on the beat {:.2}",
+            j.on_beat
+        );
+        assert!(
+            j.lowest_m >= LOWEST_M,
+            "{at}: a foot at {:.4} m",
+            j.lowest_m
+        );
     }
     let mean = judged.iter().map(|j| j.travel).sum::<f64>() / judged.len() as f64;
     assert!(mean >= MIN_MEAN_TRAVEL, "mean travel {mean:.1} m/min");
@@ -184,14 +201,21 @@ fn the_human_dances_with_its_feet_on_every_song() {
 #[test]
 fn the_dog_and_the_centipede_step_without_skating() {
     for model in ["quadruped", "myriapod"] {
-        for song in songs().iter().filter(|s| s.starts_with(root().join("songs"))) {
+        for song in songs()
+            .iter()
+            .filter(|s| s.starts_with(root().join("songs")))
+        {
             let j = judge(model, song);
             println!("{model} {j:?}");
             let at = format!("{model} on {}", j.song);
             assert!(j.skate <= MAX_SKATE, "{at}: foot skate {:.4}", j.skate);
             assert!(j.travel >= 1.0, "{at}: travel {:.1} m/min", j.travel);
             assert!(j.hips_m <= STAGE_HALF_M, "{at}: hips {:.2} m out", j.hips_m);
-            assert!(j.lowest_m >= LOWEST_M, "{at}: a foot at {:.4} m", j.lowest_m);
+            assert!(
+                j.lowest_m >= LOWEST_M,
+                "{at}: a foot at {:.4} m",
+                j.lowest_m
+            );
         }
     }
 }

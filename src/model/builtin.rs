@@ -9,20 +9,11 @@ use super::file::{Model, ModelFileError, load_model_file, parse_model};
 
 /// Name and file text of every built-in model, in the order the model pool lists them.
 pub const BUILTIN: [(&str, &str); 6] = [
-    (
-        "human",
-        include_str!("../../postures/human.toml"),
-    ),
+    ("human", include_str!("../../postures/human.toml")),
     ("lily", include_str!("../../postures/lily.toml")),
     ("rose", include_str!("../../postures/rose.toml")),
-    (
-        "quadruped",
-        include_str!("../../postures/quadruped.toml"),
-    ),
-    (
-        "myriapod",
-        include_str!("../../postures/myriapod.toml"),
-    ),
+    ("quadruped", include_str!("../../postures/quadruped.toml")),
+    ("myriapod", include_str!("../../postures/myriapod.toml")),
     ("willow", include_str!("../../postures/willow.toml")),
 ];
 

@@ -120,14 +120,14 @@ pub fn step_rules(score: &Score, model: &Model) -> (Vec<StepRule>, bool) {
         &CENTIPEDE
     } else if numerator == 3 {
         &WALTZ
-    } else if numerator % 3 == 0 {
+    } else if numerator.is_multiple_of(3) {
         &JIG
     } else if bpm < 90.0 {
         &SLOW
     } else {
         &GROOVE
     };
-    let half_time = bpm > HALF_TIME_BPM && numerator % 3 != 0;
+    let half_time = bpm > HALF_TIME_BPM && !numerator.is_multiple_of(3);
     let pick = |names: &[&str]| -> Vec<String> {
         let known: Vec<String> = names
             .iter()

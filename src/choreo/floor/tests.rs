@@ -1,10 +1,8 @@
-
 use glam::Vec2;
 
 use super::*;
 use crate::model::builtin;
 use crate::physics::footing::{Footing, FootingSettings};
-
 
 struct Setup {
     footwork: Footwork,
@@ -14,7 +12,11 @@ struct Setup {
 
 /// The footwork of built-in model `model`, as its model file has it.
 fn builtin_footwork(model: &str) -> Footwork {
-    (*crate::model::builtin::load(model).unwrap().footwork.unwrap()).clone()
+    (*crate::model::builtin::load(model)
+        .unwrap()
+        .footwork
+        .unwrap())
+    .clone()
 }
 
 fn human() -> Setup {

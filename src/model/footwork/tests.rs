@@ -3,10 +3,13 @@ use std::path::Path;
 use super::*;
 use crate::model::builtin;
 
-
 /// The footwork of built-in model `model`, as its model file has it.
 fn builtin_footwork(model: &str) -> Footwork {
-    (*crate::model::builtin::load(model).unwrap().footwork.unwrap()).clone()
+    (*crate::model::builtin::load(model)
+        .unwrap()
+        .footwork
+        .unwrap())
+    .clone()
 }
 
 fn parse(model: &str, text: &str) -> Result<Footwork, ModelFileError> {
