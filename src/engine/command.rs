@@ -13,10 +13,9 @@ use std::thread::Thread;
 use crossbeam_channel::Sender;
 
 use super::core::TriggerId;
-use super::graveyard::GraveSlots;
+use super::graveyard::{GraveSlots, LivePlan};
 use super::stats::EngineStats;
 use crate::audio::output::AudioCommand;
-use crate::choreo::floor::{FloorCursor, FloorPlan};
 use crate::choreo::perform::Performer;
 use crate::midi::keymap::KeyMap;
 use crate::midi::live::{LiveMessage, LiveSink};
@@ -92,15 +91,6 @@ impl Command {
                 | Command::FloorPlan(_)
         )
     }
-}
-
-/// A floor plan laid off the real-time thread, with a cursor for it, to swap into the dance.
-#[derive(Debug)]
-pub struct LivePlan {
-    /// The plan.
-    pub plan: Arc<FloorPlan>,
-    /// A cursor made for it.
-    pub cursor: FloorCursor,
 }
 
 /// The engine that live inputs send to, swapped when the engine restarts (a new model, a sound

@@ -15,11 +15,20 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crossbeam_channel::{Receiver, Sender, bounded};
 
-use super::command::LivePlan;
 use super::stats::EngineStats;
+use crate::choreo::floor::{FloorCursor, FloorPlan};
 use crate::choreo::perform::Performer;
 use crate::midi::keymap::KeyMap;
 use crate::pose::Pose;
+
+/// A floor plan laid off the real-time thread, with a cursor for it, to swap into the dance.
+#[derive(Debug)]
+pub struct LivePlan {
+    /// The plan.
+    pub plan: Arc<FloorPlan>,
+    /// A cursor made for it.
+    pub cursor: FloorCursor,
+}
 
 /// Boxes that may be on their way to or back from the real-time thread at once: commands in
 /// flight carrying one, plus those waiting in the graveyard. More than the service ever has in

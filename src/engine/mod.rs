@@ -42,12 +42,10 @@ mod service;
 mod source;
 mod stats;
 
-pub use self::command::{
-    COMMAND_CAPACITY, Command, CommandSender, EngineSlot, LivePlan, live_sink,
-};
+pub use self::command::{COMMAND_CAPACITY, Command, CommandSender, EngineSlot, live_sink};
 pub use self::controls::{ControlSource, LiveControls};
 pub use self::core::{EngineCore, LiveEffect, TriggerId};
-pub use self::graveyard::GRAVE_SLOTS;
+pub use self::graveyard::{GRAVE_SLOTS, LivePlan};
 pub use self::handle::{Engine, EngineSetup};
 pub use self::manual::ManualEngine;
 pub use self::midi_out::MIDI_OUT_PERIOD;

@@ -23,9 +23,10 @@ use std::time::Duration;
 use crossbeam_channel::{Receiver, Sender, TryRecvError};
 use glam::Vec3;
 
-use super::command::{Command, LivePlan};
+use super::command::Command;
 use super::controls::LiveControls;
 use super::core::{EngineCore, LiveEffect};
+use super::graveyard::LivePlan;
 use super::graveyard::{Graveyard, Retired};
 use super::service::ServiceRequest;
 use super::stats::EngineStats;

@@ -11,8 +11,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use crossbeam_channel::{Receiver, TryRecvError, select};
 
-use super::command::{Command, CommandSender, LivePlan};
+use super::command::{Command, CommandSender};
 use super::graveyard::Graves;
+use super::graveyard::LivePlan;
 use crate::audio::clock::PlaybackClock;
 use crate::choreo::live_steps::LiveSteps;
 use crate::choreo::perform::Performer;

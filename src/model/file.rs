@@ -37,15 +37,16 @@
 //! because the physics uses them. Unknown keys are errors (a typo should not silently do nothing).
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 use glam::Vec3;
 use serde::Deserialize;
 use toml::Spanned;
 
+pub use super::error::ModelFileError;
 use super::footwork::{Footwork, FootworkToml, LegToml, SettingsToml, StepToml};
-use crate::fsutil::{line_col, nearest};
+use crate::fsutil::nearest;
 use crate::physics::elastic::JointDynamics;
 use crate::pose::{Posture, PosturePool};
 use crate::skeleton::{Hinge, Joint, JointDynamicsOverride, JointLimit, Skeleton, SkeletonError};
@@ -75,48 +76,6 @@ impl Model {
             .iter()
             .map(|j| self.dynamics.with_override(&j.dynamics))
             .collect()
-    }
-}
-
-/// Error reading a model or pool file: what, and where.
-#[derive(Debug, thiserror::Error)]
-pub enum ModelFileError {
-    /// The file could not be read.
-    #[error("{}: cannot read: {source}", path.display())]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// Why.
-        source: std::io::Error,
-    },
-    /// The file was read but is not a valid model or pool.
-    #[error("{}:{line}:{column}: {message}", path.display())]
-    Invalid {
-        /// The file.
-        path: PathBuf,
-        /// 1-based line.
-        line: usize,
-        /// 1-based column.
-        column: usize,
-        /// What is wrong, in one line.
-        message: String,
-    },
-}
-
-impl ModelFileError {
-    pub(crate) fn at(path: &Path, text: &str, offset: usize, message: impl Into<String>) -> Self {
-        let (line, column) = line_col(text, offset);
-        Self::Invalid {
-            path: path.to_owned(),
-            line,
-            column,
-            message: message.into(),
-        }
-    }
-
-    pub(crate) fn from_toml(path: &Path, text: &str, err: &toml::de::Error) -> Self {
-        let offset = err.span().map_or(0, |s| s.start);
-        Self::at(path, text, offset, err.message().trim().replace('\n', " "))
     }
 }
 

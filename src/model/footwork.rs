@@ -49,7 +49,7 @@ use glam::{Vec2, Vec3};
 use serde::Deserialize;
 use toml::Spanned;
 
-use super::file::ModelFileError;
+use super::error::ModelFileError;
 use crate::fsutil::nearest;
 use crate::physics::legs::{Leg, LegSpec, detect, hip_above};
 use crate::pose::mirror_name;

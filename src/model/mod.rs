@@ -6,6 +6,7 @@
 //! and `physics` (a model bundles their data) and below everything that dances a model.
 
 pub mod builtin;
+mod error;
 pub mod file;
 pub mod footwork;
 pub mod gltf_import;

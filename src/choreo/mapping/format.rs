@@ -108,7 +108,7 @@ use toml::Spanned;
 
 use super::{
     DEFAULT_VELOCITY_RANGE, Event, Extent, FilterKey, MappingRules, Override, OverrideTime,
-    Repeats, Rule, Section, drum_kind_name, format_mix,
+    Repeats, Rule, Section, StepRule, drum_kind_name, format_mix,
 };
 use crate::choreo::timeline::format_layer;
 use crate::fsutil::write_atomic;
@@ -127,11 +127,7 @@ impl MappingRules {
             rules: self.rules.iter().map(rule_toml).collect(),
             overrides: self.overrides.iter().map(override_toml).collect(),
             half_time_steps: self.half_time_steps,
-            steps: self
-                .steps
-                .iter()
-                .map(super::steps::step_rule_toml)
-                .collect(),
+            steps: self.steps.iter().map(step_rule_toml).collect(),
         };
         toml::to_string(&file).expect("mapping rules always serialise")
     }
@@ -160,7 +156,7 @@ pub(super) struct MappingToml {
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub(super) half_time_steps: bool,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub(super) steps: Vec<Spanned<super::steps::StepRuleToml>>,
+    pub(super) steps: Vec<Spanned<StepRuleToml>>,
 }
 
 #[derive(Deserialize, Serialize)]
@@ -408,4 +404,37 @@ fn override_toml(o: &Override) -> Spanned<OverrideToml> {
         postures: o.layers.iter().map(|l| spanned(format_layer(l))).collect(),
         style: o.style.map(|c| spanned(c.name().to_owned())),
     })
+}
+
+/// One `[[steps]]` entry as written.
+#[derive(Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct StepRuleToml {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) name: Option<String>,
+    pub(super) steps: Spanned<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) bars: Option<Spanned<[usize; 2]>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) min_energy: Option<Spanned<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) max_energy: Option<Spanned<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) mirror_alternate: Option<bool>,
+}
+
+/// `rule` as the file writes it.
+pub(super) fn step_rule_toml(rule: &StepRule) -> Spanned<StepRuleToml> {
+    let at = |v: f64| Spanned::new(0..0, v);
+    Spanned::new(
+        0..0,
+        StepRuleToml {
+            name: rule.name.clone(),
+            steps: Spanned::new(0..0, rule.steps.join(" | ")),
+            bars: rule.bars.map(|b| Spanned::new(0..0, b)),
+            min_energy: rule.energy.min.map(at),
+            max_energy: rule.energy.max.map(at),
+            mirror_alternate: (!rule.mirror_alternate).then_some(false),
+        },
+    )
 }

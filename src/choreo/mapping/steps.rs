@@ -1,49 +1,16 @@
-//! Step rules in a mapping file (`[[steps]]`): the TOML form of a [`StepRule`], its writer and
-//! its reader, which checks every step name against the model's footwork.
+//! Step rules in a mapping file (`[[steps]]`): reading one (its TOML form is in [`super::format`]),
+//! with every step name checked against the model's footwork.
 //!
 //! Touch this when step rules gain a key. What a step rule means is in [`super::StepRule`]; the
 //! file's example is in [`super::format`].
 
-use serde::{Deserialize, Serialize};
 use toml::Spanned;
 
+use super::format::StepRuleToml;
 use super::read::Reader;
 use super::{EnergyRange, StepRule};
 use crate::fsutil::nearest;
 use crate::model::file::ModelFileError;
-
-/// One `[[steps]]` entry as written.
-#[derive(Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub(super) struct StepRuleToml {
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    name: Option<String>,
-    steps: Spanned<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    bars: Option<Spanned<[usize; 2]>>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    min_energy: Option<Spanned<f64>>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    max_energy: Option<Spanned<f64>>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    mirror_alternate: Option<bool>,
-}
-
-/// `rule` as the file writes it.
-pub(super) fn step_rule_toml(rule: &StepRule) -> Spanned<StepRuleToml> {
-    let at = |v: f64| Spanned::new(0..0, v);
-    Spanned::new(
-        0..0,
-        StepRuleToml {
-            name: rule.name.clone(),
-            steps: Spanned::new(0..0, rule.steps.join(" | ")),
-            bars: rule.bars.map(|b| Spanned::new(0..0, b)),
-            min_energy: rule.energy.min.map(at),
-            max_energy: rule.energy.max.map(at),
-            mirror_alternate: (!rule.mirror_alternate).then_some(false),
-        },
-    )
-}
 
 /// The step names of `text` (`"a | b"`), in order; an error for an empty name.
 pub fn parse_steps(text: &str) -> Result<Vec<String>, String> {
