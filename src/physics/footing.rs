@@ -181,6 +181,11 @@ impl Footing {
         &self.settings
     }
 
+    /// The contact joints (every joint that may touch the floor).
+    pub fn contacts(&self) -> &[JointId] {
+        &self.contacts
+    }
+
     /// The legs, in the order a [`Stance`] lists their feet.
     pub fn legs(&self) -> &[Leg] {
         &self.legs

@@ -10,6 +10,8 @@
 
 use std::sync::Arc;
 
+use glam::Vec3;
+
 use super::PerformError;
 use crate::choreo::floor::{FloorCursor, FloorPlan, FloorSettings, Stage, StepCue};
 use crate::choreo::timeline::Timeline;
@@ -162,6 +164,20 @@ impl Feet {
             );
             placement.root_position - skeleton.joint(JointId(0)).rest_offset
         });
+        // Never through the floor: where a joint limit keeps a planted foot from lying flat (a
+        // deep crouch), its toes would dig in; the body rises instead.
+        let floor_y = self.footing.settings().floor_y_m;
+        let lowest = self
+            .footing
+            .contacts()
+            .iter()
+            .map(|c| body.positions()[c.index()].y)
+            .fold(f32::INFINITY, f32::min);
+        if lowest < floor_y {
+            let rise = floor_y - lowest;
+            self.placement.root_position.y += rise;
+            body.set_root_translation(body.root_translation + Vec3::new(0.0, rise, 0.0));
+        }
     }
 
     /// Writes the placement (the root's translation and rotation, the legs) over the elastic pose
