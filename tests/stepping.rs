@@ -1,5 +1,5 @@
 //! Dancers dance with their feet (issue 21), judged as `pirouette score` judges an export: every
-//! bundled song and every file of `tests/data/midi/` longer than 20 s, planned as `pirouette
+//! bundled song and every file of `tests/data/midi/` (the shared MIDI files) longer than 20 s, planned as `pirouette
 //! export` plans it (the song's mapping, else the auto-choreographer), performed, sampled at
 //! 60 fps, and measured — foot skate, PFC, foot travel, the hips on the stage, the Beat Alignment
 //! Score, touchdowns on the beat, no foot below the floor. The dog and the centipede step too.
@@ -138,14 +138,15 @@ fn below(skeleton: &Skeleton, ancestor: usize, j: usize) -> bool {
     false
 }
 
-/// Every bundled song, and every file of `tests/data/midi` longer than 20 s.
+/// Every bundled song, and every MIDI file of `tests/data/midi` (the shared files, with their
+/// `peer-midly` folder) longer than 20 s.
 fn songs() -> Vec<PathBuf> {
     let mut out = Vec::new();
-    for dir in ["songs", "tests/data/midi"] {
+    for dir in ["songs", "tests/data/midi", "tests/data/midi/peer-midly"] {
         let mut files: Vec<PathBuf> = std::fs::read_dir(root().join(dir))
             .unwrap()
             .map(|e| e.unwrap().path())
-            .filter(|p| p.extension().is_some_and(|e| e == "mid"))
+            .filter(|p| p.extension().is_some_and(|e| e == "mid" || e == "rmi"))
             .collect();
         files.sort();
         for f in files {
