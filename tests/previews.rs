@@ -54,7 +54,9 @@ fn song(name: &str) -> String {
 /// The frame lines of a JSON positions export.
 fn json_frames(path: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(path).unwrap();
+    // The frames' lines, up to the root list that follows them.
     text.lines()
+        .take_while(|l| !l.starts_with("],\"root\""))
         .filter(|l| l.starts_with('['))
         .map(|l| l.trim_end_matches(',').to_owned())
         .collect()

@@ -91,8 +91,8 @@ fn dance_of(planned: &Planned, interp: Interp, beats_s: &[f64]) -> (f64, f64) {
 }
 
 /// A 4/4 groove with drums, a 3/4 waltz and a 6/8 jig, each rendered to audio: the dance of the
-/// recording scores BAS ≥ 0.30 against the MIDI's beats, and moves at most half as jerkily as
-/// the linear baseline.
+/// recording scores BAS ≥ 0.30 against the MIDI's beats, and, its steps taken out (they move the
+/// feet alike under both), moves at most half as jerkily as the linear baseline.
 #[test]
 fn recordings_dance_on_the_midi_beats() {
     let dir = TempDir::new().unwrap();
@@ -101,8 +101,11 @@ fn recordings_dance_on_the_midi_beats() {
         let wav = render_wav(dir.path(), name);
         let score = midi::load_score(&song(name)).unwrap();
         let planned = plan_recording(&wav);
-        let (bas, jerk) = dance_of(&planned, Interp::Elastic, score.beats_s());
-        let (_, linear_jerk) = dance_of(&planned, Interp::Linear, score.beats_s());
+        let (bas, _) = dance_of(&planned, Interp::Elastic, score.beats_s());
+        let mut on_the_spot = planned;
+        on_the_spot.2.steps.clear();
+        let (_, jerk) = dance_of(&on_the_spot, Interp::Elastic, score.beats_s());
+        let (_, linear_jerk) = dance_of(&on_the_spot, Interp::Linear, score.beats_s());
         let ratio = jerk / linear_jerk;
         eprintln!("{name}: BAS {bas:.3}, jerk {jerk:.1} m/s³ = {ratio:.2}× linear");
         if bas < 0.30 || ratio > 0.5 {
