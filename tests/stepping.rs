@@ -243,3 +243,41 @@ fn exports_carry_the_travelling_turning_root() {
     assert!(travelled >= 0.5, "the root travels {travelled:.2} m");
     assert!(turned >= 1.0, "the root turns {turned:.2} rad");
 }
+
+/// `--stage` sets the floor the dancer travels: on a 2 m × 2 m stage the hips stay within a
+/// metre of its centre all song (on the default 4 m they go further), and a stage given wrongly
+/// is one clear line.
+#[test]
+fn the_stage_is_what_export_is_told() {
+    let dir = tempfile::TempDir::new().unwrap();
+    let bin = env!("CARGO_BIN_EXE_pirouette");
+    let song = root().join("songs/groove_44.mid");
+    let hips_reach = |stage: &str| {
+        let out = dir.path().join(format!("{stage}.json"));
+        let status = std::process::Command::new(bin)
+            .args(["export", song.to_str().unwrap(), "--fps", "20", "--stage", stage, "-o"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(status.status.success(), "{status:?}");
+        let positions = pirouette::export::json::read(&out).unwrap();
+        let n = positions.joints.len();
+        positions
+            .positions
+            .chunks(n)
+            .map(|frame| frame[0].x.abs().max(frame[0].z.abs()))
+            .fold(0.0f32, f32::max)
+    };
+    let small = hips_reach("2x2");
+    let large = hips_reach("4x4");
+    assert!(small <= 1.0, "hips {small:.2} m out on a 2 m stage");
+    assert!(large > small, "the 4 m stage lets the dancer go further ({large:.2} m)");
+    let bad = std::process::Command::new(bin)
+        .args(["export", song.to_str().unwrap(), "--stage", "4", "-o"])
+        .arg(dir.path().join("x.json"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert_eq!(bad.status.code(), Some(2), "{err}");
+    assert!(err.starts_with("error: --stage 4:") && err.lines().count() == 1, "{err}");
+}

@@ -22,6 +22,7 @@ use glam::Vec3;
 
 use pirouette::audio::sequence::Sequence;
 use pirouette::audio::synth;
+use pirouette::choreo::floor::Stage;
 use pirouette::choreo::perform::{Interp, Performer, PerformerSettings};
 use pirouette::choreo::plan::plan;
 use pirouette::choreo::timeline::Timeline;
@@ -66,9 +67,37 @@ pub struct DanceArgs {
     /// Folder of the user's posture pools (as for the other commands).
     #[arg(long, value_name = "DIR")]
     pub user_dir: Option<PathBuf>,
+    /// The stage a stepping dancer travels on, metres across (x) by deep (z), round the origin.
+    #[arg(long, default_value = "4x4", value_name = "WIDTHxDEPTH")]
+    pub stage: String,
 }
 
 impl DanceArgs {
+    /// The stage `--stage` names.
+    pub(super) fn stage(&self) -> anyhow::Result<Stage> {
+        let parsed = self.stage.split_once(['x', 'X']).and_then(|(w, d)| {
+            Some((w.trim().parse::<f32>().ok()?, d.trim().parse::<f32>().ok()?))
+        });
+        match parsed {
+            Some((width_m, depth_m))
+                if width_m.is_finite()
+                    && depth_m.is_finite()
+                    && width_m >= 1.0
+                    && depth_m >= 1.0 =>
+            {
+                Ok(Stage {
+                    width_m,
+                    depth_m,
+                    ..Stage::default()
+                })
+            }
+            _ => usage!(
+                "--stage {}: give the stage as WIDTHxDEPTH in metres, each at least 1 (e.g. 4x4)",
+                self.stage
+            ),
+        }
+    }
+
     /// The skinned mesh of an imported character (`--model x.glb`), if that is the model.
     pub(super) fn imported_mesh(&self) -> anyhow::Result<Option<SkinnedMesh>> {
         match self.model.as_deref().map(Path::new) {
@@ -209,6 +238,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
         },
         wind,
         rate_hz: args.rate,
+        stage: args.source.stage()?,
         ..PerformerSettings::default()
     };
     if args.pmx.is_some() && !matches!(format, Format::Vmd) {

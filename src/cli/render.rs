@@ -161,6 +161,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             InterpArg::Linear => Interp::Linear,
         },
         wind,
+        stage: args.source.stage()?,
         ..PerformerSettings::default()
     };
     let mut performer = performer_for(&score, &args.source, settings)?;
