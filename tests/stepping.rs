@@ -255,7 +255,15 @@ fn the_stage_is_what_export_is_told() {
     let hips_reach = |stage: &str| {
         let out = dir.path().join(format!("{stage}.json"));
         let status = std::process::Command::new(bin)
-            .args(["export", song.to_str().unwrap(), "--fps", "20", "--stage", stage, "-o"])
+            .args([
+                "export",
+                song.to_str().unwrap(),
+                "--fps",
+                "20",
+                "--stage",
+                stage,
+                "-o",
+            ])
             .arg(&out)
             .output()
             .unwrap();
@@ -271,7 +279,10 @@ fn the_stage_is_what_export_is_told() {
     let small = hips_reach("2x2");
     let large = hips_reach("4x4");
     assert!(small <= 1.0, "hips {small:.2} m out on a 2 m stage");
-    assert!(large > small, "the 4 m stage lets the dancer go further ({large:.2} m)");
+    assert!(
+        large > small,
+        "the 4 m stage lets the dancer go further ({large:.2} m)"
+    );
     let bad = std::process::Command::new(bin)
         .args(["export", song.to_str().unwrap(), "--stage", "4", "-o"])
         .arg(dir.path().join("x.json"))
@@ -279,5 +290,8 @@ fn the_stage_is_what_export_is_told() {
         .unwrap();
     let err = String::from_utf8_lossy(&bad.stderr);
     assert_eq!(bad.status.code(), Some(2), "{err}");
-    assert!(err.starts_with("error: --stage 4:") && err.lines().count() == 1, "{err}");
+    assert!(
+        err.starts_with("error: --stage 4:") && err.lines().count() == 1,
+        "{err}"
+    );
 }

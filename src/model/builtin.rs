@@ -32,6 +32,12 @@ pub fn load(name: &str) -> Option<Model> {
     )
 }
 
+/// The footwork of built-in model `name` (its steps), for tests and benchmarks; `None` for a
+/// model without steps or no such model.
+pub fn footwork(name: &str) -> Option<super::footwork::Footwork> {
+    load(name)?.footwork.map(|f| (*f).clone())
+}
+
 /// Error for a `--model` argument that is neither a built-in name nor a readable model file.
 #[derive(Debug, thiserror::Error)]
 pub enum ResolveModelError {

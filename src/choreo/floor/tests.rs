@@ -2,6 +2,7 @@ use glam::Vec2;
 
 use super::*;
 use crate::model::builtin;
+use crate::model::builtin::footwork;
 use crate::physics::footing::{Footing, FootingSettings};
 
 struct Setup {
@@ -10,18 +11,9 @@ struct Setup {
     footing: Footing,
 }
 
-/// The footwork of built-in model `model`, as its model file has it.
-fn builtin_footwork(model: &str) -> Footwork {
-    (*crate::model::builtin::load(model)
-        .unwrap()
-        .footwork
-        .unwrap())
-    .clone()
-}
-
 fn human() -> Setup {
     let model = builtin::load("human").unwrap();
-    let footwork = builtin_footwork("human");
+    let footwork = footwork("human").unwrap();
     let legs = footwork.solver_legs(&model.skeleton);
     let footing = Footing::new(&model.skeleton, legs.clone(), FootingSettings::default());
     Setup {

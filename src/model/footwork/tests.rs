@@ -2,15 +2,7 @@ use std::path::Path;
 
 use super::*;
 use crate::model::builtin;
-
-/// The footwork of built-in model `model`, as its model file has it.
-fn builtin_footwork(model: &str) -> Footwork {
-    (*crate::model::builtin::load(model)
-        .unwrap()
-        .footwork
-        .unwrap())
-    .clone()
-}
+use crate::model::builtin::footwork;
 
 fn parse(model: &str, text: &str) -> Result<Footwork, ModelFileError> {
     let skeleton = builtin::load(model).unwrap().skeleton;
@@ -24,7 +16,7 @@ fn error(model: &str, text: &str) -> String {
 /// The built-in vocabularies read, and hold every step the issue asks for.
 #[test]
 fn builtin_vocabularies_parse() {
-    let human = builtin_footwork("human");
+    let human = footwork("human").unwrap();
     for name in [
         "weight_shift",
         "step_touch",
@@ -47,7 +39,7 @@ fn builtin_vocabularies_parse() {
     }
     assert_eq!(human.legs.len(), 2);
     assert_eq!(human.mirror_of, vec![1, 0]);
-    let dog = builtin_footwork("quadruped");
+    let dog = footwork("quadruped").unwrap();
     for name in [
         "trot",
         "trot_forward",
@@ -58,7 +50,7 @@ fn builtin_vocabularies_parse() {
         assert!(dog.step(name).is_some(), "the dog lacks {name}");
     }
     assert_eq!(dog.mirror_of, vec![1, 0, 3, 2]);
-    let centipede = builtin_footwork("myriapod");
+    let centipede = footwork("myriapod").unwrap();
     assert_eq!(centipede.legs.len(), 18);
     // Every leg steps exactly once in a wave.
     let wave = centipede.step("wave_forward").unwrap();
@@ -74,7 +66,7 @@ fn builtin_vocabularies_parse() {
 /// Moves resolve to radians and leg indices, with the defaults filled in.
 #[test]
 fn moves_resolve() {
-    let human = builtin_footwork("human");
+    let human = footwork("human").unwrap();
     let tap = human.step("heel_tap").unwrap();
     assert_eq!(tap.moves[0].feet, vec![0]);
     assert!((tap.moves[0].pitch_rad + 25f32.to_radians()).abs() < 1e-6);
@@ -97,7 +89,7 @@ fn moves_resolve() {
 /// Mirroring swaps the feet and turns, and negates sideways distances.
 #[test]
 fn mirroring_swaps_sides() {
-    let human = builtin_footwork("human");
+    let human = footwork("human").unwrap();
     let touch = human.step("step_touch").unwrap().mirrored(&human.mirror_of);
     assert_eq!(touch.moves[0].feet, vec![1]);
     assert_eq!(touch.moves[0].to, Vec2::new(-0.3, 0.0));
