@@ -35,6 +35,14 @@ def euler_to_quat(euler):
     return (x, y, z, w)
 
 
+def euler_tolerance_rad(euler):
+    # pypmxvmd hands rotations back as Euler angles, and near its gimbal lock (pitch ±90°, which
+    # a dancer turned a quarter round meets) the split into roll and yaw magnifies the f32
+    # quaternion's rounding (~1.2e-7) by 1 / cos(pitch): allow that, and 1e-5 rad elsewhere.
+    cos_pitch = abs(math.cos(math.radians(euler[1])))
+    return max(1e-5, 3e-7 / max(cos_pitch, 1e-4))
+
+
 def check(vmd_path, keys):
     failures = []
     want = keys["bones"]
@@ -80,7 +88,8 @@ def check(vmd_path, keys):
             fail(f"pypmxvmd key {i}: {got.bone_name}@{got.frame_number} != {k['name']}@{k['frame']}")
         if [float(v) for v in got.position] != [f32(v) for v in k["translation"]]:
             fail(f"pypmxvmd key {i} ({k['name']}): translation {got.position}")
-        if not quat_close(euler_to_quat(got.rotation), [f32(v) for v in k["rotation"]], 1e-5):
+        if not quat_close(euler_to_quat(got.rotation), [f32(v) for v in k["rotation"]],
+                          euler_tolerance_rad(got.rotation)):
             fail(f"pypmxvmd key {i} ({k['name']}): rotation {got.rotation} (Euler degrees)")
         b = k["interpolation"]
         # Control points in pypmxvmd's order: X (x1 y1 x2 y2), Y, Z, rotation.
