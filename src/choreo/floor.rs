@@ -33,7 +33,7 @@ pub mod swing;
 
 use glam::{Quat, Vec2, Vec3};
 
-use crate::model::footwork::{BounceOn, DEFAULT_SWING_BEATS, Footwork, MoveKind, Step};
+use crate::model::footwork::{BounceOn, DEFAULT_SWING_BEATS, Footwork, Move, MoveKind, Step};
 use crate::physics::footing::{FootState, Stance};
 use crate::physics::legs::{FootTarget, Leg};
 use swing::{Bump, Place, Swing, eased};
@@ -182,11 +182,13 @@ pub struct FloorPlan {
     dropped: usize,
 }
 
-/// The beat grid as a function of fractional beat numbers, extrapolated past both ends.
-struct Grid<'a>(&'a [f64]);
+/// The beat grid as a function of fractional beat numbers, extrapolated past both ends; the
+/// timing rules a plan lays steps by, for whoever must foresee them (live steps).
+pub struct Grid<'a>(pub &'a [f64]);
 
 impl Grid<'_> {
-    fn time(&self, beat: f64) -> f64 {
+    /// Time of (fractional) beat `beat`, seconds.
+    pub fn time(&self, beat: f64) -> f64 {
         let b = self.0;
         match b.len() {
             0 => beat * 0.5,
@@ -196,6 +198,34 @@ impl Grid<'_> {
                 let span = b[i + 1] - b[i];
                 b[i] + (beat - i as f64) * span
             }
+        }
+    }
+
+    /// When move `m` of a step started on beat `b0` wants its feet to lift, seconds: `swing`
+    /// beats before it lands, else the default swing kept within the settings' bounds (the plan
+    /// lifts no earlier than the same foot's last landing allows).
+    pub fn wanted_lift_s(&self, b0: f64, m: &Move, settings: &FloorSettings) -> f64 {
+        let land_s = self.time(b0 + m.land_beats);
+        match m.swing_beats {
+            Some(b) => self.time(b0 + m.land_beats - b),
+            None => {
+                let natural = land_s - self.time(b0 + m.land_beats - DEFAULT_SWING_BEATS);
+                land_s - natural.clamp(settings.min_swing_s, settings.max_swing_s)
+            }
+        }
+    }
+
+    /// The bounce dip `depth_m` deep of a step's beat `at`: centred on it, or between it and the
+    /// next, half a beat wide either side.
+    pub fn bounce(&self, at: f64, bounce_on: BounceOn, depth_m: f32) -> Bump {
+        let (centre_beat, half_width_s) = match bounce_on {
+            BounceOn::Beat => (at, 0.5 * (self.time(at + 0.5) - self.time(at - 0.5))),
+            BounceOn::Offbeat => (at + 0.5, 0.5 * (self.time(at + 1.0) - self.time(at))),
+        };
+        Bump {
+            centre_s: self.time(centre_beat),
+            half_width_s,
+            depth_m,
         }
     }
 }
@@ -316,31 +346,14 @@ impl FloorPlan {
             let depth = step.bounce_m;
             if depth > 0.0 {
                 for b in 0..step.beats {
-                    let at = b0 + b as f64;
-                    let (centre_beat, half) = match step.bounce_on {
-                        BounceOn::Beat => (at, 0.5 * (grid.time(at + 0.5) - grid.time(at - 0.5))),
-                        BounceOn::Offbeat => {
-                            (at + 0.5, 0.5 * (grid.time(at + 1.0) - grid.time(at)))
-                        }
-                    };
-                    bumps.push(Bump {
-                        centre_s: grid.time(centre_beat),
-                        half_width_s: half,
-                        depth_m: depth,
-                    });
+                    bumps.push(grid.bounce(b0 + b as f64, step.bounce_on, depth));
                 }
             }
 
             let yaw = frame.yaw_rad + beta;
             for m in &step.moves {
                 let land_s = grid.time(b0 + m.land_beats);
-                let wanted_lift_s = match m.swing_beats {
-                    Some(b) => grid.time(b0 + m.land_beats - b),
-                    None => {
-                        let natural = land_s - grid.time(b0 + m.land_beats - DEFAULT_SWING_BEATS);
-                        land_s - natural.clamp(settings.min_swing_s, settings.max_swing_s)
-                    }
-                };
+                let wanted_lift_s = grid.wanted_lift_s(b0, m, settings);
                 if m.kind == MoveKind::Shift {
                     events.push(WeightEvent::Shift {
                         feet: m.feet.clone(),

@@ -25,10 +25,10 @@
 
 use std::sync::Arc;
 
-use super::floor::{FloorPlan, FloorSettings, Stage, StepCue};
+use super::floor::{FloorPlan, FloorSettings, Grid, Stage, StepCue};
 use super::timeline::{StepKey, Timeline};
 use crate::model::file::Model;
-use crate::model::footwork::{BounceOn, DEFAULT_SWING_BEATS, Footwork, MoveKind};
+use crate::model::footwork::{Footwork, MoveKind};
 use crate::physics::legs::Leg;
 
 /// Least time from a press to the first change its step makes, seconds: what the service thread
@@ -136,10 +136,7 @@ impl LiveSteps {
     /// Time of (fractional) beat `beat`, seconds, extrapolated past the grid as the floor plan
     /// does.
     pub fn beat_time_s(&self, beat: f64) -> f64 {
-        let b = &self.beats_s;
-        let n = b.len();
-        let i = (beat.floor().max(0.0) as usize).min(n - 2);
-        b[i] + (beat - i as f64) * (b[i + 1] - b[i])
+        Grid(&self.beats_s).time(beat)
     }
 
     /// Step `step` (an index into the footwork's steps) pressed at song time `press_s`: placed on
@@ -243,22 +240,16 @@ impl LiveSteps {
     }
 
     /// The first time step `step` started on beat `beat` changes the plan, seconds: its earliest
-    /// lift less the weight's shift off the foot, a weight shift's start, or its first bounce's.
+    /// lift less the weight's shift off the foot, a weight shift's start, or its first bounce's,
+    /// timed by the floor plan's own rules ([`Grid`]).
     fn first_change_s(&self, step: usize, beat: usize) -> f64 {
         let s = &self.settings;
+        let grid = Grid(&self.beats_s);
         let b0 = beat as f64;
         let st = &self.footwork.steps[step];
-        let mut first = self.beat_time_s(b0);
+        let mut first = grid.time(b0);
         for m in &st.moves {
-            let land_s = self.beat_time_s(b0 + m.land_beats);
-            let lift_s = match m.swing_beats {
-                Some(b) => self.beat_time_s(b0 + m.land_beats - b),
-                None => {
-                    let natural =
-                        land_s - self.beat_time_s(b0 + m.land_beats - DEFAULT_SWING_BEATS);
-                    land_s - natural.clamp(s.min_swing_s, s.max_swing_s)
-                }
-            };
+            let lift_s = grid.wanted_lift_s(b0, m, s);
             let change_s = match m.kind {
                 MoveKind::Step => lift_s - s.shift_s,
                 MoveKind::Hop | MoveKind::Shift => lift_s,
@@ -266,17 +257,8 @@ impl LiveSteps {
             first = first.min(change_s);
         }
         if st.bounce_m > 0.0 {
-            let bump_s = match st.bounce_on {
-                BounceOn::Beat => {
-                    self.beat_time_s(b0)
-                        - 0.5 * (self.beat_time_s(b0 + 0.5) - self.beat_time_s(b0 - 0.5))
-                }
-                BounceOn::Offbeat => {
-                    self.beat_time_s(b0 + 0.5)
-                        - 0.5 * (self.beat_time_s(b0 + 1.0) - self.beat_time_s(b0))
-                }
-            };
-            first = first.min(bump_s);
+            let bump = grid.bounce(b0, st.bounce_on, st.bounce_m);
+            first = first.min(bump.centre_s - bump.half_width_s);
         }
         first
     }
