@@ -295,3 +295,21 @@ fn the_stage_is_what_export_is_told() {
         "{err}"
     );
 }
+
+/// The floor plan `floor_plan_of` gives (what the studio draws the footprints from) is the one
+/// the performer dances.
+#[test]
+fn the_floor_plan_alone_is_the_performers() {
+    let m = builtin::load("human").unwrap();
+    let song = root().join("songs/waltz_34.mid");
+    let score = midi::load_score(&song).unwrap();
+    let timeline = plan(&score, &m, Some(&song), None).unwrap().timeline;
+    let settings = PerformerSettings::default();
+    let performer = Performer::new(&m, &timeline, settings).unwrap();
+    let alone = pirouette::choreo::perform::floor_plan_of(&m, &timeline, &settings)
+        .unwrap()
+        .expect("the human steps the waltz");
+    let danced = performer.floor_plan().unwrap();
+    assert!(!alone.landings().is_empty());
+    assert_eq!(&alone, danced);
+}

@@ -672,6 +672,17 @@ impl Performer {
     }
 }
 
+/// The floor plan a [`Performer`] of `timeline` on `model` with `settings` dances (its stage),
+/// without making the performer: `None` when the model does not step or the timeline has no
+/// steps. For a view that draws the footprints of a dance the engine performs.
+pub fn floor_plan_of(
+    model: &Model,
+    timeline: &Timeline,
+    settings: &PerformerSettings,
+) -> Result<Option<FloorPlan>, PerformError> {
+    feet::plan_of(model, timeline, settings.stage)
+}
+
 /// `out[j] = q(overlay[j]) · q(base[j])` as rotation vectors (`overlay[j] = 0`: `base[j]`).
 fn compose(overlay: &[Vec3], base: &[Vec3], out: &mut [Vec3]) {
     for j in 0..out.len() {

@@ -16,8 +16,10 @@ use super::PerformError;
 use crate::choreo::floor::{FloorCursor, FloorPlan, FloorSettings, Stage, StepCue};
 use crate::choreo::timeline::Timeline;
 use crate::model::file::Model;
+use crate::model::footwork::Footwork;
 use crate::physics::Body;
 use crate::physics::footing::{Footing, FootingSettings, Placement, Stance};
+use crate::physics::legs::Leg;
 use crate::pose::Pose;
 use crate::skeleton::JointId;
 
@@ -39,33 +41,9 @@ impl Feet {
         timeline: &Timeline,
         stage: Stage,
     ) -> Result<Option<Self>, PerformError> {
-        let Some(footwork) = &model.footwork else {
+        let Some((footwork, cues)) = stepping(model, timeline)? else {
             return Ok(None);
         };
-        if timeline.steps.is_empty() || timeline.beats_s.is_empty() {
-            return Ok(None);
-        }
-        let mut cues = Vec::with_capacity(timeline.steps.len());
-        for key in &timeline.steps {
-            let step = footwork
-                .step_index(&key.step)
-                .ok_or_else(|| PerformError::UnknownStep {
-                    time_s: key.time_s,
-                    name: key.step.clone(),
-                    known: footwork
-                        .steps
-                        .iter()
-                        .map(|s| s.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                })?;
-            let beat = timeline.beat_index(key.time_s).expect("the grid has beats");
-            cues.push(StepCue {
-                step,
-                beat,
-                mirror: key.mirror,
-            });
-        }
         Ok(Some(Self::on_plan(
             model,
             footwork,
@@ -93,7 +71,7 @@ impl Feet {
 
     fn on_plan(
         model: &Model,
-        footwork: &crate::model::footwork::Footwork,
+        footwork: &Footwork,
         cues: &[StepCue],
         beats_s: &[f64],
         phrases_s: &[f64],
@@ -101,11 +79,7 @@ impl Feet {
     ) -> Self {
         let skeleton = &model.skeleton;
         let legs = footwork.solver_legs(skeleton);
-        let settings = FloorSettings {
-            stage,
-            ..FloorSettings::default()
-        };
-        let plan = FloorPlan::new(footwork, &legs, cues, beats_s, phrases_s, &settings);
+        let plan = lay(footwork, &legs, cues, beats_s, phrases_s, stage);
         let footing = Footing::new(skeleton, legs, FootingSettings::default());
         let stance = Stance::rest(&footing);
         let placement = footing.placement(skeleton.len());
@@ -186,4 +160,77 @@ impl Feet {
         self.footing
             .write_pose(body.skeleton(), &self.placement, pose);
     }
+}
+
+/// The floor plan a performer of `timeline` on `model` within `stage` dances (see
+/// [`super::floor_plan_of`]).
+pub(super) fn plan_of(
+    model: &Model,
+    timeline: &Timeline,
+    stage: Stage,
+) -> Result<Option<FloorPlan>, PerformError> {
+    let Some((footwork, cues)) = stepping(model, timeline)? else {
+        return Ok(None);
+    };
+    let legs = footwork.solver_legs(&model.skeleton);
+    Ok(Some(lay(
+        footwork,
+        &legs,
+        &cues,
+        &timeline.beats_s,
+        &timeline.phrases_s,
+        stage,
+    )))
+}
+
+/// The model's footwork and `timeline`'s steps as cues on its beat grid; `None` when the model
+/// does not step or the timeline has no steps; an error naming a step the model lacks.
+fn stepping<'m>(
+    model: &'m Model,
+    timeline: &Timeline,
+) -> Result<Option<(&'m Footwork, Vec<StepCue>)>, PerformError> {
+    let Some(footwork) = model.footwork.as_deref() else {
+        return Ok(None);
+    };
+    if timeline.steps.is_empty() || timeline.beats_s.is_empty() {
+        return Ok(None);
+    }
+    let mut cues = Vec::with_capacity(timeline.steps.len());
+    for key in &timeline.steps {
+        let step = footwork
+            .step_index(&key.step)
+            .ok_or_else(|| PerformError::UnknownStep {
+                time_s: key.time_s,
+                name: key.step.clone(),
+                known: footwork
+                    .steps
+                    .iter()
+                    .map(|s| s.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })?;
+        let beat = timeline.beat_index(key.time_s).expect("the grid has beats");
+        cues.push(StepCue {
+            step,
+            beat,
+            mirror: key.mirror,
+        });
+    }
+    Ok(Some((footwork, cues)))
+}
+
+/// The floor plan of `cues` on `beats_s`, within `stage`.
+fn lay(
+    footwork: &Footwork,
+    legs: &[Leg],
+    cues: &[StepCue],
+    beats_s: &[f64],
+    phrases_s: &[f64],
+    stage: Stage,
+) -> FloorPlan {
+    let settings = FloorSettings {
+        stage,
+        ..FloorSettings::default()
+    };
+    FloorPlan::new(footwork, legs, cues, beats_s, phrases_s, &settings)
 }

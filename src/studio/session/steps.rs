@@ -6,7 +6,7 @@
 
 use crate::choreo::floor::{FloorPlan, Stage};
 use crate::choreo::mapping::OVERRIDE_SOURCE;
-use crate::choreo::perform::Performer;
+use crate::choreo::perform::floor_plan_of;
 use crate::choreo::timeline::{StepKey, Timeline};
 
 use super::Session;
@@ -128,9 +128,9 @@ impl Session {
             });
         if stale {
             let timeline = scaled_timeline(&self.timeline, self.tempo_scale);
-            self.floor_plan.plan = Performer::new(&self.model, &timeline, self.settings)
+            self.floor_plan.plan = floor_plan_of(&self.model, &timeline, &self.settings)
                 .ok()
-                .and_then(|p| p.floor_plan().cloned());
+                .flatten();
             self.floor_plan.made_from = Some((
                 self.model_source.clone(),
                 self.tempo_scale,
