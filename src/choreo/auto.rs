@@ -335,7 +335,7 @@ pub fn choreograph_with(score: &Score, model: &Model, settings: &AutoSettings) -
             10,
         )
     });
-    (rules.steps, rules.half_time_steps) = steps::step_rules(score, model);
+    (rules.steps, rules.half_time_steps) = steps::step_rules(score, model, median);
     rules
 }
 

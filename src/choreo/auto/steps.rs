@@ -97,8 +97,9 @@ const CENTIPEDE: Vocabulary = Vocabulary {
 };
 
 /// The step rules for `score` on `model`, and whether they count half time; none for a model
-/// without steps.
-pub fn step_rules(score: &Score, model: &Model) -> (Vec<StepRule>, bool) {
+/// without steps. Calm and loud bars are judged against `median_energy`, the song's median bar
+/// energy the posture rules' sections use.
+pub fn step_rules(score: &Score, model: &Model, median_energy: f64) -> (Vec<StepRule>, bool) {
     let Some(footwork) = &model.footwork else {
         return (Vec::new(), false);
     };
@@ -140,10 +141,7 @@ pub fn step_rules(score: &Score, model: &Model) -> (Vec<StepRule>, bool) {
             known
         }
     };
-    let energy = score.bar_energy();
-    let mut sorted = energy.clone();
-    sorted.sort_by(f64::total_cmp);
-    let median = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+    let median = median_energy;
     let rule = |name: &str, steps: Vec<String>, energy: EnergyRange| StepRule {
         name: Some(name.to_owned()),
         steps,
