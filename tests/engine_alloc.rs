@@ -160,6 +160,21 @@ fn main() {
     println!("test a_step_key_allocates_nothing_on_the_real_time_loop ... ok");
 }
 
+/// A manual engine stepping `core` at 1 kHz over a 4-second song, on a 48 kHz playback clock of
+/// its own (returned too, for stamping live messages).
+fn manual_engine(core: EngineCore) -> (ManualEngine, Arc<PlaybackClock>) {
+    let clock = Arc::new(PlaybackClock::new(48_000));
+    let manual = ManualEngine::new(
+        EngineSetup {
+            core,
+            sequence: song(4),
+            rate_hz: 1000.0,
+        },
+        Arc::clone(&clock),
+    );
+    (manual, clock)
+}
+
 /// Nothing allocates in 4000 core steps with live messages of every kind, in 2000 audio
 /// callbacks with seeks and pauses, or while the running engine's threads take 60 live keys.
 fn nothing_allocates_in_the_real_time_paths() {
@@ -339,15 +354,7 @@ fn the_real_time_loop_frees_nothing_when_the_service_falls_behind() {
         new_dance(),
         KeyMap::default_for(&model.pool),
     );
-    let clock = Arc::new(PlaybackClock::new(48_000));
-    let mut manual = ManualEngine::new(
-        EngineSetup {
-            core,
-            sequence: song(4),
-            rate_hz: 1000.0,
-        },
-        Arc::clone(&clock),
-    );
+    let (mut manual, _) = manual_engine(core);
     let keymap = KeyMap::default_for(&model.pool);
     let pose = Pose::rest(model.skeleton.len());
     // Warm up (first-use paths), then loop a bar: the loop start is asked of the service.
@@ -468,15 +475,7 @@ fn a_step_key_allocates_nothing_on_the_real_time_loop() {
         Box::new(Performer::new(&model, &tl, PerformerSettings::default()).unwrap());
     assert!(performer.stand_on_feet(&model));
     let core = EngineCore::new(Arc::clone(&model), performer, keymap.clone());
-    let clock = Arc::new(PlaybackClock::new(48_000));
-    let mut manual = ManualEngine::new(
-        EngineSetup {
-            core,
-            sequence: song(4),
-            rate_hz: 1000.0,
-        },
-        Arc::clone(&clock),
-    );
+    let (mut manual, clock) = manual_engine(core);
     let live = LiveSteps::new(&model, &tl, Stage::default(), keymap.tempo_bpm).unwrap();
     manual.engine().set_live_steps(live);
     while manual.serve() {}
