@@ -3,11 +3,8 @@
 //! the middle of every picture while the dancer travels more than a metre. No GPU is needed: the
 //! hips are projected through the film's camera.
 
-use std::path::PathBuf;
-
 use glam::{UVec2, Vec2};
 use pirouette::choreo::perform::{Performer, PerformerSettings};
-use pirouette::model::builtin;
 use pirouette::render::CameraPreset;
 use pirouette::render::camera::FollowingCamera;
 
@@ -19,12 +16,7 @@ const SIZE: UVec2 = UVec2::new(1280, 720);
 /// where they started.
 #[test]
 fn the_camera_keeps_a_travelling_dancer_in_the_middle() {
-    let song = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("songs/groove_44.mid");
-    let score = pirouette::midi::load_score(&song).unwrap();
-    let model = builtin::load("human").unwrap();
-    let timeline = pirouette::choreo::plan::plan(&score, &model, Some(&song), None)
-        .unwrap()
-        .timeline;
+    let (score, model, timeline) = super::groove_dance();
     assert!(!timeline.steps.is_empty(), "the human steps to the groove");
     let skeleton = &model.skeleton;
     let root = skeleton.root().index();

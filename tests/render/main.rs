@@ -8,7 +8,8 @@
 //! - `video`: filming a dance to frames and to MP4 (needs ffmpeg);
 //! - `window`: the studio's view drawn into egui's window pass against the same view as an image.
 //!
-//! This file holds what they share: the image size, loading a model with its body, posing it.
+//! This file holds what they share: the image size, loading a model with its body, posing it,
+//! the groove dance the follow and video tests film.
 
 mod follow;
 mod horizon;
@@ -36,6 +37,22 @@ const HUMAN_POSE: &[(&str, f32)] = &[
     ("bend_knees", 0.5),
     ("twist_torso", 0.4),
 ];
+
+/// The human and its dance to `songs/groove_44.mid` as `pirouette render` plans it, with the
+/// song's score: what the follow and video tests film.
+fn groove_dance() -> (
+    pirouette::midi::Score,
+    Model,
+    pirouette::choreo::timeline::Timeline,
+) {
+    let song = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("songs/groove_44.mid");
+    let score = pirouette::midi::load_score(&song).unwrap();
+    let model = builtin::load("human").unwrap();
+    let timeline = pirouette::choreo::plan::plan(&score, &model, Some(&song), None)
+        .unwrap()
+        .timeline;
+    (score, model, timeline)
+}
 
 /// A built-in model with its procedural body, or a test rig (`*.glb` in `tests/data/rigs/`,
 /// imported from a copy in a temporary folder) with its own skinned mesh.

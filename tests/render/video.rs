@@ -1,10 +1,7 @@
 //! Filming a dance: to a folder of frames and to MP4 (H.264 + AAC through ffmpeg, which these
 //! tests need), each frame the picture the renderer draws for that moment.
 
-use std::path::PathBuf;
-
 use glam::UVec2;
-use pirouette::model::builtin;
 use pirouette::model::file::Model;
 use pirouette::render::camera::FollowingCamera;
 use pirouette::render::{Offscreen, Scene};
@@ -78,12 +75,7 @@ struct Filming {
 
 impl Filming {
     fn new(size: UVec2, fps: f64, samples: u32) -> Self {
-        let song = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("songs/groove_44.mid");
-        let score = pirouette::midi::load_score(&song).unwrap();
-        let model = builtin::load("human").unwrap();
-        let timeline = pirouette::choreo::plan::plan(&score, &model, Some(&song), None)
-            .unwrap()
-            .timeline;
+        let (_, model, timeline) = super::groove_dance();
         let target = Offscreen::new(&model.skeleton, size, samples, false)
             .unwrap_or_else(|e| panic!("needs a GPU adapter (CI installs lavapipe): {e}"));
         let film = pirouette::export::video::FilmSettings {
