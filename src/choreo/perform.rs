@@ -444,10 +444,11 @@ impl Performer {
         if let Some(g) = &mut self.ground {
             g.apply(&mut self.body, dt_s);
         }
+        let time_s = self.time_s();
         if let Some(f) = &mut self.feet
             && self.body.kinematics_scope() == KinematicsScope::Full
         {
-            f.place(&mut self.body, self.steps as f64 / self.settings.rate_hz);
+            f.place(&mut self.body, time_s);
         }
     }
 
