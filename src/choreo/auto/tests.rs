@@ -165,3 +165,80 @@ fn tiny_pools() {
     assert!(!rules.rules.is_empty());
     rules.check_postures(&m.pool).unwrap();
 }
+
+fn step_names(rules: &MappingRules) -> Vec<String> {
+    rules.steps.iter().flat_map(|r| r.steps.clone()).collect()
+}
+
+/// The steps follow the meter and the tempo: the waltz box and turns in 3/4, jig hops in 6/8,
+/// step-touch and travelling steps in 4/4, half time above 150 BPM; the dog trots, the centipede
+/// runs its wave, a plant gets no steps.
+#[test]
+fn steps_follow_the_meter_and_the_tempo() {
+    let human = builtin::load("human").unwrap();
+    let bundled = |name: &str| load_score(&Path::new("songs").join(name)).unwrap();
+    let waltz = choreograph(&bundled("waltz_34.mid"), &human);
+    assert!(step_names(&waltz).contains(&"waltz_turn".to_owned()));
+    assert!(
+        step_names(&waltz)
+            .iter()
+            .all(|s| s.starts_with("waltz") || s == "box_step")
+    );
+    let jig = choreograph(&bundled("jig_68.mid"), &human);
+    assert!(step_names(&jig).contains(&"jig_hop".to_owned()));
+    assert!(
+        !jig.half_time_steps,
+        "the jig's dotted beats are 112 a minute"
+    );
+    let groove = choreograph(&bundled("groove_44.mid"), &human);
+    assert!(step_names(&groove).contains(&"step_touch".to_owned()));
+    assert!(!groove.half_time_steps);
+    // music21_test03 is a 3/4 at 144 BPM; a fast 4/4 goes half time.
+    let fast = song("peer-midly/Sandstorm.mid");
+    let beats = fast.beats_s();
+    let bpm = 60.0 / ((beats[beats.len() - 1] - beats[0]) / (beats.len() - 1) as f64);
+    let fast_rules = choreograph(&fast, &human);
+    assert_eq!(
+        fast_rules.half_time_steps,
+        bpm > steps::HALF_TIME_BPM,
+        "{bpm:.0} BPM"
+    );
+    let dog = choreograph(
+        &bundled("groove_44.mid"),
+        &builtin::load("quadruped").unwrap(),
+    );
+    assert!(
+        step_names(&dog)
+            .iter()
+            .all(|s| s.contains("trot") || s.contains("prance") || s == "play_bow")
+    );
+    let centipede = choreograph(
+        &bundled("groove_44.mid"),
+        &builtin::load("myriapod").unwrap(),
+    );
+    assert!(step_names(&centipede).iter().all(|s| s.starts_with("wave")));
+    let lily = choreograph(&bundled("groove_44.mid"), &builtin::load("lily").unwrap());
+    assert!(lily.steps.is_empty());
+}
+
+/// Calm bars and loud bars get their own steps, at the sections' thresholds.
+#[test]
+fn calm_and_loud_bars_get_their_own_steps() {
+    let human = builtin::load("human").unwrap();
+    let score = load_score(Path::new("songs/calm_and_loud.mid")).unwrap();
+    let rules = choreograph(&score, &human);
+    let calm = rules
+        .steps
+        .iter()
+        .find(|r| r.name.as_deref() == Some("calm steps"))
+        .unwrap();
+    let loud = rules
+        .steps
+        .iter()
+        .find(|r| r.name.as_deref() == Some("loud steps"))
+        .unwrap();
+    assert_eq!(calm.energy.max, rules.sections[0].energy.max);
+    assert_eq!(loud.energy.min, rules.sections[1].energy.min);
+    assert!(calm.steps.contains(&"step_touch".to_owned()));
+    assert!(loud.steps.contains(&"kick".to_owned()));
+}

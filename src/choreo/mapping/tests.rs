@@ -290,3 +290,32 @@ fn event_kinds_know_their_keys() {
         "{e}"
     );
 }
+
+/// Step rules read back as written, and a misspelt step is an error at its line with the nearest
+/// name, as is a step rule for a model that does not step.
+#[test]
+fn step_rules_round_trip_and_name_their_errors() {
+    let text = "[[steps]]\nname = \"verse\"\nsteps = \"step_touch | box_step\"\nbars = [1, 8]\nmax_energy = 2.0\nmirror_alternate = false\n";
+    let rules = MappingRules::parse(text, Path::new("m.map.toml"), Some(&human())).unwrap();
+    assert_eq!(rules.steps.len(), 1);
+    let s = &rules.steps[0];
+    assert_eq!(s.steps, ["step_touch", "box_step"]);
+    assert_eq!(
+        (s.bars, s.energy.max, s.mirror_alternate),
+        (Some([1, 8]), Some(2.0), false)
+    );
+    let back =
+        MappingRules::parse(&rules.to_toml(), Path::new("m.map.toml"), Some(&human())).unwrap();
+    assert_eq!(back, rules);
+    let err = error("\n[[steps]]\nsteps = \"step_tuoch\"\n");
+    assert!(err.starts_with("m.map.toml:3:"), "{err}");
+    assert!(
+        err.contains("unknown step `step_tuoch`") && err.contains("did you mean `step_touch`?"),
+        "{err}"
+    );
+    let lily = builtin::load("lily").unwrap();
+    let err = MappingRules::parse(text, Path::new("m.map.toml"), Some(&lily))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("has no steps"), "{err}");
+}
